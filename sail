@@ -1,0 +1,212 @@
+#!/usr/bin/env bash
+# ./sail — the one entry point of the workspace.
+#
+# On first use it creates .venv from the pinned, committed lists in requirements/,
+# mends the ROS wheels' CMake exports, runs `colcon build`, and then runs the
+# subcommand in the sourced environment. Later calls reuse what exists; see
+# "How ./sail decides what to redo" in README.md.
+set -euo pipefail
+
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+VENV="$ROOT/.venv"
+NATIVE_SETUP="${SAIL_NATIVE_SETUP:-/opt/ros/jazzy/setup.bash}"
+
+say()  { printf '[sail] %s\n' "$*" >&2; }
+die()  { printf '[sail] error: %s\n' "$*" >&2; exit 1; }
+
+usage() {
+  cat <<'EOF'
+usage: ./sail COMMAND [ARGS...]
+
+commands:
+  demo               the main job: a closed-loop turn through the node graph, with a summary
+  test [PYTEST...]   the whole test suite (all three packages and the graph tests in test/)
+  paper [ARGS...]    the paper's Tables 1 and 2 and the film-shape claim, ours beside theirs
+  run SCENARIO.yaml  one scenario through the node graph (--json for a machine-readable result)
+  bench [--json]     benchmarks: core steps/s, batch sail-steps/s, graph real-time factor
+  node PKG EXE [...] run one node executable of the workspace (like `ros2 run`)
+  exec CMD [...]     run any command in the sourced environment
+  setup              only create the environment and build (what every command does first)
+  --help             this list
+
+environment:
+  SAIL_USE_WHEELS=1  use the PyPI wheels even where a native ROS 2 Jazzy is installed
+  SAIL_PYTHON=PATH   the Python (3.10-3.13) to build .venv from
+  ROS_DOMAIN_ID      DDS domain (default 0); discovery stays on localhost unless
+                     ROS_AUTOMATIC_DISCOVERY_RANGE says otherwise
+EOF
+}
+
+# ----------------------------------------------------------------------------------
+# Prerequisites: name what is missing and how to get it.
+find_python() {
+  local candidates=()
+  if [[ -n "${SAIL_PYTHON:-}" ]]; then candidates=("$SAIL_PYTHON")
+  else candidates=(python3.12 python3.11 python3.13 python3.10 python3); fi
+  local py
+  for py in "${candidates[@]}"; do
+    if command -v "$py" >/dev/null 2>&1 && "$py" -c \
+        'import sys; sys.exit(0 if (3, 10) <= sys.version_info[:2] <= (3, 13) else 1)' 2>/dev/null
+    then command -v "$py"; return 0; fi
+  done
+  return 1
+}
+
+check_prerequisites() {
+  command -v cc >/dev/null 2>&1 || command -v gcc >/dev/null 2>&1 || die \
+    "no C compiler (cc) found; it builds the message package. Install one: apt-get install build-essential"
+  command -v c++ >/dev/null 2>&1 || command -v g++ >/dev/null 2>&1 || die \
+    "no C++ compiler (c++) found; it builds the message package. Install one: apt-get install build-essential"
+  command -v cmake >/dev/null 2>&1 || die \
+    "cmake not found; it builds the message package. Install it: apt-get install cmake"
+  PYTHON="$(find_python)" || die \
+    "no Python 3.10-3.13 found${SAIL_PYTHON:+ (SAIL_PYTHON=$SAIL_PYTHON)}; ROS 2 Jazzy wheels exist for CPython 3.10-3.13. Install one: apt-get install python3 python3-venv python3-dev"
+  "$PYTHON" -c 'import venv, ensurepip' 2>/dev/null || die \
+    "$PYTHON cannot create virtual environments (no venv/ensurepip). Install it: apt-get install python3-venv"
+  local inc
+  inc="$("$PYTHON" -c 'import sysconfig; print(sysconfig.get_paths()["include"])')"
+  [[ -f "$inc/Python.h" ]] || die \
+    "Python headers missing ($inc/Python.h); they build the message bindings. Install them: apt-get install python3-dev"
+}
+
+# ----------------------------------------------------------------------------------
+# The environment: native ROS 2 Jazzy if present, else ROS 2 from PyPI wheels.
+if [[ -f "$NATIVE_SETUP" && -z "${SAIL_USE_WHEELS:-}" ]]; then MODE=native; else MODE=wheels; fi
+
+lock_files() {
+  if [[ $MODE == wheels ]]; then
+    echo "$ROOT/requirements/python.lock $ROOT/requirements/ros-jazzy-wheels.lock"
+  else
+    echo "$ROOT/requirements/python.lock"
+  fi
+}
+
+env_fingerprint() {
+  # What the venv was made from: mode, interpreter, the lock files and the mend script.
+  # shellcheck disable=SC2046
+  { echo "$MODE"; "$PYTHON" -c 'import sys; print(sys.version)'
+    cat $(lock_files) "$ROOT/scripts/mend_wheel_cmake_exports.py"; } | sha256sum | cut -d' ' -f1
+}
+
+ensure_venv() {
+  check_prerequisites
+  local want have=""
+  want="$(env_fingerprint)"
+  [[ -f "$VENV/.sail-env" ]] && have="$(cat "$VENV/.sail-env")"
+  [[ "$want" == "$have" ]] && return 0
+
+  local t0=$SECONDS
+  if [[ -d "$VENV" ]]; then say "requirements or interpreter changed: recreating .venv"; rm -rf "$VENV"; fi
+  say "creating .venv with $("$PYTHON" --version) ($MODE mode)"
+  if [[ $MODE == native ]]; then
+    # See the system's ROS 2 Python packages (rclpy, messages) from inside the venv.
+    "$PYTHON" -m venv --system-site-packages "$VENV"
+  else
+    "$PYTHON" -m venv "$VENV"
+  fi
+  say "installing the pinned packages: $(lock_files | tr ' ' '\n' | xargs -n1 basename | tr '\n' ' ')"
+  # shellcheck disable=SC2046
+  "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check \
+      $(for f in $(lock_files); do printf -- '-r %s ' "$f"; done) \
+    || die "pip could not install the pinned packages (see above); nothing was kept"
+  if [[ $MODE == native ]] && ! command -v colcon >/dev/null 2>&1; then
+    say "colcon not found with the native ROS 2: installing colcon-common-extensions into .venv"
+    "$VENV/bin/python" -m pip install --quiet colcon-common-extensions
+  fi
+  if [[ $MODE == wheels ]]; then
+    say "mending the ROS wheels' CMake exports for this interpreter"
+    "$VENV/bin/python" "$ROOT/scripts/mend_wheel_cmake_exports.py" "$VENV" >&2
+  fi
+  echo "$want" > "$VENV/.sail-env"
+  rm -f "$ROOT/install/.sail-built"      # a new environment means a new build
+  say "environment ready in $((SECONDS - t0)) s"
+}
+
+activate() {
+  set +u
+  if [[ $MODE == native ]]; then
+    # shellcheck disable=SC1090
+    source "$NATIVE_SETUP"
+    # shellcheck disable=SC1091
+    source "$VENV/bin/activate"
+  else
+    # shellcheck disable=SC1091
+    source "$VENV/bin/activate"
+    export AMENT_PREFIX_PATH="$VENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
+    export CMAKE_PREFIX_PATH="$VENV${CMAKE_PREFIX_PATH:+:$CMAKE_PREFIX_PATH}"
+  fi
+  set -u
+  # DDS discovery stays on this machine unless the user widens it.
+  export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+  export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
+  export PYTHONDONTWRITEBYTECODE=1
+}
+
+# ----------------------------------------------------------------------------------
+# The build: colcon, only when something it builds from is newer than the last build.
+needs_build() {
+  local stamp="$ROOT/install/.sail-built"
+  [[ -f "$stamp" ]] || return 0
+  # Python modules are symlink-installed, so editing one needs no build; anything else
+  # (package.xml, setup.py, CMakeLists.txt, .msg/.action, config files) does.
+  [[ -n "$(find "$ROOT/src" "$ROOT/colcon.meta" -newer "$stamp" -type f \
+            \( -name setup.py -o -not -name '*.py' \) \
+            -not -name '*.pyc' -not -path '*/.hypothesis/*' -print -quit)" ]]
+}
+
+ensure_build() {
+  needs_build || return 0
+  local t0=$SECONDS
+  say "building the workspace with colcon (sail_msgs, sail_dynamics, sail_controller)"
+  # The stamp takes the time the build started, so an edit made during it is seen next time.
+  touch "$ROOT/build/.sail-build-started"
+  (cd "$ROOT" && colcon --log-base build/log build \
+      --base-paths src --build-base build --install-base install \
+      --metas colcon.meta --symlink-install --event-handlers console_cohesion- console_stderr+ >&2) \
+    || die "colcon build failed (above; logs in build/log)"
+  mv "$ROOT/build/.sail-build-started" "$ROOT/install/.sail-built"
+  say "build done in $((SECONDS - t0)) s"
+}
+
+prepare() {
+  ensure_venv
+  activate
+  mkdir -p "$ROOT/build"
+  ensure_build
+  set +u
+  # shellcheck disable=SC1091
+  source "$ROOT/install/setup.bash"
+  set -u
+}
+
+# ----------------------------------------------------------------------------------
+cmd="${1:---help}"
+shift || true
+case "$cmd" in
+  -h|--help|help) usage; exit 0 ;;
+  setup) prepare; say "ready ($MODE mode)" ;;
+  test)
+    prepare
+    cd "$ROOT"
+    exec python -m pytest "$@"
+    ;;
+  paper) prepare; exec python -m sail_dynamics.tools.paper_cli "$@" ;;
+  bench) prepare; exec python -m sail_dynamics.tools.bench "$@" ;;
+  run)   prepare; exec python -m sail_controller.tools.run_scenario "$@" ;;
+  demo)  prepare; exec python -m sail_controller.tools.run_scenario --demo "$@" ;;
+  node)
+    [[ $# -ge 2 ]] || die "usage: ./sail node PACKAGE EXECUTABLE [ARGS...]"
+    prepare
+    pkg="$1"; exe="$2"; shift 2
+    prefix="$(python -c 'import sys; from ament_index_python import get_package_prefix as p; print(p(sys.argv[1]))' "$pkg")" \
+      || die "no package '$pkg' in the workspace"
+    [[ -x "$prefix/lib/$pkg/$exe" ]] || die "package '$pkg' has no executable '$exe' (have: $(ls "$prefix/lib/$pkg" 2>/dev/null | tr '\n' ' '))"
+    exec "$prefix/lib/$pkg/$exe" "$@"
+    ;;
+  exec)
+    [[ $# -ge 1 ]] || die "usage: ./sail exec COMMAND [ARGS...]"
+    prepare
+    exec "$@"
+    ;;
+  *) usage >&2; die "unknown command '$cmd'" ;;
+esac

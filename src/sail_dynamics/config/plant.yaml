@@ -1,0 +1,8 @@
+# Parameters of the plant node, in the ROS parameter-file format:
+#   ./sail node sail_dynamics plant --ros-args --params-file src/sail_dynamics/config/plant.yaml
+# Every sail parameter may appear here; names, units and ranges: docs/parameters.md.
+plant:
+  ros__parameters:
+    publish_period_s: 0.1
+    sector_angle_rad: 3.141592653589793
+    initial_sun_angle_rad: 0.1

@@ -1,0 +1,42 @@
+"""Message tier: core observations become SailState messages without a ROS context."""
+
+import math
+
+import numpy as np
+import pytest
+
+from sail_dynamics.conversions import sail_state_msg, time_msg
+from sail_dynamics.core.observation import initial_observation
+from sail_dynamics.core.params import SailParameters
+
+
+@pytest.mark.parametrize("time_s, sec, nanosec", [
+    (0.0, 0, 0), (0.1, 0, 100_000_000), (677.25, 677, 250_000_000), (1e-9, 0, 1)])
+def test_time_msg_is_exact_to_the_nanosecond(time_s, sec, nanosec):
+    stamp = time_msg(time_s)
+    assert (stamp.sec, stamp.nanosec) == (sec, nanosec)
+
+
+def test_initial_state_packs_field_by_field():
+    params = SailParameters().replace(initial_sun_angle_rad=0.3)
+    obs = initial_observation(params)
+    msg = sail_state_msg(obs, model="multibody", has_flywheel=True)
+    assert msg.model == "multibody" and msg.has_flywheel
+    assert msg.header.frame_id == "inertial"
+    # Reference: eq. (8), a rotation by theta0 about x: q = [sin(theta0/2), 0, 0, cos(theta0/2)].
+    assert msg.q_despun_to_inertial.x == pytest.approx(math.sin(0.15), abs=1e-15)
+    assert msg.q_despun_to_inertial.w == pytest.approx(math.cos(0.15), abs=1e-15)
+    # Reference: L = I_z omega_s along the tilted spin axis (0, -sin theta0, cos theta0).
+    L = np.array([msg.momentum_total_n_m_s.x, msg.momentum_total_n_m_s.y,
+                  msg.momentum_total_n_m_s.z])
+    np.testing.assert_allclose(L, 20000.0 * np.array([0.0, -math.sin(0.3), math.cos(0.3)]),
+                               rtol=0, atol=1e-9)
+    assert msg.sun_angle_rad == 0.3
+    assert msg.spin_rate_rad_s == 1.0
+
+
+def test_spin_phase_is_wrapped_into_one_turn():
+    obs = initial_observation(SailParameters())
+    from dataclasses import replace
+    msg = sail_state_msg(replace(obs, spin_phase_rad=7.0), model="paper", has_flywheel=False)
+    assert msg.spin_phase_rad == pytest.approx(7.0 - 2 * math.pi, abs=1e-15)

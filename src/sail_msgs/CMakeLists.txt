@@ -1,0 +1,21 @@
+cmake_minimum_required(VERSION 3.16)
+project(sail_msgs)
+
+find_package(ament_cmake REQUIRED)
+find_package(rosidl_default_generators REQUIRED)
+find_package(builtin_interfaces REQUIRED)
+find_package(std_msgs REQUIRED)
+find_package(geometry_msgs REQUIRED)
+
+# One list: every interface of the graph. Units, frames and ranges are stated in each file.
+set(interface_files
+  "msg/SailState.msg"
+)
+
+rosidl_generate_interfaces(${PROJECT_NAME}
+  ${interface_files}
+  DEPENDENCIES builtin_interfaces std_msgs geometry_msgs
+)
+
+ament_export_dependencies(rosidl_default_runtime)
+ament_package()

@@ -1,0 +1,47 @@
+"""The first slice through every layer: the plant node runs as its own process and a
+SailState reaches a subscriber over DDS."""
+
+import math
+
+from graph_helpers import spin_until
+from rosgraph_msgs.msg import Clock
+from sail_msgs.msg import SailState
+
+from sail_controller.tools.launch import NodeSpec
+from sail_dynamics.core.params import SailParameters
+
+
+def test_plant_publishes_sail_state_over_dds(probe, launch):
+    received, clocks = [], []
+    probe.create_subscription(SailState, "/sail_state", received.append, 10)
+    probe.create_subscription(Clock, "/clock", clocks.append, 10)
+    launch(NodeSpec("sail_dynamics", "plant", "plant",
+                    parameters={"initial_sun_angle_rad": 0.25, "publish_period_s": 0.02}),
+           probe_node=probe)
+
+    assert spin_until(probe, lambda: len(received) >= 3 and len(clocks) >= 3, timeout_s=15.0)
+    msg = received[-1]
+    p = SailParameters()
+    assert msg.model == "paper"
+    # The parameter given on the command line arrives: the sun angle is theta0 exactly.
+    assert msg.sun_angle_rad == 0.25
+    # Analytic: |L| = I_z * omega_s for the sail at rest in its spin (1e-12 relative).
+    m = msg.momentum_total_n_m_s
+    assert math.isclose(math.sqrt(m.x**2 + m.y**2 + m.z**2),
+                        p.inertia_spin_kg_m2 * p.spin_rate_rad_s, rel_tol=1e-12)
+    # The attitude is a unit quaternion: rotation by theta0 about x_I (eq. 8).
+    q = msg.q_despun_to_inertial
+    assert math.isclose(2.0 * math.atan2(q.x, q.w), 0.25, rel_tol=1e-12)
+    # Simulated time advances by publish_period_s per state (20 ms, exact in ns).
+    t = [c.clock.sec * 10**9 + c.clock.nanosec for c in clocks]
+    assert all(b - a == 20_000_000 for a, b in zip(t, t[1:]))
+
+
+def test_plant_refuses_invalid_parameter(launch, tmp_path):
+    """A parameter out of range stops the node with a message naming it."""
+    import subprocess
+
+    spec = NodeSpec("sail_dynamics", "plant", "plant", parameters={"reflectivity_low": 1.5})
+    done = subprocess.run(spec.command(), capture_output=True, text=True, timeout=30)
+    assert done.returncode != 0
+    assert "reflectivity_low" in done.stderr and "1.5" in done.stderr
