@@ -147,10 +147,8 @@ activate() {
 needs_build() {
   local stamp="$ROOT/install/.sail-built"
   [[ -f "$stamp" ]] || return 0
-  # Python modules are symlink-installed, so editing one needs no build; anything else
-  # (package.xml, setup.py, CMakeLists.txt, .msg/.action, config files) does.
+  # Any file colcon builds from: sources, package.xml, setup.py, interfaces, config.
   [[ -n "$(find "$ROOT/src" "$ROOT/colcon.meta" -newer "$stamp" -type f \
-            \( -name setup.py -o -not -name '*.py' \) \
             -not -name '*.pyc' -not -path '*/.hypothesis/*' -print -quit)" ]]
 }
 

@@ -21,6 +21,8 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
+            "controller = sail_controller.nodes.controller_node:main",
+            "power_monitor = sail_controller.nodes.power_monitor_node:main",
         ],
     },
 )

@@ -6,15 +6,20 @@ find_package(rosidl_default_generators REQUIRED)
 find_package(builtin_interfaces REQUIRED)
 find_package(std_msgs REQUIRED)
 find_package(geometry_msgs REQUIRED)
+find_package(action_msgs REQUIRED)
 
 # One list: every interface of the graph. Units, frames and ranges are stated in each file.
 set(interface_files
   "msg/SailState.msg"
+  "msg/FilmShape.msg"
+  "msg/ReflectivityCommand.msg"
+  "msg/EnergyReport.msg"
+  "action/Reorient.action"
 )
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   ${interface_files}
-  DEPENDENCIES builtin_interfaces std_msgs geometry_msgs
+  DEPENDENCIES builtin_interfaces std_msgs geometry_msgs action_msgs
 )
 
 ament_export_dependencies(rosidl_default_runtime)

@@ -53,3 +53,50 @@ def declare_sail_parameters(node: Node) -> SailParameters:
 
     node.add_on_set_parameters_callback(on_set)
     return node.sail_parameters
+
+
+def declare_node_parameters(node: Node, specs) -> dict:
+    """Declare the node's own parameters and return ``{name: value}``.
+
+    ``specs``: tuples ``(name, default, description, allowed)`` where ``allowed`` is a
+    ``(lo, hi)`` closed range for numbers or a tuple of strings for a choice; booleans
+    take ``None``. A value outside ``allowed`` raises :class:`ParameterError` naming the
+    parameter, the value and the range; later changes are refused the same way.
+    """
+    values, checks = {}, {}
+    for name, default, description, allowed in specs:
+        desc = ParameterDescriptor(description=description)
+        if isinstance(allowed, tuple) and allowed and isinstance(allowed[0], str):
+            desc.additional_constraints = "one of: " + ", ".join(allowed)
+        elif allowed is not None and isinstance(default, float):
+            desc.floating_point_range = [FloatingPointRange(
+                from_value=float(allowed[0]), to_value=float(allowed[1]), step=0.0)]
+        elif allowed is not None and isinstance(default, int) and not isinstance(default, bool):
+            desc.integer_range = [IntegerRange(from_value=int(allowed[0]),
+                                               to_value=int(allowed[1]), step=1)]
+        checks[name] = allowed
+        value = node.declare_parameter(name, default, desc).value
+        _check_node_parameter(name, value, allowed)
+        values[name] = value
+
+    def on_set(changes):
+        for p in changes:
+            if p.name in checks:
+                try:
+                    _check_node_parameter(p.name, p.value, checks[p.name])
+                except ParameterError as exc:
+                    return SetParametersResult(successful=False, reason=str(exc))
+        return SetParametersResult(successful=True)
+
+    node.add_on_set_parameters_callback(on_set)
+    return values
+
+
+def _check_node_parameter(name, value, allowed):
+    if allowed is None:
+        return
+    if isinstance(allowed[0], str):
+        if value not in allowed:
+            raise ParameterError(name, value, "one of " + ", ".join(repr(a) for a in allowed))
+    elif not (allowed[0] <= value <= allowed[1]):
+        raise ParameterError(name, value, f"a number in [{allowed[0]!r}, {allowed[1]!r}]")

@@ -40,3 +40,24 @@ def test_spin_phase_is_wrapped_into_one_turn():
     from dataclasses import replace
     msg = sail_state_msg(replace(obs, spin_phase_rad=7.0), model="paper", has_flywheel=False)
     assert msg.spin_phase_rad == pytest.approx(7.0 - 2 * math.pi, abs=1e-15)
+
+
+def test_imu_is_the_body_frame_of_the_observation():
+    """The IMU orientation is N turned by the spin phase about z (reference: the
+    quaternion product q_N * q_z(phi)), and its rate is N's rate seen in B plus the spin."""
+    from dataclasses import replace
+
+    from sail_dynamics.conversions import imu_msg
+    from sail_dynamics.core import attitude
+
+    obs = replace(initial_observation(SailParameters()), spin_phase_rad=1.3,
+                  omega_despun_rad_s=np.array([1e-3, -2e-3, 0.0]))
+    msg = imu_msg(obs, 0.0, 0.0)
+    want = attitude.multiply(obs.q_despun_to_inertial,
+                             attitude.from_axis_angle((0.0, 0.0, 1.0), 1.3))
+    got = [msg.orientation.x, msg.orientation.y, msg.orientation.z, msg.orientation.w]
+    np.testing.assert_allclose(got, want, atol=1e-15)
+    w = attitude.rotate(attitude.from_axis_angle((0.0, 0.0, 1.0), -1.3), [1e-3, -2e-3, 0.0])
+    np.testing.assert_allclose([msg.angular_velocity.x, msg.angular_velocity.y,
+                                msg.angular_velocity.z], [w[0], w[1], 1.0], atol=1e-15)
+    assert msg.linear_acceleration_covariance[0] == -1.0     # not measured (sensor_msgs/Imu)

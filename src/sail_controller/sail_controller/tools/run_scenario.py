@@ -1,65 +1,238 @@
-"""`./sail run SCENARIO.yaml` and `./sail demo`: drive the node graph and report.
+"""`./sail run SCENARIO.yaml` and `./sail demo`: run one scenario through the node graph.
 
-First slice (issue 2): `--demo` starts the plant as its own process, waits for the
-graph, receives the sail state over DDS and prints it. The scenario runner and the
-closed-loop demo arrive with the node-graph issue.
+Starts the plant, the controller and the power monitor as separate processes with
+parameter files written for the run, waits for the graph, sends the Reorient goal,
+shows progress, and prints the result. Turn time and energy come from the graph: the
+controller's result, whose energy is the power monitor's books over DDS.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
+import os
 import sys
 import time
+from pathlib import Path
 
 import rclpy
-from sail_msgs.msg import SailState
+import yaml
+from builtin_interfaces.msg import Duration
+from rclpy.action import ActionClient
+from sail_msgs.action import Reorient
 
 from .launch import Graph, GraphTimeout, NodeDied, NodeSpec
+from .scenario import Scenario, ScenarioError, load_scenario
+
+DEMO_SCENARIO = "closed_loop_flywheel.yaml"
+ERROR_NAMES = {v: k for k, v in vars(Reorient.Result).items()
+               if k.isupper() and isinstance(v, int)}
 
 
-def demo() -> int:
-    rclpy.init()
-    node = rclpy.create_node("sail_demo")
-    states = []
-    node.create_subscription(SailState, "/sail_state", states.append, 10)
-    t0 = time.monotonic()
-    with Graph([NodeSpec("sail_dynamics", "plant", "plant")]) as graph:
-        try:
-            graph.wait_until_up(20.0, probe_node=node)
-            deadline = time.monotonic() + 10.0
-            while not states and time.monotonic() < deadline:
-                rclpy.spin_once(node, timeout_sec=0.1)
-                graph.check()
-        except (GraphTimeout, NodeDied) as exc:
-            print(f"demo: {exc}", file=sys.stderr)
-            return 1
-    node.destroy_node()
-    rclpy.shutdown()
-    if not states:
-        print("demo: no sail_state received in 10 s", file=sys.stderr)
-        return 1
-    s = states[-1]
-    m = s.momentum_total_n_m_s
-    print("sail state received over DDS from the plant process")
-    print(f"  model            {s.model}")
-    print(f"  sim time         {s.header.stamp.sec + s.header.stamp.nanosec * 1e-9:.3f} s")
-    print(f"  sun angle        {s.sun_angle_rad:.6f} rad")
-    print(f"  spin rate        {s.spin_rate_rad_s:.6f} rad/s")
-    print(f"  |L_total|        {math.sqrt(m.x**2 + m.y**2 + m.z**2):.3f} N*m*s")
-    print(f"  wall time        {time.monotonic() - t0:.2f} s")
-    return 0
+def scenarios_dir() -> Path:
+    """The project's scenarios/ folder (next to src/), or $SAIL_SCENARIOS."""
+    env = os.environ.get("SAIL_SCENARIOS")
+    if env:
+        return Path(env)
+    here = Path(__file__).resolve()
+    for parent in here.parents:
+        if (parent / "scenarios").is_dir() and (parent / "src").is_dir():
+            return parent / "scenarios"
+    return Path.cwd() / "scenarios"
+
+
+def write_parameter_files(sc: Scenario, run_dir: Path) -> dict:
+    """One ROS parameter file per node; returns ``{node name: path}``."""
+    run_dir.mkdir(parents=True, exist_ok=True)
+    files = {}
+    for node, values in (("plant", sc.plant_parameters()),
+                         ("controller", sc.controller_parameters()),
+                         ("power_monitor", sc.power_monitor_parameters())):
+        path = run_dir / f"{node}.yaml"
+        path.write_text(yaml.safe_dump({node: {"ros__parameters": values}}, sort_keys=True))
+        files[node] = path
+    return files
+
+
+def graph_specs(sc: Scenario, files: dict) -> list:
+    controller_remap = {"attitude_estimate": "imu"} if sc.estimator else {}
+    return [
+        NodeSpec("sail_dynamics", "plant", "plant", [files["plant"]]),
+        NodeSpec("sail_controller", "power_monitor", "power_monitor", [files["power_monitor"]]),
+        NodeSpec("sail_controller", "controller", "controller", [files["controller"]],
+                 remap=controller_remap),
+    ]
+
+
+def make_goal(sc: Scenario) -> Reorient.Goal:
+    f = sc.goal_fields()
+    goal = Reorient.Goal()
+    goal.target_type = f["target_type"]
+    goal.strategy = f["strategy"]
+    goal.target_turn_angle_rad = float(f["target_turn_angle_rad"])
+    goal.target_sun_angle_rad = float(f["target_sun_angle_rad"])
+    goal.target_spin_axis.x, goal.target_spin_axis.y, goal.target_spin_axis.z = \
+        (float(v) for v in f["target_spin_axis"])
+    goal.sector_angle_rad = float(f["sector_angle_rad"])
+    allowance_ns = round(f["time_allowance_s"] * 1e9)
+    goal.time_allowance = Duration(sec=allowance_ns // 10**9, nanosec=allowance_ns % 10**9)
+    return goal
+
+
+class Progress:
+    """A one-line progress display, redrawn in place on a terminal."""
+
+    def __init__(self, enabled: bool, stream=sys.stderr):
+        self.enabled, self.stream = enabled, stream
+        self.tty = stream.isatty()
+        self.last_tenth = -1
+
+    def update(self, fb: Reorient.Feedback, start_error_rad: "float | None"):
+        if not self.enabled:
+            return
+        t = fb.time_elapsed.sec + fb.time_elapsed.nanosec * 1e-9
+        done = 0.0 if not start_error_rad else max(0.0, 1.0 - fb.remaining_error_rad
+                                                   / start_error_rad)
+        bar = "#" * int(20 * done) + "." * (20 - int(20 * done))
+        line = (f"[{bar}] t={t:9.1f} s  error={fb.remaining_error_rad:8.5f} rad  "
+                f"P={fb.power_w:7.1f} W  E={fb.energy_j / 1e3:9.2f} kJ  {fb.phase}")
+        tenth = int(10 * done)
+        if self.tty:
+            self.stream.write("\r" + line)
+            self.stream.flush()
+        elif tenth > self.last_tenth:    # a log: one line per tenth of the way
+            self.stream.write(line + "\n")
+            self.stream.flush()
+        self.last_tenth = max(self.last_tenth, tenth)
+
+    def close(self):
+        if self.enabled and self.tty:
+            self.stream.write("\n")
+
+
+def run(sc: Scenario, run_dir: Path, progress: Progress) -> dict:
+    """Run ``sc`` through a fresh graph; return the summary (see README)."""
+    files = write_parameter_files(sc, run_dir)
+    wall0 = time.monotonic()
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node("sail_run", context=context)
+    executor = rclpy.executors.SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    client = ActionClient(node, Reorient, "reorient")
+    graph = Graph(graph_specs(sc, files), log_dir=run_dir / "logs").start()
+    start_error = {}
+    try:
+        graph.wait_until_up(30.0, probe_node=node)
+        if not client.wait_for_server(timeout_sec=30.0):
+            raise GraphTimeout("the controller's reorient action server did not appear")
+
+        def on_feedback(msg):
+            start_error.setdefault("rad", msg.feedback.remaining_error_rad)
+            progress.update(msg.feedback, start_error.get("rad"))
+
+        sent = client.send_goal_async(make_goal(sc), feedback_callback=on_feedback)
+        deadline = wall0 + sc.max_wall_time_s
+        while not sent.done():
+            executor.spin_once(timeout_sec=0.1)
+            graph.check()
+        handle = sent.result()
+        if not handle.accepted:
+            raise RuntimeError("the controller rejected the goal")
+        got = handle.get_result_async()
+        while not got.done():
+            executor.spin_once(timeout_sec=0.1)
+            graph.check()
+            if time.monotonic() > deadline:
+                handle.cancel_goal_async()
+                raise GraphTimeout(f"no result after max_wall_time_s = {sc.max_wall_time_s} s")
+        result = got.result().result
+    finally:
+        progress.close()
+        codes = graph.stop()
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.shutdown(context=context)
+    return {
+        "scenario": sc.name,
+        "model": sc.model,
+        "with_flywheel": sc.with_flywheel,
+        "error_code": result.error_code,
+        "error": ERROR_NAMES.get(result.error_code, str(result.error_code)),
+        "error_msg": result.error_msg,
+        "turn_time_s": result.turn_time_s,
+        "energy_j": result.energy_j,
+        "final_error_rad": result.final_error_rad,
+        "final_rate_rad_s": result.final_rate_rad_s,
+        "sector_angle_rad": result.sector_angle_rad,
+        "wall_time_s": time.monotonic() - wall0,
+        "real_time_factor": result.turn_time_s / max(time.monotonic() - wall0, 1e-9),
+        "node_exit_codes": codes,
+        "run_dir": str(run_dir),
+    }
+
+
+def print_summary(summary: dict, stream=sys.stdout):
+    rows = [
+        ("scenario", summary["scenario"]),
+        ("model", f"{summary['model']}{' + flywheel' if summary['with_flywheel'] else ''}"),
+        ("result", summary["error"] + (f" ({summary['error_msg']})" if summary["error_msg"]
+                                       else "")),
+        ("turn time", f"{summary['turn_time_s']:.2f} s"),
+        ("energy", f"{summary['energy_j'] / 1e3:.3f} kJ"),
+        ("final error", f"{summary['final_error_rad']:.3e} rad"),
+        ("final rate", f"{summary['final_rate_rad_s']:.3e} rad/s"),
+        ("sector angle", f"{summary['sector_angle_rad']:.4f} rad"
+                         f" ({summary['sector_angle_rad'] / math.pi:.3f} pi)"),
+        ("wall time", f"{summary['wall_time_s']:.2f} s"),
+        ("real-time factor", f"{summary['real_time_factor']:.0f}"),
+        ("run folder", summary["run_dir"]),
+    ]
+    width = max(len(k) for k, _ in rows)
+    for key, value in rows:
+        print(f"  {key:<{width}}  {value}", file=stream)
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="./sail run", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--demo", action="store_true", help="run the default demo")
-    parser.add_argument("scenario", nargs="?", help="SCENARIO.yaml")
+    parser.add_argument("scenario", nargs="?", help="SCENARIO.yaml (a path, or a name in "
+                        "scenarios/)")
+    parser.add_argument("--demo", action="store_true",
+                        help=f"run the default demo (scenarios/{DEMO_SCENARIO})")
+    parser.add_argument("--json", action="store_true", help="print one JSON object only")
+    parser.add_argument("--quiet", action="store_true", help="no progress line")
+    parser.add_argument("--output", default=None, help="run folder (default: runs/NAME-TIME)")
     args = parser.parse_args(argv)
     if args.demo:
-        return demo()
-    parser.error("scenarios are not runnable yet: only --demo")
-    return 2
+        path = scenarios_dir() / DEMO_SCENARIO
+    elif args.scenario:
+        path = Path(args.scenario)
+        if not path.exists() and (scenarios_dir() / args.scenario).exists():
+            path = scenarios_dir() / args.scenario
+    else:
+        parser.error("give a SCENARIO.yaml (or --demo)")
+    try:
+        sc = load_scenario(path)
+    except ScenarioError as exc:
+        print(f"run: {exc}", file=sys.stderr)
+        return 2
+    run_dir = Path(args.output) if args.output else \
+        Path("runs") / f"{sc.name}-{time.strftime('%Y%m%d-%H%M%S')}"
+    progress = Progress(enabled=not (args.quiet or args.json))
+    if not args.json:
+        print(f"running {sc.name}: {sc.description}".rstrip(": "), file=sys.stderr)
+    try:
+        summary = run(sc, run_dir.resolve(), progress)
+    except (GraphTimeout, NodeDied, RuntimeError) as exc:
+        print(f"run: {exc}", file=sys.stderr)
+        return 1
+    (run_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print_summary(summary)
+    return 0 if summary["error_code"] == 0 else 1
 
 
 if __name__ == "__main__":

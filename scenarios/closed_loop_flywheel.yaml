@@ -1,0 +1,10 @@
+name: closed_loop_flywheel
+description: "Closed loop, 3-D model with the compensating flywheel: turn 1 rad about OM and stop there"
+model: multibody
+with_flywheel: true
+control_period_s: 0.1
+goal:
+  target: turn_angle
+  turn_angle_rad: 1.0
+  strategy: closed_loop
+  sector_angle_rad: pi

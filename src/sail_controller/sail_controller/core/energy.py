@@ -1,0 +1,93 @@
+"""The energy books of the power monitor: eq (21) integrated exactly. Plain python.
+
+The plant reports, for each control period it ran, the film area it held switched
+(away from ``reflectivity_high``) and the period's length. The power over a period is
+constant, P = w_s * A (eq 21), so the energy is the exact sum of w_s * A * dt over the
+periods, independent of how often anything is published. Sums are compensated
+(Neumaier), so a million periods lose nothing to rounding.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+
+@dataclass
+class _Sum:
+    """Neumaier-compensated running sum."""
+
+    total: float = 0.0
+    carry: float = 0.0
+
+    def add(self, x: float) -> None:
+        t = self.total + x
+        if abs(self.total) >= abs(x):
+            self.carry += (self.total - t) + x
+        else:
+            self.carry += (x - t) + self.total
+        self.total = t
+
+    @property
+    def value(self) -> float:
+        return self.total + self.carry
+
+
+class EnergyLedger:
+    """Cumulative and per-turn switching energy.
+
+    Parameters
+    ----------
+    switching_power_w_m2 : w_s of eq (21), W/m^2, >= 0.
+    """
+
+    def __init__(self, switching_power_w_m2: float):
+        if not (math.isfinite(switching_power_w_m2) and switching_power_w_m2 >= 0.0):
+            raise ValueError(f"switching_power_w_m2 = {switching_power_w_m2!r}: must be a "
+                             "finite number >= 0 W/m^2")
+        self.w_s = switching_power_w_m2
+        self._total = _Sum()
+        self._turn = _Sum()
+        self.turn_start_ns: "int | None" = None
+        self.turn_active = False
+        self.power_w = 0.0
+        self.switched_area_m2 = 0.0
+        self.integrated_to_ns = 0
+        self.periods = 0
+
+    @property
+    def energy_j(self) -> float:
+        return self._total.value
+
+    @property
+    def turn_energy_j(self) -> float:
+        return self._turn.value
+
+    def add_period(self, start_ns: int, period_s: float, switched_area_m2: float) -> None:
+        """Book one period that started at ``start_ns`` (simulated, ns) and lasted
+        ``period_s`` with ``switched_area_m2`` held switched. Periods must come in
+        order and not overlap (ValueError naming the problem otherwise)."""
+        for name, v in (("period_s", period_s), ("switched_area_m2", switched_area_m2)):
+            if not (math.isfinite(v) and v >= 0.0):
+                raise ValueError(f"{name} = {v!r}: must be a finite number >= 0")
+        if start_ns < self.integrated_to_ns:
+            raise ValueError(f"period starting at {start_ns} ns overlaps what is already "
+                             f"booked (up to {self.integrated_to_ns} ns)")
+        energy = self.w_s * switched_area_m2 * period_s
+        self._total.add(energy)
+        if self.turn_active and self.turn_start_ns is not None and start_ns >= self.turn_start_ns:
+            self._turn.add(energy)
+        self.power_w = self.w_s * switched_area_m2
+        self.switched_area_m2 = switched_area_m2
+        self.integrated_to_ns = start_ns + round(period_s * 1e9)
+        self.periods += 1
+
+    def start_turn(self, start_ns: int) -> None:
+        """Open the books of a new turn from simulated time ``start_ns``."""
+        self._turn = _Sum()
+        self.turn_start_ns = start_ns
+        self.turn_active = True
+
+    def end_turn(self) -> None:
+        """Close the present turn's books (its energy stays readable)."""
+        self.turn_active = False

@@ -1,0 +1,222 @@
+"""One interface over the plant models, so that the plant node is model-agnostic.
+
+``make_plant(model, params, with_flywheel)`` returns an object with
+
+- ``initial_state()``,
+- ``step(state, pattern, dt_s) -> state`` (the core's own step function),
+- ``observe(state, time_s, film) -> PlantObservation`` (``film``: the latest
+  :class:`~.film.FilmShape`, whose edge values the observation carries; the shape is
+  costlier than the rest, so the node computes it every few periods),
+- ``switched_area_m2(state, pattern, dt_s)``: film area held away from
+  ``reflectivity_high`` over the next ``dt_s``, time-averaged, m^2 (what draws the
+  power of eq 21),
+- ``film_shape(state, pattern) -> (cause, FilmShape)``.
+
+The models themselves live in :mod:`.paper_model` and :mod:`.multibody`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import attitude, film, switching
+from .command import ReflectivityPattern
+from .multibody import MultibodyPlant
+from .observation import PlantObservation
+from .paper_model import PaperFlywheelPlant, PaperPlant, quaternion_from_matrix
+from .params import SailParameters
+
+MODELS = ("paper", "multibody")
+
+CAUSE_NONE, CAUSE_REFLECTIVITY, CAUSE_TURN = 0, 1, 2
+"""Which moment a film shape balances (sail_msgs/FilmShape.CAUSE_*)."""
+
+FILM_SAMPLES = 21
+"""Radii at which the published film shape is sampled, hub to edge."""
+
+
+def film_shape(params: SailParameters, pattern: ReflectivityPattern, sector_angle_rad: float,
+               sun_angle_rad: float, sail_rate_rad_s: float, spin_rate_rad_s: float,
+               points: int = FILM_SAMPLES) -> "tuple[int, film.FilmShape]":
+    """Quasi-static film shape: eq (5) for the switched sector plus eq (28) for the
+    turn at ``sail_rate_rad_s`` (sin phi_ = 1, the largest). ``sector_angle_rad`` is the
+    sector actually switched (quantised to whole panels in the 3-D model)."""
+    spin = params.replace(spin_rate_rad_s=spin_rate_rad_s)
+    radius = film.radial_grid_m(params, points)
+    angle = np.zeros_like(radius)
+    cause = CAUSE_NONE
+    if sail_rate_rad_s > 0.0:
+        angle = angle + film.turning_angle_rad(radius, spin, sail_rate_rad_s, 1.0)
+        cause = CAUSE_TURN
+    if not pattern.is_uniform and sector_angle_rad > 0.0 and math.cos(sun_angle_rad) > 0.0:
+        levels = spin.replace(
+            reflectivity_high=max(pattern.reflectivity_inside, pattern.reflectivity_outside),
+            reflectivity_low=min(pattern.reflectivity_inside, pattern.reflectivity_outside),
+            sector_angle_rad=min(sector_angle_rad, 2.0 * math.pi))
+        static = film.static_angle_rad(radius, levels, sun_angle_rad)
+        if cause == CAUSE_NONE or np.abs(static[-1]) > np.abs(angle[-1]):
+            cause = CAUSE_REFLECTIVITY
+        angle = angle + static
+    return cause, film.FilmShape(radius, angle, film.deflection_m(radius, angle))
+
+
+def _area_off_unpowered(params: SailParameters, pattern: ReflectivityPattern,
+                        inside_area_m2: float, film_area_m2: float) -> float:
+    high = params.reflectivity_high
+    return ((inside_area_m2 if pattern.reflectivity_inside != high else 0.0)
+            + ((film_area_m2 - inside_area_m2) if pattern.reflectivity_outside != high else 0.0))
+
+
+class PaperModel:
+    """The paper's reduced model behind the common interface: eqs (7)-(21) without the
+    flywheel (:class:`PaperPlant`), eqs (7), (22)-(40) with it (:class:`PaperFlywheelPlant`)."""
+
+    name = "paper"
+
+    def __init__(self, params: SailParameters, with_flywheel: bool = False):
+        self.params = params
+        self.has_flywheel = bool(with_flywheel)
+        self.core = PaperFlywheelPlant(params) if with_flywheel else PaperPlant(params)
+        self._film_area_m2 = math.pi * (params.film_radius_m ** 2 - params.hub_radius_m ** 2)
+
+    def initial_state(self):
+        return self.core.initial_state()
+
+    def step(self, state, pattern: ReflectivityPattern, dt_s: float):
+        return self.core.step(state, pattern, dt_s)
+
+    def _motion(self, state):
+        """(omega of N in N, momenta (hub + film, flywheel, total) in I, turn angle)."""
+        if self.has_flywheel:
+            core = self.core
+            return (core.omega_nonspinning_rad_s(state), core.momenta_inertial(state),
+                    core.turn_angle_rad(state))
+        p = self.params
+        n_to_i = self.core.nonspinning_to_inertial(state)
+        hub = (p.inertia_spin_kg_m2 * state.spin_rate_rad_s * n_to_i[:, 2]
+               + p.inertia_transverse_kg_m2 * state.theta1_rate_rad_s * n_to_i[:, 0])  # x_N = OM
+        return (np.array([state.theta1_rate_rad_s, 0.0, 0.0]), (hub, np.zeros(3), hub.copy()),
+                abs(state.theta1_rad))
+
+    def observe(self, state, time_s: float, film_now: film.FilmShape) -> PlantObservation:
+        omega, (hub, wheel, total), turn = self._motion(state)
+        return PlantObservation(
+            time_s=float(time_s),
+            q_despun_to_inertial=quaternion_from_matrix(self.core.nonspinning_to_inertial(state)),
+            omega_despun_rad_s=omega,
+            spin_rate_rad_s=state.spin_rate_rad_s,
+            spin_phase_rad=state.spin_phase_rad % (2.0 * math.pi),
+            flywheel_rate_rad_s=(self.core.flywheel_rate_rad_s(state) if self.has_flywheel
+                                 else 0.0),
+            momentum_hub_film_n_m_s=hub, momentum_flywheel_n_m_s=wheel,
+            momentum_total_n_m_s=total,
+            sun_angle_rad=self.core.sun_angle_rad(state), turn_angle_rad=turn,
+            film_edge_angle_rad=film_now.edge_angle_rad,
+            film_edge_deflection_m=film_now.edge_deflection_m)
+
+    def switched_area_m2(self, state, pattern: ReflectivityPattern, dt_s: float) -> float:
+        """Eq (21)'s area: the sector lambda/2 (R_f^2 - R_h^2), exact (no panels)."""
+        inside = 0.5 * pattern.width_rad * (self.params.film_radius_m ** 2
+                                            - self.params.hub_radius_m ** 2)
+        return _area_off_unpowered(self.params, pattern, inside, self._film_area_m2)
+
+    def film_shape(self, state, pattern: ReflectivityPattern):
+        """Eq (5) for the sector plus eq (28) at the turn rate: |dtheta1/dt| without the
+        flywheel, omega_sail (25) with it."""
+        rate = (self.core.sail_rate_rad_s(state) if self.has_flywheel
+                else abs(state.theta1_rate_rad_s))
+        return film_shape(self.params, pattern, pattern.width_rad, self.core.sun_angle_rad(state),
+                          rate, state.spin_rate_rad_s)
+
+
+class MultibodyModel:
+    """The 3-D model (:mod:`.multibody`) behind the common interface."""
+
+    name = "multibody"
+
+    def __init__(self, params: SailParameters, with_flywheel: bool = False):
+        self.params = params
+        self.has_flywheel = bool(with_flywheel)
+        self.core = MultibodyPlant(params, with_flywheel=with_flywheel)
+        self._initial_axis = self.core.spin_axis_inertial(self.core.initial_state())
+
+    def initial_state(self):
+        return self.core.initial_state()
+
+    def step(self, state, pattern: ReflectivityPattern, dt_s: float):
+        return self.core.step(state, pattern, dt_s)
+
+    def observe(self, state, time_s: float, film_now: film.FilmShape) -> PlantObservation:
+        # The node's hot path: one rotation matrix serves every vector.
+        rot = attitude.to_matrix(state.q_despun_to_inertial)
+        hub_n, wheel_n = self.core.momenta_despun(state)
+        hub, wheel = rot @ hub_n, rot @ wheel_n
+        axis = rot[:, 2]
+        w = state.omega_despun_xy_rad_s
+        return PlantObservation(
+            time_s=float(time_s),
+            q_despun_to_inertial=state.q_despun_to_inertial.copy(),
+            omega_despun_rad_s=np.array([w[0], w[1], 0.0]),
+            spin_rate_rad_s=float(state.spin_rate_rad_s),
+            spin_phase_rad=float(state.spin_phase_rad) % (2.0 * math.pi),
+            flywheel_rate_rad_s=float(state.flywheel_rate_rad_s),
+            momentum_hub_film_n_m_s=hub, momentum_flywheel_n_m_s=wheel,
+            momentum_total_n_m_s=hub + wheel,
+            sun_angle_rad=_angle(axis, self.core.sun_direction_inertial),
+            turn_angle_rad=_angle(axis, self._initial_axis),
+            film_edge_angle_rad=film_now.edge_angle_rad,
+            film_edge_deflection_m=film_now.edge_deflection_m)
+
+    def switched_area_m2(self, state, pattern: ReflectivityPattern, dt_s: float) -> float:
+        """Whole panels, as the integrator maps them: the pattern is re-mapped at the
+        start of each integration step, so the area is averaged over those steps."""
+        n = max(1, math.ceil(dt_s / self.params.integration_step_s - 1e-9))
+        h = dt_s / n
+        phases = float(state.spin_phase_rad) + float(state.spin_rate_rad_s) * h * np.arange(n)
+        counts = switching.switched_panel_count(
+            pattern.center_azimuth_rad, pattern.width_rad, pattern.reflectivity_inside,
+            pattern.reflectivity_outside, phases, self.core.geometry.panel_count,
+            self.params.reflectivity_high, np)
+        return float(np.mean(counts)) * self.core.geometry.panel_area_m2
+
+    def film_shape(self, state, pattern: ReflectivityPattern):
+        _, count = switching.inside_panel_run(
+            pattern.center_azimuth_rad, pattern.width_rad, float(state.spin_phase_rad),
+            self.core.geometry.panel_count, math)
+        rate = float(np.linalg.norm(state.omega_despun_xy_rad_s))
+        return film_shape(self.params, pattern, count * self.core.geometry.panel_width_rad,
+                          float(self.core.sun_angle_rad(state)), rate,
+                          float(state.spin_rate_rad_s))
+
+
+def _angle(u: np.ndarray, v: np.ndarray) -> float:
+    """Angle between two (3,) vectors, rad, robust near 0 and pi."""
+    c = u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]
+    return math.atan2(math.sqrt(c[0] ** 2 + c[1] ** 2 + c[2] ** 2), float(u @ v))
+
+
+def make_plant(model: str, params: SailParameters, with_flywheel: bool = False):
+    """The plant of ``model`` ("paper" or "multibody") for ``params``."""
+    if model == "paper":
+        return PaperModel(params, with_flywheel)
+    if model == "multibody":
+        return MultibodyModel(params, with_flywheel)
+    raise ValueError(f"model = {model!r}: must be one of {', '.join(MODELS)}")
+
+
+def q_body_to_inertial(obs: PlantObservation) -> np.ndarray:
+    """Attitude of the spinning body B in I, [x, y, z, w]: N turned by the spin phase,
+    q_N * (0, 0, sin(phi/2), cos(phi/2))."""
+    x, y, z, w = (float(c) for c in obs.q_despun_to_inertial)
+    s, c = math.sin(0.5 * obs.spin_phase_rad), math.cos(0.5 * obs.spin_phase_rad)
+    return np.array([x * c + y * s, y * c - x * s, z * c + w * s, w * c - z * s])
+
+
+def omega_body_rad_s(obs: PlantObservation) -> np.ndarray:
+    """Angular velocity of B relative to I, in B, rad/s: N's rate turned into B plus
+    the spin about z_B (what a body-mounted gyro measures)."""
+    c, s = math.cos(obs.spin_phase_rad), math.sin(obs.spin_phase_rad)
+    wx, wy = float(obs.omega_despun_rad_s[0]), float(obs.omega_despun_rad_s[1])
+    return np.array([c * wx + s * wy, -s * wx + c * wy, obs.spin_rate_rad_s])

@@ -1,0 +1,1 @@
+"""Command-line tools of sail_dynamics (no ROS)."""
