@@ -2,7 +2,7 @@ name: closed_loop_flywheel
 description: "Closed loop, 3-D model with the compensating flywheel: turn 1 rad about OM and stop there"
 model: multibody
 with_flywheel: true
-control_period_s: 0.1
+control_period_s: 1.0
 goal:
   target: turn_angle
   turn_angle_rad: 1.0

@@ -2,7 +2,7 @@ name: closed_loop_paper
 description: "Closed loop, paper model without flywheel: turn 1 rad about OM and stop there"
 model: paper
 with_flywheel: false
-control_period_s: 0.1
+control_period_s: 1.0
 goal:
   target: turn_angle
   turn_angle_rad: 1.0

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -118,7 +119,7 @@ class Measurement:
     model: str = "multibody"
     has_flywheel: bool = False
 
-    @property
+    @cached_property
     def rotation(self) -> np.ndarray:
         """N -> I rotation matrix, (3, 3)."""
         return rotation_matrix(self.q_despun_to_inertial)
@@ -245,9 +246,17 @@ class OpenLoopFlywheelTurn(OpenLoopTurn):
     ``max_sail_rate_rad_s`` (eq 25 with the limit that keeps eq 29 small), then free
     turn until the axis has turned by ``turn_angle_rad``."""
 
-    def __init__(self, *args, **kwargs):
-        super().__init__(*args, **kwargs)
+    def __init__(self, model: SailModel, start: Measurement, *args, **kwargs):
+        super().__init__(model, start, *args, **kwargs)
+        self.start_rotation = start.rotation
         self.controlling = True
+
+    def turned_rad(self, meas: Measurement) -> float:
+        """With the flywheel the sail turns about its total momentum, not about OM: the
+        turn is the rotation angle of the attitude since the start (the paper's
+        vartheta, measured as the angle of J relative to its start)."""
+        relative = self.start_rotation.T @ meas.rotation
+        return math.acos(min(1.0, max(-1.0, 0.5 * (np.trace(relative) - 1.0))))
 
     def decide(self, meas: Measurement) -> Decision:
         remaining = self.turn_angle - self.turned_rad(meas)

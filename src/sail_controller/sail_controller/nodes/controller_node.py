@@ -21,7 +21,7 @@ from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.executors import ExternalShutdownException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
 from sail_msgs.action import Reorient
 from sail_msgs.msg import EnergyReport, ReflectivityCommand, SailState
@@ -96,7 +96,8 @@ class ControllerNode(Node):
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.pub_cmd = self.create_publisher(ReflectivityCommand, "reflectivity_cmd", reliable)
         self.create_subscription(SailState, "sail_state", self.on_state, latched)
-        self.create_subscription(EnergyReport, "energy", self.on_energy, reliable)
+        books = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
+        self.create_subscription(EnergyReport, "energy", self.on_energy, books)
         if self.cfg["attitude_source"] == "estimate":
             self.create_subscription(Imu, "attitude_estimate", self.on_estimate, reliable)
         self.server = ActionServer(

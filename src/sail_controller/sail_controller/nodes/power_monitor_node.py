@@ -17,7 +17,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.executors import ExternalShutdownException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sail_msgs.msg import EnergyReport, ReflectivityCommand
 
 from .. import ros_params
@@ -45,13 +45,14 @@ class PowerMonitorNode(Node):
         self.turn_goal = None
         self.refused = 0
         self.level = None
-        reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        # The books: every applied period and every report must arrive (no keep-last drops).
+        books = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
         status_qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                                 durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self.pub_energy = self.create_publisher(EnergyReport, "energy", reliable)
+        self.pub_energy = self.create_publisher(EnergyReport, "energy", books)
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.create_subscription(ReflectivityCommand, "reflectivity_applied", self.on_applied,
-                                 reliable)
+                                 books)
         self.create_subscription(GoalStatusArray, f"{self.cfg['action_name']}/_action/status",
                                  self.on_status, status_qos)
 

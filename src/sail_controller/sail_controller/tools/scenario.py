@@ -113,19 +113,20 @@ class Scenario:
 
     # -- the three nodes' parameters ------------------------------------------------
     def plant_parameters(self) -> dict:
-        return {"model": self.model, "with_flywheel": self.with_flywheel, "mode": self.mode,
+        return {"use_sim_time": True,
+                "model": self.model, "with_flywheel": self.with_flywheel, "mode": self.mode,
                 "speed_factor": self.speed_factor, "control_period_s": self.control_period_s,
                 **self.parameters, **self.plant}
 
     def controller_parameters(self) -> dict:
         model = {k: float(v) for k, v in self.parameters.items() if k in CONTROLLER_MODEL_KEYS}
-        return {"control_period_s": self.control_period_s,
+        return {"use_sim_time": True, "control_period_s": self.control_period_s,
                 "attitude_source": "estimate" if self.estimator else "truth",
                 **model, **self.controller}
 
     def power_monitor_parameters(self) -> dict:
         keep = {k: float(v) for k, v in self.parameters.items() if k == "switching_power_w_m2"}
-        return {**keep, **self.power_monitor}
+        return {"use_sim_time": True, **keep, **self.power_monitor}
 
 
 def _choice(data, key, allowed, where, default):

@@ -31,7 +31,7 @@ from rclpy.exceptions import InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sail_msgs.msg import FilmShape, ReflectivityCommand, SailState
 from sensor_msgs.msg import Imu
@@ -87,12 +87,14 @@ class PlantNode(Node):
         latched = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
         reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        # The energy books are fed from reflectivity_applied: no sample may be lost.
+        books = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
         self.pub_clock = self.create_publisher(Clock, "/clock", reliable)
         self.pub_state = self.create_publisher(SailState, "sail_state", latched)
         self.pub_imu = self.create_publisher(Imu, "imu", reliable)
         self.pub_film = self.create_publisher(FilmShape, "film_shape", latched)
         self.pub_applied = self.create_publisher(ReflectivityCommand, "reflectivity_applied",
-                                                 reliable)
+                                                 books)
         self.create_subscription(ReflectivityCommand, "reflectivity_cmd", self.on_command,
                                  reliable)
         steady = RosClock(clock_type=ClockType.STEADY_TIME)

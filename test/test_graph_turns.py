@@ -1,0 +1,137 @@
+"""Graph tier: whole turns through the three node processes over DDS.
+
+The turn time and energy are what the graph reported (the controller's Reorient result,
+whose energy is the power monitor's books); the references are the ROS-free cores.
+"""
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sail_controller.core import reorient as law
+from sail_controller.tools.run_scenario import Progress, run
+from sail_controller.tools.scenario import load_scenario, scenario_from_mapping
+from sail_dynamics.core.command import ReflectivityPattern
+from sail_dynamics.core.observation import PlantObservation
+from sail_dynamics.core.paper_model import turn_without_flywheel
+from sail_dynamics.core.params import SailParameters
+from sail_dynamics.core.plants import make_plant
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+GRAPH_VS_CORE_REL = 5e-3      # issue 5: the graph matches the core within 0.5 %
+ARRIVE_TOL_RAD = 0.01         # issue 5: a closed-loop turn ends within 0.01 rad
+RATE_TOL_RAD_S = 2e-5         # the controller's rate_tol_rad_s: "stopped"
+
+
+def run_graph(scenario, tmp_path):
+    return run(scenario, tmp_path / scenario.name, Progress(enabled=False))
+
+
+def offline(scenario) -> dict:
+    """The same plant core and the same control law in a plain loop, no ROS: the
+    reference the graph must reproduce. Lockstep: one law decision per period."""
+    params = SailParameters.from_mapping(scenario.parameters)
+    plant = make_plant(scenario.model, params, scenario.with_flywheel)
+    model = law.SailModel(**{k: getattr(params, k) for k in law.SailModel.__dataclass_fields__})
+    period = scenario.control_period_s
+    goal = law.Goal(**scenario.goal_fields())
+    state, t, energy = plant.initial_state(), 0.0, 0.0
+    safe = ReflectivityPattern.uniform(params.reflectivity_high)
+    controller = None
+    while True:
+        film = plant.film_shape(state, safe)[1]
+        obs: PlantObservation = plant.observe(state, t, film)
+        meas = law.Measurement(t, obs.q_despun_to_inertial, obs.omega_despun_rad_s,
+                               obs.momentum_total_n_m_s, model=plant.name,
+                               has_flywheel=plant.has_flywheel)
+        if controller is None:
+            controller = law.plan(goal, meas, model, period)[0]
+        decision = controller.decide(meas)
+        if decision.done:
+            return {"turn_time_s": t, "energy_j": energy}
+        p = decision.pattern
+        pattern = ReflectivityPattern(p.center_azimuth_rad, p.width_rad,
+                                      p.reflectivity_inside, p.reflectivity_outside)
+        energy += params.switching_power_w_m2 * plant.switched_area_m2(state, pattern, period) \
+            * period
+        state = plant.step(state, pattern, period)
+        t = round((t + period) * 1e9) * 1e-9
+
+
+@pytest.mark.slow
+def test_table1_pi_through_the_graph_matches_the_paper_core(tmp_path):
+    sc = load_scenario(SCENARIOS / "table1_pi.yaml")
+    got = run_graph(sc, tmp_path)
+    assert got["error"] == "NONE", got["error_msg"]
+    core = turn_without_flywheel(SailParameters.from_mapping(sc.parameters))
+    # Reference: the paper core (eq 7 integrated with event location, energy by eq 21).
+    # The graph ends on the first 0.1 s period boundary past the target.
+    assert got["turn_time_s"] == pytest.approx(core.turn_time_s, rel=GRAPH_VS_CORE_REL)
+    assert got["energy_j"] == pytest.approx(core.energy_j, rel=GRAPH_VS_CORE_REL)
+    assert 0.0 <= got["turn_time_s"] - core.turn_time_s <= sc.control_period_s + 1e-9
+
+
+@pytest.mark.slow
+def test_table2_pi_through_the_graph_matches_the_cores(tmp_path):
+    sc = load_scenario(SCENARIOS / "table2_pi.yaml")
+    got = run_graph(sc, tmp_path)
+    assert got["error"] == "NONE", got["error_msg"]
+    ref = offline(sc)
+    # Reference: the paper flywheel plant core and the controller's law stepped
+    # without ROS; the graph must add nothing and lose nothing.
+    assert got["turn_time_s"] == pytest.approx(ref["turn_time_s"], rel=GRAPH_VS_CORE_REL)
+    assert got["energy_j"] == pytest.approx(ref["energy_j"], rel=GRAPH_VS_CORE_REL)
+    assert got["energy_j"] > 0.0
+
+
+def _closed_loop(name, tmp_path):
+    got = run_graph(load_scenario(SCENARIOS / name), tmp_path)
+    assert got["error"] == "NONE", got["error_msg"]
+    assert got["final_error_rad"] <= ARRIVE_TOL_RAD
+    assert got["final_rate_rad_s"] <= RATE_TOL_RAD_S
+    return got
+
+
+@pytest.mark.slow
+def test_closed_loop_turn_without_flywheel_stops_at_the_target(tmp_path):
+    _closed_loop("closed_loop_paper.yaml", tmp_path)
+
+
+@pytest.mark.slow
+def test_closed_loop_turn_with_flywheel_stops_at_the_target(tmp_path):
+    _closed_loop("closed_loop_flywheel.yaml", tmp_path)
+
+
+def test_two_lockstep_runs_are_bit_identical(tmp_path):
+    spec = {"name": "determinism", "model": "multibody", "with_flywheel": True,
+            "control_period_s": 1.0,
+            "goal": {"target": "turn_angle", "turn_angle_rad": 0.05,
+                     "strategy": "closed_loop", "sector_angle_rad": "pi"}}
+    a = run(scenario_from_mapping(spec), tmp_path / "a", Progress(enabled=False))
+    b = run(scenario_from_mapping(spec), tmp_path / "b", Progress(enabled=False))
+    assert a["error"] == "NONE", a["error_msg"]
+    for key in ("turn_time_s", "energy_j", "final_error_rad", "final_rate_rad_s"):
+        assert a[key] == b[key], key          # bit-identical floats, not approximately
+    assert a["energy_j"] > 0.0
+
+
+def test_invalid_goal_ends_with_an_error_code_naming_the_field(tmp_path):
+    spec = {"name": "bad_goal", "model": "paper", "control_period_s": 1.0,
+            "goal": {"target": "turn_angle", "turn_angle_rad": 4.0,
+                     "strategy": "closed_loop"}}
+    got = run(scenario_from_mapping(spec), tmp_path / "bad", Progress(enabled=False))
+    assert got["error"] == "INVALID_GOAL"
+    assert "target_turn_angle_rad" in got["error_msg"] and "4.0" in got["error_msg"]
+    assert math.isfinite(got["energy_j"]) and got["energy_j"] == 0.0
+
+
+def test_deadline_that_no_sector_can_meet_is_infeasible(tmp_path):
+    spec = {"name": "too_fast", "model": "paper", "control_period_s": 1.0,
+            "goal": {"target": "turn_angle", "turn_angle_rad": 1.0, "strategy": "closed_loop",
+                     "time_allowance_s": 60.0}}
+    got = run(scenario_from_mapping(spec), tmp_path / "fast", Progress(enabled=False))
+    assert got["error"] == "INFEASIBLE", got["error_msg"]
+    assert "60.0" in got["error_msg"]
+    np.testing.assert_equal(got["turn_time_s"], 0.0)
