@@ -82,19 +82,21 @@ lock_files() {
 }
 
 env_fingerprint() {
-  # What the venv was made from: mode, interpreter, the lock files and the mend script.
+  # What the venv is made from: the mode, the lock files in use and the mend script.
   # shellcheck disable=SC2046
-  { echo "$MODE"; "$PYTHON" -c 'import sys; print(sys.version)'
-    cat $(lock_files) "$ROOT/scripts/mend_wheel_cmake_exports.py"; } | sha256sum | cut -d' ' -f1
+  { echo "$MODE"; cat $(lock_files) "$ROOT/scripts/mend_wheel_cmake_exports.py"; } \
+    | sha256sum | cut -d' ' -f1
 }
 
 ensure_venv() {
-  check_prerequisites
   local want have=""
   want="$(env_fingerprint)"
   [[ -f "$VENV/.sail-env" ]] && have="$(cat "$VENV/.sail-env")"
-  [[ "$want" == "$have" ]] && return 0
+  # Warm path: same inputs, and the venv's interpreter still runs (a removed or
+  # replaced base interpreter leaves it broken, and the venv is made again).
+  if [[ "$want" == "$have" ]] && "$VENV/bin/python" -c '' 2>/dev/null; then return 0; fi
 
+  check_prerequisites
   local t0=$SECONDS
   if [[ -d "$VENV" ]]; then say "requirements or interpreter changed: recreating .venv"; rm -rf "$VENV"; fi
   say "creating .venv with $("$PYTHON" --version) ($MODE mode)"
@@ -189,7 +191,7 @@ case "$cmd" in
     exec python -m pytest "$@"
     ;;
   paper) prepare; exec python -m sail_dynamics.tools.paper_cli "$@" ;;
-  bench) prepare; exec python -m sail_dynamics.tools.bench "$@" ;;
+  bench) prepare; exec python -m sail_controller.tools.bench "$@" ;;
   run)   prepare; exec python -m sail_controller.tools.run_scenario "$@" ;;
   demo)  prepare; exec python -m sail_controller.tools.run_scenario --demo "$@" ;;
   node)

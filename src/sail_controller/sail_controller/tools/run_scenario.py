@@ -132,6 +132,7 @@ def run(sc: Scenario, run_dir: Path, progress: Progress) -> dict:
             start_error.setdefault("rad", msg.feedback.remaining_error_rad)
             progress.update(msg.feedback, start_error.get("rad"))
 
+        turn_wall0 = time.monotonic()
         sent = client.send_goal_async(make_goal(sc), feedback_callback=on_feedback)
         deadline = wall0 + sc.max_wall_time_s
         while not sent.done():
@@ -148,6 +149,7 @@ def run(sc: Scenario, run_dir: Path, progress: Progress) -> dict:
                 handle.cancel_goal_async()
                 raise GraphTimeout(f"no result after max_wall_time_s = {sc.max_wall_time_s} s")
         result = got.result().result
+        turn_wall_s = time.monotonic() - turn_wall0
     finally:
         progress.close()
         codes = graph.stop()
@@ -167,7 +169,8 @@ def run(sc: Scenario, run_dir: Path, progress: Progress) -> dict:
         "final_rate_rad_s": result.final_rate_rad_s,
         "sector_angle_rad": result.sector_angle_rad,
         "wall_time_s": time.monotonic() - wall0,
-        "real_time_factor": result.turn_time_s / max(time.monotonic() - wall0, 1e-9),
+        "turn_wall_time_s": turn_wall_s,
+        "real_time_factor": result.turn_time_s / max(turn_wall_s, 1e-9),
         "node_exit_codes": codes,
         "run_dir": str(run_dir),
     }
@@ -185,8 +188,9 @@ def print_summary(summary: dict, stream=sys.stdout):
         ("final rate", f"{summary['final_rate_rad_s']:.3e} rad/s"),
         ("sector angle", f"{summary['sector_angle_rad']:.4f} rad"
                          f" ({summary['sector_angle_rad'] / math.pi:.3f} pi)"),
-        ("wall time", f"{summary['wall_time_s']:.2f} s"),
-        ("real-time factor", f"{summary['real_time_factor']:.0f}"),
+        ("wall time", f"{summary['wall_time_s']:.2f} s (the turn: "
+                      f"{summary['turn_wall_time_s']:.2f} s)"),
+        ("real-time factor", f"{summary['real_time_factor']:.0f} (simulated / wall, the turn)"),
         ("run folder", summary["run_dir"]),
     ]
     width = max(len(k) for k, _ in rows)

@@ -173,8 +173,12 @@ class PlantNode(Node):
         obs = self.plant.observe(self.state, time_s, self.film[1])
         stamp = cv.time_msg_ns(self.time_ns)
         self.pub_clock.publish(Clock(clock=stamp))
-        self.pub_imu.publish(cv.imu_msg(obs, self.cfg["imu_orientation_stddev_rad"],
-                                        self.cfg["imu_rate_stddev_rad_s"], self.rng))
+        # The IMU costs a message per period: only when someone listens. Its noise is
+        # drawn every period all the same, so a run's noise does not depend on who listens.
+        imu = cv.imu_msg(obs, self.cfg["imu_orientation_stddev_rad"],
+                         self.cfg["imu_rate_stddev_rad_s"], self.rng)
+        if self.pub_imu.get_subscription_count() > 0:
+            self.pub_imu.publish(imu)
         msg = cv.sail_state_msg(obs, self.plant.name, self.plant.has_flywheel)
         msg.header.stamp = stamp
         self.pub_state.publish(msg)

@@ -107,7 +107,7 @@ def main(argv=None) -> int:
         print(json.dumps(results))
     else:
         for key, value in results.items():
-            print(f"{key:28s} {value:16,.0f}")
+            print(f"{key:28s} {value:16,.0f}" if abs(value) >= 1.0 else f"{key:28s} {value:16.3e}")
     return 0
 
 
