@@ -160,7 +160,8 @@ def test_substeps_and_batch_agree_with_single_steps():
 def test_initial_observation_matches_the_shared_initial_observation():
     params = SailParameters()
     plant = MultibodyPlant(params)
-    obs = plant.observe(plant.initial_state(), 0.0, UNIFORM)
+    state0 = plant.initial_state()
+    obs = plant.observe(state0, 0.0, plant.film_shape(state0, UNIFORM)[1])
     ref = initial_observation(params)
     assert_allclose(obs.q_despun_to_inertial, ref.q_despun_to_inertial, atol=ROUND_OFF)
     assert_allclose(obs.momentum_total_n_m_s, ref.momentum_total_n_m_s, atol=1e-9)
@@ -169,15 +170,17 @@ def test_initial_observation_matches_the_shared_initial_observation():
     assert_allclose(with_wheel.momenta_inertial(with_wheel.initial_state())[2], 0.0, atol=1e-9)
 
 
-def test_film_state_uses_eq6_for_the_quantised_sector():
+def test_film_shape_uses_eq6_for_the_quantised_sector():
     from sail_dynamics.core import film
     params = SailParameters()
     plant = MultibodyPlant(params)
     state = plant.initial_state()
     pattern = ReflectivityPattern(0.3, math.pi, 0.1, 0.8)        # 36 whole panels
-    assert_allclose(plant.film_state(state, pattern).static_edge_angle_rad,
-                    film.static_edge_angle_rad(params, 0.1), rtol=1e-9)
-    assert plant.film_state(state, UNIFORM).edge_angle_rad == 0.0
+    # At rest (no transverse rate) the shape is eq (6)'s alone, for the whole panels.
+    cause, shape = plant.film_shape(state, pattern)
+    assert cause == film.CAUSE_REFLECTIVITY
+    assert_allclose(shape.edge_angle_rad, film.static_edge_angle_rad(params, 0.1), rtol=1e-9)
+    assert plant.film_shape(state, UNIFORM)[1].edge_angle_rad == 0.0
     assert_allclose(plant.switching_power_w(state, pattern),
                     params.switching_power_w_m2 * math.pi / 2 * (25.0 ** 2 - 5.0 ** 2), rtol=1e-12)
 

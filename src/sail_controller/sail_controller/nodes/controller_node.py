@@ -18,8 +18,6 @@ import numpy as np
 import rclpy
 from builtin_interfaces.msg import Duration, Time
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
-from rclpy.executors import ExternalShutdownException
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
@@ -28,6 +26,7 @@ from sail_msgs.msg import EnergyReport, ReflectivityCommand, SailState
 from sensor_msgs.msg import Imu
 
 from .. import ros_params
+from . import run
 from ..core import reorient as core
 
 NS = 1_000_000_000
@@ -308,24 +307,7 @@ class ControllerNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    try:
-        node = ControllerNode()
-    except (ValueError, rclpy.exceptions.InvalidParameterValueException) as exc:
-        print(f"controller: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    try:
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run(ControllerNode, "controller", args)
 
 
 if __name__ == "__main__":

@@ -11,16 +11,14 @@ from __future__ import annotations
 
 import sys
 
-import rclpy
 from action_msgs.msg import GoalStatus, GoalStatusArray
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rclpy.executors import ExternalShutdownException
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sail_msgs.msg import EnergyReport, ReflectivityCommand
 
 from .. import ros_params
+from . import run
 from ..core.energy import EnergyLedger
 
 NS = 1_000_000_000
@@ -111,24 +109,7 @@ class PowerMonitorNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    try:
-        node = PowerMonitorNode()
-    except (ValueError, rclpy.exceptions.InvalidParameterValueException) as exc:
-        print(f"power_monitor: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    try:
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run(PowerMonitorNode, "power_monitor", args)
 
 
 if __name__ == "__main__":

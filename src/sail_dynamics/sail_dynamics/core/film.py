@@ -223,3 +223,39 @@ def turning_shape(params: SailParameters, sail_rate_rad_s: float,
     r = radial_grid_m(params, points)
     phi = turning_angle_rad(r, params, sail_rate_rad_s, sin_momentum_angle)
     return FilmShape(r, phi, deflection_m(r, phi))
+
+
+# --- The published shape: both loads at once ---------------------------------------
+
+CAUSE_NONE, CAUSE_REFLECTIVITY, CAUSE_TURN = 0, 1, 2
+"""Which moment a film shape balances (sail_msgs/FilmShape.CAUSE_*)."""
+
+PUBLISHED_POINTS = 21
+"""Radii at which the plant publishes the film shape, hub to edge."""
+
+
+def quasi_static_shape(params: SailParameters, sector_angle_rad: float, reflectivity_a: float,
+                       reflectivity_b: float, sun_angle_rad: float, sail_rate_rad_s: float,
+                       spin_rate_rad_s: float, points: int = PUBLISHED_POINTS
+                       ) -> "tuple[int, FilmShape]":
+    """The film under both of its loads, ``(cause, shape)``: eq (5) for a switched
+    sector of ``sector_angle_rad`` between reflectivities a and b (0 or equal levels: no
+    sector) plus eq (28) for a turn at ``sail_rate_rad_s`` (sin phi_ = 1, the largest),
+    with the film spinning at ``spin_rate_rad_s``. ``cause`` names the larger load."""
+    spin = params.replace(spin_rate_rad_s=spin_rate_rad_s)
+    radius = radial_grid_m(params, points)
+    angle = np.zeros_like(radius)
+    cause = CAUSE_NONE
+    if sail_rate_rad_s > 0.0:
+        angle = angle + turning_angle_rad(radius, spin, sail_rate_rad_s, 1.0)
+        cause = CAUSE_TURN
+    if reflectivity_a != reflectivity_b and sector_angle_rad > 0.0 \
+            and math.cos(sun_angle_rad) > 0.0:
+        levels = spin.replace(reflectivity_high=max(reflectivity_a, reflectivity_b),
+                              reflectivity_low=min(reflectivity_a, reflectivity_b),
+                              sector_angle_rad=min(sector_angle_rad, 2.0 * math.pi))
+        static = static_angle_rad(radius, levels, sun_angle_rad)
+        if cause == CAUSE_NONE or np.abs(static[-1]) > np.abs(angle[-1]):
+            cause = CAUSE_REFLECTIVITY
+        angle = angle + static
+    return cause, FilmShape(radius, angle, deflection_m(radius, angle))

@@ -66,7 +66,7 @@ from .observation import PlantObservation
 from .params import SailParameters
 from .srp import Optics, PanelGeometry, srp_torque
 
-__all__ = ["MultibodyState", "PatternBatch", "FilmState", "MultibodyPlant"]
+__all__ = ["MultibodyState", "PatternBatch", "MultibodyPlant"]
 
 _YOSHIDA_W1 = 1.0 / (2.0 - 2.0 ** (1.0 / 3.0))
 _YOSHIDA_W0 = 1.0 - 2.0 * _YOSHIDA_W1
@@ -180,25 +180,6 @@ class PatternBatch:
 
 
 @dataclass(frozen=True)
-class FilmState:
-    """Quasi-static film deflection for the current state (film.py: eqs (5)-(6), (28)-(29)).
-
-    Attributes
-    ----------
-    static_edge_angle_rad : edge angle under the reflectivity torque, eq. (6), rad.
-    turning_edge_angle_rad : edge angle from the gyroscopic load of the transverse
-        rate |omega_xy| of the spinning film, eq. (29) with sin(phi_) = 1, rad.
-    edge_angle_rad : their sum (small, linear), rad.
-    edge_deflection_m : out-of-plane deflection of the film edge, m.
-    """
-
-    static_edge_angle_rad: float
-    turning_edge_angle_rad: float
-    edge_angle_rad: float
-    edge_deflection_m: float
-
-
-@dataclass(frozen=True)
 class _Model:
     """Constants the integrator needs, unpacked once."""
 
@@ -253,6 +234,7 @@ class MultibodyPlant:
             optics=Optics.from_params(params) if srp_enabled else None,
             panel_count=self.geometry.panel_count,
             radial_moment_m3=self.geometry.radial_moment_m3)
+        self._initial_axis = self.spin_axis_inertial(self.initial_state())
 
     @property
     def inertia_transverse_kg_m2(self) -> float:
@@ -425,39 +407,30 @@ class MultibodyPlant:
         """Electric power of the switched panels, eq. (21): w_s * switched area, W."""
         return self.params.switching_power_w_m2 * self.switched_area_m2(state, pattern)
 
-    def film_state(self, state: MultibodyState, pattern: ReflectivityPattern) -> FilmState:
-        """Quasi-static film deflection of one sail (see :class:`FilmState`)."""
-        p = self.params
+    def film_shape(self, state: MultibodyState, pattern: ReflectivityPattern):
+        """Quasi-static film shape of one sail, ``(cause, FilmShape)``
+        (:func:`.film.quasi_static_shape`): eq (5) for the sector as quantised to whole
+        panels now, eq (28) for the transverse rate |omega_xy| of the spinning film."""
         spin = float(state.spin_rate_rad_s)
         if spin <= 0.0:
             raise ValueError(f"state.spin_rate_rad_s = {spin!r}: the film deflection "
                              "model needs a positive spin rate")
-        theta = float(self.sun_angle_rad(state))
-        rate = float(np.linalg.norm(state.omega_despun_xy_rad_s))
-        spin_params = p.replace(spin_rate_rad_s=spin)
-        radius = film.radial_grid_m(p)
-        turning = film.turning_edge_angle_rad(spin_params, rate, 1.0)
-        angle = film.turning_angle_rad(radius, spin_params, rate, 1.0)
-        static = 0.0
         _, count = switching.inside_panel_run(
             pattern.center_azimuth_rad, pattern.width_rad, float(state.spin_phase_rad),
             self.geometry.panel_count, math)
-        if not pattern.is_uniform and count > 0:
-            # Eq. (6) for the quantised sector and the pattern's two levels.
-            static_params = spin_params.replace(
-                reflectivity_high=max(pattern.reflectivity_inside, pattern.reflectivity_outside),
-                reflectivity_low=min(pattern.reflectivity_inside, pattern.reflectivity_outside),
-                sector_angle_rad=count * self.geometry.panel_width_rad)
-            static = film.static_edge_angle_rad(static_params, theta)
-            angle = angle + film.static_angle_rad(radius, static_params, theta)
-        return FilmState(static, turning, static + turning,
-                         float(film.deflection_m(radius, angle)[-1]))
+        return film.quasi_static_shape(
+            self.params, count * self.geometry.panel_width_rad, pattern.reflectivity_inside,
+            pattern.reflectivity_outside, float(self.sun_angle_rad(state)),
+            float(np.linalg.norm(state.omega_despun_xy_rad_s)), spin)
 
     def observe(self, state: MultibodyState, time_s: float,
-                pattern: ReflectivityPattern) -> PlantObservation:
-        """The model-independent snapshot the plant node publishes (one sail)."""
-        hub, wheel, total = self.momenta_inertial(state)
-        f = self.film_state(state, pattern)
+                film_now: film.FilmShape) -> PlantObservation:
+        """The model-independent snapshot the plant node publishes (one sail);
+        ``film_now`` is the latest :meth:`film_shape`, whose edge values it carries."""
+        rot = attitude.to_matrix(state.q_despun_to_inertial)   # one matrix for every vector
+        hub_n, wheel_n = self.momenta_despun(state)
+        hub, wheel = rot @ hub_n, rot @ wheel_n
+        axis = rot[:, 2]
         w = state.omega_despun_xy_rad_s
         return PlantObservation(
             time_s=float(time_s),
@@ -467,11 +440,18 @@ class MultibodyPlant:
             spin_phase_rad=float(state.spin_phase_rad) % (2.0 * math.pi),
             flywheel_rate_rad_s=float(state.flywheel_rate_rad_s),
             momentum_hub_film_n_m_s=hub, momentum_flywheel_n_m_s=wheel,
-            momentum_total_n_m_s=total,
-            sun_angle_rad=float(self.sun_angle_rad(state)),
-            turn_angle_rad=float(self.turn_angle_rad(state)),
-            film_edge_angle_rad=f.edge_angle_rad,
-            film_edge_deflection_m=f.edge_deflection_m)
+            momentum_total_n_m_s=hub + wheel,
+            sun_angle_rad=_angle(axis, self.sun_direction_inertial),
+            turn_angle_rad=_angle(axis, self._initial_axis),
+            film_edge_angle_rad=film_now.edge_angle_rad,
+            film_edge_deflection_m=film_now.edge_deflection_m)
+
+
+def _angle(u: np.ndarray, v: np.ndarray) -> float:
+    """Angle between two (3,) vectors, rad, robust near 0 and pi."""
+    c = u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]
+    return math.atan2(math.sqrt(c[0] ** 2 + c[1] ** 2 + c[2] ** 2), float(u @ v))
+
 
 
 # --- The integrator (the one place that integrates the 3-D model) ---------------------

@@ -10,7 +10,7 @@
 - ``switched_area_m2(state, pattern, dt_s)``: film area held away from
   ``reflectivity_high`` over the next ``dt_s``, time-averaged, m^2 (what draws the
   power of eq 21),
-- ``film_shape(state, pattern) -> (cause, FilmShape)``.
+- ``film_shape(state, pattern) -> (cause, FilmShape)`` (:func:`.film.quasi_static_shape`).
 
 The models themselves live in :mod:`.paper_model` and :mod:`.multibody`.
 """
@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from . import attitude, film, switching
+from . import film, switching
 from .command import ReflectivityPattern
 from .multibody import MultibodyPlant
 from .observation import PlantObservation
@@ -29,38 +29,6 @@ from .paper_model import PaperFlywheelPlant, PaperPlant, quaternion_from_matrix
 from .params import SailParameters
 
 MODELS = ("paper", "multibody")
-
-CAUSE_NONE, CAUSE_REFLECTIVITY, CAUSE_TURN = 0, 1, 2
-"""Which moment a film shape balances (sail_msgs/FilmShape.CAUSE_*)."""
-
-FILM_SAMPLES = 21
-"""Radii at which the published film shape is sampled, hub to edge."""
-
-
-def film_shape(params: SailParameters, pattern: ReflectivityPattern, sector_angle_rad: float,
-               sun_angle_rad: float, sail_rate_rad_s: float, spin_rate_rad_s: float,
-               points: int = FILM_SAMPLES) -> "tuple[int, film.FilmShape]":
-    """Quasi-static film shape: eq (5) for the switched sector plus eq (28) for the
-    turn at ``sail_rate_rad_s`` (sin phi_ = 1, the largest). ``sector_angle_rad`` is the
-    sector actually switched (quantised to whole panels in the 3-D model)."""
-    spin = params.replace(spin_rate_rad_s=spin_rate_rad_s)
-    radius = film.radial_grid_m(params, points)
-    angle = np.zeros_like(radius)
-    cause = CAUSE_NONE
-    if sail_rate_rad_s > 0.0:
-        angle = angle + film.turning_angle_rad(radius, spin, sail_rate_rad_s, 1.0)
-        cause = CAUSE_TURN
-    if not pattern.is_uniform and sector_angle_rad > 0.0 and math.cos(sun_angle_rad) > 0.0:
-        levels = spin.replace(
-            reflectivity_high=max(pattern.reflectivity_inside, pattern.reflectivity_outside),
-            reflectivity_low=min(pattern.reflectivity_inside, pattern.reflectivity_outside),
-            sector_angle_rad=min(sector_angle_rad, 2.0 * math.pi))
-        static = film.static_angle_rad(radius, levels, sun_angle_rad)
-        if cause == CAUSE_NONE or np.abs(static[-1]) > np.abs(angle[-1]):
-            cause = CAUSE_REFLECTIVITY
-        angle = angle + static
-    return cause, film.FilmShape(radius, angle, film.deflection_m(radius, angle))
-
 
 def _area_off_unpowered(params: SailParameters, pattern: ReflectivityPattern,
                         inside_area_m2: float, film_area_m2: float) -> float:
@@ -127,8 +95,10 @@ class PaperModel:
         flywheel, omega_sail (25) with it."""
         rate = (self.core.sail_rate_rad_s(state) if self.has_flywheel
                 else abs(state.theta1_rate_rad_s))
-        return film_shape(self.params, pattern, pattern.width_rad, self.core.sun_angle_rad(state),
-                          rate, state.spin_rate_rad_s)
+        return film.quasi_static_shape(
+            self.params, pattern.width_rad, pattern.reflectivity_inside,
+            pattern.reflectivity_outside, self.core.sun_angle_rad(state), rate,
+            state.spin_rate_rad_s)
 
 
 class MultibodyModel:
@@ -140,7 +110,6 @@ class MultibodyModel:
         self.params = params
         self.has_flywheel = bool(with_flywheel)
         self.core = MultibodyPlant(params, with_flywheel=with_flywheel)
-        self._initial_axis = self.core.spin_axis_inertial(self.core.initial_state())
 
     def initial_state(self):
         return self.core.initial_state()
@@ -149,25 +118,7 @@ class MultibodyModel:
         return self.core.step(state, pattern, dt_s)
 
     def observe(self, state, time_s: float, film_now: film.FilmShape) -> PlantObservation:
-        # The node's hot path: one rotation matrix serves every vector.
-        rot = attitude.to_matrix(state.q_despun_to_inertial)
-        hub_n, wheel_n = self.core.momenta_despun(state)
-        hub, wheel = rot @ hub_n, rot @ wheel_n
-        axis = rot[:, 2]
-        w = state.omega_despun_xy_rad_s
-        return PlantObservation(
-            time_s=float(time_s),
-            q_despun_to_inertial=state.q_despun_to_inertial.copy(),
-            omega_despun_rad_s=np.array([w[0], w[1], 0.0]),
-            spin_rate_rad_s=float(state.spin_rate_rad_s),
-            spin_phase_rad=float(state.spin_phase_rad) % (2.0 * math.pi),
-            flywheel_rate_rad_s=float(state.flywheel_rate_rad_s),
-            momentum_hub_film_n_m_s=hub, momentum_flywheel_n_m_s=wheel,
-            momentum_total_n_m_s=hub + wheel,
-            sun_angle_rad=_angle(axis, self.core.sun_direction_inertial),
-            turn_angle_rad=_angle(axis, self._initial_axis),
-            film_edge_angle_rad=film_now.edge_angle_rad,
-            film_edge_deflection_m=film_now.edge_deflection_m)
+        return self.core.observe(state, time_s, film_now)
 
     def switched_area_m2(self, state, pattern: ReflectivityPattern, dt_s: float) -> float:
         """Whole panels, as the integrator maps them: the pattern is re-mapped at the
@@ -182,19 +133,7 @@ class MultibodyModel:
         return float(np.mean(counts)) * self.core.geometry.panel_area_m2
 
     def film_shape(self, state, pattern: ReflectivityPattern):
-        _, count = switching.inside_panel_run(
-            pattern.center_azimuth_rad, pattern.width_rad, float(state.spin_phase_rad),
-            self.core.geometry.panel_count, math)
-        rate = float(np.linalg.norm(state.omega_despun_xy_rad_s))
-        return film_shape(self.params, pattern, count * self.core.geometry.panel_width_rad,
-                          float(self.core.sun_angle_rad(state)), rate,
-                          float(state.spin_rate_rad_s))
-
-
-def _angle(u: np.ndarray, v: np.ndarray) -> float:
-    """Angle between two (3,) vectors, rad, robust near 0 and pi."""
-    c = u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]
-    return math.atan2(math.sqrt(c[0] ** 2 + c[1] ** 2 + c[2] ** 2), float(u @ v))
+        return self.core.film_shape(state, pattern)
 
 
 def make_plant(model: str, params: SailParameters, with_flywheel: bool = False):
