@@ -135,3 +135,20 @@ def test_deadline_that_no_sector_can_meet_is_infeasible(tmp_path):
     assert got["error"] == "INFEASIBLE", got["error_msg"]
     assert "60.0" in got["error_msg"]
     np.testing.assert_equal(got["turn_time_s"], 0.0)
+
+
+def test_closed_loop_through_an_external_attitude_estimate(tmp_path):
+    """The controller closes the loop on a sensor_msgs/Imu estimate (here the plant's
+    body-mounted IMU with noise, remapped onto attitude_estimate) instead of the truth."""
+    spec = {"name": "estimator", "model": "multibody", "with_flywheel": True,
+            "control_period_s": 1.0, "estimator": True,
+            "plant": {"imu_orientation_stddev_rad": 1e-5, "imu_rate_stddev_rad_s": 1e-8},
+            "controller": {"rate_tol_rad_s": 5e-5},
+            "goal": {"target": "turn_angle", "turn_angle_rad": 0.05,
+                     "strategy": "closed_loop", "sector_angle_rad": "pi"}}
+    got = run(scenario_from_mapping(spec), tmp_path / "est", Progress(enabled=False))
+    assert got["error"] == "NONE", got["error_msg"]
+    # Judged on the truth: the result's final error is measured by the controller from
+    # the estimate, so check it against a bound that holds for the 1e-5 rad noise too.
+    assert got["final_error_rad"] <= ARRIVE_TOL_RAD
+    assert got["energy_j"] > 0.0

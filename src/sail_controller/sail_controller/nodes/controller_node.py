@@ -85,6 +85,8 @@ class ControllerNode(Node):
         self.period_ns = round(self.cfg["control_period_s"] * NS)
         self.active: "ActiveGoal | None" = None
         self.estimate = None
+        self.waiting_state = None
+        self.processed_ns = -1               # the last instant a command was sent for
         self.energy_by_stamp: dict = {}
         self.last_state = None
         self._energy_timer = None
@@ -130,6 +132,10 @@ class ControllerNode(Node):
 
     def on_estimate(self, msg: Imu):
         self.estimate = msg
+        waiting = self.waiting_state
+        if waiting is not None and _t_ns(waiting.header.stamp) == _t_ns(msg.header.stamp):
+            self.waiting_state = None
+            self.on_state(waiting)
 
     def measurement(self, state: SailState) -> core.Measurement:
         q = state.q_despun_to_inertial
@@ -177,6 +183,14 @@ class ControllerNode(Node):
         if g is None or g.end_ns is not None:
             return
         stamp = _t_ns(state.header.stamp)
+        if stamp <= self.processed_ns:
+            return                   # an instant already answered (a re-published state)
+        if self.cfg["attitude_source"] == "estimate" and (
+                self.estimate is None or _t_ns(self.estimate.header.stamp) != stamp):
+            # The estimate of this instant has not come yet (topics are not ordered):
+            # pairing it with an older one would misplace the sector by the spin since.
+            self.waiting_state = state
+            return
         meas = self.measurement(state)
         if g.law is None:
             try:
@@ -187,6 +201,7 @@ class ControllerNode(Node):
                 self._end(g, stamp, exc.code, str(exc), meas, 0.0)
                 return
             g.start_ns = stamp
+        self.processed_ns = stamp
         elapsed_s = (stamp - g.start_ns) / NS
         decision = g.law.decide(meas)
         if g.handle.is_cancel_requested:

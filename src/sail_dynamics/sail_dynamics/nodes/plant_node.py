@@ -11,7 +11,8 @@ Time
   stamped t_k, then advances one control period. If that command has not come within
   ``lockstep_timeout_s`` of wall time, the ``hold_policy`` decides: ``hold_last``
   repeats the last pattern, ``safe`` holds the uniform film (no torque). Before the
-  first command ever arrives the plant waits indefinitely. Runs are then
+  first command ever arrives the plant waits indefinitely, re-publishing the initial
+  state every ``lockstep_timeout_s`` for nodes that join late. Runs are then
   deterministic: the same commands give bit-identical states.
 - ``realtime``: one control period every ``control_period_s / speed_factor`` of wall
   time, with the newest command in force.
@@ -138,6 +139,7 @@ class PlantNode(Node):
         Until a first command has come, the plant waits: a run starts when its
         controller does, so its simulated history does not depend on start-up timing."""
         if not self.commanded:
+            self.publish_state()     # the same instant again, for nodes that joined late
             return
         self.late_commands += 1
         if self.cfg["hold_policy"] == "safe":
