@@ -56,26 +56,16 @@ class ScenarioError(ValueError):
 
 
 def parse_number(value, where: str) -> float:
-    """A number or an expression of pi (``pi``, ``pi/4``, ``2*pi``, ``0.5pi``)."""
-    if isinstance(value, bool):
+    """A number or an expression of pi (``pi``, ``pi/4``, ``2*pi``, ``0.5pi``), finite."""
+    from sail_dynamics.core.params import parse_number as parse_text
+
+    if isinstance(value, bool) or not isinstance(value, (int, float, str)):
         raise ScenarioError(f"{where} = {value!r}: must be a number")
-    if isinstance(value, (int, float)):
-        out = float(value)
-    elif isinstance(value, str):
-        s = value.replace(" ", "").lower()
-        try:
-            if "pi" in s:
-                num, _, den = s.partition("/")
-                num = num.replace("*", "").replace("pi", "")
-                factor = 1.0 if num in ("", "+") else (-1.0 if num == "-" else float(num))
-                out = factor * math.pi / (float(den) if den else 1.0)
-            else:
-                out = float(s)
-        except ValueError:
-            raise ScenarioError(f"{where} = {value!r}: must be a number or an expression "
-                                "of pi such as pi/4") from None
-    else:
-        raise ScenarioError(f"{where} = {value!r}: must be a number")
+    try:
+        out = float(value) if not isinstance(value, str) else parse_text(value)
+    except ValueError:
+        raise ScenarioError(f"{where} = {value!r}: must be a number or an expression "
+                            "of pi such as pi/4") from None
     if not math.isfinite(out):
         raise ScenarioError(f"{where} = {value!r}: must be finite")
     return out

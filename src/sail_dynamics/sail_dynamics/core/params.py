@@ -295,13 +295,13 @@ def parse_assignment(text: str) -> "tuple[str, float]":
     if not sep or not name:
         raise ParameterError(text, text, "the form NAME=VALUE")
     try:
-        value = _parse_number(raw.strip())
+        value = parse_number(raw.strip())
     except ValueError:
         raise ParameterError(name, raw, "a number, or an expression of pi such as pi/4")
     return name, value
 
 
-def _parse_number(raw: str) -> float:
+def parse_number(raw: str) -> float:
     """A float, or a simple multiple/fraction of pi: ``pi``, ``pi/4``, ``2*pi``, ``0.5pi``."""
     s = raw.replace(" ", "").lower()
     if "pi" not in s:
