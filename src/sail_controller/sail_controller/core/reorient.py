@@ -412,7 +412,7 @@ def plan(goal: Goal, start: Measurement, model: SailModel, control_period_s: flo
          arrive_tol_rad: float = 2e-3, rate_tol_rad_s: float = 2e-5):
     """The law that serves ``goal`` from ``start``, and the sector angle it uses.
 
-    Returns ``(law, sector_angle_rad, turn_axis (3,) or None, target_axis (3,))``.
+    Returns ``(law, sector_angle_rad)``; the law's ``target`` is the target axis in I.
     Raises :class:`GoalError` (INVALID_GOAL or INFEASIBLE) with a message naming the field.
     """
     for name in ("target_sun_angle_rad", "target_spin_axis", "target_turn_angle_rad",
@@ -480,4 +480,4 @@ def plan(goal: Goal, start: Measurement, model: SailModel, control_period_s: flo
                                 "its opposite): no turn axis for the open-loop profile")
         law_type = OpenLoopFlywheelTurn if start.has_flywheel else OpenLoopTurn
         law = law_type(model, start, angle, sector, axis)
-    return law, sector, turn_axis, target
+    return law, sector

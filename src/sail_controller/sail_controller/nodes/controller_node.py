@@ -194,7 +194,7 @@ class ControllerNode(Node):
         meas = self.measurement(state)
         if g.law is None:
             try:
-                g.law, g.sector, _, _ = core.plan(
+                g.law, g.sector = core.plan(
                     g.goal, meas, self.model, self.cfg["control_period_s"],
                     self.cfg["arrive_tol_rad"], self.cfg["rate_tol_rad_s"])
             except core.GoalError as exc:
