@@ -94,22 +94,26 @@ class Graph:
                 stdin=subprocess.DEVNULL)
         return self
 
-    def wait_until_up(self, timeout_s: float = 20.0, probe_node=None) -> None:
+    def wait_until_up(self, timeout_s: float = 20.0, probe_node=None, stop=None) -> None:
         """Block until every node is visible in the ROS graph, or raise GraphTimeout.
 
-        ``probe_node``: an rclpy node to look with; a temporary one is made if None.
+        ``probe_node``: an rclpy node to look with; if None, a temporary one is made in a
+        context of its own that installs no signal handlers and is shut down afterwards
+        (a live context left behind, or rclpy's handlers, would decide how this process
+        reacts to SIGTERM). ``stop``: a callable; when it returns true, stop waiting.
         """
         import rclpy
+        from rclpy.signals import SignalHandlerOptions
 
-        own = probe_node is None
-        if own:
-            if not rclpy.ok():
-                rclpy.init()
-            probe_node = rclpy.create_node("_sail_launch_probe")
+        context = None
+        if probe_node is None:
+            context = rclpy.Context()
+            rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
+            probe_node = rclpy.create_node("_sail_launch_probe", context=context)
         try:
             wanted = {s.name for s in self.specs}
             deadline = time.monotonic() + timeout_s
-            while True:
+            while not (stop and stop()):
                 self.check()
                 seen = set(probe_node.get_node_names())
                 if wanted <= seen:
@@ -119,8 +123,9 @@ class Graph:
                                        f"{sorted(wanted - seen)}")
                 time.sleep(0.05)  # graph discovery runs in the DDS threads; no spin needed
         finally:
-            if own:
+            if context is not None:
                 probe_node.destroy_node()
+                rclpy.shutdown(context=context)
 
     def check(self) -> None:
         """Raise NodeDied if any node has exited."""
@@ -197,11 +202,16 @@ def load_graph_file(path: "str | Path") -> list:
     return specs
 
 
-def run_until_signal(graph: Graph, poll_s: float = 0.2) -> int:
-    """Run a started graph until SIGINT/SIGTERM (exit 0) or a node dies (exit 1)."""
+def _catch_stop_signals() -> list:
+    """SIGINT and SIGTERM append to the returned list instead of killing this process."""
     stop = []
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda signum, frame: stop.append(signum))
+    return stop
+
+
+def run_until_signal(graph: Graph, stop: list, poll_s: float = 0.2) -> int:
+    """Run a started graph until a signal lands in ``stop`` (exit 0) or a node dies (exit 1)."""
     try:
         while not stop:
             graph.check()
@@ -232,15 +242,17 @@ def main(argv=None) -> int:
     except (OSError, ValueError) as exc:
         print(f"launch: {exc}", file=sys.stderr)
         return 2
+    stop = _catch_stop_signals()  # before any child exists, so no signal is missed
     graph = Graph(specs, log_dir=args.log_dir).start()
     try:
-        graph.wait_until_up(args.timeout)
+        graph.wait_until_up(args.timeout, stop=lambda: bool(stop))
     except (NodeDied, GraphTimeout) as exc:
         print(f"launch: {exc}", file=sys.stderr)
         graph.stop()
         return 1
-    print(f"launch: graph up: {', '.join(s.name for s in specs)}", file=sys.stderr)
-    return run_until_signal(graph)
+    if not stop:
+        print(f"launch: graph up: {', '.join(s.name for s in specs)}", file=sys.stderr)
+    return run_until_signal(graph, stop)
 
 
 if __name__ == "__main__":
