@@ -1,6 +1,7 @@
 """Controller core tier: the laws and the energy books against analytic plants (no ROS,
 no plant package): a free rigid body (eq 7's double integrator) and a pure gyroscope."""
 
+import json
 import math
 
 import numpy as np
@@ -99,14 +100,37 @@ def test_goal_validation_names_the_field():
                   meas, MODEL, 1.0)
 
 
-def test_ledger_books_eq21_exactly_and_refuses_overlaps():
+def test_ledger_books_eq21_exactly_skips_replays_and_reports_gaps():
     ledger = EnergyLedger(7.0)
     area = math.pi / 2 * (25.0 ** 2 - 5.0 ** 2)
     for k in range(6774):
-        ledger.add_period(k * 100_000_000, 0.1, area)
+        assert ledger.add_period(k * 100_000_000, 0.1, area) == "booked"
     # Reference: eq (21) x time, power constant: 7 * (pi/2) * 600 * 677.4 s.
     assert_allclose(ledger.energy_j, 7.0 * area * 677.4, rtol=1e-14)
-    with pytest.raises(ValueError, match="overlaps"):
-        ledger.add_period(0, 0.1, area)
+    total = ledger.energy_j
+    # A replayed history (a restarted monitor): not booked twice.
+    assert ledger.add_period(0, 0.1, area) == "duplicate"
+    assert ledger.energy_j == total and ledger.duplicates == 1
+    with pytest.raises(ValueError, match="straddles"):
+        ledger.add_period(677_350_000_000, 0.1, area)
     with pytest.raises(ValueError, match="switched_area_m2 = nan"):
         ledger.add_period(10**12, 0.1, float("nan"))
+    # 1 s never reported: booked around, and the gap is counted.
+    assert ledger.add_period(678_400_000_000, 0.1, area) == "gap"
+    assert ledger.gap_s == pytest.approx(1.0, abs=1e-12)
+
+
+def test_ledger_checkpoint_round_trip_is_exact_and_refuses_bad_files():
+    ledger = EnergyLedger(7.0)
+    ledger.start_turn(0)
+    for k in range(1000):
+        ledger.add_period(k * 100_000_000, 0.1, 1.0 + k * 1e-3)
+    back = EnergyLedger.from_dict(json.loads(json.dumps(ledger.to_dict())))
+    # Conservation: the books resume bit for bit (compensated sums carried too).
+    assert back.energy_j == ledger.energy_j and back.turn_energy_j == ledger.turn_energy_j
+    assert back.integrated_to_ns == ledger.integrated_to_ns and back.turn_active
+    bad = ledger.to_dict() | {"total": [float("nan"), 0.0]}
+    with pytest.raises(ValueError, match="energy_j"):
+        EnergyLedger.from_dict(bad)
+    with pytest.raises(ValueError, match="periods"):
+        EnergyLedger.from_dict({k: v for k, v in ledger.to_dict().items() if k != "periods"})

@@ -116,13 +116,6 @@ def film_shape_msg(cause: int, shape, time_s: float, film_radius_m: float,
     return msg
 
 
-def pattern_from_command(msg: ReflectivityCommand) -> ReflectivityPattern:
-    """A ReflectivityCommand's pattern; ValueError naming the field if it is invalid
-    (NaN, infinite, or out of range)."""
-    return ReflectivityPattern(msg.center_azimuth_rad, msg.width_rad,
-                               msg.reflectivity_inside, msg.reflectivity_outside)
-
-
 def command_msg(pattern: ReflectivityPattern, stamp_time_ns: int, *,
                 valid_until_ns: int = 0, switched_area_m2: float = 0.0,
                 period_s: float = 0.0, frame_id: str = "despun") -> ReflectivityCommand:

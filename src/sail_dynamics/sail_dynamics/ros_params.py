@@ -1,13 +1,17 @@
-"""ROS parameters of the plant: every SailParameters field, declared with its
-description and range, and validated as one set on every change.
+"""ROS parameters of the nodes: every SailParameters field, and each node's own,
+declared with description, unit and range, and validated at start-up.
+
+They are read-only: a node builds its model and loops from them once, so a change
+at run time could not be applied and is refused by the parameter service (rclpy's
+"read-only parameter" reason) rather than silently accepted. Restart a node with a
+new ``--params-file`` to change them.
 
 Glue between rclpy and :mod:`sail_dynamics.core.params`; no physics here.
 """
 
 from __future__ import annotations
 
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
-                                SetParametersResult)
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.node import Node
 
 from .core.params import ParameterError, SailParameters
@@ -16,7 +20,7 @@ from .core.params import ParameterError, SailParameters
 def _descriptor(spec) -> ParameterDescriptor:
     desc = ParameterDescriptor(
         description=f"{spec.description} Unit: {spec.unit}.",
-        additional_constraints=f"allowed: {spec.allowed()}")
+        additional_constraints=f"allowed: {spec.allowed()}", read_only=True)
     if spec.kind == "int":
         desc.integer_range = [IntegerRange(from_value=int(spec.lo), to_value=int(spec.hi), step=1)]
     else:
@@ -32,8 +36,7 @@ def declare_sail_parameters(node: Node) -> SailParameters:
 
     Values come from the node's parameter overrides (``--params-file``) over the
     paper's defaults. An invalid value raises :class:`ParameterError` naming the
-    parameter, the value and the allowed range. Later changes through the parameter
-    services are validated the same way and refused as a whole if invalid.
+    parameter, the value and the allowed range.
     """
     values = {}
     for spec in SailParameters.specs():
@@ -41,17 +44,6 @@ def declare_sail_parameters(node: Node) -> SailParameters:
         values[spec.name] = node.declare_parameter(
             spec.name, default, _descriptor(spec)).value
     node.sail_parameters = SailParameters.from_mapping(values)
-
-    def on_set(changes):
-        try:
-            node.sail_parameters = SailParameters.from_mapping(
-                {p.name: p.value for p in changes if p.name in values},
-                base=node.sail_parameters)
-        except ParameterError as exc:
-            return SetParametersResult(successful=False, reason=str(exc))
-        return SetParametersResult(successful=True)
-
-    node.add_on_set_parameters_callback(on_set)
     return node.sail_parameters
 
 
@@ -60,12 +52,12 @@ def declare_node_parameters(node: Node, specs) -> dict:
 
     ``specs``: tuples ``(name, default, description, allowed)`` where ``allowed`` is a
     ``(lo, hi)`` closed range for numbers or a tuple of strings for a choice; booleans
-    take ``None``. A value outside ``allowed`` raises :class:`ParameterError` naming the
-    parameter, the value and the range; later changes are refused the same way.
+    take ``None``. A value outside ``allowed`` (NaN included) raises
+    :class:`ParameterError` naming the parameter, the value and the range.
     """
-    values, checks = {}, {}
+    values = {}
     for name, default, description, allowed in specs:
-        desc = ParameterDescriptor(description=description)
+        desc = ParameterDescriptor(description=description, read_only=True)
         if isinstance(allowed, tuple) and allowed and isinstance(allowed[0], str):
             desc.additional_constraints = "one of: " + ", ".join(allowed)
         elif allowed is not None and isinstance(default, float):
@@ -74,25 +66,14 @@ def declare_node_parameters(node: Node, specs) -> dict:
         elif allowed is not None and isinstance(default, int) and not isinstance(default, bool):
             desc.integer_range = [IntegerRange(from_value=int(allowed[0]),
                                                to_value=int(allowed[1]), step=1)]
-        checks[name] = allowed
         value = node.declare_parameter(name, default, desc).value
-        _check_node_parameter(name, value, allowed)
+        check_node_parameter(name, value, allowed)
         values[name] = value
-
-    def on_set(changes):
-        for p in changes:
-            if p.name in checks:
-                try:
-                    _check_node_parameter(p.name, p.value, checks[p.name])
-                except ParameterError as exc:
-                    return SetParametersResult(successful=False, reason=str(exc))
-        return SetParametersResult(successful=True)
-
-    node.add_on_set_parameters_callback(on_set)
     return values
 
 
-def _check_node_parameter(name, value, allowed):
+def check_node_parameter(name, value, allowed) -> None:
+    """Raise ParameterError if ``value`` of parameter ``name`` is outside ``allowed``."""
     if allowed is None:
         return
     if isinstance(allowed[0], str):

@@ -14,6 +14,11 @@ float64 width_rad                 # total sector angle lambda, rad, in [0, 2*pi]
 float64 reflectivity_inside       # reflectivity inside the sector, dimensionless, in [0, 1] (paper: N2)
 float64 reflectivity_outside      # reflectivity of the rest of the film, dimensionless, in [0, 1] (paper: N1)
 
+string source                     # fully qualified name of the node that issued the command, e.g.
+                                  # "/controller"; the plant follows one source at a time. On
+                                  # reflectivity_applied: the source of the pattern held, "" for the
+                                  # plant's own safe pattern (watchdog, lapse, hold policy "safe")
+
 builtin_interfaces/Time valid_until   # simulated time after which the command lapses, s; the plant's
                                       # watchdog then applies the safe (uniform) pattern. 0 = no limit
 

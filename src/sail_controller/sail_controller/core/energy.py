@@ -54,6 +54,8 @@ class EnergyLedger:
         self.switched_area_m2 = 0.0
         self.integrated_to_ns = 0
         self.periods = 0
+        self.duplicates = 0          # periods seen again (history replayed) and skipped
+        self.gap_s = 0.0             # simulated time never reported to the books, s
 
     @property
     def energy_j(self) -> float:
@@ -63,24 +65,39 @@ class EnergyLedger:
     def turn_energy_j(self) -> float:
         return self._turn.value
 
-    def add_period(self, start_ns: int, period_s: float, switched_area_m2: float) -> None:
+    def add_period(self, start_ns: int, period_s: float, switched_area_m2: float) -> str:
         """Book one period that started at ``start_ns`` (simulated, ns) and lasted
-        ``period_s`` with ``switched_area_m2`` held switched. Periods must come in
-        order and not overlap (ValueError naming the problem otherwise)."""
+        ``period_s`` with ``switched_area_m2`` held switched.
+
+        Returns ``"booked"``; ``"duplicate"`` for a period wholly within what is already
+        booked (a replay of the plant's history after a restart: not booked twice); or
+        ``"gap"`` when it starts after the end of the books, so that simulated time in
+        between was never reported (booked, and the gap is added to ``gap_s``). Raises
+        ValueError for bad numbers or a period that straddles the end of the books.
+        """
         for name, v in (("period_s", period_s), ("switched_area_m2", switched_area_m2)):
             if not (math.isfinite(v) and v >= 0.0):
                 raise ValueError(f"{name} = {v!r}: must be a finite number >= 0")
+        end_ns = start_ns + round(period_s * 1e9)
+        if end_ns <= self.integrated_to_ns:
+            self.duplicates += 1
+            return "duplicate"
         if start_ns < self.integrated_to_ns:
-            raise ValueError(f"period starting at {start_ns} ns overlaps what is already "
-                             f"booked (up to {self.integrated_to_ns} ns)")
+            raise ValueError(f"period [{start_ns}, {end_ns}) ns straddles the end of the "
+                             f"books at {self.integrated_to_ns} ns")
+        outcome = "booked"
+        if start_ns > self.integrated_to_ns:
+            self.gap_s += (start_ns - self.integrated_to_ns) * 1e-9
+            outcome = "gap"
         energy = self.w_s * switched_area_m2 * period_s
         self._total.add(energy)
         if self.turn_active and self.turn_start_ns is not None and start_ns >= self.turn_start_ns:
             self._turn.add(energy)
         self.power_w = self.w_s * switched_area_m2
         self.switched_area_m2 = switched_area_m2
-        self.integrated_to_ns = start_ns + round(period_s * 1e9)
+        self.integrated_to_ns = end_ns
         self.periods += 1
+        return outcome
 
     def start_turn(self, start_ns: int) -> None:
         """Open the books of a new turn from simulated time ``start_ns``."""
@@ -91,3 +108,38 @@ class EnergyLedger:
     def end_turn(self) -> None:
         """Close the present turn's books (its energy stays readable)."""
         self.turn_active = False
+
+    # -- checkpoint ------------------------------------------------------------------
+    _FIELDS = ("turn_start_ns", "turn_active", "power_w", "switched_area_m2",
+               "integrated_to_ns", "periods", "duplicates", "gap_s")
+
+    def to_dict(self) -> dict:
+        """Everything needed to resume the books exactly (JSON-serialisable)."""
+        d = {name: getattr(self, name) for name in self._FIELDS}
+        d.update(w_s=self.w_s, total=[self._total.total, self._total.carry],
+                 turn=[self._turn.total, self._turn.carry])
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "EnergyLedger":
+        """The books saved by :meth:`to_dict`; ValueError naming a bad or missing entry."""
+        try:
+            ledger = cls(float(d["w_s"]))
+            start = d["turn_start_ns"]
+            ledger.turn_start_ns = None if start is None else int(start)
+            ledger.turn_active = bool(d["turn_active"])
+            for name in ("power_w", "switched_area_m2", "gap_s"):
+                setattr(ledger, name, float(d[name]))
+            for name in ("integrated_to_ns", "periods", "duplicates"):
+                setattr(ledger, name, int(d[name]))
+            ledger._total = _Sum(*map(float, d["total"]))
+            ledger._turn = _Sum(*map(float, d["turn"]))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ValueError(f"energy checkpoint is invalid: {exc!r}") from None
+        for name in ("power_w", "switched_area_m2", "gap_s", "energy_j", "turn_energy_j"):
+            v = getattr(ledger, name)
+            if not (math.isfinite(v) and v >= 0.0):
+                raise ValueError(f"energy checkpoint is invalid: {name} = {v!r}")
+        if ledger.integrated_to_ns < 0 or ledger.periods < 0:
+            raise ValueError("energy checkpoint is invalid: negative time or period count")
+        return ledger

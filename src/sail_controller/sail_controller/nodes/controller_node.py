@@ -7,6 +7,10 @@ and to ``energy`` (the power monitor's books). Publishes ``reflectivity_cmd``.
 
 While no goal is active the controller sends nothing, so a lockstep plant waits (and
 its hold policy applies); the laws themselves are in :mod:`sail_controller.core.reorient`.
+
+Every input is validated (:mod:`sail_dynamics.validation`); a refusal is logged,
+counted on ``/diagnostics`` (``sail/controller``) and never used. If the plant's
+simulated time goes back (the plant was restarted), the goal in progress ends ABORTED.
 """
 
 from __future__ import annotations
@@ -21,11 +25,13 @@ from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
+from sail_dynamics import validation
+from sail_dynamics.diagnostics import OK, WARN, Diagnostics
 from sail_msgs.action import Reorient
 from sail_msgs.msg import EnergyReport, ReflectivityCommand, SailState
 from sensor_msgs.msg import Imu
 
-from .. import ros_params
+from sail_dynamics.ros_params import declare_node_parameters
 from . import run
 from ..core import reorient as core
 
@@ -49,8 +55,11 @@ NODE_PARAMETERS = (
     ("command_valid_for_s", 5.0, "valid_until = stamp + this, s (0: no limit).",
      (0.0, 1e6)),
     ("feedback_every", 10, "Publish action feedback every this many periods.", (1, 1000000)),
-    ("energy_wait_s", 5.0, "Wall seconds to wait for the power monitor's report of the "
+    ("energy_wait_s", 30.0, "Wall seconds to wait for the power monitor's report of the "
      "goal's last period before reporting the result, s.", (0.0, 600.0)),
+    ("max_stamp_skew_s", 2.0, "Inputs stamped more than this before or after the "
+     "controller's simulated time are refused, s.", (0.0, 1e6)),
+    ("diagnostics_every", 10, "Publish /diagnostics every this many states.", (1, 1000000)),
 )
 
 
@@ -79,8 +88,8 @@ class ActiveGoal:
 class ControllerNode(Node):
     def __init__(self):
         super().__init__("controller")
-        self.cfg = ros_params.declare(self, NODE_PARAMETERS)
-        model_values = ros_params.declare(self, SAIL_MODEL_PARAMETERS)
+        self.cfg = declare_node_parameters(self, NODE_PARAMETERS)
+        model_values = declare_node_parameters(self, SAIL_MODEL_PARAMETERS)
         self.model = core.SailModel(**model_values)
         self.period_ns = round(self.cfg["control_period_s"] * NS)
         self.active: "ActiveGoal | None" = None
@@ -91,6 +100,9 @@ class ControllerNode(Node):
         self.last_state = None
         self._energy_timer = None
         self.steady = rclpy.clock.Clock(clock_type=rclpy.clock.ClockType.STEADY_TIME)
+        self.refusals = validation.RefusalCounts()
+        self.states = 0
+        self.diagnostics = Diagnostics(self, "sail/controller", "sail_controller")
 
         reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         latched = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
@@ -112,9 +124,23 @@ class ControllerNode(Node):
         # a message (a plain rejection could not say why).
         return GoalResponse.ACCEPT
 
+    def _refuse(self, exc: validation.Refused, what: str) -> None:
+        self.get_logger().warn(self.refusals.count(exc, what), throttle_duration_sec=1.0)
+        self.publish_diagnostics()
+
+    def _skew(self):
+        """(now, ahead, behind) in ns for stamp checks against simulated time."""
+        skew = round(self.cfg["max_stamp_skew_s"] * NS)
+        return self.get_clock().now().nanoseconds, skew, skew
+
     def on_energy(self, msg: EnergyReport):
         # Stamped at the end of the period booked: energy_j is the total up to the stamp.
-        self.energy_by_stamp[_t_ns(msg.header.stamp)] = (msg.energy_j, msg.power_w)
+        try:
+            stamp, energy, power = validation.energy_report(msg)
+        except validation.Refused as exc:
+            self._refuse(exc, "energy report")
+            return
+        self.energy_by_stamp[stamp] = (energy, power)
         self._maybe_finish()
 
     def energy_between(self, start_ns: int, end_ns: int) -> "float | None":
@@ -131,6 +157,11 @@ class ControllerNode(Node):
         return last[0] - start_total
 
     def on_estimate(self, msg: Imu):
+        try:
+            validation.imu_estimate(msg, *self._skew())
+        except validation.Refused as exc:
+            self._refuse(exc, "attitude estimate")
+            return
         self.estimate = msg
         waiting = self.waiting_state
         if waiting is not None and _t_ns(waiting.header.stamp) == _t_ns(msg.header.stamp):
@@ -178,11 +209,20 @@ class ControllerNode(Node):
 
     # -- the loop ------------------------------------------------------------------
     def on_state(self, state: SailState):
+        try:
+            stamp = validation.sail_state(state, *self._skew())
+        except validation.Refused as exc:
+            self._refuse(exc, "sail state")
+            return
+        self.states += 1
+        if self.states % self.cfg["diagnostics_every"] == 0:
+            self.publish_diagnostics(periodic=True)
+        if stamp < self.processed_ns:
+            self._plant_restarted(stamp)
         self.last_state = state
         g = self.active
         if g is None or g.end_ns is not None:
             return
-        stamp = _t_ns(state.header.stamp)
         if stamp <= self.processed_ns:
             return                   # an instant already answered (a re-published state)
         if self.cfg["attitude_source"] == "estimate" and (
@@ -219,10 +259,39 @@ class ControllerNode(Node):
             if g.periods % self.cfg["feedback_every"] == 0:
                 self._feedback(g, stamp, decision)
 
+    def _plant_restarted(self, stamp_ns: int) -> None:
+        """Simulated time went back: a new plant. The goal in progress cannot go on."""
+        message = (f"the plant's simulated time went back from {self.processed_ns / NS:.3f} s "
+                   f"to {stamp_ns / NS:.3f} s: the plant was restarted")
+        self.get_logger().error(message)
+        g = self.active
+        if g is not None and g.end_ns is None and g.start_ns is not None:
+            res = Reorient.Result(error_code=Reorient.Result.ABORTED, error_msg=message,
+                                  turn_time_s=(self.processed_ns - g.start_ns) / NS,
+                                  energy_j=float("nan"), final_error_rad=float("nan"),
+                                  final_rate_rad_s=float("nan"), sector_angle_rad=g.sector)
+            g.end_ns = self.processed_ns
+            g.result = res
+            g.result_future.set_result(res)
+        self.processed_ns = -1
+
+    def publish_diagnostics(self, periodic: bool = False) -> None:
+        """``sail/controller``: WARN once an input was refused, OK otherwise."""
+        g = self.active
+        goal = "none" if g is None else ("ended" if g.end_ns is not None else "active")
+        level, message = (WARN, self.refusals.last) if self.refusals.total else (OK, "ok")
+        stamp = self.get_clock().now().to_msg()
+        self.diagnostics.publish(stamp, level, message, [
+            ("goal", goal), ("states", self.states),
+            ("last_command_s", f"{max(self.processed_ns, 0) / NS:.9f}"),
+            ("attitude_source", self.cfg["attitude_source"]),
+            *self.refusals.key_values()], periodic)
+
     def _command(self, pattern: core.Pattern, stamp_ns: int):
         msg = ReflectivityCommand()
         msg.header.stamp = Time(sec=stamp_ns // NS, nanosec=stamp_ns % NS)
         msg.header.frame_id = "despun"
+        msg.source = self.get_fully_qualified_name()
         msg.center_azimuth_rad = pattern.center_azimuth_rad
         msg.width_rad = pattern.width_rad
         msg.reflectivity_inside = pattern.reflectivity_inside

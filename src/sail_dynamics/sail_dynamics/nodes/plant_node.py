@@ -17,7 +17,21 @@ Time
 - ``realtime``: one control period every ``control_period_s / speed_factor`` of wall
   time, with the newest command in force.
 
-A command past its ``valid_until`` lapses to the safe pattern.
+Safety
+------
+- Every command is validated (:mod:`sail_dynamics.validation`): frame N, finite numbers
+  in range, a stamp the mode allows. A refusal is logged, counted in ``/diagnostics``
+  and never applied.
+- A command past its ``valid_until`` lapses to the safe pattern (the uniform film).
+- Watchdog: when no command has been accepted for ``command_timeout_s`` of simulated
+  time (a dead controller, a stalled link), the plant holds the safe pattern and says
+  so; when commands come back it resumes from them and says so.
+- Command source: commands carry their ``source`` (the issuing node's name). The plant
+  follows one source at a time; while it is on the graph, commands from any other are
+  refused (``accept_multiple_sources`` lifts that). More than one publisher on the
+  command topic raises an ERROR diagnostic naming them.
+
+``/diagnostics`` (``sail/plant``) every ``diagnostics_every`` periods and on a change.
 """
 
 from __future__ import annotations
@@ -25,12 +39,8 @@ from __future__ import annotations
 import sys
 
 import numpy as np
-import rclpy
 from rclpy.clock import Clock as RosClock
 from rclpy.clock import ClockType
-from rclpy.exceptions import InvalidParameterValueException
-from rclpy.executors import ExternalShutdownException
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
@@ -38,10 +48,15 @@ from sail_msgs.msg import FilmShape, ReflectivityCommand, SailState
 from sensor_msgs.msg import Imu
 
 from .. import conversions as cv
+from .. import validation
 from ..core.command import ReflectivityPattern
-from ..core.params import ParameterError
 from ..core.plants import MODELS, make_plant
+from ..diagnostics import ERROR, OK, WARN, Diagnostics
 from ..ros_params import declare_node_parameters, declare_sail_parameters
+from . import run
+
+# Fast DDS's default resource limits hold at most 5000 samples per writer.
+MAX_HISTORY_DEPTH = 5000
 
 NODE_PARAMETERS = (
     ("model", "paper", "Plant model: the paper's reduced model or the 3-D multibody model.",
@@ -61,6 +76,16 @@ NODE_PARAMETERS = (
     ("imu_rate_stddev_rad_s", 0.0, "IMU rate noise, 1-sigma per axis, rad/s (0: truth).",
      (0.0, 1.0)),
     ("imu_seed", 1, "Seed of the IMU noise generator (runs repeat exactly).", (0, 2**31 - 1)),
+    ("command_timeout_s", 1.0, "Watchdog: simulated seconds without an accepted command "
+     "after which the safe pattern is held, s.", (1e-3, 1e6)),
+    ("command_max_age_s", 1.0, "realtime mode: oldest command stamp accepted, simulated "
+     "seconds before now, s (lockstep accepts only the current period's).", (0.0, 1e6)),
+    ("accept_multiple_sources", False, "Accept commands from any source, not only the "
+     "one followed.", None),
+    ("applied_history_depth", MAX_HISTORY_DEPTH, "Periods of reflectivity_applied kept "
+     "for late-joining or restarted subscribers (the power monitor).",
+     (1, MAX_HISTORY_DEPTH)),
+    ("diagnostics_every", 10, "Publish /diagnostics every this many periods.", (1, 1000000)),
 )
 
 
@@ -80,24 +105,32 @@ class PlantNode(Node):
         self.pending = None                  # lockstep: the command for the current period
         self.commanded = False               # lockstep: no hold policy before the first command
         self.periods = 0
-        self.late_commands = 0
-        self.refused_commands = 0
+        self.late_commands = 0               # lockstep periods run by the hold policy
+        self.refusals = validation.RefusalCounts()
+        self.last_command_ns = None          # stamp of the last accepted command
+        self.watchdog_tripped = False
+        self.source = None                   # the command source followed
+        self.cmd_publishers: list = []       # names of the command topic's publishers
         self.rng = np.random.default_rng(cfg["imu_seed"])
         self.film = self.plant.film_shape(self.state, self.pattern)   # (cause, FilmShape)
 
         latched = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
         reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-        # The energy books are fed from reflectivity_applied: no sample may be lost.
-        books = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
+        # The energy books are fed from reflectivity_applied: reliable, and the recent
+        # history kept for a power monitor that joins or restarts late.
+        books = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=cfg["applied_history_depth"],
+                           reliability=ReliabilityPolicy.RELIABLE,
+                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.pub_clock = self.create_publisher(Clock, "/clock", reliable)
         self.pub_state = self.create_publisher(SailState, "sail_state", latched)
         self.pub_imu = self.create_publisher(Imu, "imu", reliable)
         self.pub_film = self.create_publisher(FilmShape, "film_shape", latched)
         self.pub_applied = self.create_publisher(ReflectivityCommand, "reflectivity_applied",
                                                  books)
-        self.create_subscription(ReflectivityCommand, "reflectivity_cmd", self.on_command,
-                                 reliable)
+        self.diagnostics = Diagnostics(self, "sail/plant", f"sail_plant_{self.plant.name}")
+        self.sub_cmd = self.create_subscription(ReflectivityCommand, "reflectivity_cmd",
+                                                self.on_command, reliable)
         steady = RosClock(clock_type=ClockType.STEADY_TIME)
         if cfg["mode"] == "lockstep":
             self.timer = self.create_timer(cfg["lockstep_timeout_s"], self.on_late, clock=steady)
@@ -111,28 +144,53 @@ class PlantNode(Node):
 
     # -- inputs --------------------------------------------------------------------
     def on_command(self, msg: ReflectivityCommand):
-        try:
-            pattern = cv.pattern_from_command(msg)
-        except ValueError as exc:
-            self.refused_commands += 1
-            self.get_logger().warn(f"refused reflectivity command: {exc}")
-            return
-        stamp = cv.stamp_ns(msg.header.stamp)
-        until = cv.stamp_ns(msg.valid_until)
         if self.cfg["mode"] == "realtime":
-            if stamp <= self.time_ns + self.period_ns:
-                self.pattern, self.pattern_until_ns = pattern, until
-            return
-        if stamp == self.time_ns:
-            self.commanded = True
-            self.pending = (pattern, until)
-            self.advance()
-        elif stamp < self.time_ns:
-            self.late_commands += 1          # for a period already run: ignore
+            ahead, behind = self.period_ns, round(self.cfg["command_max_age_s"] * 1e9)
         else:
-            self.refused_commands += 1
-            self.get_logger().warn(f"refused reflectivity command stamped {stamp} ns, ahead "
-                                   f"of simulated time {self.time_ns} ns")
+            ahead = behind = 0               # lockstep: only the current period's command
+        try:
+            pattern, stamp, until = validation.reflectivity_command(
+                msg, self.time_ns, ahead, behind)
+            self._check_source(msg.source)
+        except validation.Refused as exc:
+            self.get_logger().warn(self.refusals.count(exc, "reflectivity command"),
+                                   throttle_duration_sec=1.0)
+            self.publish_diagnostics()
+            return
+        self.last_command_ns = stamp
+        if self.watchdog_tripped:
+            self.watchdog_tripped = False
+            self.get_logger().info(f"commands are back (from {msg.source or '(unnamed)'} at "
+                                   f"{stamp * 1e-9:.3f} s): resuming from them")
+            self.publish_diagnostics()
+        if self.cfg["mode"] == "realtime":
+            self.pattern, self.pattern_until_ns = pattern, until
+            return
+        self.commanded = True
+        self.pending = (pattern, until)
+        self.advance()
+
+    def _check_source(self, source: str) -> None:
+        """Follow one command source; Refused(second_source) for another while the one
+        followed is still publishing (unless accept_multiple_sources)."""
+        if source == self.source or self.cfg["accept_multiple_sources"]:
+            self.source = source
+            return
+        if self.source is not None and self.source in self._command_publishers():
+            raise validation.Refused(
+                "second_source", f"source {source!r} is not {self.source!r}, the command "
+                f"source followed (publishers on the topic: {', '.join(self.cmd_publishers)})")
+        if self.source is not None:
+            self.get_logger().warn(f"command source changed from {self.source!r} (gone from "
+                                   f"the graph) to {source!r}")
+        self.source = source
+
+    def _command_publishers(self) -> list:
+        """Fully qualified names of the nodes publishing on the command topic."""
+        infos = self.get_publishers_info_by_topic(self.sub_cmd.topic_name)
+        self.cmd_publishers = sorted(
+            (i.node_namespace.rstrip("/") + "/" + i.node_name) for i in infos)
+        return self.cmd_publishers
 
     def on_late(self):
         """lockstep: the period's command did not come in time; the hold policy decides.
@@ -154,16 +212,62 @@ class PlantNode(Node):
         pattern = self.pattern
         if self.pattern_until_ns and self.time_ns >= self.pattern_until_ns:
             pattern = self.safe              # lapsed
+        if self._watchdog():
+            pattern = self.safe
         dt_s = self.period_ns * 1e-9
         area = self.plant.switched_area_m2(self.state, pattern, dt_s)
-        self.pub_applied.publish(cv.command_msg(pattern, self.time_ns, switched_area_m2=area,
-                                                period_s=dt_s))
+        applied = cv.command_msg(pattern, self.time_ns, switched_area_m2=area, period_s=dt_s)
+        applied.source = "" if pattern is self.safe else (self.source or "")
+        self.pub_applied.publish(applied)
         self.state = self.plant.step(self.state, pattern, dt_s)
         self.time_ns += self.period_ns
         self.periods += 1
         self.publish_state(pattern)
+        if self.periods % self.cfg["diagnostics_every"] == 0:
+            self.publish_diagnostics(periodic=True)
         if self.cfg["mode"] == "lockstep":
             self.timer.reset()
+
+    def _watchdog(self) -> bool:
+        """True (and said once) when no command has been accepted for command_timeout_s."""
+        if self.last_command_ns is None:
+            return False                     # never commanded: the film is uniform anyway
+        silent_ns = self.time_ns - self.last_command_ns
+        if silent_ns <= round(self.cfg["command_timeout_s"] * 1e9):
+            return False
+        if not self.watchdog_tripped:
+            self.watchdog_tripped = True
+            self.get_logger().warn(
+                f"no command since {self.last_command_ns * 1e-9:.3f} s "
+                f"(> command_timeout_s = {self.cfg['command_timeout_s']} s): holding the "
+                "safe pattern")
+            self.publish_diagnostics()
+        return True
+
+    def publish_diagnostics(self, periodic: bool = False):
+        """``sail/plant``: ERROR with two command publishers; WARN when the watchdog
+        holds the safe pattern or an input was refused; OK otherwise."""
+        publishers = self._command_publishers()
+        if len(publishers) > 1:
+            level = WARN if self.cfg["accept_multiple_sources"] else ERROR
+            message = f"{len(publishers)} publishers on the command topic: " \
+                + ", ".join(publishers)
+        elif self.watchdog_tripped:
+            level, message = WARN, "command watchdog: holding the safe pattern"
+        elif self.refusals.total:
+            level, message = WARN, self.refusals.last
+        else:
+            level, message = OK, "ok"
+        self.diagnostics.publish(
+            cv.time_msg_ns(self.time_ns), level, message, [
+                ("time_s", f"{self.time_ns * 1e-9:.9f}"),
+                ("periods", self.periods),
+                ("mode", self.cfg["mode"]),
+                ("command_source", self.source if self.source is not None else "(none)"),
+                ("command_publishers", ", ".join(publishers)),
+                ("watchdog", "safe pattern" if self.watchdog_tripped else "ok"),
+                ("periods_by_hold_policy", self.late_commands),
+                *self.refusals.key_values()], periodic)
 
     def publish_state(self, pattern: "ReflectivityPattern | None" = None):
         pattern = pattern or self.pattern
@@ -187,24 +291,7 @@ class PlantNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    try:
-        node = PlantNode()
-    except (ParameterError, InvalidParameterValueException, ValueError) as exc:
-        print(f"plant: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    try:
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run(PlantNode, "plant", args)
 
 
 if __name__ == "__main__":
