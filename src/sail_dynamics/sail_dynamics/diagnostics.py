@@ -2,8 +2,9 @@
 level, message and key-values (counts of refused inputs, watchdog state, ...).
 
 Periodic reports always go out; event reports (a refusal) go out at once when the
-level changes, and otherwise at most every ``min_interval_s`` of wall time, so a
-flood of hostile messages cannot become a flood of diagnostics.
+level changes, and otherwise at most every ``min_interval_s`` of wall time (the last
+one held back goes out when that time is up), so a flood of hostile messages cannot
+become a flood of diagnostics, and the last word is always published.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from __future__ import annotations
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.clock import Clock, ClockType
 
 OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
 
@@ -24,17 +26,30 @@ class Diagnostics:
         self.min_interval_s = min_interval_s
         self.level = None
         self._last_wall = -float("inf")
+        self._held = None
+        node.create_timer(min_interval_s, self._flush,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def publish(self, stamp, level: bytes, message: str, values, periodic: bool) -> None:
         """``values``: ``[(key, value), ...]``; ``stamp``: builtin_interfaces/Time."""
         now = time.monotonic()
+        array = self._array(stamp, level, message, values)
         if not periodic and level == self.level and now - self._last_wall < self.min_interval_s:
+            self._held = array
             return
-        self.level, self._last_wall = level, now
+        self.level, self._last_wall, self._held = level, now, None
+        self.pub.publish(array)
+
+    def _flush(self) -> None:
+        if self._held is not None:
+            self.pub.publish(self._held)
+            self._held, self._last_wall = None, time.monotonic()
+
+    def _array(self, stamp, level, message, values) -> DiagnosticArray:
         status = DiagnosticStatus(level=level, name=self.name, hardware_id=self.hardware_id,
                                   message=message)
         status.values = [KeyValue(key=str(k), value=str(v)) for k, v in values]
         array = DiagnosticArray()
         array.header.stamp = stamp
         array.status = [status]
-        self.pub.publish(array)
+        return array

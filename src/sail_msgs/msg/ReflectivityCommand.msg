@@ -27,3 +27,5 @@ float64 switched_area_m2          # reflectivity_applied only: film area held aw
                                   # On reflectivity_cmd: 0 (ignored)
 float64 period_s                  # reflectivity_applied only: length of simulated time it was held, s, >= 0.
                                   # On reflectivity_cmd: 0 (ignored)
+string plant_run_id               # reflectivity_applied only: identifies the plant's simulation (new at every
+                                  # plant start; simulated time restarts with it). On reflectivity_cmd: ""

@@ -56,6 +56,8 @@ class EnergyLedger:
         self.periods = 0
         self.duplicates = 0          # periods seen again (history replayed) and skipped
         self.gap_s = 0.0             # simulated time never reported to the books, s
+        self.plant_run_id = ""       # the plant simulation booked; time restarts with a new one
+        self.plant_runs = 0          # how many plant simulations the books span
 
     @property
     def energy_j(self) -> float:
@@ -99,6 +101,19 @@ class EnergyLedger:
         self.periods += 1
         return outcome
 
+    def new_plant_run(self, run_id: str) -> bool:
+        """Follow the plant simulation ``run_id``; True if it is a new one after another
+        (simulated time restarted: the totals go on, the time line starts again)."""
+        if run_id == self.plant_run_id:
+            return False
+        restarted = bool(self.plant_run_id)
+        self.plant_run_id = run_id
+        self.plant_runs += 1
+        if restarted:
+            self.integrated_to_ns = 0
+            self.turn_start_ns = 0 if self.turn_active else self.turn_start_ns
+        return restarted
+
     def start_turn(self, start_ns: int) -> None:
         """Open the books of a new turn from simulated time ``start_ns``."""
         self._turn = _Sum()
@@ -111,7 +126,8 @@ class EnergyLedger:
 
     # -- checkpoint ------------------------------------------------------------------
     _FIELDS = ("turn_start_ns", "turn_active", "power_w", "switched_area_m2",
-               "integrated_to_ns", "periods", "duplicates", "gap_s")
+               "integrated_to_ns", "periods", "duplicates", "gap_s", "plant_run_id",
+               "plant_runs")
 
     def to_dict(self) -> dict:
         """Everything needed to resume the books exactly (JSON-serialisable)."""
@@ -130,8 +146,9 @@ class EnergyLedger:
             ledger.turn_active = bool(d["turn_active"])
             for name in ("power_w", "switched_area_m2", "gap_s"):
                 setattr(ledger, name, float(d[name]))
-            for name in ("integrated_to_ns", "periods", "duplicates"):
+            for name in ("integrated_to_ns", "periods", "duplicates", "plant_runs"):
                 setattr(ledger, name, int(d[name]))
+            ledger.plant_run_id = str(d["plant_run_id"])
             ledger._total = _Sum(*map(float, d["total"]))
             ledger._turn = _Sum(*map(float, d["turn"]))
         except (KeyError, TypeError, ValueError) as exc:

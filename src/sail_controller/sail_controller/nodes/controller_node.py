@@ -60,6 +60,8 @@ NODE_PARAMETERS = (
     ("max_stamp_skew_s", 2.0, "Inputs stamped more than this before or after the "
      "controller's simulated time are refused, s.", (0.0, 1e6)),
     ("diagnostics_every", 10, "Publish /diagnostics every this many states.", (1, 1000000)),
+    ("state_timeout_s", 10.0, "A goal ends ABORTED when no sail state has come for this "
+     "many wall seconds (a stalled plant or clock), s.", (0.1, 3600.0)),
 )
 
 
@@ -103,6 +105,8 @@ class ControllerNode(Node):
         self.refusals = validation.RefusalCounts()
         self.states = 0
         self.diagnostics = Diagnostics(self, "sail/controller", "sail_controller")
+        self._last_state_wall_ns = None
+        self.create_timer(1.0, self._check_stall, clock=self.steady)
 
         reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         latched = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
@@ -215,6 +219,7 @@ class ControllerNode(Node):
             self._refuse(exc, "sail state")
             return
         self.states += 1
+        self._last_state_wall_ns = self.steady.now().nanoseconds
         if self.states % self.cfg["diagnostics_every"] == 0:
             self.publish_diagnostics(periodic=True)
         if stamp < self.processed_ns:
@@ -264,16 +269,37 @@ class ControllerNode(Node):
         message = (f"the plant's simulated time went back from {self.processed_ns / NS:.3f} s "
                    f"to {stamp_ns / NS:.3f} s: the plant was restarted")
         self.get_logger().error(message)
-        g = self.active
-        if g is not None and g.end_ns is None and g.start_ns is not None:
-            res = Reorient.Result(error_code=Reorient.Result.ABORTED, error_msg=message,
-                                  turn_time_s=(self.processed_ns - g.start_ns) / NS,
-                                  energy_j=float("nan"), final_error_rad=float("nan"),
-                                  final_rate_rad_s=float("nan"), sector_angle_rad=g.sector)
-            g.end_ns = self.processed_ns
-            g.result = res
-            g.result_future.set_result(res)
+        self._abort(message)
         self.processed_ns = -1
+
+    def _check_stall(self) -> None:
+        """A goal in progress whose plant has gone silent (in wall time) ends ABORTED."""
+        g = self.active
+        if g is None or g.end_ns is not None or g.start_ns is None \
+                or self._last_state_wall_ns is None:
+            return
+        silent_s = (self.steady.now().nanoseconds - self._last_state_wall_ns) / NS
+        if silent_s > self.cfg["state_timeout_s"]:
+            message = (f"no sail state for {silent_s:.1f} s of wall time (state_timeout_s = "
+                       f"{self.cfg['state_timeout_s']} s): the plant or its clock stalled at "
+                       f"{self.processed_ns / NS:.3f} s")
+            self.get_logger().error(message)
+            self._abort(message)
+
+    def _abort(self, message: str) -> None:
+        """End the goal in progress ABORTED, without waiting for its energy."""
+        g = self.active
+        if g is None or g.end_ns is not None or g.start_ns is None:
+            return
+        nan = float("nan")
+        g.end_ns = self.processed_ns
+        energy = self.energy_between(g.start_ns, g.end_ns)   # as far as booked, if it is
+        g.result = Reorient.Result(error_code=Reorient.Result.ABORTED, error_msg=message,
+                                   turn_time_s=(self.processed_ns - g.start_ns) / NS,
+                                   energy_j=nan if energy is None else energy,
+                                   final_error_rad=nan, final_rate_rad_s=nan,
+                                   sector_angle_rad=g.sector)
+        g.result_future.set_result(g.result)
 
     def publish_diagnostics(self, periodic: bool = False) -> None:
         """``sail/controller``: WARN once an input was refused, OK otherwise."""

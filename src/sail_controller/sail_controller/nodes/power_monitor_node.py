@@ -128,6 +128,10 @@ class PowerMonitorNode(Node):
     def on_applied(self, msg: ReflectivityCommand):
         try:
             start_ns, period_s, area = validation.applied_period(msg)
+            if self.ledger.new_plant_run(msg.plant_run_id):
+                self.get_logger().error(
+                    f"a new plant simulation ({msg.plant_run_id}): the plant restarted; "
+                    f"the books go on from {self.ledger.energy_j:.9g} J")
             outcome = self.ledger.add_period(start_ns, period_s, area)
         except validation.Refused as exc:
             self.get_logger().warn(self.refusals.count(exc, "applied-command report"))
@@ -185,6 +189,8 @@ class PowerMonitorNode(Node):
             ("periods_replayed", ledger.duplicates),
             ("gap_s", f"{ledger.gap_s:.9g}"),
             ("resumed", self.resumed_from or "no"),
+            ("plant_run_id", ledger.plant_run_id),
+            ("plant_runs", ledger.plant_runs),
             *self.refusals.key_values()], periodic)
 
 

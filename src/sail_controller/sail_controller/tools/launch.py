@@ -159,6 +159,19 @@ class Graph:
         self.procs[name].kill()
         self.procs[name].wait()
 
+    def restart(self, name: str) -> None:
+        """Start node ``name`` again with the same command (after it died or was killed),
+        as a supervisor would; its log file is appended to."""
+        if self.procs[name].poll() is None:
+            raise RuntimeError(f"node '{name}' is still running")
+        spec = next(s for s in self.specs if s.name == name)
+        out = subprocess.DEVNULL
+        if self.log_dir is not None:
+            out = open(self.log_dir / f"{name}.log", "ab")
+            self._logs.append(out)
+        self.procs[name] = subprocess.Popen(spec.command(), env=self.env, stdout=out,
+                                            stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+
     def _tail(self, name: str, lines: int = 15) -> str:
         if self.log_dir is None:
             return ""

@@ -37,6 +37,7 @@ Safety
 from __future__ import annotations
 
 import sys
+import uuid
 
 import numpy as np
 from rclpy.clock import Clock as RosClock
@@ -98,6 +99,7 @@ class PlantNode(Node):
         self.cfg = cfg
         self.period_ns = round(cfg["control_period_s"] * 1e9)
         self.time_ns = 0
+        self.run_id = uuid.uuid4().hex       # this simulation; time restarts with a new one
         self.state = self.plant.initial_state()
         self.safe = ReflectivityPattern.uniform(params.reflectivity_high)
         self.pattern = self.safe             # last pattern applied
@@ -218,6 +220,7 @@ class PlantNode(Node):
         area = self.plant.switched_area_m2(self.state, pattern, dt_s)
         applied = cv.command_msg(pattern, self.time_ns, switched_area_m2=area, period_s=dt_s)
         applied.source = "" if pattern is self.safe else (self.source or "")
+        applied.plant_run_id = self.run_id
         self.pub_applied.publish(applied)
         self.state = self.plant.step(self.state, pattern, dt_s)
         self.time_ns += self.period_ns
@@ -261,6 +264,7 @@ class PlantNode(Node):
         self.diagnostics.publish(
             cv.time_msg_ns(self.time_ns), level, message, [
                 ("time_s", f"{self.time_ns * 1e-9:.9f}"),
+                ("plant_run_id", self.run_id),
                 ("periods", self.periods),
                 ("mode", self.cfg["mode"]),
                 ("command_source", self.source if self.source is not None else "(none)"),

@@ -1,0 +1,115 @@
+"""Fault injection: a scenario's graph with a client, a /diagnostics listener and a
+recorder of what the plant applied, so that a test can kill, restart, stall and feed
+nodes and then check what the graph did."""
+
+from __future__ import annotations
+
+import time
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.action import ActionClient
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sail_msgs.action import Reorient
+from sail_msgs.msg import EnergyReport, ReflectivityCommand
+
+from sail_controller.tools.launch import Graph, NodeDied
+from sail_controller.tools.reorient_client import wait_for_result
+from sail_controller.tools.run_scenario import graph_specs, make_goal, write_parameter_files
+from sail_controller.tools.scenario import scenario_from_mapping
+
+HISTORY = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+class FaultGraph:
+    """The three nodes of a scenario (a mapping, see tools/scenario.py) and a probe."""
+
+    def __init__(self, scenario: dict, run_dir, nodes=("plant", "power_monitor", "controller")):
+        self.sc = scenario_from_mapping(scenario)
+        files = write_parameter_files(self.sc, run_dir)
+        specs = [s for s in graph_specs(self.sc, files) if s.name in nodes]
+        self.graph = Graph(specs, log_dir=run_dir / "logs")
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node("fault_probe", context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.client = ActionClient(self.node, Reorient, "reorient")
+        self.diagnostics = {}      # status name -> last DiagnosticStatus
+        self.applied = {}          # (plant_run_id, start ns) -> ReflectivityCommand
+        self.reports = []          # the power monitor's EnergyReports, in arrival order
+        self.node.create_subscription(EnergyReport, "energy", self.reports.append,
+                                      QoSProfile(history=HistoryPolicy.KEEP_ALL,
+                                                 reliability=ReliabilityPolicy.RELIABLE))
+        self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, 100)
+        self.node.create_subscription(ReflectivityCommand, "reflectivity_applied",
+                                      self._on_applied, HISTORY)
+
+    def _on_diag(self, msg):
+        for status in msg.status:
+            self.diagnostics[status.name] = status
+
+    def _on_applied(self, msg):
+        t = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+        self.applied[(msg.plant_run_id, t)] = msg
+
+    # -- lifecycle ------------------------------------------------------------------
+    def __enter__(self):
+        self.graph.start()
+        self.graph.wait_until_up(30.0, probe_node=self.node)
+        return self
+
+    def __exit__(self, *exc):
+        self.graph.stop()
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.shutdown(context=self.context)
+        return False
+
+    def spin_for(self, seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.02)
+
+    def spin_until(self, predicate, timeout_s: float, what: str):
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end:
+            value = predicate()
+            if value:
+                return value
+            self.executor.spin_once(timeout_sec=0.02)
+        raise AssertionError(f"timed out after {timeout_s} s waiting for {what}")
+
+    def value(self, status_name: str, key: str) -> str:
+        status = self.diagnostics.get(status_name)
+        values = {kv.key: kv.value for kv in status.values} if status else {}
+        return values.get(key)
+
+    # -- goals ----------------------------------------------------------------------
+    def send_goal(self, goal=None, timeout_s: float = 30.0):
+        """Send the scenario's goal (or ``goal``); return the goal handle."""
+        assert self.client.wait_for_server(timeout_sec=timeout_s), "no reorient server"
+        sent = self.client.send_goal_async(goal or make_goal(self.sc))
+        self.spin_until(sent.done, timeout_s, "the goal to be accepted")
+        handle = sent.result()
+        assert handle.accepted
+        return handle
+
+    def result(self, handle, timeout_s: float = 120.0, during=None):
+        """Wait for ``handle``'s result as the shipped client does (ABORTED if the
+        controller leaves the graph); ``during()`` is called while waiting."""
+        return wait_for_result(self.executor, self.client, handle, timeout_s=timeout_s,
+                               during=during)
+
+    def applied_energy_j(self, switching_power_w_m2: float, run_id=None,
+                         before_ns=None) -> float:
+        """Eq (21) summed over what the plant reported applying (of one plant run, and
+        before a time, if given): the reference books."""
+        return sum(switching_power_w_m2 * m.switched_area_m2 * m.period_s
+                   for (run, t), m in self.applied.items()
+                   if run_id in (None, run) and (before_ns is None or t < before_ns))
+
+
+__all__ = ["FaultGraph", "NodeDied"]

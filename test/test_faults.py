@@ -1,0 +1,291 @@
+"""Graph tier, fault injection: real node processes killed, restarted, stalled, fed
+hostile messages, given a second command source and a lossy command link.
+
+Each test names the fault; the note of issue 7 tabulates them. The references: the
+energy the plant reported applying (eq 21 summed over ``reflectivity_applied``), the
+uncrashed run of the same scenario, and the plant's own safe pattern (zero switched
+area).
+"""
+
+import math
+import os
+import signal
+import time
+
+import pytest
+import rclpy
+from builtin_interfaces.msg import Time
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sail_msgs.action import Reorient
+from sail_msgs.msg import ReflectivityCommand
+
+from fault_helpers import FaultGraph
+
+W_S = 7.0                        # the paper's switching_power_w_m2, W/m^2
+ENERGY_REL = 1e-3                # issue 7: within 0.1 % of the run without the crash
+
+# A closed-loop turn of the paper model: 0.5 rad, 0.5 s periods (~500 periods, a few
+# seconds of wall time), so that a fault can land in the middle of it.
+TURN = {
+    "name": "fault_turn", "model": "paper", "with_flywheel": False, "control_period_s": 0.5,
+    "goal": {"target": "turn_angle", "turn_angle_rad": 0.5, "strategy": "closed_loop",
+             "sector_angle_rad": "pi"},
+}
+
+
+def scenario(**sections):
+    sc = {k: (dict(v) if isinstance(v, dict) else v) for k, v in TURN.items()}
+    for key, value in sections.items():
+        sc[key] = value
+    return sc
+
+
+def applied_times(fg, run_id=None):
+    return sorted(t for (run, t) in fg.applied if run_id in (None, run))
+
+
+def test_power_monitor_kill_9_and_restart_loses_no_energy(tmp_path):
+    # Reference run, no crash.
+    with FaultGraph(scenario(), tmp_path / "clean") as fg:
+        clean = fg.result(fg.send_goal())
+    assert clean.error_code == Reorient.Result.NONE, clean.error_msg
+
+    ckpt = tmp_path / "crash" / "books.json"
+    crashed = {}
+
+    with FaultGraph(scenario(power_monitor={"checkpoint_path": str(ckpt),
+                                            "checkpoint_every_s": 0.2}),
+                    tmp_path / "crash") as fg:
+        handle = fg.send_goal()
+
+        def crash_mid_turn():
+            if not crashed and len(fg.applied) > 150:
+                fg.graph.kill("power_monitor")             # kill -9
+                crashed["at_period"] = len(fg.applied)
+                fg.spin_for(1.0)                           # the plant runs on meanwhile
+                crashed["missed"] = len(fg.applied) - crashed["at_period"]
+                fg.graph.restart("power_monitor")
+        result = fg.result(handle, during=crash_mid_turn)
+        fg.spin_until(lambda: fg.value("sail/power_monitor", "resumed") not in (None, "no"),
+                      20.0, "the restarted monitor's diagnostics")
+        replayed = int(fg.value("sail/power_monitor", "periods_replayed"))
+        gap = float(fg.value("sail/power_monitor", "gap_s"))
+        reference = fg.applied_energy_j(W_S)
+    assert crashed and crashed["missed"] > 0, "the crash did not land mid-turn"
+    assert result.error_code == Reorient.Result.NONE, result.error_msg
+    # Reference 1: the uncrashed run (lockstep: the same history).
+    assert result.energy_j == pytest.approx(clean.energy_j, rel=ENERGY_REL)
+    # Reference 2: eq (21) over what the plant reported applying in this run.
+    assert result.energy_j == pytest.approx(reference, rel=1e-9)
+    assert gap == 0.0 and replayed > 0     # history replayed, nothing booked twice
+
+
+def test_controller_kill_9_leaves_the_plant_safe_and_a_restart_serves_a_new_goal(tmp_path):
+    sc = scenario(plant={"command_timeout_s": 2.0, "lockstep_timeout_s": 0.05})
+    with FaultGraph(sc, tmp_path) as fg:
+        handle = fg.send_goal()
+        fg.spin_until(lambda: len(fg.applied) > 100, 30.0, "the turn to be under way")
+        fg.graph.kill("controller")
+        killed_at = max(applied_times(fg))
+        # The plant's hold policy runs on, and the watchdog takes it to the safe pattern.
+        fg.spin_until(lambda: fg.value("sail/plant", "watchdog") == "safe pattern", 30.0,
+                      "the plant's watchdog")
+        fg.spin_until(lambda: max(applied_times(fg)) > killed_at + 3 * 10**9, 30.0,
+                      "periods after the watchdog")
+        after = [fg.applied[k] for k in fg.applied if k[1] > killed_at + 2 * 10**9 + 5 * 10**8]
+        assert after and all(m.switched_area_m2 == 0.0 and m.source == "" for m in after)
+        # The goal of the dead controller: the launcher reports its death; the client
+        # ends it with ABORTED rather than wait for ever.
+        # The goal of the dead controller ends ABORTED on the client's side, once DDS
+        # has noticed the server is gone (its participant lease).
+        abandoned = fg.result(handle, timeout_s=60.0)
+        assert abandoned.error_code == Reorient.Result.ABORTED
+        assert "left the graph" in abandoned.error_msg
+        fg.graph.restart("controller")
+        result = fg.result(fg.send_goal())
+    assert result.error_code == Reorient.Result.NONE, result.error_msg
+    assert result.final_error_rad < 0.01        # issue 5's arrival tolerance, rad
+
+
+def test_plant_kill_9_and_restart_aborts_the_goal_and_keeps_the_books(tmp_path):
+    sc = scenario(plant={"lockstep_timeout_s": 0.05})
+    with FaultGraph(sc, tmp_path) as fg:
+        handle = fg.send_goal()
+        fg.spin_until(lambda: len(fg.applied) > 100, 30.0, "the turn to be under way")
+        fg.graph.kill("plant")
+        first_run = next(iter(fg.applied))[0]
+        booked_before = fg.applied_energy_j(W_S, first_run)
+        fg.graph.restart("plant")
+        result = fg.result(handle, timeout_s=60.0)
+        assert result.error_code == Reorient.Result.ABORTED
+        assert "went back" in result.error_msg
+        second = fg.result(fg.send_goal())
+        assert second.error_code == Reorient.Result.NONE, second.error_msg
+        runs = {run for run, _ in fg.applied}
+        fg.spin_until(lambda: fg.value("sail/power_monitor", "plant_runs") == "2", 20.0,
+                      "the monitor to see the second plant run")
+        fg.spin_for(0.5)
+        last = fg.reports[-1]
+        upto_ns = last.header.stamp.sec * 10**9 + last.header.stamp.nanosec
+    second_run = (runs - {first_run}).pop()
+    assert len(runs) == 2
+    # Conservation of the books across the restart: the monitor's total is the first
+    # run's energy plus the second's up to its last report. The probe and the monitor
+    # may disagree on the first run's very last period (the plant died publishing it).
+    reference = booked_before + fg.applied_energy_j(W_S, second_run, before_ns=upto_ns)
+    one_period = max(W_S * m.switched_area_m2 * m.period_s for m in fg.applied.values())
+    assert abs(last.energy_j - reference) <= one_period + 1e-9 * reference
+    assert last.energy_j > booked_before + second.energy_j - one_period
+
+
+def command(stamp_ns, **fields):
+    msg = ReflectivityCommand()
+    msg.header.stamp = Time(sec=stamp_ns // 10**9, nanosec=stamp_ns % 10**9)
+    msg.header.frame_id = fields.pop("frame_id", "despun")
+    msg.center_azimuth_rad = 0.0
+    msg.width_rad = math.pi
+    msg.reflectivity_inside = 0.0
+    msg.reflectivity_outside = 0.9
+    msg.source = "/fault_probe"
+    for k, v in fields.items():
+        setattr(msg, k, v)
+    return msg
+
+
+def test_hostile_commands_are_refused_counted_and_never_applied(tmp_path):
+    with FaultGraph(scenario(), tmp_path, nodes=("plant",)) as fg:
+        pub = fg.node.create_publisher(ReflectivityCommand, "reflectivity_cmd",
+                                       QoSProfile(depth=50,
+                                                  reliability=ReliabilityPolicy.RELIABLE))
+        fg.spin_until(lambda: pub.get_subscription_count() > 0, 20.0, "the plant")
+        hostile = [
+            (command(0, width_rad=float("nan")), "not_finite"),
+            (command(0, reflectivity_inside=float("inf")), "not_finite"),
+            (command(0, width_rad=7.0), "out_of_range"),
+            (command(0, reflectivity_outside=-0.1), "out_of_range"),
+            (command(0, frame_id="body"), "frame"),
+            (command(10**15), "stamp_future"),
+            (command(0, valid_until=Time(sec=0, nanosec=0)), None),   # valid: applied
+        ]
+        for msg, _ in hostile[:-1]:
+            pub.publish(msg)
+        fg.spin_until(lambda: fg.value("sail/plant", "refused_total") == str(len(hostile) - 1),
+                      20.0, "the refusals to be counted")
+        assert fg.applied == {}     # lockstep: nothing refused moved the plant
+        for reason in ("not_finite", "out_of_range", "frame", "stamp_future"):
+            expected = sum(1 for _, r in hostile if r == reason)
+            assert fg.value("sail/plant", f"refused_{reason}") == str(expected)
+        pub.publish(hostile[-1][0])
+        fg.spin_until(lambda: any(t == 0 for _, t in fg.applied), 20.0,
+                      "the valid command to be applied")
+        applied = next(iter(fg.applied.values()))
+        assert applied.width_rad == math.pi and applied.switched_area_m2 > 0.0
+
+
+def test_two_command_publishers_raise_an_error_naming_them_and_one_is_refused(tmp_path):
+    with FaultGraph(scenario(), tmp_path, nodes=("plant",)) as fg:
+        qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
+        first = fg.node.create_publisher(ReflectivityCommand, "reflectivity_cmd", qos)
+        rogue_node = rclpy.create_node("rogue", context=fg.context)
+        fg.executor.add_node(rogue_node)
+        rogue = rogue_node.create_publisher(ReflectivityCommand, "reflectivity_cmd", qos)
+        fg.spin_until(lambda: first.get_subscription_count() > 0
+                      and rogue.get_subscription_count() > 0, 20.0, "the plant")
+        for k in range(12):                       # the followed source runs 12 periods
+            first.publish(command(k * 5 * 10**8))
+            fg.spin_until(lambda: len(fg.applied) > k, 20.0, f"period {k}")
+            if k == 3:
+                msg = command((k + 1) * 5 * 10**8)
+                msg.source = "/rogue"
+                rogue.publish(msg)                # a second source, same instant
+                fg.spin_for(0.2)
+        fg.spin_until(lambda: fg.diagnostics.get("sail/plant")
+                      and fg.diagnostics["sail/plant"].level == b"\x02", 20.0,
+                      "the ERROR diagnostic")
+        message = fg.diagnostics["sail/plant"].message
+        assert "/fault_probe" in message and "/rogue" in message
+        assert fg.value("sail/plant", "refused_second_source") == "1"
+        assert {m.source for m in fg.applied.values()} == {"/fault_probe"}
+        rogue_node.destroy_node()
+
+
+def test_command_watchdog_holds_the_safe_pattern_and_resumes(tmp_path):
+    sc = scenario(plant={"command_timeout_s": 1.0, "lockstep_timeout_s": 0.05})
+    with FaultGraph(sc, tmp_path, nodes=("plant",)) as fg:
+        pub = fg.node.create_publisher(ReflectivityCommand, "reflectivity_cmd",
+                                       QoSProfile(depth=50,
+                                                  reliability=ReliabilityPolicy.RELIABLE))
+        fg.spin_until(lambda: pub.get_subscription_count() > 0, 20.0, "the plant")
+        pub.publish(command(0))
+        # No more commands: the hold policy repeats it, then the watchdog trips at 1 s.
+        fg.spin_until(lambda: len(fg.applied) >= 6, 20.0, "hold-policy periods")
+        areas = [fg.applied[k].switched_area_m2 for k in sorted(fg.applied)]
+        assert all(a > 0 for a in areas[:3]) and all(a == 0.0 for a in areas[3:6])
+        assert fg.value("sail/plant", "watchdog") == "safe pattern"
+        now = max(t for _, t in fg.applied) + 5 * 10**8
+        pub.publish(command(now))
+        fg.spin_until(lambda: fg.applied.get((next(iter(fg.applied))[0], now)), 20.0,
+                      "the command after the silence")
+        assert fg.applied[(next(iter(fg.applied))[0], now)].switched_area_m2 > 0.0
+        fg.spin_until(lambda: fg.value("sail/plant", "watchdog") == "ok", 20.0,
+                      "the watchdog to clear")
+
+
+def test_a_stalled_plant_clock_ends_the_goal_and_the_graph_recovers(tmp_path):
+    sc = scenario(controller={"state_timeout_s": 1.5})
+    with FaultGraph(sc, tmp_path) as fg:
+        handle = fg.send_goal()
+        fg.spin_until(lambda: len(fg.applied) > 50, 30.0, "the turn to be under way")
+        plant = fg.graph.procs["plant"]
+        os.kill(plant.pid, signal.SIGSTOP)      # simulated time stops
+        try:
+            t0 = time.monotonic()
+            result = fg.result(handle, timeout_s=30.0)
+            stalled_s = time.monotonic() - t0
+        finally:
+            os.kill(plant.pid, signal.SIGCONT)
+        assert result.error_code == Reorient.Result.ABORTED
+        assert "stalled" in result.error_msg
+        assert stalled_s < 1.5 + 2.0 + 1.0      # the timeout, the check period, slack
+        again = fg.result(fg.send_goal())
+    assert again.error_code == Reorient.Result.NONE, again.error_msg
+
+
+def test_a_lossy_command_link_still_completes_with_exact_books(tmp_path):
+    # The controller's commands pass through a relay that drops every third one; the
+    # lockstep plant's hold policy covers the lost periods.
+    sc = scenario(plant={"lockstep_timeout_s": 0.05},
+                  controller={})
+    with FaultGraph(sc, tmp_path, nodes=("plant", "power_monitor")) as fg:
+        spec = next(s for s in fg.graph.specs if s.name == "plant")
+        assert spec  # the controller is started below with its command topic remapped
+        from sail_controller.tools.run_scenario import graph_specs, write_parameter_files
+        files = write_parameter_files(fg.sc, tmp_path / "ctl")
+        ctl = next(s for s in graph_specs(fg.sc, files) if s.name == "controller")
+        ctl.remap = {"reflectivity_cmd": "reflectivity_cmd_lossy"}
+        from sail_controller.tools.launch import Graph
+        controller = Graph([ctl], log_dir=tmp_path / "logs_ctl").start()
+        try:
+            qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
+            out = fg.node.create_publisher(ReflectivityCommand, "reflectivity_cmd", qos)
+            seen = []
+
+            def relay(msg):
+                seen.append(msg)
+                if len(seen) % 3:
+                    out.publish(msg)
+            fg.node.create_subscription(ReflectivityCommand, "reflectivity_cmd_lossy",
+                                        relay, qos)
+            controller.wait_until_up(30.0, probe_node=fg.node)
+            result = fg.result(fg.send_goal(), timeout_s=120.0)
+            fg.spin_until(lambda: fg.value("sail/power_monitor", "booked_to_s")
+                          and float(fg.value("sail/power_monitor", "booked_to_s"))
+                          >= max(t for _, t in fg.applied) * 1e-9, 20.0, "the books")
+            held = int(fg.value("sail/plant", "periods_by_hold_policy") or 0)
+            total = float(fg.value("sail/power_monitor", "energy_j"))
+        finally:
+            controller.stop()
+    assert result.error_code == Reorient.Result.NONE, result.error_msg
+    assert held > 0                                   # commands really were lost
+    # The books are those of what was applied, lost commands or not.
+    assert total == pytest.approx(fg.applied_energy_j(W_S), rel=1e-9)
