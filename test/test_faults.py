@@ -90,10 +90,18 @@ def test_controller_kill_9_leaves_the_plant_safe_and_a_restart_serves_a_new_goal
         # The plant's hold policy runs on, and the watchdog takes it to the safe pattern.
         fg.spin_until(lambda: fg.value("sail/plant", "watchdog") == "safe pattern", 30.0,
                       "the plant's watchdog")
-        fg.spin_until(lambda: max(applied_times(fg)) > killed_at + 3 * 10**9, 30.0,
+        fg.spin_until(lambda: max(applied_times(fg)) > killed_at + 5 * 10**9, 30.0,
                       "periods after the watchdog")
-        after = [fg.applied[k] for k in fg.applied if k[1] > killed_at + 2 * 10**9 + 5 * 10**8]
-        assert after and all(m.switched_area_m2 == 0.0 and m.source == "" for m in after)
+        periods = [fg.applied[k] for k in sorted(fg.applied)]
+        safe = [m.switched_area_m2 == 0.0 and m.source == "" for m in periods]
+        first_safe = safe.index(True)
+        assert all(safe[first_safe:]), "the safe pattern must hold once the watchdog trips"
+        t_safe = periods[first_safe].header.stamp.sec * 10**9 \
+            + periods[first_safe].header.stamp.nanosec
+        # It trips in the first period that starts more than command_timeout_s = 2 s after
+        # the last command, which came at most a few periods (0.5 s) after the last one
+        # this probe had seen when the kill landed.
+        assert killed_at + 2 * 10**9 < t_safe <= killed_at + 2 * 10**9 + 5 * 5 * 10**8
         # The goal of the dead controller: the launcher reports its death; the client
         # ends it with ABORTED rather than wait for ever.
         # The goal of the dead controller ends ABORTED on the client's side, once DDS

@@ -87,11 +87,14 @@ class EnergyLedger:
         if start_ns < self.integrated_to_ns:
             raise ValueError(f"period [{start_ns}, {end_ns}) ns straddles the end of the "
                              f"books at {self.integrated_to_ns} ns")
+        energy = self.w_s * switched_area_m2 * period_s
+        if not math.isfinite(self._total.total + energy):
+            raise ValueError(f"switched_area_m2 = {switched_area_m2!r} over {period_s!r} s: "
+                             "the energy would overflow the books")
         outcome = "booked"
         if start_ns > self.integrated_to_ns:
             self.gap_s += (start_ns - self.integrated_to_ns) * 1e-9
             outcome = "gap"
-        energy = self.w_s * switched_area_m2 * period_s
         self._total.add(energy)
         if self.turn_active and self.turn_start_ns is not None and start_ns >= self.turn_start_ns:
             self._turn.add(energy)

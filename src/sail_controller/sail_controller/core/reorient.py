@@ -437,6 +437,7 @@ def plan(goal: Goal, start: Measurement, model: SailModel, control_period_s: flo
         target = rotate(z0, turn_axis, goal.target_turn_angle_rad)
     elif goal.target_type == TARGET_SPIN_AXIS:
         t = np.asarray(goal.target_spin_axis, dtype=float)
+        t = t / max(np.max(np.abs(t)), 1e-300)    # scale first: (0, 0, 1e308) is a direction
         if np.linalg.norm(t) == 0.0:
             raise GoalError(GoalError.INVALID_GOAL, "target_spin_axis = (0, 0, 0): must be "
                             "a non-zero direction")

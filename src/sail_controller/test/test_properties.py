@@ -1,0 +1,101 @@
+"""Property tests of the controller core (hypothesis, 1000 generated inputs each):
+the Reorient goal validator and the energy books.
+
+- A goal is either refused with INVALID_GOAL or INFEASIBLE and a message, or planned
+  into a law whose target is a finite unit vector and whose sector angle lies in
+  (0, 2 pi]; nothing else escapes.
+- The books, fed any sequence of periods (in order, replayed, overlapping, with gaps,
+  with bad numbers): the total never decreases, equals the oracle's sum of eq (21)
+  over the periods booked (compensated summation: to 1e-12 relative), never books a
+  period twice, and refuses bad numbers with ValueError.
+Examples are derandomised, so CI is reproducible.
+"""
+
+import math
+
+import numpy as np
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from sail_controller.core import reorient as core
+from sail_controller.core.energy import EnergyLedger
+
+EXAMPLES = 1000
+PROPERTY = settings(max_examples=EXAMPLES, deadline=None, derandomize=True, database=None,
+                    suppress_health_check=list(HealthCheck))
+MODEL = core.SailModel()
+START = core.Measurement(0.0, np.array([0.0, 0.0, 0.0, 1.0]), np.zeros(3), np.zeros(3))
+HOSTILE = [math.nan, math.inf, -math.inf, 0.0, -0.0, 1e308, -1e308, 5e-324]
+
+
+def number(lo, hi):
+    return st.one_of(*[st.floats(lo, hi)] * 8, st.sampled_from(HOSTILE),
+                     st.floats(allow_nan=True, allow_infinity=True))
+
+
+def test_goal_validator():
+    outcomes = []
+
+    @PROPERTY
+    @given(target_type=st.integers(-1, 3), strategy=st.integers(-1, 2),
+           sun=number(-1, 2), axis=st.tuples(number(-2, 2), number(-2, 2), number(-2, 2)),
+           turn=number(-1, 4), sector=number(-1, 7),
+           allowance=st.one_of(st.just(0.0), number(-10, 5000)))
+    def goal_property(target_type, strategy, sun, axis, turn, sector, allowance):
+        goal = core.Goal(target_type, strategy, sun, axis, turn, sector, allowance)
+        try:
+            law, sector_rad = core.plan(goal, START, MODEL, 1.0)
+        except core.GoalError as exc:
+            assert exc.code in (core.GoalError.INVALID_GOAL, core.GoalError.INFEASIBLE)
+            assert str(exc)
+            outcomes.append(False)
+            return
+        outcomes.append(True)
+        target = np.asarray(law.target, float)
+        assert np.all(np.isfinite(target)) and abs(np.linalg.norm(target) - 1.0) < 1e-9
+        assert 0.0 < sector_rad <= 2.0 * math.pi
+        assert math.isfinite(allowance) and allowance >= 0.0
+
+    goal_property()
+    assert len(outcomes) >= EXAMPLES and 0 < sum(outcomes) < len(outcomes)
+
+
+def test_energy_books():
+    sequences = []
+
+    @PROPERTY
+    @given(steps=st.lists(st.tuples(st.integers(-3, 3),                  # time offset, periods
+                                    st.sampled_from([0.1, 0.1, 0.1, 0.05, 0.2]),
+                                    number(0, 1000)), min_size=1, max_size=40))
+    def books_property(steps):
+        sequences.append(1)
+        ledger = EnergyLedger(7.0)
+        booked = {}                      # the oracle: start ns -> energy booked
+        t_ns = 0
+        last_total = 0.0
+        for offset, period_s, area in steps:
+            start = max(0, t_ns + offset * 100_000_000)
+            before = ledger.integrated_to_ns
+            try:
+                outcome = ledger.add_period(start, period_s, area)
+            except ValueError as exc:
+                assert str(exc)
+                bad_number = not (math.isfinite(area) and area >= 0.0)
+                overflow = not math.isfinite(ledger.energy_j + 7.0 * area * period_s)
+                assert bad_number or overflow or start < before
+                continue
+            end = start + round(period_s * 1e9)
+            if outcome == "duplicate":
+                assert end <= before
+            else:
+                assert start >= before and start not in booked
+                booked[start] = 7.0 * area * period_s
+                t_ns = end
+            assert ledger.energy_j >= last_total       # never decreases
+            last_total = ledger.energy_j
+        assert math.isfinite(ledger.energy_j)
+        oracle = math.fsum(booked.values())
+        assert abs(ledger.energy_j - oracle) <= 1e-12 * max(oracle, 1.0)
+
+    books_property()
+    assert len(sequences) >= EXAMPLES
