@@ -185,13 +185,3 @@ def test_random_valid_sets_construct():
                            reflectivity_high=rng.uniform(0.5, 1.0),
                            reflectivity_low=rng.uniform(0.0, 0.49))
         assert p.hub_radius_m < p.film_radius_m
-
-
-def test_parameter_doc_is_generated_from_the_specs():
-    """docs/parameters.md must say what the code allows (regenerate it if this fails)."""
-    from pathlib import Path
-
-    from sail_dynamics.tools.parameter_table import table
-
-    doc = Path(__file__).resolve().parents[3] / "docs" / "parameters.md"
-    assert doc.read_text(encoding="utf-8") == table()

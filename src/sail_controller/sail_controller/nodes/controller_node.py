@@ -26,6 +26,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
 from sail_dynamics import validation
+from sail_dynamics.core.params import SailParameters
 from sail_dynamics.diagnostics import OK, WARN, Diagnostics
 from sail_msgs.action import Reorient
 from sail_msgs.msg import EnergyReport, ReflectivityCommand, SailState
@@ -39,7 +40,8 @@ NS = 1_000_000_000
 
 SAIL_MODEL_PARAMETERS = tuple(
     (name, float(getattr(core.SailModel(), name)),
-     f"The controller's model of the sail: {name} (same name and unit as the plant's).",
+     f"The controller's model of the sail: {name} (same name, unit and checks as the "
+     "plant's).",
      (-1e12, 1e12))
     for name in core.SailModel.__dataclass_fields__)
 
@@ -92,6 +94,9 @@ class ControllerNode(Node):
         super().__init__("controller")
         self.cfg = declare_node_parameters(self, NODE_PARAMETERS)
         model_values = declare_node_parameters(self, SAIL_MODEL_PARAMETERS)
+        # The sail parameters among them get the plant's checks (ranges, cross-checks).
+        sail_names = {spec.name for spec in SailParameters.specs()}
+        SailParameters.from_mapping({k: v for k, v in model_values.items() if k in sail_names})
         self.model = core.SailModel(**model_values)
         self.period_ns = round(self.cfg["control_period_s"] * NS)
         self.active: "ActiveGoal | None" = None
