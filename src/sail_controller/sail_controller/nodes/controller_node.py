@@ -105,6 +105,7 @@ class ControllerNode(Node):
         self.processed_ns = -1               # the last instant a command was sent for
         self.energy_by_stamp: dict = {}
         self.last_state = None
+        self.last_command = None             # the last command sent, for a re-send
         self._energy_timer = None
         self.steady = rclpy.clock.Clock(clock_type=rclpy.clock.ClockType.STEADY_TIME)
         self.refusals = validation.RefusalCounts()
@@ -118,7 +119,10 @@ class ControllerNode(Node):
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.pub_cmd = self.create_publisher(ReflectivityCommand, "reflectivity_cmd", reliable)
         self.create_subscription(SailState, "sail_state", self.on_state, latched)
-        books = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
+        # The monitor keeps its recent reports for late joiners: a report published before
+        # this reader matched (discovery can lag seconds behind the node names) still comes.
+        books = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
+                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.create_subscription(EnergyReport, "energy", self.on_energy, books)
         if self.cfg["attitude_source"] == "estimate":
             self.create_subscription(Imu, "attitude_estimate", self.on_estimate, reliable)
@@ -234,7 +238,11 @@ class ControllerNode(Node):
         if g is None or g.end_ns is not None:
             return
         if stamp <= self.processed_ns:
-            return                   # an instant already answered (a re-published state)
+            # An instant already answered, re-published: a lockstep plant still waiting
+            # for it did not get the command (lost before the topics had matched).
+            if stamp == self.processed_ns and self.last_command is not None:
+                self.pub_cmd.publish(self.last_command)
+            return
         if self.cfg["attitude_source"] == "estimate" and (
                 self.estimate is None or _t_ns(self.estimate.header.stamp) != stamp):
             # The estimate of this instant has not come yet (topics are not ordered):
@@ -332,6 +340,7 @@ class ControllerNode(Node):
             until = stamp_ns + valid
             msg.valid_until = Time(sec=until // NS, nanosec=until % NS)
         self.pub_cmd.publish(msg)
+        self.last_command = msg
 
     def _feedback(self, g: ActiveGoal, stamp_ns: int, decision: core.Decision):
         fb = Reorient.Feedback()

@@ -60,13 +60,16 @@ class PowerMonitorNode(Node):
         if self.cfg["checkpoint_path"]:
             self._resume(self.cfg["checkpoint_path"])
         # The books: every applied period and every report must arrive (no keep-last
-        # drops on the reader); the plant keeps its recent history for late joiners.
-        books = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
+        # drops on the reader); the plant and this monitor keep their recent history
+        # (5000 samples: Fast DDS's default limit) for late joiners.
         history = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
         status_qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                                 durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self.pub_energy = self.create_publisher(EnergyReport, "energy", books)
+        reports = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5000,
+                             reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.pub_energy = self.create_publisher(EnergyReport, "energy", reports)
         self.diagnostics = Diagnostics(self, "sail/power_monitor", "sail_film_switching")
         self.create_subscription(ReflectivityCommand, "reflectivity_applied", self.on_applied,
                                  history)
