@@ -39,3 +39,13 @@ def test_graph_file_errors_name_the_problem(tmp_path, text, complaint):
 def test_unknown_executable_is_named():
     with pytest.raises(FileNotFoundError, match="no executable 'nope'"):
         NodeSpec("sail_dynamics", "nope", "x").command()
+
+
+def test_prefix_and_env_of_one_node():
+    spec = NodeSpec("sail_dynamics", "plant", "plant", prefix=["ip", "netns", "exec", "A"],
+                    env={"ROS_STATIC_PEERS": "10.0.0.2"})
+    argv = spec.command()
+    assert argv[:4] == ["ip", "netns", "exec", "A"]
+    assert argv[4].endswith("/lib/sail_dynamics/plant")
+    assert argv[5:] == ["--ros-args", "-r", "__node:=plant"]
+    assert NodeSpec("sail_dynamics", "plant", "plant").command()[0] == argv[4]

@@ -14,6 +14,11 @@ Command line::
 
 where GRAPH.yaml lists ``nodes:`` entries with ``package``, ``executable``, ``name``
 and optional ``params_files``, ``remap`` (a mapping) and ``args``.
+
+From Python, a :class:`NodeSpec` may also carry a command ``prefix`` (e.g.
+``["ip", "netns", "exec", "NS"]`` to start the node in a network namespace; the prefix
+must exec the node, so that signals reach it) and ``env`` entries added to the graph's
+environment for that node only.
 """
 
 from __future__ import annotations
@@ -46,6 +51,8 @@ class NodeSpec:
     remap: dict = field(default_factory=dict)
     parameters: dict = field(default_factory=dict)
     args: list = field(default_factory=list)
+    prefix: list = field(default_factory=list)   # argv put before the executable
+    env: dict = field(default_factory=dict)      # added to the graph's environment
 
     def command(self) -> list:
         """The argv that starts the node, like `ros2 run PACKAGE EXECUTABLE --ros-args ...`."""
@@ -55,7 +62,7 @@ class NodeSpec:
         if not os.access(exe, os.X_OK):
             raise FileNotFoundError(f"package '{self.package}' has no executable "
                                     f"'{self.executable}' ({exe})")
-        argv = [str(exe), *self.args, "--ros-args", "-r", f"__node:={self.name}"]
+        argv = [*self.prefix, str(exe), *self.args, "--ros-args", "-r", f"__node:={self.name}"]
         for path in self.params_files:
             argv += ["--params-file", str(path)]
         for key, value in self.parameters.items():
@@ -90,8 +97,8 @@ class Graph:
                 out = open(self.log_dir / f"{spec.name}.log", "wb")
                 self._logs.append(out)
             self.procs[spec.name] = subprocess.Popen(
-                spec.command(), env=self.env, stdout=out, stderr=subprocess.STDOUT,
-                stdin=subprocess.DEVNULL)
+                spec.command(), env={**self.env, **spec.env}, stdout=out,
+                stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
         return self
 
     def wait_until_up(self, timeout_s: float = 20.0, probe_node=None, stop=None) -> None:
