@@ -3,8 +3,8 @@
     python two_hosts_client.py SCENARIO_JSON NODE[,NODE...]
 
 Waits until every named node is in the ROS graph (the plant is on the other host, so
-this is discovery across the link), then sends the scenario's Reorient goal to the
-controller and prints one JSON object: the result fields as ``./sail run --json`` names
+this is discovery across the link) and SETTLE_S more, then sends the scenario's Reorient
+goal to the controller and prints one JSON object: the result fields as ``./sail run --json`` names
 them, plus ``discovery_s`` (wall time until every node was seen). Exit 0 when a result
 came; 3 when discovery or the action server timed out (the JSON then says what was seen).
 """
@@ -22,6 +22,13 @@ from sail_controller.tools.run_scenario import ERROR_NAMES, make_goal
 from sail_controller.tools.scenario import scenario_from_mapping
 
 DISCOVERY_TIMEOUT_S = 20.0
+# After discovery, before the goal: one Fast DDS heartbeat period (3 s) and a margin.
+# Seeing a node's name does not mean every other node's readers have matched its writers:
+# a discovery message lost at start-up is repaired only on the next heartbeat, and the
+# books (reflectivity_applied, energy) are volatile, so a period published before its
+# reader matched is never booked (the result's energy is then NaN). Seen on one host too
+# (3 of 10 runs of this turn through run_scenario.run() on a loaded machine).
+SETTLE_S = 3.5
 
 
 def main(argv) -> int:
@@ -44,6 +51,7 @@ def main(argv) -> int:
         if not client.wait_for_server(timeout_sec=DISCOVERY_TIMEOUT_S):
             print(json.dumps({"error": "NO_ACTION_SERVER", "discovery_s": discovery_s}))
             return 3
+        time.sleep(SETTLE_S)
         turn0 = time.monotonic()
         sent = client.send_goal_async(make_goal(sc))
         executor.spin_until_future_complete(sent, timeout_sec=10.0)
