@@ -7,14 +7,14 @@ link on one side, the simulated spacecraft on the other. Every lockstep period t
 crosses the link both ways (sail_state and reflectivity_applied A -> B, reflectivity_cmd
 B -> A), and the power monitor's books (reliable, KEEP_ALL) are kept over the link too.
 
-Two discovery set-ups, one turn each (see DISCOVERY). The traffic must cross the veth:
-its packet counters must rise by at least one packet per control period each way.
-Shared memory cannot carry it past the veth: with SUBNET, Fast DDS runs UDPv4 only
-(FASTDDS_BUILTIN_TRANSPORTS=UDPv4); with LOCALHOST, rmw_fastrtps sets its own transports
-(shared memory + UDPv4, the variable is then ignored), but Fast DDS 2.14 derives the host
-part of each participant's GUID from the IP addresses it sees, so participants in two
-namespaces count as two hosts and talk UDP (with the veth down they do not find each
-other at all).
+Two discovery set-ups, one turn each (see DISCOVERY; the second only in the slow tier).
+The traffic must cross the veth: its packet counters must rise by at least one packet
+per control period each way. Shared memory cannot carry it past the veth: with SUBNET,
+Fast DDS runs UDPv4 only (FASTDDS_BUILTIN_TRANSPORTS=UDPv4); with LOCALHOST,
+rmw_fastrtps sets its own transports (shared memory + UDPv4, the variable is then
+ignored), but Fast DDS 2.14 gives participants in two network namespaces different host
+ids (bytes 2-3 of the GUID prefix: equal within a namespace, different across), so they
+count as two hosts and talk UDP (with the veth down they do not find each other).
 
 Needs root and iproute2 (`ip netns`); otherwise it is skipped with the reason. The
 namespaces are named after this process's id and removed even when the test fails.
@@ -120,7 +120,10 @@ def _scenario():
     return data
 
 
-@pytest.mark.parametrize("discovery", sorted(DISCOVERY))
+# static_peers in every tier (the settings the project's LOCALHOST default needs); subnet
+# only in the whole suite: each turn takes 7-14 s of wall time on the shared 2-core box.
+@pytest.mark.parametrize("discovery", ["static_peers",
+                                       pytest.param("subnet", marks=pytest.mark.slow)])
 def test_turn_across_two_hosts(hosts, discovery, tmp_path):
     spec = _scenario()
     sc = scenario_from_mapping(spec)
@@ -142,7 +145,8 @@ def test_turn_across_two_hosts(hosts, discovery, tmp_path):
                  ",".join(where)], env={**env, **host_env["b"]}, stdout=subprocess.PIPE,
                 stderr=err, stdin=subprocess.DEVNULL)
             try:
-                deadline = time.monotonic() + 20.0 + sc.max_wall_time_s
+                # a safety net: the client gives up by itself (discovery, settle, result)
+                deadline = time.monotonic() + 60.0 + sc.max_wall_time_s
                 while client.poll() is None and time.monotonic() < deadline:
                     graph.check()
                     time.sleep(0.2)
@@ -157,10 +161,10 @@ def test_turn_across_two_hosts(hosts, discovery, tmp_path):
     log = (tmp_path / "logs" / "client.log").read_text(errors="replace")[-2000:]
     assert client.returncode == 0, f"client exit {client.returncode}: {out}\n{log}"
     got = json.loads(out.strip().splitlines()[-1])
+    sent = {k: after[k] - before[k] for k in after}
     print(f"two hosts ({discovery}): discovery {got['discovery_s']:.2f} s, turn "
-          f"{got['turn_wall_time_s']:.2f} s, all {wall_s:.2f} s; veth packets "
-          f"A->B {after['a_to_b'] - before['a_to_b']}, B->A {after['b_to_a'] - before['b_to_a']}"
-          f"; turn time {got['turn_time_s']} s, energy {got['energy_j']} J; exit codes {codes}")
+          f"{got['turn_wall_time_s']:.2f} s, all {wall_s:.2f} s; veth packets {sent}; turn "
+          f"time {got['turn_time_s']} s, energy {got['energy_j']} J; exit codes {codes}")
 
     assert got["error"] == "NONE", got["error_msg"]
     # A node that died during the turn failed graph.check() above. The exit codes on
@@ -183,5 +187,4 @@ def test_turn_across_two_hosts(hosts, discovery, tmp_path):
     assert abs(got["energy_j"] - ref["energy_j"]) <= 0.5 * ref["energy_j"] / periods
     # The traffic crossed the veth: at least one datagram per control period each way
     # (the state out, the command back), not only discovery.
-    assert after["a_to_b"] - before["a_to_b"] >= periods
-    assert after["b_to_a"] - before["b_to_a"] >= periods
+    assert sent["a_to_b"] >= periods and sent["b_to_a"] >= periods, sent
