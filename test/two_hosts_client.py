@@ -3,7 +3,7 @@
     python two_hosts_client.py SCENARIO_JSON NODE[,NODE...]
 
 Waits until every named node is in the ROS graph (the plant is on the other host, so
-this is discovery across the link) and SETTLE_S more, then sends the scenario's Reorient
+this is discovery across the link) and SETTLE_S more (0 s), then sends the scenario's Reorient
 goal to the controller and prints one JSON object: the result fields as ``./sail run --json`` names
 them, plus ``discovery_s`` (wall time until every node was seen). Exit 0 when a result
 came; 3 when discovery or the action server timed out (the JSON then says what was seen).
@@ -22,13 +22,12 @@ from sail_controller.tools.run_scenario import ERROR_NAMES, make_goal
 from sail_controller.tools.scenario import scenario_from_mapping
 
 DISCOVERY_TIMEOUT_S = 20.0
-# After discovery, before the goal: one Fast DDS heartbeat period (3 s) and a margin.
-# Seeing a node's name does not mean every other node's readers have matched its writers:
-# a discovery message lost at start-up is repaired only on the next heartbeat, and the
-# books (reflectivity_applied, energy) are volatile, so a period published before its
-# reader matched is never booked (the result's energy is then NaN). Seen on one host too
-# (3 of 10 runs of this turn through run_scenario.run() on a loaded machine).
-SETTLE_S = 3.5
+# After discovery, before the goal: nothing. Seeing a node's name does not mean every
+# reader has matched its writers (a discovery message lost at start-up is repaired on
+# the next 3 s heartbeat), but the books no longer depend on it: reflectivity_applied
+# and energy are transient-local, and the controller re-sends a command the waiting
+# plant did not get. (With volatile books, 5 of 16 runs here came back with NaN energy.)
+SETTLE_S = 0.0
 
 
 def main(argv) -> int:

@@ -176,8 +176,9 @@ class Graph:
         if self.log_dir is not None:
             out = open(self.log_dir / f"{name}.log", "ab")
             self._logs.append(out)
-        self.procs[name] = subprocess.Popen(spec.command(), env=self.env, stdout=out,
-                                            stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+        self.procs[name] = subprocess.Popen(spec.command(), env={**self.env, **spec.env},
+                                            stdout=out, stderr=subprocess.STDOUT,
+                                            stdin=subprocess.DEVNULL)
 
     def _tail(self, name: str, lines: int = 15) -> str:
         if self.log_dir is None:
