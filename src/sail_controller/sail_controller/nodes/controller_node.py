@@ -150,6 +150,9 @@ class ControllerNode(Node):
         # Stamped at the end of the period booked: energy_j is the total up to the stamp.
         try:
             stamp, energy, power = validation.energy_report(msg)
+            # Reports may lag (the monitor books behind the plant), never lead.
+            now, ahead, _ = self._skew()
+            validation.stamp_within("header.stamp", stamp, now, ahead, now + 1)
         except validation.Refused as exc:
             self._refuse(exc, "energy report")
             return

@@ -42,6 +42,8 @@ NODE_PARAMETERS = (
     ("checkpoint_path", "", "File for the books, written atomically; resumed from at "
      "start-up if present ('' = no checkpoint).", None),
     ("checkpoint_every_s", 0.5, "Wall seconds between checkpoints, s.", (0.01, 3600.0)),
+    ("max_stamp_skew_s", 2.0, "Applied periods stamped more than this after the monitor's "
+     "simulated time are refused (once a clock has come), s.", (0.0, 1e6)),
 )
 
 CHECKPOINT_KIND = "sail_power_monitor"
@@ -131,6 +133,10 @@ class PowerMonitorNode(Node):
     def on_applied(self, msg: ReflectivityCommand):
         try:
             start_ns, period_s, area = validation.applied_period(msg)
+            now = self.get_clock().now().nanoseconds
+            if now > 0:   # the history may arrive before the first /clock: not judged then
+                validation.stamp_within("header.stamp", start_ns, now,
+                                        round(self.cfg["max_stamp_skew_s"] * NS), now + 1)
             if self.ledger.new_plant_run(msg.plant_run_id):
                 self.get_logger().error(
                     f"a new plant simulation ({msg.plant_run_id}): the plant restarted; "
