@@ -22,7 +22,10 @@ commands:
   demo               the main job: a closed-loop turn through the node graph, with a summary
   test [PYTEST...]   the whole test suite (all three packages and the graph tests in test/)
   paper [ARGS...]    the paper's Tables 1 and 2 and the film-shape claim, ours beside theirs
-  run SCENARIO.yaml  one scenario through the node graph (--json for a machine-readable result)
+  run SCENARIO.yaml  one scenario through the node graph: progress, summary, recording.mcap
+                     and plots in runs/NAME-TIME/ (--json, --quiet, --no-record, --no-plots)
+  replay FILE.mcap   what a recording holds: topics, counts, the turn (--json, --plots DIR)
+  trade [ARGS...]    time-energy trade-off over the sector angle, both configurations (PNG)
   bench [--json]     benchmarks: core steps/s, batch sail-steps/s, graph real-time factor
   node PKG EXE [...] run one node executable of the workspace (like `ros2 run`)
   exec CMD [...]     run any command in the sourced environment
@@ -193,6 +196,8 @@ case "$cmd" in
   paper) prepare; exec python -m sail_dynamics.tools.paper_cli "$@" ;;
   bench) prepare; exec python -m sail_controller.tools.bench "$@" ;;
   run)   prepare; exec python -m sail_controller.tools.run_scenario "$@" ;;
+  replay) prepare; exec python -m sail_controller.tools.replay "$@" ;;
+  trade) prepare; exec python -m sail_dynamics.tools.trade "$@" ;;
   demo)  prepare; exec python -m sail_controller.tools.run_scenario --demo "$@" ;;
   node)
     [[ $# -ge 2 ]] || die "usage: ./sail node PACKAGE EXECUTABLE [ARGS...]"

@@ -23,6 +23,7 @@ setup(
         "console_scripts": [
             "controller = sail_controller.nodes.controller_node:main",
             "power_monitor = sail_controller.nodes.power_monitor_node:main",
+            "recorder = sail_controller.tools.recorder:main",
         ],
     },
 )

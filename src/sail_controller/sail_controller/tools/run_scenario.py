@@ -65,6 +65,37 @@ def graph_specs(sc: Scenario, files: dict) -> list:
     ]
 
 
+RECORDER = "recorder"
+RECORDING_FILE = "recording.mcap"
+
+
+def recorder_spec(run_dir: Path) -> NodeSpec:
+    return NodeSpec("sail_controller", "recorder", RECORDER,
+                    args=["--output", str(run_dir / RECORDING_FILE)])
+
+
+def wait_for_recorder(node, graph: Graph, timeout_s: float = 15.0) -> None:
+    """Block until the recorder subscribes to every topic that has a publisher, so the
+    turn's first message is recorded (the goal goes out after this)."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        graph.check()
+        missing = []
+        for topic, _types in node.get_topic_names_and_types():
+            if not [p for p in node.get_publishers_info_by_topic(topic)
+                    if p.node_name != RECORDER]:
+                continue
+            if RECORDER not in {s.node_name for s in node.get_subscriptions_info_by_topic(topic)}:
+                missing.append(topic)
+        if not missing:
+            time.sleep(0.1)         # the publishers match the new readers in the DDS threads
+            return
+        if time.monotonic() > deadline:
+            raise GraphTimeout(f"the recorder did not subscribe within {timeout_s} s to: "
+                               + ", ".join(sorted(missing)))
+        time.sleep(0.05)
+
+
 def make_goal(sc: Scenario) -> Reorient.Goal:
     f = sc.goal_fields()
     goal = Reorient.Goal()
@@ -111,8 +142,12 @@ class Progress:
             self.stream.write("\n")
 
 
-def run(sc: Scenario, run_dir: Path, progress: Progress) -> dict:
-    """Run ``sc`` through a fresh graph; return the summary (see README)."""
+def run(sc: Scenario, run_dir: Path, progress: Progress, record: bool = False) -> dict:
+    """Run ``sc`` through a fresh graph; return the summary (see README).
+
+    ``record``: a recorder process writes every topic to ``run_dir/recording.mcap``
+    (see :mod:`.recorder`); the goal is sent once it listens on every topic.
+    """
     files = write_parameter_files(sc, run_dir)
     wall0 = time.monotonic()
     context = rclpy.Context()
@@ -121,12 +156,16 @@ def run(sc: Scenario, run_dir: Path, progress: Progress) -> dict:
     executor = rclpy.executors.SingleThreadedExecutor(context=context)
     executor.add_node(node)
     client = ActionClient(node, Reorient, "reorient")
-    graph = Graph(graph_specs(sc, files), log_dir=run_dir / "logs").start()
+    # The recorder starts first, so it is the last to be told to stop.
+    specs = ([recorder_spec(run_dir)] if record else []) + graph_specs(sc, files)
+    graph = Graph(specs, log_dir=run_dir / "logs").start()
     start_error = {}
     try:
         graph.wait_until_up(30.0, probe_node=node)
         if not client.wait_for_server(timeout_sec=30.0):
             raise GraphTimeout("the controller's reorient action server did not appear")
+        if record:
+            wait_for_recorder(node, graph)
 
         def on_feedback(msg):
             start_error.setdefault("rad", msg.feedback.remaining_error_rad)
@@ -173,6 +212,8 @@ def run(sc: Scenario, run_dir: Path, progress: Progress) -> dict:
         "real_time_factor": result.turn_time_s / max(turn_wall_s, 1e-9),
         "node_exit_codes": codes,
         "run_dir": str(run_dir),
+        "recording": str(run_dir / RECORDING_FILE) if record and codes.get(RECORDER) == 0
+        else None,
     }
 
 
@@ -193,6 +234,12 @@ def print_summary(summary: dict, stream=sys.stdout):
         ("real-time factor", f"{summary['real_time_factor']:.0f} (simulated / wall, the turn)"),
         ("run folder", summary["run_dir"]),
     ]
+    if summary.get("recording"):
+        rows.append(("recording", f"{summary['recording']}  (./sail replay FILE)"))
+    if summary.get("plots"):
+        folder = Path(summary["plots"][0]).parent
+        rows.append(("plots", f"{folder}/: " + ", ".join(Path(p).name
+                                                         for p in summary["plots"])))
     width = max(len(k) for k, _ in rows)
     for key, value in rows:
         print(f"  {key:<{width}}  {value}", file=stream)
@@ -207,6 +254,9 @@ def main(argv=None) -> int:
     parser.add_argument("--json", action="store_true", help="print one JSON object only")
     parser.add_argument("--quiet", action="store_true", help="no progress line")
     parser.add_argument("--output", default=None, help="run folder (default: runs/NAME-TIME)")
+    parser.add_argument("--no-record", action="store_true",
+                        help=f"no {RECORDING_FILE} (and so no plots)")
+    parser.add_argument("--no-plots", action="store_true", help="record, but draw no plots")
     args = parser.parse_args(argv)
     if args.demo:
         path = scenarios_dir() / DEMO_SCENARIO
@@ -227,10 +277,22 @@ def main(argv=None) -> int:
     if not args.json:
         print(f"running {sc.name}: {sc.description}".rstrip(": "), file=sys.stderr)
     try:
-        summary = run(sc, run_dir.resolve(), progress)
+        summary = run(sc, run_dir.resolve(), progress, record=not args.no_record)
     except (GraphTimeout, NodeDied, RuntimeError) as exc:
         print(f"run: {exc}", file=sys.stderr)
         return 1
+    summary["plots"] = []
+    if not args.no_record and summary["recording"] is None:
+        print(f"run: the recorder failed (exit code {summary['node_exit_codes'].get(RECORDER)}"
+              f"; see {run_dir / 'logs' / (RECORDER + '.log')})", file=sys.stderr)
+    elif summary["recording"] and not args.no_plots:
+        from .plots import make_plots
+
+        plots_wall0 = time.monotonic()
+        summary["plots"] = [str(p) for p in make_plots(
+            summary["recording"], run_dir.resolve() / "plots", title=sc.name,
+            end_s=summary["turn_time_s"])]
+        summary["plots_wall_time_s"] = time.monotonic() - plots_wall0
     (run_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     if args.json:
         print(json.dumps(summary))
