@@ -112,12 +112,17 @@ def make_goal(sc: Scenario) -> Reorient.Goal:
 
 
 class Progress:
-    """A one-line progress display, redrawn in place on a terminal."""
+    """A one-line progress display: redrawn in place on a terminal; in a log, one line
+    whenever another tenth of the way is done, by the error still to go or (when known)
+    by the simulated time against the expected turn time, so a turn whose error falls
+    slowly at first still shows a line at least every 10 % of its simulated time."""
 
-    def __init__(self, enabled: bool, stream=sys.stderr):
+    def __init__(self, enabled: bool, stream=sys.stderr, expected_time_s: "float | None" = None):
         self.enabled, self.stream = enabled, stream
         self.tty = stream.isatty()
-        self.last_tenth = -1
+        self.expected_time_s = expected_time_s
+        self.last_tenth = (-1, -1)
+        self.lines = 0
 
     def update(self, fb: Reorient.Feedback, start_error_rad: "float | None"):
         if not self.enabled:
@@ -126,20 +131,44 @@ class Progress:
         done = 0.0 if not start_error_rad else max(0.0, 1.0 - fb.remaining_error_rad
                                                    / start_error_rad)
         bar = "#" * int(20 * done) + "." * (20 - int(20 * done))
-        line = (f"[{bar}] t={t:9.1f} s  error={fb.remaining_error_rad:8.5f} rad  "
+        line = (f"[{bar}] {100 * done:3.0f} %  t={t:9.1f} s  "
+                f"error={fb.remaining_error_rad:8.5f} rad  "
                 f"P={fb.power_w:7.1f} W  E={fb.energy_j / 1e3:9.2f} kJ  {fb.phase}")
-        tenth = int(10 * done)
+        tenths = (int(10 * done), int(10 * t / self.expected_time_s)
+                  if self.expected_time_s else -1)
         if self.tty:
             self.stream.write("\r" + line)
             self.stream.flush()
-        elif tenth > self.last_tenth:    # a log: one line per tenth of the way
+            self.lines += 1
+        elif any(now > before for now, before in zip(tenths, self.last_tenth)):
             self.stream.write(line + "\n")
             self.stream.flush()
-        self.last_tenth = max(self.last_tenth, tenth)
+            self.lines += 1
+        self.last_tenth = tuple(max(a, b) for a, b in zip(tenths, self.last_tenth))
 
     def close(self):
         if self.enabled and self.tty:
             self.stream.write("\n")
+
+
+def expected_turn_time_s(sc: Scenario) -> "float | None":
+    """The paper core's turn time for an open-loop scenario (for the progress display);
+    None for a closed-loop one, whose length only the run tells."""
+    if sc.goal.get("strategy") != "paper_open_loop":
+        return None
+    from sail_dynamics.core.paper_model import turn_with_flywheel, turn_without_flywheel
+    from sail_dynamics.core.params import SailParameters
+
+    params = SailParameters.from_mapping(sc.parameters)
+    if sc.goal.get("target") == "turn_angle":
+        params = params.replace(turn_angle_rad=sc.goal["turn_angle_rad"])
+    if sc.goal.get("sector_angle_rad"):
+        params = params.replace(sector_angle_rad=sc.goal["sector_angle_rad"])
+    try:
+        turn = turn_with_flywheel if sc.with_flywheel else turn_without_flywheel
+        return turn(params).turn_time_s
+    except (ValueError, ArithmeticError):
+        return None
 
 
 def run(sc: Scenario, run_dir: Path, progress: Progress, record: bool = False) -> dict:
@@ -273,7 +302,9 @@ def main(argv=None) -> int:
         return 2
     run_dir = Path(args.output) if args.output else \
         Path("runs") / f"{sc.name}-{time.strftime('%Y%m%d-%H%M%S')}"
-    progress = Progress(enabled=not (args.quiet or args.json))
+    progress = Progress(enabled=not (args.quiet or args.json),
+                        expected_time_s=None if (args.quiet or args.json)
+                        else expected_turn_time_s(sc))
     if not args.json:
         print(f"running {sc.name}: {sc.description}".rstrip(": "), file=sys.stderr)
     try:
