@@ -1,7 +1,7 @@
 """``./sail paper``: reproduce the paper's Tables 1 and 2 and its film-shape claim.
 
 Run as ``python -m sail_dynamics.tools.paper_cli [--json] [--set NAME=VALUE ...]
-[--params FILE.yaml] [--figure film [--output DIR]]``.
+[--params FILE.yaml] [--figure [film|tables|all] [--output DIR]]``.
 
 Without overrides the rows are computed at the paper's sector angles and shown beside
 the paper's values with the relative deviation. With ``--set`` or ``--params`` the rows
@@ -44,7 +44,7 @@ PAPER_FILM = {"edge_ratio_max": 2.0e-4}
 """Paper, text after eq (6): the film edge deflects by less than 0.02 % of R_f."""
 
 _LAMBDA_NAMES = {math.pi: "pi", math.pi / 2: "pi/2", math.pi / 4: "pi/4"}
-FIGURE_NAMES = ("film",)
+FIGURE_NAMES = ("film", "tables", "all")
 
 
 def table1_row(params: SailParameters) -> dict:
@@ -203,6 +203,45 @@ def write_film_figure(params: SailParameters, output_dir: Path) -> Path:
     return path
 
 
+def write_tables_figure(report: dict, output_dir: Path) -> Path:
+    """``paper_tables.png``: Tables 1 and 2 beside our numbers, as grouped bars of the
+    turn time and the energy at each sector angle; returns its path."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    fig, axes = plt.subplots(2, 2, figsize=(11, 7))
+    for row_axes, key, title in ((axes[0], "table1", "Table 1, without flywheel"),
+                                 (axes[1], "table2", "Table 2, with flywheel")):
+        rows = report[key]
+        x = np.arange(len(rows))
+        names = [_lam(r["sector_angle_rad"]) for r in rows]
+        for ax, col, scale, unit in ((row_axes[0], "turn_time_s", 1.0, "turn time, s"),
+                                     (row_axes[1], "energy_j", 1e-3, "energy, kJ")):
+            ours = [r[col] * scale for r in rows]
+            paper = [r["paper"][col] * scale if "paper" in r else np.nan for r in rows]
+            ax.bar(x - 0.2, paper, 0.4, label="paper", color="0.6")
+            bars = ax.bar(x + 0.2, ours, 0.4, label="ours", color="C0")
+            for b, r in zip(bars, rows):
+                if "deviation" in r:
+                    ax.annotate(f"{100 * r['deviation'][col]:+.2f} %",
+                                (b.get_x() + b.get_width() / 2, b.get_height()),
+                                ha="center", va="bottom", fontsize=8)
+            ax.set_xticks(x, [f"lambda = {n}" for n in names])
+            ax.set_ylabel(unit)
+            ax.set_title(f"{title}: {unit.split(',')[0]}")
+            ax.grid(True, axis="y", alpha=0.3)
+            ax.legend(fontsize=8, loc="lower right")
+    fig.suptitle("The paper's tables beside ours (deviation = ours / paper - 1)")
+    fig.tight_layout()
+    output_dir.mkdir(parents=True, exist_ok=True)
+    path = output_dir / "paper_tables.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="sail paper", description=__doc__.split("\n\n")[0])
     ap.add_argument("--json", action="store_true", help="print one JSON object")
@@ -210,7 +249,9 @@ def _parser() -> argparse.ArgumentParser:
                     help="override a parameter (repeatable; pi expressions allowed)")
     ap.add_argument("--params", type=Path, metavar="FILE.yaml",
                     help="load parameters from a YAML file (before --set)")
-    ap.add_argument("--figure", choices=FIGURE_NAMES, help="write a figure")
+    ap.add_argument("--figure", choices=FIGURE_NAMES, nargs="?", const="all",
+                    help="write a figure: film (Fig. 2, film_shape.png), tables (Tables 1 and "
+                    "2 beside ours, paper_tables.png), all (both; the default)")
     ap.add_argument("--output", type=Path, default=Path("."), metavar="DIR",
                     help="directory for --figure (default: current directory)")
     return ap
@@ -226,10 +267,13 @@ def main(argv=None) -> int:
         print(f"sail paper: {exc}", file=sys.stderr)
         return 2
     with_paper = not args.set and args.params is None
-    if args.figure == "film":
-        print(f"wrote {write_film_figure(params, args.output)}")
-        return 0
     report = build_report(params, with_paper)
+    if args.figure:
+        if args.figure in ("film", "all"):
+            print(f"wrote {write_film_figure(params, args.output)}")
+        if args.figure in ("tables", "all"):
+            print(f"wrote {write_tables_figure(report, args.output)}")
+        return 0
     print(json.dumps(report, indent=2) if args.json else format_text(report))
     return 0
 
