@@ -74,6 +74,39 @@ def recorder_spec(run_dir: Path) -> NodeSpec:
                     args=["--output", str(run_dir / RECORDING_FILE)])
 
 
+def graph_edges(sc: Scenario) -> list:
+    """``(topic, publisher node, subscriber node)`` of the README's diagram."""
+    edges = [("/reflectivity_cmd", "controller", "plant"),
+             ("/sail_state", "plant", "controller"),
+             ("/reflectivity_applied", "plant", "power_monitor"),
+             ("/energy", "power_monitor", "controller"),
+             ("/reorient/_action/status", "controller", "power_monitor")]
+    if sc.estimator:
+        edges.append(("/imu", "plant", "controller"))
+    return edges
+
+
+def wait_until_wired(node, graph: Graph, edges, timeout_s: float = 15.0) -> None:
+    """Block until every publisher and subscriber of ``edges`` is seen in the graph.
+
+    A node's name shows before its endpoints are discovered by the others: a goal sent
+    then can lose the first periods' reports on a volatile topic (seen: the power
+    monitor missed 40 periods of reflectivity_applied and the energy came back NaN).
+    """
+    deadline = time.monotonic() + timeout_s
+    while True:
+        graph.check()
+        missing = [(t, p, s) for t, p, s in edges
+                   if p not in {e.node_name for e in node.get_publishers_info_by_topic(t)}
+                   or s not in {e.node_name for e in node.get_subscriptions_info_by_topic(t)}]
+        if not missing:
+            return
+        if time.monotonic() > deadline:
+            raise GraphTimeout(f"not wired within {timeout_s} s: " + ", ".join(
+                f"{t} ({p} -> {s})" for t, p, s in missing))
+        time.sleep(0.05)
+
+
 def wait_for_recorder(node, graph: Graph, timeout_s: float = 15.0) -> None:
     """Block until the recorder subscribes to every topic that has a publisher, so the
     turn's first message is recorded (the goal goes out after this)."""
@@ -193,8 +226,11 @@ def run(sc: Scenario, run_dir: Path, progress: Progress, record: bool = False) -
         graph.wait_until_up(30.0, probe_node=node)
         if not client.wait_for_server(timeout_sec=30.0):
             raise GraphTimeout("the controller's reorient action server did not appear")
+        wait_until_wired(node, graph, graph_edges(sc))
         if record:
             wait_for_recorder(node, graph)
+        else:
+            time.sleep(0.1)         # the publishers match the new readers in the DDS threads
 
         def on_feedback(msg):
             start_error.setdefault("rad", msg.feedback.remaining_error_rad)
