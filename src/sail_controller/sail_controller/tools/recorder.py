@@ -307,6 +307,9 @@ def main(argv=None) -> int:
                         "to record")
     parser.add_argument("--discovery-period-s", type=float, default=0.1,
                         help="how often to look for new topics, wall s")
+    parser.add_argument("--executor", choices=("events", "single"), default="events",
+                        help="rclpy executor: the EventsExecutor (about 3x less overhead "
+                        "per message) or the SingleThreadedExecutor")
     args = parser.parse_args(remove_ros_args(argv)[1:])
     stop = []
     for sig in (signal.SIGINT, signal.SIGTERM):
@@ -318,7 +321,11 @@ def main(argv=None) -> int:
     except OSError as exc:
         print(f"recorder: cannot write {args.output}: {exc.strerror}", file=sys.stderr)
         return 2
-    executor = SingleThreadedExecutor()
+    if args.executor == "events":
+        from rclpy.experimental import EventsExecutor
+        executor = EventsExecutor()
+    else:
+        executor = SingleThreadedExecutor()
     executor.add_node(node)
     next_look = 0.0
     try:
@@ -338,8 +345,8 @@ def main(argv=None) -> int:
         node.destroy_node()
         rclpy.try_shutdown()
     total = sum(rec.counts.values())
-    print(f"recorder: wrote {total} messages on {len(rec.channels)} topics to {rec.output}",
-          file=sys.stderr)
+    print(f"recorder: wrote {total} messages on {len(rec.channels)} topics to {rec.output} "
+          f"(CPU {time.process_time():.2f} s)", file=sys.stderr)
     return 0
 
 
