@@ -81,6 +81,21 @@ def _angle_deg(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.degrees(np.arccos(np.clip(c, -1.0, 1.0)))
 
 
+def window_mean(t_s: np.ndarray, cumulative: np.ndarray, windows: int = 100):
+    """Mean rate of a cumulative quantity over ~len/windows samples: (centres, rates).
+    A law that pulses the sector period by period draws a solid block as a step
+    plot; its mean power (its duty cycle times the full power) is what reads."""
+    n = max(1, len(t_s) // windows)
+    idx = np.arange(0, len(t_s), n)
+    if idx[-1] != len(t_s) - 1:
+        idx = np.append(idx, len(t_s) - 1)
+    dt = np.diff(t_s[idx])
+    keep = dt > 0
+    rates = np.diff(cumulative[idx])[keep] / dt[keep]
+    centres = (0.5 * (t_s[idx][1:] + t_s[idx][:-1]))[keep]
+    return centres, rates
+
+
 def make_plots(recording: "str | Path", out_dir: "str | Path", title: str = "",
                end_s: "float | None" = None) -> list:
     """Write the PNGs of :data:`FIGURES` that the recording has data for; return their
@@ -171,9 +186,15 @@ def make_plots(recording: "str | Path", out_dir: "str | Path", title: str = "",
     en = data.get("energy")
     if en is not None:
         fig, ax = plt.subplots(figsize=(8, 4))
-        ax.step(en["t_s"], en["power_w"], where="pre", color="C0")
+        ax.step(en["t_s"], en["power_w"], where="pre", color="C0", alpha=0.25, lw=0.5,
+                label="power in each period")
+        if len(en["t_s"]) > 1:
+            centres, mean_w = window_mean(en["t_s"], en["turn_energy_j"])
+            ax.plot(centres, mean_w, color="C0", lw=2,
+                    label=f"mean over {max(1, len(en['t_s']) // 100)} periods")
         ax.set_xlabel("simulated time, s")
         ax.set_ylabel("power, W (eq 21)", color="C0")
+        ax.legend(loc="upper left", fontsize=8)
         ax2 = ax.twinx()
         ax2.plot(en["t_s"], en["turn_energy_j"] / 1e3, color="C1")
         ax2.set_ylabel("energy of the turn, kJ", color="C1")
@@ -203,7 +224,15 @@ def make_plots(recording: "str | Path", out_dir: "str | Path", title: str = "",
     ap = data.get("applied")
     if ap is not None:
         fig, axes = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
-        axes[0].step(ap["t_s"], ap["width_rad"], where="post")
+        axes[0].step(ap["t_s"], ap["width_rad"], where="post", alpha=0.25, lw=0.5,
+                     label="each period")
+        if len(ap["t_s"]) > 1:
+            on = np.cumsum(np.where(ap["width_rad"] > 0, 1.0, 0.0))
+            centres, duty = window_mean(np.arange(len(on), dtype=float), on)
+            scale = ap["t_s"][1] - ap["t_s"][0]
+            axes[0].plot(ap["t_s"][0] + centres * scale, duty * ap["width_rad"].max(), lw=2,
+                         color="C0", label="duty cycle x widest sector")
+        axes[0].legend(fontsize=8)
         axes[0].set_ylabel("sector angle held, rad")
         axes[0].set_title(prefix + "the reflectivity pattern the plant held")
         azimuth = np.where(ap["width_rad"] > 0, np.degrees(ap["center_azimuth_rad"]), np.nan)

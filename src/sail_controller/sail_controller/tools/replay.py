@@ -194,12 +194,14 @@ def main(argv=None) -> int:
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--plots", metavar="DIR", default=None,
                         help="also draw the run's figures from the recording into DIR")
+    parser.add_argument("--title", default="", help="--plots: prefix of each figure's title")
     args = parser.parse_args(argv)
     try:
         s = summarize(args.recording)
         if args.plots:
             from .plots import make_plots
-            s["plots"] = [str(p) for p in make_plots(args.recording, Path(args.plots))]
+            s["plots"] = [str(p) for p in make_plots(args.recording, Path(args.plots),
+                                                       title=args.title)]
     except RecordingError as exc:
         print(f"replay: {exc}", file=sys.stderr)
         return 2
