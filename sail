@@ -22,6 +22,7 @@ commands:
   demo               the main job: a closed-loop turn through the node graph, with a summary
   test [PYTEST...]   the whole test suite (all three packages and the graph tests in test/)
   paper [ARGS...]    the paper's Tables 1 and 2 and the film-shape claim, ours beside theirs
+                     (--figure [film|tables|all]: Fig. 2 and the tables chart as PNG)
   run SCENARIO.yaml  one scenario through the node graph: progress, summary, recording.mcap
                      and plots in runs/NAME-TIME/ (--json, --quiet, --no-record, --no-plots)
   replay FILE.mcap   what a recording holds: topics, counts, the turn (--json, --plots DIR)

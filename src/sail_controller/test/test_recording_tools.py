@@ -146,3 +146,17 @@ def test_progress_without_an_expected_time_logs_tenths_of_the_error():
     assert len(log.getvalue().splitlines()) == 11      # 0 %, 10 %, ..., 100 %
     assert math.isclose(float(log.getvalue().splitlines()[5].split("error=")[1].split()[0]),
                         0.5)
+
+
+def test_window_mean_of_a_pulsing_sector_is_its_duty_cycle_power():
+    from sail_controller.tools.plots import window_mean
+    import numpy as np
+
+    # 1000 periods of 1 s, the sector on every other period at 6597.3 W (Table 1, pi).
+    t = np.arange(1001, dtype=float)
+    power = np.where(np.arange(1000) % 2 == 0, 6597.3, 0.0)
+    energy = np.concatenate([[0.0], np.cumsum(power)])
+    centres, mean_w = window_mean(t, energy, windows=100)
+    assert len(centres) == 100
+    np.testing.assert_allclose(mean_w, 6597.3 / 2, rtol=1e-12)
+    np.testing.assert_allclose(centres[:2], [5.0, 15.0])
