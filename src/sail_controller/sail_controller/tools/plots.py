@@ -156,11 +156,17 @@ def make_plots(recording: "str | Path", out_dir: "str | Path", title: str = "",
         axes[0].set_ylabel("momentum in I, N m s")
         axes[0].set_title(prefix + "total momentum")
         axes[0].legend()
-        for key, label in (("momentum_hub_film_n_m_s", "|L hub+film|"),
-                           ("momentum_flywheel_n_m_s", "|L flywheel|"),
-                           ("momentum_total_n_m_s", "|L total|")):
+        vectors = [("momentum_hub_film_n_m_s", "|L hub+film|"),
+                   ("momentum_flywheel_n_m_s", "|L flywheel|"),
+                   ("momentum_total_n_m_s", "|L total|")]
+        if not st["has_flywheel"]:
+            vectors = vectors[::2]           # no flywheel: hub + film is the total
+        for key, label in vectors:
             axes[1].plot(t, np.linalg.norm(st[key], axis=1), label=label)
-        axes[1].set_yscale("log")
+        if st["has_flywheel"]:
+            axes[1].set_yscale("log")        # the total is ~1e-3 of either part
+        else:
+            axes[1].ticklabel_format(axis="y", useOffset=False)
         axes[1].set_ylabel("magnitude, N m s")
         axes[1].set_title("magnitudes")
         axes[1].legend()
