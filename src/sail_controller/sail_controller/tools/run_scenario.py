@@ -155,7 +155,6 @@ class Progress:
         self.tty = stream.isatty()
         self.expected_time_s = expected_time_s
         self.last_tenth = (-1, -1)
-        self.lines = 0
 
     def update(self, fb: Reorient.Feedback, start_error_rad: "float | None"):
         if not self.enabled:
@@ -172,11 +171,9 @@ class Progress:
         if self.tty:
             self.stream.write("\r" + line)
             self.stream.flush()
-            self.lines += 1
         elif any(now > before for now, before in zip(tenths, self.last_tenth)):
             self.stream.write(line + "\n")
             self.stream.flush()
-            self.lines += 1
         self.last_tenth = tuple(max(a, b) for a, b in zip(tenths, self.last_tenth))
 
     def close(self):
@@ -185,10 +182,10 @@ class Progress:
 
 
 def expected_turn_time_s(sc: Scenario) -> "float | None":
-    """The paper core's turn time for an open-loop scenario (for the progress display);
-    None for a closed-loop one, whose length only the run tells."""
+    """For the progress display: the paper core's turn time for an open-loop scenario;
+    for a closed-loop one its time allowance, or None (only the run tells its length)."""
     if sc.goal.get("strategy") != "paper_open_loop":
-        return None
+        return sc.goal.get("time_allowance_s") or None
     from sail_dynamics.core.paper_model import turn_with_flywheel, turn_without_flywheel
     from sail_dynamics.core.params import SailParameters
 
