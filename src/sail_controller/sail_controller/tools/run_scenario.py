@@ -67,6 +67,10 @@ def graph_specs(sc: Scenario, files: dict) -> list:
 
 RECORDER = "recorder"
 RECORDING_FILE = "recording.mcap"
+MATCH_SETTLE_S = 0.5
+"""Wall time given to DDS, once every endpoint is seen here, to match the nodes with each
+other (each pair of participants discovers the other on its own; under load it lags
+what this process sees by some 0.1 s). Not a guarantee: see wait_until_wired."""
 
 
 def recorder_spec(run_dir: Path) -> NodeSpec:
@@ -92,6 +96,10 @@ def wait_until_wired(node, graph: Graph, edges, timeout_s: float = 15.0) -> None
     A node's name shows before its endpoints are discovered by the others: a goal sent
     then can lose the first periods' reports on a volatile topic (seen: the power
     monitor missed 40 periods of reflectivity_applied and the energy came back NaN).
+    Seeing the endpoints here does not prove that the plant and the monitor have matched
+    each other (seen once under load, 88 periods lost after it): the sure cure is in the
+    nodes (the lockstep plant waiting for a matched reflectivity_applied subscriber
+    before its first step, or that topic transient local).
     """
     deadline = time.monotonic() + timeout_s
     while True:
@@ -121,7 +129,6 @@ def wait_for_recorder(node, graph: Graph, timeout_s: float = 15.0) -> None:
             if RECORDER not in {s.node_name for s in node.get_subscriptions_info_by_topic(topic)}:
                 missing.append(topic)
         if not missing:
-            time.sleep(0.1)         # the publishers match the new readers in the DDS threads
             return
         if time.monotonic() > deadline:
             raise GraphTimeout(f"the recorder did not subscribe within {timeout_s} s to: "
@@ -226,8 +233,7 @@ def run(sc: Scenario, run_dir: Path, progress: Progress, record: bool = False) -
         wait_until_wired(node, graph, graph_edges(sc))
         if record:
             wait_for_recorder(node, graph)
-        else:
-            time.sleep(0.1)         # the publishers match the new readers in the DDS threads
+        time.sleep(MATCH_SETTLE_S)
 
         def on_feedback(msg):
             start_error.setdefault("rad", msg.feedback.remaining_error_rad)
