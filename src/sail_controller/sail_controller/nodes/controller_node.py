@@ -84,6 +84,7 @@ class ActiveGoal:
         self.sector = 0.0
         self.start_ns = None
         self.end_ns = None
+        self.last_feedback = (0, 0.0)        # (stamp ns, energy J) at the previous feedback
         self.periods = 0
         self.result_future = Future()
         self.result = None
@@ -150,9 +151,10 @@ class ControllerNode(Node):
         # Stamped at the end of the period booked: energy_j is the total up to the stamp.
         try:
             stamp, energy, power = validation.energy_report(msg)
-            # Reports may lag (the monitor books behind the plant), never lead.
+            # Reports may lag (the monitor books behind the plant), never lead by more
+            # than the period they close (stamped at its end) and the skew.
             now, ahead, _ = self._skew()
-            validation.stamp_within("header.stamp", stamp, now, ahead, now + 1)
+            validation.stamp_within("header.stamp", stamp, now, ahead + self.period_ns, now + 1)
         except validation.Refused as exc:
             self._refuse(exc, "energy report")
             return
@@ -262,6 +264,7 @@ class ControllerNode(Node):
                 self._end(g, stamp, exc.code, str(exc), meas, 0.0)
                 return
             g.start_ns = stamp
+            g.last_feedback = (stamp, 0.0)
         self.processed_ns = stamp
         elapsed_s = (stamp - g.start_ns) / NS
         decision = g.law.decide(meas)
@@ -352,8 +355,12 @@ class ControllerNode(Node):
         fb.time_elapsed = Duration(sec=elapsed // NS, nanosec=elapsed % NS)
         latest = max(self.energy_by_stamp, default=g.start_ns)
         fb.energy_j = self.energy_between(g.start_ns, latest) or 0.0
-        fb.power_w = self.model.power_w(decision.pattern.width_rad) \
-            if decision.pattern.width_rad > 0.0 else 0.0
+        # The mean power booked since the previous feedback: a sector that pulses period
+        # by period would alias into 0 W or full power if sampled.
+        t_prev, e_prev = g.last_feedback
+        fb.power_w = (fb.energy_j - e_prev) / ((latest - t_prev) / NS) if latest > t_prev \
+            else 0.0
+        g.last_feedback = (latest, fb.energy_j)
         fb.phase = decision.phase
         g.handle.publish_feedback(fb)
 

@@ -23,6 +23,7 @@ from rclpy.action import ActionClient
 from sail_msgs.action import Reorient
 
 from .launch import Graph, GraphTimeout, NodeDied, NodeSpec
+from .reorient_client import ResultTimeout, wait_for_result
 from .scenario import Scenario, ScenarioError, load_scenario
 
 DEMO_SCENARIO = "closed_loop_flywheel.yaml"
@@ -67,7 +68,6 @@ def graph_specs(sc: Scenario, files: dict) -> list:
 
 RECORDER = "recorder"
 RECORDING_FILE = "recording.mcap"
-MATCH_SETTLE_S = 0.5
 """Wall time given to DDS, once every endpoint is seen here, to match the nodes with each
 other (each pair of participants discovers the other on its own; under load it lags
 what this process sees by some 0.1 s). Not a guarantee: see wait_until_wired."""
@@ -93,13 +93,10 @@ def graph_edges(sc: Scenario) -> list:
 def wait_until_wired(node, graph: Graph, edges, timeout_s: float = 15.0) -> None:
     """Block until every publisher and subscriber of ``edges`` is seen in the graph.
 
-    A node's name shows before its endpoints are discovered by the others: a goal sent
-    then can lose the first periods' reports on a volatile topic (seen: the power
-    monitor missed 40 periods of reflectivity_applied and the energy came back NaN).
-    Seeing the endpoints here does not prove that the plant and the monitor have matched
-    each other (seen once under load, 88 periods lost after it): the sure cure is in the
-    nodes (the lockstep plant waiting for a matched reflectivity_applied subscriber
-    before its first step, or that topic transient local).
+    A node's name shows before its endpoints are discovered by the others. The books no
+    longer depend on it (``reflectivity_applied`` and ``energy`` are transient-local, and
+    the controller re-sends a command a waiting plant did not get), but a turn that
+    starts wired starts on time, and its recording is whole.
     """
     deadline = time.monotonic() + timeout_s
     while True:
@@ -233,7 +230,6 @@ def run(sc: Scenario, run_dir: Path, progress: Progress, record: bool = False) -
         wait_until_wired(node, graph, graph_edges(sc))
         if record:
             wait_for_recorder(node, graph)
-        time.sleep(MATCH_SETTLE_S)
 
         def on_feedback(msg):
             start_error.setdefault("rad", msg.feedback.remaining_error_rad)
@@ -248,14 +244,15 @@ def run(sc: Scenario, run_dir: Path, progress: Progress, record: bool = False) -
         handle = sent.result()
         if not handle.accepted:
             raise RuntimeError("the controller rejected the goal")
-        got = handle.get_result_async()
-        while not got.done():
-            executor.spin_once(timeout_sec=0.1)
-            graph.check()
-            if time.monotonic() > deadline:
-                handle.cancel_goal_async()
-                raise GraphTimeout(f"no result after max_wall_time_s = {sc.max_wall_time_s} s")
-        result = got.result().result
+        try:
+            # A node that dies raises NodeDied (graph.check); a controller that leaves
+            # the graph otherwise ends the goal ABORTED (reorient_client).
+            result = wait_for_result(executor, client, handle,
+                                     timeout_s=max(deadline - time.monotonic(), 0.0),
+                                     during=graph.check)
+        except ResultTimeout:
+            handle.cancel_goal_async()
+            raise GraphTimeout(f"no result after max_wall_time_s = {sc.max_wall_time_s} s")
         turn_wall_s = time.monotonic() - turn_wall0
     finally:
         progress.close()
