@@ -21,6 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
+from sail_dynamics.tools import figures
+
 from .replay import read_messages, stamp_s
 
 TOPICS = ("/sail_state", "/energy", "/film_shape", "/reflectivity_applied")
@@ -100,9 +102,7 @@ def make_plots(recording: "str | Path", out_dir: "str | Path", title: str = "",
                end_s: "float | None" = None) -> list:
     """Write the PNGs of :data:`FIGURES` that the recording has data for; return their
     paths. ``end_s``: the turn's end (simulated s), marked on the time axes."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = figures.pyplot()
 
     data = load_series(recording)
     out_dir = Path(out_dir)
@@ -118,10 +118,7 @@ def make_plots(recording: "str | Path", out_dir: "str | Path", title: str = "",
         for ax in axes:
             ax.grid(True, alpha=0.3)
         fig.tight_layout()
-        path = out_dir / f"{name}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        written.append(path)
+        written.append(figures.save(fig, out_dir / f"{name}.png"))
 
     st = data.get("state")
     if st is not None:

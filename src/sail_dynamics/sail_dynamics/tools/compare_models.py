@@ -34,6 +34,7 @@ from ..core.command import ReflectivityPattern, sector_center_for_torque_azimuth
 from ..core.multibody import MultibodyPlant
 from ..core.paper_model import turn_with_flywheel, turn_without_flywheel
 from ..core.params import SailParameters
+from . import figures
 
 SECTOR_ANGLES_RAD = (math.pi, math.pi / 2, math.pi / 4)
 CHUNK_S = 50.0            # observation interval of the multibody runs, s
@@ -203,9 +204,7 @@ def markdown(rows1: list, rows2: list) -> str:
 
 def figure(rows1: list, rows2: list, path: Path) -> None:
     """Turn angle against time, both models, both configurations."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = figures.pyplot()
 
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 4.8))
     for r in rows1:
@@ -228,8 +227,7 @@ def figure(rows1: list, rows2: list, path: Path) -> None:
             ylabel="turn angle of z_B, rad")
     ax2.legend(fontsize=7)
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
+    figures.save(fig, path)
 
 
 def main(argv=None) -> int:

@@ -21,6 +21,7 @@ from ..core import film
 from ..core.paper_model import (momentum_triangle, tilt_for_sail_rate_rad, turn_with_flywheel,
                                 turn_without_flywheel)
 from ..core.params import ParameterError, SailParameters, parse_assignment
+from . import figures
 
 PAPER_TABLE1 = (
     # Paper, Table 1: lambda (rad), turn time (s), |change of omega_s| (rad/s), energy (J).
@@ -168,9 +169,7 @@ def write_film_figure(params: SailParameters, output_dir: Path) -> Path:
     ``z(r) sin(psi)`` (largest in the plane OYZ, as the paper states, and antisymmetric
     about the torque axis: our assumption for the azimuthal shape).
     """
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = figures.pyplot()
     import numpy as np
 
     shape = film.static_shape(params, points=121)
@@ -196,19 +195,13 @@ def write_film_figure(params: SailParameters, output_dir: Path) -> Path:
     ax2.set_title(f"edge: {shape.edge_deflection_m * 1e3:.2f} mm = "
                   f"{100 * shape.edge_ratio:.4f} % of R_f")
     fig.tight_layout()
-    output_dir.mkdir(parents=True, exist_ok=True)
-    path = output_dir / "film_shape.png"
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return figures.save(fig, output_dir / "film_shape.png", dpi=120)
 
 
 def write_tables_figure(report: dict, output_dir: Path) -> Path:
     """``paper_tables.png``: Tables 1 and 2 beside our numbers, as grouped bars of the
     turn time and the energy at each sector angle; returns its path."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = figures.pyplot()
     import numpy as np
 
     fig, axes = plt.subplots(2, 2, figsize=(11, 7))
@@ -235,11 +228,7 @@ def write_tables_figure(report: dict, output_dir: Path) -> Path:
             ax.legend(fontsize=8, loc="lower right")
     fig.suptitle("The paper's tables beside ours (deviation = ours / paper - 1)")
     fig.tight_layout()
-    output_dir.mkdir(parents=True, exist_ok=True)
-    path = output_dir / "paper_tables.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return figures.save(fig, output_dir / "paper_tables.png")
 
 
 def _parser() -> argparse.ArgumentParser:

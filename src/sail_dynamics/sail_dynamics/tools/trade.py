@@ -22,6 +22,7 @@ import sys
 from pathlib import Path
 
 from ..core.params import ParameterError, SailParameters, parse_assignment
+from . import figures
 from .paper_cli import PAPER_TABLE1, PAPER_TABLE2, table1_row, table2_row
 
 
@@ -43,9 +44,7 @@ def trade_rows(params: SailParameters, points: int = 16) -> list:
 
 def write_trade_figure(rows: list, output_dir: Path, with_paper: bool = True) -> Path:
     """``trade.png`` in ``output_dir``; returns its path."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = figures.pyplot()
     import numpy as np
 
     lam = np.array([r["sector_angle_rad"] for r in rows])
@@ -85,11 +84,7 @@ def write_trade_figure(rows: list, output_dir: Path, with_paper: bool = True) ->
     bx.grid(True, alpha=0.3)
     bx.legend(fontsize=8, loc="upper center")
     fig.tight_layout()
-    output_dir.mkdir(parents=True, exist_ok=True)
-    path = output_dir / "trade.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return figures.save(fig, output_dir / "trade.png")
 
 
 def format_text(rows: list) -> str:
