@@ -20,6 +20,8 @@ from sail_msgs.action import Reorient
 from sail_msgs.msg import ReflectivityCommand
 
 from fault_helpers import FaultGraph
+from sail_controller.tools.launch import Graph
+from sail_controller.tools.run_scenario import graph_specs, write_parameter_files
 
 W_S = 7.0                        # the paper's switching_power_w_m2, W/m^2
 ENERGY_REL = 1e-3                # issue 7: within 0.1 % of the run without the crash
@@ -262,16 +264,12 @@ def test_a_stalled_plant_clock_ends_the_goal_and_the_graph_recovers(tmp_path):
 def test_a_lossy_command_link_still_completes_with_exact_books(tmp_path):
     # The controller's commands pass through a relay that drops every third one; the
     # lockstep plant's hold policy covers the lost periods.
-    sc = scenario(plant={"lockstep_timeout_s": 0.05},
-                  controller={})
+    sc = scenario(plant={"lockstep_timeout_s": 0.05})
     with FaultGraph(sc, tmp_path, nodes=("plant", "power_monitor")) as fg:
-        spec = next(s for s in fg.graph.specs if s.name == "plant")
-        assert spec  # the controller is started below with its command topic remapped
-        from sail_controller.tools.run_scenario import graph_specs, write_parameter_files
+        # The controller, started apart with its command topic remapped onto the relay.
         files = write_parameter_files(fg.sc, tmp_path / "ctl")
         ctl = next(s for s in graph_specs(fg.sc, files) if s.name == "controller")
         ctl.remap = {"reflectivity_cmd": "reflectivity_cmd_lossy"}
-        from sail_controller.tools.launch import Graph
         controller = Graph([ctl], log_dir=tmp_path / "logs_ctl").start()
         try:
             qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
