@@ -14,7 +14,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from sail_msgs.action import Reorient
 from sail_msgs.msg import EnergyReport, ReflectivityCommand
 
-from sail_controller.tools.launch import Graph, NodeDied
+from sail_controller.tools.launch import Graph
 from sail_controller.tools.reorient_client import wait_for_result
 from sail_controller.tools.run_scenario import graph_specs, make_goal, write_parameter_files
 from sail_controller.tools.scenario import scenario_from_mapping
@@ -111,5 +111,3 @@ class FaultGraph:
                    for (run, t), m in self.applied.items()
                    if run_id in (None, run) and (before_ns is None or t < before_ns))
 
-
-__all__ = ["FaultGraph", "NodeDied"]

@@ -93,13 +93,15 @@ def stamp_ns(name: str, stamp) -> int:
     return stamp.sec * NS_PER_S + stamp.nanosec
 
 
-def stamp_within(name: str, t_ns: int, now_ns: int, ahead_ns: int, behind_ns: int) -> int:
-    """Refuse a stamp more than ``ahead_ns`` after or ``behind_ns`` before ``now_ns``."""
+def stamp_within(name: str, t_ns: int, now_ns: int, ahead_ns: int,
+                 behind_ns: "int | None") -> int:
+    """Refuse a stamp more than ``ahead_ns`` after or ``behind_ns`` before ``now_ns``
+    (``behind_ns`` None: any age is allowed)."""
     if t_ns > now_ns + ahead_ns:
         raise Refused("stamp_future", f"{name} = {t_ns * 1e-9:.9f} s is from the future: "
                       f"simulated time is {now_ns * 1e-9:.9f} s (allowed ahead "
                       f"{ahead_ns * 1e-9:g} s)")
-    if t_ns < now_ns - behind_ns:
+    if behind_ns is not None and t_ns < now_ns - behind_ns:
         raise Refused("stamp_past", f"{name} = {t_ns * 1e-9:.9f} s is too far in the past: "
                       f"simulated time is {now_ns * 1e-9:.9f} s (allowed behind "
                       f"{behind_ns * 1e-9:g} s)")

@@ -78,6 +78,19 @@ def counted(test):
     return run
 
 
+def judged(seen, validator, *args):
+    """``validator(*args)``, or None if it refused with a documented reason and a
+    message; marks the outcome in ``seen`` (True accepted, False refused)."""
+    try:
+        values = validator(*args)
+    except validation.Refused as exc:
+        assert exc.reason in validation.REASONS and str(exc)
+        seen.append(False)
+        return None
+    seen.append(True)
+    return values
+
+
 def t_ns(t):
     return t.sec * NS + t.nanosec
 
@@ -99,13 +112,10 @@ def _reflectivity_command(seen, center, width, inside, outside, header_stamp, un
                               valid_until=until)
     msg.header.stamp, msg.header.frame_id = header_stamp, frame
     now, ahead, behind = now_s * NS, ahead_s * NS, behind_s * NS
-    try:
-        pattern, t, valid_until = validation.reflectivity_command(msg, now, ahead, behind)
-    except validation.Refused as exc:
-        assert exc.reason in validation.REASONS and str(exc)
-        seen.append(False)
+    got = judged(seen, validation.reflectivity_command, msg, now, ahead, behind)
+    if got is None:
         return
-    seen.append(True)
+    pattern, t, valid_until = got
     # Accepted: the oracle.
     assert frame == "despun"
     assert finite(pattern.center_azimuth_rad, pattern.width_rad,
@@ -127,13 +137,10 @@ test_reflectivity_command_validator = counted(_reflectivity_command)
 def _applied_period(seen, period, area, header_stamp, frame):
     msg = ReflectivityCommand(period_s=period, switched_area_m2=area)
     msg.header.stamp, msg.header.frame_id = header_stamp, frame
-    try:
-        start, period_s, area_m2 = validation.applied_period(msg)
-    except validation.Refused as exc:
-        assert exc.reason in validation.REASONS and str(exc)
-        seen.append(False)
+    got = judged(seen, validation.applied_period, msg)
+    if got is None:
         return
-    seen.append(True)
+    start, period_s, area_m2 = got
     assert frame == "despun" and start == t_ns(header_stamp) and header_stamp.nanosec < NS
     assert finite(period_s, area_m2) and 0.0 < period_s <= 1000.0 and area_m2 >= 0.0
 
@@ -163,13 +170,10 @@ def _sail_state(seen, q, w, h, spin, phase, sun, turn, header_stamp, frame, now_
                     momentum_hub_film_n_m_s=h, spin_rate_rad_s=spin, spin_phase_rad=phase,
                     sun_angle_rad=sun, turn_angle_rad=turn)
     msg.header.stamp, msg.header.frame_id = header_stamp, frame
-    try:
-        t = validation.sail_state(msg, now_s * NS, 2 * NS, 2 * NS)
-    except validation.Refused as exc:
-        assert exc.reason in validation.REASONS and str(exc)
-        seen.append(False)
+    got = judged(seen, validation.sail_state, msg, now_s * NS, 2 * NS, 2 * NS)
+    if got is None:
         return
-    seen.append(True)
+    t = got
     assert frame == "inertial" and abs(t - now_s * NS) <= 2 * NS
     norm = math.sqrt(q.x ** 2 + q.y ** 2 + q.z ** 2 + q.w ** 2)
     assert abs(norm - 1.0) <= validation.UNIT_QUATERNION_TOL
@@ -188,13 +192,8 @@ def _imu_estimate(seen, q, w, cov, header_stamp, frame, now_s):
     msg = Imu(orientation=q, angular_velocity=w, orientation_covariance=cov,
               angular_velocity_covariance=cov)
     msg.header.stamp, msg.header.frame_id = header_stamp, frame
-    try:
-        validation.imu_estimate(msg, now_s * NS, 2 * NS, 2 * NS)
-    except validation.Refused as exc:
-        assert exc.reason in validation.REASONS and str(exc)
-        seen.append(False)
+    if judged(seen, validation.imu_estimate, msg, now_s * NS, 2 * NS, 2 * NS) is None:
         return
-    seen.append(True)
     assert frame in ("despun", "body")
     assert abs(math.sqrt(q.x ** 2 + q.y ** 2 + q.z ** 2 + q.w ** 2) - 1.0) \
         <= validation.UNIT_QUATERNION_TOL
@@ -219,13 +218,10 @@ def test_array_validator_refuses_the_wrong_length():
 def _energy_report(seen, energy, power, turn, header_stamp):
     msg = EnergyReport(energy_j=energy, power_w=power, turn_energy_j=turn)
     msg.header.stamp = header_stamp
-    try:
-        t, e, p = validation.energy_report(msg)
-    except validation.Refused as exc:
-        assert exc.reason in validation.REASONS and str(exc)
-        seen.append(False)
+    got = judged(seen, validation.energy_report, msg)
+    if got is None:
         return
-    seen.append(True)
+    t, e, p = got
     assert finite(e, p, turn) and e >= 0.0 and p >= 0.0 and turn >= 0.0
     assert t == t_ns(header_stamp) and header_stamp.nanosec < NS
 
@@ -323,3 +319,11 @@ def test_checkpoint_write_is_atomic_and_read_back(tmp_path):
     assert [p.name for p in path.parent.iterdir()] == ["books.json"]   # no temp left
     with pytest.raises(ValueError, match="not a version-1 'other'"):
         checkpoint.read(path, "other")
+
+
+def test_stamp_window_without_a_past_bound():
+    # Reports may lag without limit (behind None) but never lead by more than allowed.
+    assert validation.stamp_within("t", 0, 10 * NS, NS, None) == 0
+    with pytest.raises(validation.Refused) as exc:
+        validation.stamp_within("t", 12 * NS, 10 * NS, NS, None)
+    assert exc.value.reason == "stamp_future"

@@ -154,7 +154,7 @@ class ControllerNode(Node):
             # Reports may lag (the monitor books behind the plant), never lead by more
             # than the period they close (stamped at its end) and the skew.
             now, ahead, _ = self._skew()
-            validation.stamp_within("header.stamp", stamp, now, ahead + self.period_ns, now + 1)
+            validation.stamp_within("header.stamp", stamp, now, ahead + self.period_ns, None)
         except validation.Refused as exc:
             self._refuse(exc, "energy report")
             return

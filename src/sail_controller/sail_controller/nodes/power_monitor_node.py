@@ -136,7 +136,7 @@ class PowerMonitorNode(Node):
             now = self.get_clock().now().nanoseconds
             if now > 0:   # the history may arrive before the first /clock: not judged then
                 validation.stamp_within("header.stamp", start_ns, now,
-                                        round(self.cfg["max_stamp_skew_s"] * NS), now + 1)
+                                        round(self.cfg["max_stamp_skew_s"] * NS), None)
             if self.ledger.new_plant_run(msg.plant_run_id):
                 self.get_logger().error(
                     f"a new plant simulation ({msg.plant_run_id}): the plant restarted; "
