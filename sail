@@ -28,7 +28,8 @@ commands:
   replay FILE.mcap   what a recording holds: topics, counts, the turn (--json, --plots DIR)
   trade [ARGS...]    time-energy trade-off over the sector angle, both configurations (PNG)
   bench [--json]     benchmarks: core steps/s, batch sail-steps/s, graph real-time factor
-  node PKG EXE [...] run one node executable of the workspace (like `ros2 run`)
+  launch [GRAPH]     start the graph's nodes (default: sail_bringup's config/graph.yaml)
+  node PKG EXE [...] run one executable of the workspace (like `ros2 run`)
   exec CMD [...]     run any command in the sourced environment
   setup              only create the environment and build (what every command does first)
   --help             this list
@@ -161,7 +162,7 @@ needs_build() {
 ensure_build() {
   needs_build || return 0
   local t0=$SECONDS
-  say "building the workspace with colcon (sail_msgs, sail_dynamics, sail_controller)"
+  say "building the workspace with colcon (the packages in src/)"
   # The stamp takes the time the build started, so an edit made during it is seen next time.
   touch "$ROOT/build/.sail-build-started"
   (cd "$ROOT" && colcon --log-base build/log build \
@@ -184,6 +185,25 @@ prepare() {
 }
 
 # ----------------------------------------------------------------------------------
+# Every tool is a console script of its package, installed as lib/PKG/EXE in a prefix of
+# AMENT_PREFIX_PATH (as `ros2 run` finds it); ./sail only finds and runs it.
+package_prefix() {
+  local prefix
+  local IFS=:
+  for prefix in ${AMENT_PREFIX_PATH:-}; do
+    [[ -f "$prefix/share/ament_index/resource_index/packages/$1" ]] && { echo "$prefix"; return 0; }
+  done
+  return 1
+}
+
+run_exe() {
+  local pkg="$1" exe="$2" prefix
+  shift 2
+  prefix="$(package_prefix "$pkg")" || die "no package '$pkg' in the workspace"
+  [[ -x "$prefix/lib/$pkg/$exe" ]] || die "package '$pkg' has no executable '$exe' (have: $(ls "$prefix/lib/$pkg" 2>/dev/null | tr '\n' ' '))"
+  exec "$prefix/lib/$pkg/$exe" "$@"
+}
+
 cmd="${1:---help}"
 shift || true
 case "$cmd" in
@@ -194,20 +214,17 @@ case "$cmd" in
     cd "$ROOT"
     exec python -m pytest "$@"
     ;;
-  paper) prepare; exec python -m sail_dynamics.tools.paper_cli "$@" ;;
-  bench) prepare; exec python -m sail_controller.tools.bench "$@" ;;
-  run)   prepare; exec python -m sail_controller.tools.run_scenario "$@" ;;
-  replay) prepare; exec python -m sail_controller.tools.replay "$@" ;;
-  trade) prepare; exec python -m sail_dynamics.tools.trade "$@" ;;
-  demo)  prepare; exec python -m sail_controller.tools.run_scenario --demo "$@" ;;
+  paper)  prepare; run_exe sail_tools paper "$@" ;;
+  trade)  prepare; run_exe sail_tools trade "$@" ;;
+  replay) prepare; run_exe sail_tools replay "$@" ;;
+  bench)  prepare; run_exe sail_bringup bench "$@" ;;
+  run)    prepare; run_exe sail_bringup run_scenario "$@" ;;
+  demo)   prepare; run_exe sail_bringup run_scenario --demo "$@" ;;
+  launch) prepare; run_exe sail_bringup launch "$@" ;;
   node)
     [[ $# -ge 2 ]] || die "usage: ./sail node PACKAGE EXECUTABLE [ARGS...]"
     prepare
-    pkg="$1"; exe="$2"; shift 2
-    prefix="$(python -c 'import sys; from ament_index_python import get_package_prefix as p; print(p(sys.argv[1]))' "$pkg")" \
-      || die "no package '$pkg' in the workspace"
-    [[ -x "$prefix/lib/$pkg/$exe" ]] || die "package '$pkg' has no executable '$exe' (have: $(ls "$prefix/lib/$pkg" 2>/dev/null | tr '\n' ' '))"
-    exec "$prefix/lib/$pkg/$exe" "$@"
+    run_exe "$@"
     ;;
   exec)
     [[ $# -ge 1 ]] || die "usage: ./sail exec COMMAND [ARGS...]"

@@ -14,7 +14,7 @@ os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 import rclpy  # noqa: E402  (after the domain is chosen)
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 
-from sail_controller.tools.launch import Graph  # noqa: E402
+from sail_bringup.launch import Graph  # noqa: E402
 
 
 def pytest_collection_modifyitems(items):

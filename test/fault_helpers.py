@@ -12,12 +12,12 @@ from rclpy.action import ActionClient
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sail_msgs.action import Reorient
-from sail_msgs.msg import EnergyReport, ReflectivityCommand
+from sail_msgs.msg import AppliedReflectivity, EnergyReport
 
-from sail_controller.tools.launch import Graph
-from sail_controller.tools.reorient_client import wait_for_result
-from sail_controller.tools.run_scenario import graph_specs, make_goal, write_parameter_files
-from sail_controller.tools.scenario import scenario_from_mapping
+from sail_bringup.launch import Graph
+from sail_bringup.reorient_client import wait_for_result
+from sail_bringup.run_scenario import graph_specs, make_goal, write_parameter_files
+from sail_bringup.scenario import scenario_from_mapping
 
 HISTORY = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -38,13 +38,13 @@ class FaultGraph:
         self.executor.add_node(self.node)
         self.client = ActionClient(self.node, Reorient, "reorient")
         self.diagnostics = {}      # status name -> last DiagnosticStatus
-        self.applied = {}          # (plant_run_id, start ns) -> ReflectivityCommand
+        self.applied = {}          # (plant_run_id, start ns) -> AppliedReflectivity
         self.reports = []          # the power monitor's EnergyReports, in arrival order
         self.node.create_subscription(EnergyReport, "energy", self.reports.append,
                                       QoSProfile(history=HistoryPolicy.KEEP_ALL,
                                                  reliability=ReliabilityPolicy.RELIABLE))
         self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, 100)
-        self.node.create_subscription(ReflectivityCommand, "reflectivity_applied",
+        self.node.create_subscription(AppliedReflectivity, "reflectivity_applied",
                                       self._on_applied, HISTORY)
 
     def _on_diag(self, msg):

@@ -9,11 +9,12 @@ from pathlib import Path
 
 import pytest
 
-from sail_controller.tools.run_scenario import Progress, run
-from sail_controller.tools.scenario import load_scenario
-from sail_dynamics.core.params import SailParameters
+from sail_bringup.run_scenario import Progress, run
+from sail_bringup.scenario import load_scenario
+from sail_core.params import SailParameters
+from sail_bringup.paths import scenarios_dir
 
-SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+SCENARIOS = scenarios_dir()          # the installed scenarios (share/sail_bringup)
 ARRIVE_TOL_RAD = 0.01         # issue 5: a closed-loop turn ends within 0.01 rad
 
 

@@ -10,14 +10,15 @@ from rclpy.action import ActionClient
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sail_msgs.action import Reorient
-from sail_msgs.msg import EnergyReport, FilmShape, ReflectivityCommand, SailState
+from sail_msgs.msg import (AppliedReflectivity, EnergyReport, FilmShape, ReflectivityCommand,
+                           SailState)
 from sensor_msgs.msg import Imu
 
-from sail_controller.tools.launch import NodeSpec
+from sail_bringup.launch import NodeSpec
 
 TOPICS = {
     "/clock": Clock, "/sail_state": SailState, "/imu": Imu, "/film_shape": FilmShape,
-    "/reflectivity_cmd": ReflectivityCommand, "/reflectivity_applied": ReflectivityCommand,
+    "/reflectivity_cmd": ReflectivityCommand, "/reflectivity_applied": AppliedReflectivity,
     "/energy": EnergyReport, "/diagnostics": DiagnosticArray,
     "/reorient/_action/status": GoalStatusArray,
 }

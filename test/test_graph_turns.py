@@ -11,15 +11,16 @@ import numpy as np
 import pytest
 
 from sail_controller.core import reorient as law
-from sail_controller.tools.run_scenario import Progress, run
-from sail_controller.tools.scenario import load_scenario, scenario_from_mapping
-from sail_dynamics.core.command import ReflectivityPattern
-from sail_dynamics.core.observation import PlantObservation
+from sail_bringup.run_scenario import Progress, run
+from sail_bringup.scenario import load_scenario, scenario_from_mapping
+from sail_core.pattern import ReflectivityPattern
+from sail_core.observation import SailObservation
 from sail_dynamics.core.paper_model import turn_without_flywheel
-from sail_dynamics.core.params import SailParameters
+from sail_core.params import SailParameters
 from sail_dynamics.core.plants import make_plant
+from sail_bringup.paths import scenarios_dir
 
-SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+SCENARIOS = scenarios_dir()          # the installed scenarios (share/sail_bringup)
 GRAPH_VS_CORE_REL = 5e-3      # issue 5: the graph matches the core within 0.5 %
 ARRIVE_TOL_RAD = 0.01         # issue 5: a closed-loop turn ends within 0.01 rad
 RATE_TOL_RAD_S = 2e-5         # the controller's rate_tol_rad_s: "stopped"
@@ -42,7 +43,7 @@ def offline(scenario) -> dict:
     controller = None
     while True:
         film = plant.film_shape(state, safe)[1]
-        obs: PlantObservation = plant.observe(state, t, film)
+        obs: SailObservation = plant.observe(state, t, film)
         meas = law.Measurement(t, obs.q_despun_to_inertial, obs.omega_despun_rad_s,
                                obs.momentum_total_n_m_s, model=plant.name,
                                has_flywheel=plant.has_flywheel)

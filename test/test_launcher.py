@@ -13,7 +13,7 @@ def test_launcher_exits_non_zero_when_a_node_dies(tmp_path):
         "  - {package: sail_controller, executable: power_monitor, name: power_monitor}\n"
         "  - {package: sail_dynamics, executable: plant, name: plant,\n"
         "     parameters: {mode: realtime}}\n")
-    proc = subprocess.Popen([sys.executable, "-m", "sail_controller.tools.launch", str(graph),
+    proc = subprocess.Popen([sys.executable, "-m", "sail_bringup.launch", str(graph),
                              "--log-dir", str(tmp_path / "logs")],
                             stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 30
@@ -36,7 +36,7 @@ def test_launcher_passes_sigterm_on_and_exits_zero(tmp_path):
     graph = tmp_path / "graph.yaml"
     graph.write_text("nodes:\n"
                      "  - {package: sail_dynamics, executable: plant, name: plant}\n")
-    proc = subprocess.Popen([sys.executable, "-m", "sail_controller.tools.launch", str(graph)],
+    proc = subprocess.Popen([sys.executable, "-m", "sail_bringup.launch", str(graph)],
                             stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 30
     err_lines = []

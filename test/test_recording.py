@@ -23,8 +23,9 @@ with warnings.catch_warnings():
     warnings.simplefilter("ignore", DeprecationWarning)
     from mcap_ros2.reader import read_ros2_messages
 
-from sail_controller.tools import plots, replay, run_scenario
-from sail_dynamics.core.params import SailParameters
+from sail_bringup import run_scenario
+from sail_tools import plots, replay
+from sail_core.params import SailParameters
 
 NS = 1_000_000_000
 PERIOD_S = 2.0
@@ -133,7 +134,7 @@ def test_counts_and_values_match_the_runs_result(recorded, messages):
     final = states[end]
     rate = math.hypot(final.omega_despun_rad_s.x, final.omega_despun_rad_s.y)
     assert rate == pytest.approx(recorded["final_rate_rad_s"], rel=1e-9)
-    assert final.turn_angle_rad == pytest.approx(SCENARIO["goal"]["turn_angle_rad"],
+    assert final.turned_angle_rad == pytest.approx(SCENARIO["goal"]["turn_angle_rad"],
                                                  abs=0.01)    # issue 5's arrival tolerance
     assert final.model == "multibody" and final.has_flywheel
 

@@ -8,8 +8,8 @@ from graph_helpers import spin_until
 from rosgraph_msgs.msg import Clock
 from sail_msgs.msg import SailState
 
-from sail_controller.tools.launch import NodeSpec
-from sail_dynamics.core.params import SailParameters
+from sail_bringup.launch import NodeSpec
+from sail_core.params import SailParameters
 
 
 def test_plant_publishes_sail_state_over_dds(probe, launch):

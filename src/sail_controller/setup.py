@@ -1,5 +1,3 @@
-from glob import glob
-
 from setuptools import find_packages, setup
 
 PACKAGE = "sail_controller"
@@ -11,19 +9,17 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
-        (f"share/{PACKAGE}/config", glob("config/*.yaml")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,
     maintainer="Solar sail GNC developers",
     maintainer_email="sail-dev@example.org",
-    description="Flight software of the solar sail: controller, power monitor, launcher.",
+    description="Flight software of the solar sail: the controller and the power monitor.",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
             "controller = sail_controller.nodes.controller_node:main",
             "power_monitor = sail_controller.nodes.power_monitor_node:main",
-            "recorder = sail_controller.tools.recorder:main",
         ],
     },
 )

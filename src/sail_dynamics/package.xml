@@ -3,19 +3,17 @@
 <package format="3">
   <name>sail_dynamics</name>
   <version>0.1.0</version>
-  <description>Plant of the spinning solar sail: the paper's reduced model and a 3-D multibody model (ROS-free numpy cores), and the plant node that owns simulated time.</description>
+  <description>The simulation of the spinning solar sail: the paper's reduced model and a 3-D multibody model (ROS-free numpy cores), and the plant node that owns simulated time.</description>
   <maintainer email="sail-dev@example.org">Solar sail GNC developers</maintainer>
   <license>Apache-2.0</license>
 
-  <exec_depend>rclpy</exec_depend>
+  <exec_depend>sail_core</exec_depend>
+  <exec_depend>sail_ros_common</exec_depend>
   <exec_depend>sail_msgs</exec_depend>
-  <exec_depend>builtin_interfaces</exec_depend>
-  <exec_depend>geometry_msgs</exec_depend>
-  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>rclpy</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
-  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-yaml</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -1,5 +1,3 @@
-from glob import glob
-
 from setuptools import find_packages, setup
 
 PACKAGE = "sail_dynamics"
@@ -11,13 +9,12 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
-        (f"share/{PACKAGE}/config", glob("config/*.yaml")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,
     maintainer="Solar sail GNC developers",
     maintainer_email="sail-dev@example.org",
-    description="Plant of the spinning solar sail: paper and multibody models, plant node.",
+    description="Simulation of the spinning solar sail: paper and 3-D models, the plant node.",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [

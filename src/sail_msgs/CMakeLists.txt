@@ -13,6 +13,7 @@ set(interface_files
   "msg/SailState.msg"
   "msg/FilmShape.msg"
   "msg/ReflectivityCommand.msg"
+  "msg/AppliedReflectivity.msg"
   "msg/EnergyReport.msg"
   "action/Reorient.action"
 )

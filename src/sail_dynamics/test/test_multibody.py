@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from sail_dynamics.core import attitude
-from sail_dynamics.core.command import ReflectivityPattern, sector_center_for_torque_azimuth
+from sail_core import attitude
+from sail_core.pattern import ReflectivityPattern, sector_center_for_torque_azimuth
 from sail_dynamics.core.multibody import MultibodyPlant, MultibodyState, PatternBatch
-from sail_dynamics.core.observation import initial_observation
-from sail_dynamics.core.params import SailParameters
+from sail_core.observation import initial_observation
+from sail_core.params import SailParameters
 
 CONSERVATION = 1e-9      # relative, over 10,000 s (issue 4)
 UNIT_NORM = 1e-12

@@ -11,11 +11,12 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
+from sail_core import attitude
 from sail_dynamics.core import paper_model as pm
-from sail_dynamics.core.command import ReflectivityPattern
+from sail_core.pattern import ReflectivityPattern
 from sail_dynamics.core.film import turning_edge_angle_rad
-from sail_dynamics.core.params import ParameterError, SailParameters
-from sail_dynamics.tools.paper_cli import PAPER_TABLE1, PAPER_TABLE2
+from sail_core.params import ParameterError, SailParameters
+from sail_tools.paper_cli import PAPER_TABLE1, PAPER_TABLE2
 
 PAPER = SailParameters()
 LAMBDAS = [row["sector_angle_rad"] for row in PAPER_TABLE1]
@@ -315,17 +316,6 @@ def test_plant_quaternion_gives_the_sun_angle_of_eq12():
         assert_allclose(m[:, 0], om, atol=1e-14)
 
 
-def test_quaternion_from_matrix_round_trip():
-    rng = np.random.default_rng(9)
-    for angle in [0.0, 0.3, 2.0, math.pi - 1e-9, math.pi]:
-        axis = rng.normal(size=3)
-        axis /= np.linalg.norm(axis)
-        q = pm.quaternion_from_matrix(pm._axis_angle_matrix(axis, angle))
-        # Reference: q = [axis sin(angle/2), cos(angle/2)] (scalar last, w >= 0).
-        expected = np.concatenate((axis * math.sin(angle / 2), [math.cos(angle / 2)]))
-        assert_allclose(q, expected, atol=1e-7 if angle > 3 else 1e-14)
-
-
 def test_plant_refuses_bad_arguments():
     with pytest.raises(ValueError, match="params"):
         pm.PaperPlant({"film_radius_m": 25.0})
@@ -407,7 +397,7 @@ def test_flywheel_plant_rate_integrates_its_attitude():
     mid = plant.step(s, pm.paper_pattern(PAPER), dt / 2)
     end = plant.step(s, pm.paper_pattern(PAPER), dt)
     w = plant.omega_nonspinning_rad_s(mid)
-    predicted = plant.nonspinning_to_inertial(s) @ pm._axis_angle_matrix(
+    predicted = plant.nonspinning_to_inertial(s) @ attitude.axis_angle_matrix(
         w / np.linalg.norm(w), np.linalg.norm(w) * dt)
     assert_allclose(predicted, plant.nonspinning_to_inertial(end), atol=1e-10)
     # The film tilts against the hub: kappa = theta1 - delta falls (d delta/d theta1 > 1).

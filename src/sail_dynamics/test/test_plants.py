@@ -10,7 +10,7 @@ from numpy.testing import assert_allclose
 
 from sail_dynamics.core import paper_model as pm
 from sail_dynamics.core.plants import make_plant
-from sail_dynamics.core.params import SailParameters
+from sail_core.params import SailParameters
 
 PAPER = SailParameters()
 
@@ -31,7 +31,7 @@ def test_paper_plant_with_flywheel_steps_and_observes():
                     obs.momentum_total_n_m_s, rtol=1e-12)
     # Flywheel relative to B: -ratio I_z omega_s / I_wheel - omega_s = -11 rad/s.
     assert_allclose(obs.flywheel_rate_rad_s, -11.0, rtol=1e-14)
-    assert 0.0 < obs.turn_angle_rad < 1.0 and 0.0 < obs.sun_angle_rad < math.pi / 2
+    assert 0.0 < obs.turned_angle_rad < 1.0 and 0.0 < obs.sun_angle_rad < math.pi / 2
     assert obs.film_edge_angle_rad > 0.0
     assert plant.switched_area_m2(state, pattern, 1.0) > 0.0
     # The non-spinning frame's z axis is the film normal: cos(theta) = z_I . z_N.

@@ -6,8 +6,8 @@ import numpy as np
 from numpy.testing import assert_allclose
 
 from sail_dynamics.core import switching
-from sail_dynamics.core.command import ReflectivityPattern, sector_center_for_torque_azimuth
-from sail_dynamics.core.params import SailParameters
+from sail_core.pattern import ReflectivityPattern, sector_center_for_torque_azimuth
+from sail_core.params import SailParameters
 from sail_dynamics.core.srp import Optics, PanelGeometry, srp_torque
 
 ROUND_OFF = 1e-12

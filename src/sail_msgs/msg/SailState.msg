@@ -5,9 +5,10 @@
 #   body      B: fixed in the spinning hub + film; z_B is the spin axis and the film normal
 #                on the sunlit side.
 #   despun    N: z_N = z_B, but N does not spin: B is N rotated about z_N by spin_phase_rad.
+# (The frame ids are defined once in sail_core/frames.py.)
 # All vectors are expressed in I unless the name says otherwise.
 
-std_msgs/Header header            # stamp: simulated time of this state; frame_id: inertial frame name
+std_msgs/Header header            # stamp: simulated time of this state; frame_id: "inertial"
 
 string model                      # plant model: "paper" (reduced model of the paper) or "multibody"
 bool has_flywheel                 # true when the compensating flywheel is on board
@@ -24,7 +25,7 @@ geometry_msgs/Vector3 momentum_flywheel_n_m_s   # angular momentum of the flywhe
 geometry_msgs/Vector3 momentum_total_n_m_s      # sum of the two above, in I, N*m*s (paper: L_sail)
 
 float64 sun_angle_rad             # angle between the sun line and z_B, rad, in [0, pi] (paper: theta)
-float64 turn_angle_rad            # angle the spin axis has turned from its initial direction, rad, in [0, pi]
+float64 turned_angle_rad          # angle the spin axis has turned from its initial direction, rad, in [0, pi]
 
 float64 film_edge_angle_rad       # film deflection angle at the outer edge, rad (paper eqs 6 / 29: phi(R_f))
 float64 film_edge_deflection_m    # out-of-plane deflection of the film edge from the hub plane, m

@@ -23,20 +23,24 @@ import rclpy
 from builtin_interfaces.msg import Duration, Time
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
-from sail_dynamics import validation
-from sail_dynamics.core.params import SailParameters
-from sail_dynamics.diagnostics import OK, WARN, Diagnostics
+from sail_core.params import SailParameters
+from sail_core.units import NS_PER_S as NS
 from sail_msgs.action import Reorient
 from sail_msgs.msg import EnergyReport, ReflectivityCommand, SailState
+from sail_ros_common import conversions as cv
+from sail_ros_common import qos, validation
+from sail_ros_common.diagnostics import OK, WARN, Diagnostics
+from sail_ros_common.node import run
+from sail_ros_common.parameters import declare_node_parameters
 from sensor_msgs.msg import Imu
 
-from sail_dynamics.ros_params import declare_node_parameters
-from . import run
 from ..core import reorient as core
 
-NS = 1_000_000_000
+PHASES = {"accelerate": Reorient.Feedback.PHASE_ACCELERATE,
+          "coast": Reorient.Feedback.PHASE_COAST, "brake": Reorient.Feedback.PHASE_BRAKE,
+          "hold": Reorient.Feedback.PHASE_HOLD, "control": Reorient.Feedback.PHASE_CONTROL,
+          "free_turn": Reorient.Feedback.PHASE_FREE_TURN}
 
 SAIL_MODEL_PARAMETERS = tuple(
     (name, float(getattr(core.SailModel(), name)),
@@ -115,18 +119,14 @@ class ControllerNode(Node):
         self._last_state_wall_ns = None
         self.create_timer(1.0, self._check_stall, clock=self.steady)
 
-        reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-        latched = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self.pub_cmd = self.create_publisher(ReflectivityCommand, "reflectivity_cmd", reliable)
-        self.create_subscription(SailState, "sail_state", self.on_state, latched)
+        self.pub_cmd = self.create_publisher(ReflectivityCommand, "reflectivity_cmd",
+                                             qos.RELIABLE)
+        self.create_subscription(SailState, "sail_state", self.on_state, qos.LATCHED)
         # The monitor keeps its recent reports for late joiners: a report published before
         # this reader matched (discovery can lag seconds behind the node names) still comes.
-        books = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
-                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self.create_subscription(EnergyReport, "energy", self.on_energy, books)
+        self.create_subscription(EnergyReport, "energy", self.on_energy, qos.BOOKS_READER)
         if self.cfg["attitude_source"] == "estimate":
-            self.create_subscription(Imu, "attitude_estimate", self.on_estimate, reliable)
+            self.create_subscription(Imu, "attitude_estimate", self.on_estimate, qos.RELIABLE)
         self.server = ActionServer(
             self, Reorient, "reorient", execute_callback=self.execute,
             goal_callback=self.on_goal, cancel_callback=lambda _: CancelResponse.ACCEPT)
@@ -333,18 +333,9 @@ class ControllerNode(Node):
             *self.refusals.key_values()], periodic)
 
     def _command(self, pattern: core.Pattern, stamp_ns: int):
-        msg = ReflectivityCommand()
-        msg.header.stamp = Time(sec=stamp_ns // NS, nanosec=stamp_ns % NS)
-        msg.header.frame_id = "despun"
-        msg.source = self.get_fully_qualified_name()
-        msg.center_azimuth_rad = pattern.center_azimuth_rad
-        msg.width_rad = pattern.width_rad
-        msg.reflectivity_inside = pattern.reflectivity_inside
-        msg.reflectivity_outside = pattern.reflectivity_outside
         valid = round(self.cfg["command_valid_for_s"] * NS)
-        if valid:
-            until = stamp_ns + valid
-            msg.valid_until = Time(sec=until // NS, nanosec=until % NS)
+        msg = cv.command_msg(pattern, stamp_ns, self.get_fully_qualified_name(),
+                             stamp_ns + valid if valid else 0)
         self.pub_cmd.publish(msg)
         self.last_command = msg
 
@@ -361,7 +352,7 @@ class ControllerNode(Node):
         fb.power_w = (fb.energy_j - e_prev) / ((latest - t_prev) / NS) if latest > t_prev \
             else 0.0
         g.last_feedback = (latest, fb.energy_j)
-        fb.phase = decision.phase
+        fb.phase = PHASES[decision.phase]
         g.handle.publish_feedback(fb)
 
     def _end(self, g: ActiveGoal, stamp_ns: int, code: int, message: str,

@@ -7,7 +7,7 @@ books of a turn). Publishes ``energy`` (sail_msgs/EnergyReport) once per booked 
 and ``/diagnostics`` every ``diagnostics_every`` periods and whenever the level changes.
 
 Restarts lose nothing: with ``checkpoint_path`` set, the books are written atomically
-(:mod:`sail_dynamics.checkpoint`) every ``checkpoint_every_s`` of wall time and at
+(:mod:`sail_ros_common.checkpoint`) every ``checkpoint_every_s`` of wall time and at
 shutdown; a restarted monitor resumes from the checkpoint and books what the plant's
 history says happened since, skipping the periods it had already booked. Time that
 neither covers is a gap: booked around, reported as an ERROR, never papered over.
@@ -21,16 +21,15 @@ import sys
 import rclpy
 from action_msgs.msg import GoalStatus, GoalStatusArray
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from sail_dynamics import checkpoint, validation
-from sail_dynamics.diagnostics import ERROR, OK, WARN, Diagnostics
-from sail_msgs.msg import EnergyReport, ReflectivityCommand
+from sail_core.units import NS_PER_S as NS
+from sail_msgs.msg import AppliedReflectivity, EnergyReport
+from sail_ros_common import checkpoint, qos, validation
+from sail_ros_common import conversions as cv
+from sail_ros_common.diagnostics import ERROR, OK, WARN, Diagnostics
+from sail_ros_common.node import run
+from sail_ros_common.parameters import declare_node_parameters
 
-from sail_dynamics.ros_params import declare_node_parameters
-from . import run
 from ..core.energy import EnergyLedger
-
-NS = 1_000_000_000
 
 NODE_PARAMETERS = (
     ("switching_power_w_m2", 7.0, "w_s of eq (21): power per m^2 of switched film, W/m^2.",
@@ -61,22 +60,14 @@ class PowerMonitorNode(Node):
         self.resumed_from = ""
         if self.cfg["checkpoint_path"]:
             self._resume(self.cfg["checkpoint_path"])
-        # The books: every applied period and every report must arrive (no keep-last
-        # drops on the reader); the plant and this monitor keep their recent history
-        # (5000 samples: Fast DDS's default limit) for late joiners.
-        history = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        status_qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                                durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        reports = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5000,
-                             reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self.pub_energy = self.create_publisher(EnergyReport, "energy", reports)
+        # The books: every applied period and every report must arrive; the plant and
+        # this monitor keep their recent history for late joiners (sail_ros_common.qos).
+        self.pub_energy = self.create_publisher(EnergyReport, "energy", qos.books_writer())
         self.diagnostics = Diagnostics(self, "sail/power_monitor", "sail_film_switching")
-        self.create_subscription(ReflectivityCommand, "reflectivity_applied", self.on_applied,
-                                 history)
+        self.create_subscription(AppliedReflectivity, "reflectivity_applied", self.on_applied,
+                                 qos.BOOKS_READER)
         self.create_subscription(GoalStatusArray, f"{self.cfg['action_name']}/_action/status",
-                                 self.on_status, status_qos)
+                                 self.on_status, qos.LATCHED)
         self._dirty = False
         if self.cfg["checkpoint_path"]:
             steady = rclpy.clock.Clock(clock_type=rclpy.clock.ClockType.STEADY_TIME)
@@ -130,7 +121,7 @@ class PowerMonitorNode(Node):
             self.ledger.end_turn()
             self._dirty = True
 
-    def on_applied(self, msg: ReflectivityCommand):
+    def on_applied(self, msg: AppliedReflectivity):
         try:
             start_ns, period_s, area = validation.applied_period(msg)
             now = self.get_clock().now().nanoseconds
@@ -159,15 +150,10 @@ class PowerMonitorNode(Node):
                 f"the books have a gap: no applied-command report before "
                 f"{start_ns * 1e-9:.3f} s; {self.ledger.gap_s:.3f} s of simulated time "
                 "unreported in all")
-        report = EnergyReport()
-        report.header.stamp.sec, report.header.stamp.nanosec = divmod(
-            self.ledger.integrated_to_ns, NS)
-        report.power_w = self.ledger.power_w
-        report.energy_j = self.ledger.energy_j
-        report.turn_energy_j = self.ledger.turn_energy_j
-        report.switched_area_m2 = self.ledger.switched_area_m2
-        report.power_budget_w = self.cfg["power_budget_w"]
-        self.pub_energy.publish(report)
+        ledger = self.ledger
+        self.pub_energy.publish(cv.energy_report_msg(
+            ledger.integrated_to_ns, ledger.power_w, ledger.energy_j, ledger.turn_energy_j,
+            ledger.switched_area_m2, self.cfg["power_budget_w"]))
         self.publish_diagnostics(periodic=True)
 
     def publish_diagnostics(self, periodic: bool = False):
@@ -186,9 +172,7 @@ class PowerMonitorNode(Node):
         if periodic and level == self.diagnostics.level \
                 and ledger.periods % self.cfg["diagnostics_every"]:
             return
-        stamp = EnergyReport().header.stamp
-        stamp.sec, stamp.nanosec = divmod(ledger.integrated_to_ns, NS)
-        self.diagnostics.publish(stamp, level, message, [
+        self.diagnostics.publish(cv.time_msg_ns(ledger.integrated_to_ns), level, message, [
             ("power_w", f"{ledger.power_w:.6g}"),
             ("power_budget_w", f"{self.cfg['power_budget_w']:.6g}"),
             ("energy_j", f"{ledger.energy_j:.9g}"),

@@ -41,7 +41,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .params import SPEED_OF_LIGHT_M_S, SailParameters
+from sail_core.params import SailParameters
+from sail_core.units import SPEED_OF_LIGHT_M_S
 
 DEFAULT_GRID_POINTS = 401
 """Radial grid points of :func:`static_shape` / :func:`turning_shape` (hub to edge)."""

@@ -60,10 +60,12 @@ from typing import Sequence
 
 import numpy as np
 
-from . import attitude, film, switching
-from .command import ReflectivityPattern
-from .observation import PlantObservation
-from .params import SailParameters
+from sail_core import attitude
+from sail_core.observation import SailObservation
+from sail_core.params import SailParameters
+from sail_core.pattern import ReflectivityPattern
+
+from . import film, switching
 from .srp import Optics, PanelGeometry, srp_torque
 
 __all__ = ["MultibodyState", "PatternBatch", "MultibodyPlant"]
@@ -135,16 +137,16 @@ class MultibodyState:
 
     @classmethod
     def _from_components(cls, x) -> "MultibodyState":
-        # Integrator output is finite by construction when its input was; skip checks.
+        # Integrator output is finite by construction when its input was; skip checks
+        # (and the frozen dataclass's __setattr__: this is on the stepping path).
         state = object.__new__(cls)
-        for name, value in (("q_despun_to_inertial", np.stack(x[0:4], axis=-1)
-                             if isinstance(x[0], np.ndarray) else np.array(x[0:4])),
-                            ("omega_despun_xy_rad_s", np.stack(x[4:6], axis=-1)
-                             if isinstance(x[4], np.ndarray) else np.array(x[4:6])),
-                            ("spin_rate_rad_s", np.asarray(x[6], dtype=float)),
-                            ("spin_phase_rad", np.asarray(x[7], dtype=float)),
-                            ("flywheel_rate_rad_s", np.asarray(x[8], dtype=float))):
-            object.__setattr__(state, name, value)
+        fields = state.__dict__
+        stack = np.stack if isinstance(x[0], np.ndarray) else (lambda v, axis: np.array(v))
+        fields["q_despun_to_inertial"] = stack(x[0:4], axis=-1)
+        fields["omega_despun_xy_rad_s"] = stack(x[4:6], axis=-1)
+        fields["spin_rate_rad_s"] = np.asarray(x[6], dtype=float)
+        fields["spin_phase_rad"] = np.asarray(x[7], dtype=float)
+        fields["flywheel_rate_rad_s"] = np.asarray(x[8], dtype=float)
         return state
 
 
@@ -335,14 +337,14 @@ class MultibodyPlant:
     # --- Observations (single or batch states) ---------------------------------------
     def q_body_to_inertial(self, state: MultibodyState) -> np.ndarray:
         """Attitude of B in I, (4,) or (N, 4): q_despun_to_inertial * rot(z, phi)."""
-        return attitude.multiply(state.q_despun_to_inertial,
-                                 attitude.from_axis_angle((0.0, 0.0, 1.0), state.spin_phase_rad))
+        return attitude.q_body_to_inertial(state.q_despun_to_inertial, state.spin_phase_rad)
 
     def omega_body_rad_s(self, state: MultibodyState) -> np.ndarray:
         """Angular velocity of hub + film relative to I, in B, rad/s, (3,) or (N, 3)."""
-        c, s = np.cos(state.spin_phase_rad), np.sin(state.spin_phase_rad)
-        wx, wy = state.omega_despun_xy_rad_s[..., 0], state.omega_despun_xy_rad_s[..., 1]
-        return np.stack([c * wx + s * wy, -s * wx + c * wy, state.spin_rate_rad_s], axis=-1)
+        wx, wy = attitude.despun_to_body_xy(state.omega_despun_xy_rad_s[..., 0],
+                                            state.omega_despun_xy_rad_s[..., 1],
+                                            state.spin_phase_rad, np)
+        return np.stack(np.broadcast_arrays(wx, wy, state.spin_rate_rad_s), axis=-1)
 
     def spin_axis_inertial(self, state: MultibodyState) -> np.ndarray:
         """z_B (the film normal, sunlit side) in I, (3,) or (N, 3)."""
@@ -424,7 +426,7 @@ class MultibodyPlant:
             float(np.linalg.norm(state.omega_despun_xy_rad_s)), spin)
 
     def observe(self, state: MultibodyState, time_s: float,
-                film_now: film.FilmShape) -> PlantObservation:
+                film_now: film.FilmShape) -> SailObservation:
         """The model-independent snapshot the plant node publishes (one sail);
         ``film_now`` is the latest :meth:`film_shape`, whose edge values it carries."""
         rot = attitude.to_matrix(state.q_despun_to_inertial)   # one matrix for every vector
@@ -432,7 +434,7 @@ class MultibodyPlant:
         hub, wheel = rot @ hub_n, rot @ wheel_n
         axis = rot[:, 2]
         w = state.omega_despun_xy_rad_s
-        return PlantObservation(
+        return SailObservation(
             time_s=float(time_s),
             q_despun_to_inertial=state.q_despun_to_inertial.copy(),
             omega_despun_rad_s=np.array([w[0], w[1], 0.0]),
@@ -441,30 +443,14 @@ class MultibodyPlant:
             flywheel_rate_rad_s=float(state.flywheel_rate_rad_s),
             momentum_hub_film_n_m_s=hub, momentum_flywheel_n_m_s=wheel,
             momentum_total_n_m_s=hub + wheel,
-            sun_angle_rad=_angle(axis, self.sun_direction_inertial),
-            turn_angle_rad=_angle(axis, self._initial_axis),
+            sun_angle_rad=attitude.angle_between(axis, self.sun_direction_inertial),
+            turned_angle_rad=attitude.angle_between(axis, self._initial_axis),
             film_edge_angle_rad=film_now.edge_angle_rad,
-            film_edge_deflection_m=film_now.edge_deflection_m)
-
-
-def _angle(u: np.ndarray, v: np.ndarray) -> float:
-    """Angle between two (3,) vectors, rad, robust near 0 and pi."""
-    c = u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]
-    return math.atan2(math.sqrt(c[0] ** 2 + c[1] ** 2 + c[2] ** 2), float(u @ v))
-
+            film_edge_deflection_m=film_now.edge_deflection_m,
+            model="multibody", has_flywheel=self.with_flywheel)
 
 
 # --- The integrator (the one place that integrates the 3-D model) ---------------------
-
-def _despun_from_inertial(qx, qy, qz, qw, vx, vy, vz):
-    """Components in N of an inertial vector: R(q)^T v."""
-    return ((1.0 - 2.0 * (qy * qy + qz * qz)) * vx + 2.0 * (qx * qy + qz * qw) * vy
-            + 2.0 * (qx * qz - qy * qw) * vz,
-            2.0 * (qx * qy - qz * qw) * vx + (1.0 - 2.0 * (qx * qx + qz * qz)) * vy
-            + 2.0 * (qy * qz + qx * qw) * vz,
-            2.0 * (qx * qz + qy * qw) * vx + 2.0 * (qy * qz - qx * qw) * vy
-            + (1.0 - 2.0 * (qx * qx + qy * qy)) * vz)
-
 
 def _drift(x, h, m: _Model, xp):
     """Exact torque-free flow over ``h`` s (see the module docstring)."""
@@ -481,12 +467,9 @@ def _drift(x, h, m: _Model, xp):
     ax, ay, az, aw = wx * s, wy * s, p * s, xp.cos(half)
     bz, bw = -xp.sin(0.5 * p * h), xp.cos(0.5 * p * h)
     # step = rot(H_N, |H| h / I_t) * rot(z, -p h)
-    sx, sy, sz, sw = ax * bw + ay * bz, ay * bw - ax * bz, aw * bz + az * bw, aw * bw - az * bz
+    step = attitude.multiply_z_components((ax, ay, az, aw), bz, bw)
     cos_ph, sin_ph = bw * bw - bz * bz, -2.0 * bz * bw
-    return (qw * sx + qx * sw + qy * sz - qz * sy,
-            qw * sy - qx * sz + qy * sw + qz * sx,
-            qw * sz + qx * sy - qy * sx + qz * sw,
-            qw * sw - qx * sx - qy * sy - qz * sz,
+    return (*attitude.multiply_components((qx, qy, qz, qw), step),
             cos_ph * wx - sin_ph * wy, sin_ph * wx + cos_ph * wy,
             wz, phi + wz * h, nu)
 
@@ -496,13 +479,13 @@ def _kick(x, h, m: _Model, moment0, phi0, external, xp):
     qx, qy, qz, qw, wx, wy, wz, phi, nu = x
     tx = ty = tz = 0.0
     if m.optics is not None:
-        ux, uy, uz = _despun_from_inertial(qx, qy, qz, qw, *m.sun)
+        ux, uy, uz = attitude.rotate_inverse_components((qx, qy, qz, qw), m.sun)
         # The panel states were mapped for phase phi0 and turn with the film.
         c, s = xp.cos(phi - phi0), xp.sin(phi - phi0)
         mx, my = c * moment0[0] - s * moment0[1], s * moment0[0] + c * moment0[1]
         tx, ty, tz = srp_torque(m.optics, ux, uy, uz, mx, my)
     if external is not None:
-        ex, ey, ez = _despun_from_inertial(qx, qy, qz, qw, *external)
+        ex, ey, ez = attitude.rotate_inverse_components((qx, qy, qz, qw), external)
         tx, ty, tz = tx + ex, ty + ey, tz + ez
     k = h / m.inertia_transverse
     dwz = h * tz / m.inertia_spin

@@ -38,9 +38,11 @@ from typing import Callable
 
 import numpy as np
 
-from .command import ReflectivityPattern, sector_center_for_torque_azimuth
+from sail_core import attitude, optics
+from sail_core.params import ParameterError, SailParameters
+from sail_core.pattern import ReflectivityPattern, sector_center_for_torque_azimuth
+
 from .film import turning_edge_angle_rad
-from .params import SPEED_OF_LIGHT_M_S, ParameterError, SailParameters
 
 TURN_STEP_S = 1.0
 """Step of the fixed-step RK4 integrator of the paper model, s. The turns last
@@ -88,10 +90,8 @@ class TorqueInput:
         """
         if pattern.is_uniform:
             return cls(0.0, 0.0)
-        p = params
-        moment = (p.solar_flux_w_m2 * (pattern.reflectivity_outside - pattern.reflectivity_inside)
-                  * (p.film_radius_m ** 3 - p.hub_radius_m ** 3) / (3.0 * SPEED_OF_LIGHT_M_S)
-                  * pattern.width_rad)
+        moment = optics.normal_torque_n_m(
+            params, pattern.width_rad, pattern.reflectivity_outside - pattern.reflectivity_inside)
         return cls(moment * math.sin(pattern.center_azimuth_rad), moment / math.pi)
 
 
@@ -103,13 +103,6 @@ def paper_pattern(params: SailParameters, direction: float = 1.0) -> Reflectivit
     center = sector_center_for_torque_azimuth(0.0 if direction > 0 else math.pi)
     return ReflectivityPattern(center, params.sector_angle_rad,
                                params.reflectivity_low, params.reflectivity_high)
-
-
-def switching_power_w(sector_angle_rad: float, params: SailParameters) -> float:
-    """Eq (21): power that holds a sector of angle lambda switched, W:
-    ``w_s * lambda/2 * (R_f^2 - R_h^2)``."""
-    return (params.switching_power_w_m2 * 0.5 * sector_angle_rad
-            * (params.film_radius_m ** 2 - params.hub_radius_m ** 2))
 
 
 def cos_sun_angle(theta1_rad, params: SailParameters):
@@ -306,7 +299,7 @@ def turn_without_flywheel(params: SailParameters, step_s: float = TURN_STEP_S) -
     beta = np.array([tangential_axis_angle_rad(v, params) for v in theta1])
     moment = params.inertia_spin_kg_m2 * np.array(
         [spin_acceleration_rad_s2(v, c, u, params) for v, c in zip(theta1, cos_theta)])
-    power = switching_power_w(params.sector_angle_rad, params)
+    power = optics.sector_switching_power_w(params, params.sector_angle_rad)
     return TurnResult(
         turn_time_s=float(times[-1]), power_w=power, energy_j=power * float(times[-1]),
         spin_rate_change_rad_s=float(states[-1, 2] - states[0, 2]),
@@ -408,26 +401,9 @@ def momentum_triangle(theta1_rad: float, params: SailParameters) -> MomentumTria
                             l_sail / params.sail_inertia_kg_m2, zeta, zeta + xi)
 
 
-def _rotate(axis, angle: float, v) -> tuple:
-    """Rotate vector ``v`` by ``angle`` (rad) about unit ``axis`` (Rodrigues); the
-    rotation of eqs (8), (10), (35), (37)."""
-    k0, k1, k2 = axis
-    v0, v1, v2 = v
-    c, s = math.cos(angle), math.sin(angle)
-    d = (1.0 - c) * (k0 * v0 + k1 * v1 + k2 * v2)
-    return (c * v0 + s * (k1 * v2 - k2 * v1) + d * k0,
-            c * v1 + s * (k2 * v0 - k0 * v2) + d * k1,
-            c * v2 + s * (k0 * v1 - k1 * v0) + d * k2)
-
-
-def _axis_angle_matrix(axis, angle: float) -> np.ndarray:
-    """The matrix of :func:`_rotate`, shape (3, 3) (columns: rotated basis vectors)."""
-    return np.array([_rotate(axis, angle, e) for e in np.eye(3)]).T
-
-
 def _initial_attitude(params: SailParameters) -> np.ndarray:
     """F1, eq (8): rotation by theta0 about x."""
-    return _axis_angle_matrix((1.0, 0.0, 0.0), params.initial_sun_angle_rad)
+    return attitude.axis_angle_matrix((1.0, 0.0, 0.0), params.initial_sun_angle_rad)
 
 
 def _turn_axis(params: SailParameters) -> tuple:
@@ -456,22 +432,18 @@ def _flywheel_attitude(tri: MomentumTriangle, sail_angle_rad: float,
     "opposite to the sum", which with +vartheta would turn the sail against its momentum.
     """
     return (_initial_attitude(params)
-            @ _axis_angle_matrix(_turn_axis(params), tri.turn_angle_rad - tri.film_lag_rad)
-            @ _axis_angle_matrix(_sail_total_axis(tri, params), -sail_angle_rad))
+            @ attitude.axis_angle_matrix(_turn_axis(params), tri.turn_angle_rad - tri.film_lag_rad)
+            @ attitude.axis_angle_matrix(_sail_total_axis(tri, params), -sail_angle_rad))
 
 
 def _flywheel_cos_sun_angle(tri: MomentumTriangle, sail_angle_rad: float,
                             params: SailParameters) -> float:
     """Eq (39): cos(theta) = J[2, 2] = (F4^T F1^T z_I) . (F5 z), without forming J."""
     t0 = params.initial_sun_angle_rad
-    sun_f4 = _rotate(_turn_axis(params), tri.film_lag_rad - tri.turn_angle_rad,
+    sun_f4 = attitude.rotate_vector(_turn_axis(params), tri.film_lag_rad - tri.turn_angle_rad,
                      (0.0, math.sin(t0), math.cos(t0)))
-    normal = _rotate(_sail_total_axis(tri, params), -sail_angle_rad, (0.0, 0.0, 1.0))
+    normal = attitude.rotate_vector(_sail_total_axis(tri, params), -sail_angle_rad, (0.0, 0.0, 1.0))
     return sun_f4[0] * normal[0] + sun_f4[1] * normal[1] + sun_f4[2] * normal[2]
-
-
-def _rotation_angle_rad(matrix: np.ndarray) -> float:
-    return math.acos(min(1.0, max(-1.0, 0.5 * (np.trace(matrix) - 1.0))))
 
 
 @dataclass(frozen=True)
@@ -609,7 +581,7 @@ def turn_with_flywheel(params: SailParameters, step_s: float = TURN_STEP_S
     target = params.turn_angle_rad
 
     def rotation_left(sail_angle: float) -> float:
-        return _rotation_angle_rad(_initial_attitude(params).T
+        return attitude.rotation_angle_rad(_initial_attitude(params).T
                                    @ _flywheel_attitude(final, sail_angle, params)) - target
 
     g_c, g_pi = rotation_left(sail_angle_c), rotation_left(math.pi)
@@ -630,7 +602,7 @@ def turn_with_flywheel(params: SailParameters, step_s: float = TURN_STEP_S
     tris = [momentum_triangle(v, params) for v in states[:, 0]] + [final] * free_t.size
     sail = np.concatenate((states[:, 2], free_sail))
     attitudes = [_flywheel_attitude(tr, s, params) for tr, s in zip(tris, sail)]
-    power = switching_power_w(params.sector_angle_rad, params)
+    power = optics.sector_switching_power_w(params, params.sector_angle_rad)
     time_s = np.concatenate((times, free_t))
     return FlywheelTurnResult(
         control_time_s=control_time, switch_time_s=float(t_switch), turn_time_s=turn_time,
@@ -644,7 +616,7 @@ def turn_with_flywheel(params: SailParameters, step_s: float = TURN_STEP_S
         system_tilt_rad=np.array([tr.system_tilt_rad for tr in tris]),
         sun_angle_rad=np.arccos(np.clip([_flywheel_cos_sun_angle(tr, v, params)
                                          for tr, v in zip(tris, sail)], -1.0, 1.0)),
-        rotation_angle_rad=np.array([_rotation_angle_rad(_initial_attitude(params).T @ m)
+        rotation_angle_rad=np.array([attitude.rotation_angle_rad(_initial_attitude(params).T @ m)
                                      for m in attitudes]),
         cumulative_energy_j=power * np.minimum(time_s, control_time))
 
@@ -750,15 +722,15 @@ class PaperPlant:
         """Rotation matrix N -> I, shape (3, 3): ``F1 F2 Rz(alpha)``, eqs (8)-(11)
         (Rz(alpha) puts x_N on OM)."""
         return (_initial_attitude(self.params)
-                @ _axis_angle_matrix(_turn_axis(self.params), state.theta1_rad)
-                @ _axis_angle_matrix((0.0, 0.0, 1.0), self.params.turn_axis_angle_rad))
+                @ attitude.axis_angle_matrix(_turn_axis(self.params), state.theta1_rad)
+                @ attitude.axis_angle_matrix((0.0, 0.0, 1.0), self.params.turn_axis_angle_rad))
 
     def q_body_to_inertial(self, state: PaperState) -> np.ndarray:
         """Attitude of B in I as a unit quaternion ``[x, y, z, w]`` (scalar last, as
         geometry_msgs/Quaternion), shape (4,): ``F1 F2 Rz(alpha) Rz(spin phase)``."""
-        return quaternion_from_matrix(
+        return attitude.from_matrix(
             self.nonspinning_to_inertial(state)
-            @ _axis_angle_matrix((0.0, 0.0, 1.0), state.spin_phase_rad))
+            @ attitude.axis_angle_matrix((0.0, 0.0, 1.0), state.spin_phase_rad))
 
 
 @dataclass(frozen=True)
@@ -859,7 +831,7 @@ class PaperFlywheelPlant:
     def _attitude(self, theta1_rad: float, sail_angle_rad: float) -> np.ndarray:
         return (_flywheel_attitude(momentum_triangle(theta1_rad, self.params),
                                    sail_angle_rad, self.params)
-                @ _axis_angle_matrix((0.0, 0.0, 1.0), self.params.turn_axis_angle_rad))
+                @ attitude.axis_angle_matrix((0.0, 0.0, 1.0), self.params.turn_axis_angle_rad))
 
     def nonspinning_to_inertial(self, state: PaperFlywheelState) -> np.ndarray:
         """Rotation matrix N -> I, shape (3, 3): ``J Rz(alpha) = F1 F4 F5 Rz(alpha)``,
@@ -870,7 +842,7 @@ class PaperFlywheelPlant:
         """Rotation angle of J (38) relative to the initial attitude F1, rad: the turn
         angle :func:`turn_with_flywheel` stops at."""
         tri = self.momentum_triangle(state)
-        return _rotation_angle_rad(_initial_attitude(self.params).T
+        return attitude.rotation_angle_rad(_initial_attitude(self.params).T
                                    @ _flywheel_attitude(tri, state.sail_angle_rad, self.params))
 
     def omega_nonspinning_rad_s(self, state: PaperFlywheelState) -> np.ndarray:
@@ -929,31 +901,3 @@ class PaperFlywheelPlant:
         p = self.params
         return (-p.flywheel_momentum_ratio * p.inertia_spin_kg_m2 * p.spin_rate_rad_s
                 / p.flywheel_inertia_spin_kg_m2 - state.spin_rate_rad_s)
-
-
-def quaternion_from_matrix(matrix: np.ndarray) -> np.ndarray:
-    """Unit quaternion ``[x, y, z, w]`` (w >= 0) of a rotation matrix, shape (4,).
-
-    ``v_I = matrix @ v_B`` corresponds to ``v_I = q v_B q*`` (Shepperd's method).
-    """
-    m = np.asarray(matrix, dtype=float)
-    if m.shape != (3, 3):
-        raise ValueError(f"matrix shape = {m.shape}: must be (3, 3)")
-    tr = np.trace(m)
-    cands = [tr, m[0, 0], m[1, 1], m[2, 2]]
-    i = int(np.argmax(cands))
-    if i == 0:
-        w = 0.5 * math.sqrt(1.0 + tr)
-        q = np.array([(m[2, 1] - m[1, 2]) / (4 * w), (m[0, 2] - m[2, 0]) / (4 * w),
-                      (m[1, 0] - m[0, 1]) / (4 * w), w])
-    else:
-        j, k = (i % 3), ((i + 1) % 3)
-        a = i - 1
-        s = 2.0 * math.sqrt(1.0 + m[a, a] - m[j, j] - m[k, k])
-        q = np.empty(4)
-        q[a] = 0.25 * s
-        q[j] = (m[j, a] + m[a, j]) / s
-        q[k] = (m[k, a] + m[a, k]) / s
-        q[3] = (m[k, j] - m[j, k]) / s
-    q /= np.linalg.norm(q)
-    return q if q[3] >= 0.0 else -q

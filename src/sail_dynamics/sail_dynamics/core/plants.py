@@ -4,7 +4,7 @@
 
 - ``initial_state()``,
 - ``step(state, pattern, dt_s) -> state`` (the core's own step function),
-- ``observe(state, time_s, film) -> PlantObservation`` (``film``: the latest
+- ``observe(state, time_s, film) -> SailObservation`` (``film``: the latest
   :class:`~.film.FilmShape`, whose edge values the observation carries; the shape is
   costlier than the rest, so the node computes it every few periods),
 - ``switched_area_m2(state, pattern, dt_s)``: film area held away from
@@ -21,20 +21,16 @@ import math
 
 import numpy as np
 
+from sail_core import attitude, optics
+from sail_core.observation import SailObservation
+from sail_core.params import SailParameters
+from sail_core.pattern import ReflectivityPattern
+
 from . import film, switching
-from .command import ReflectivityPattern
 from .multibody import MultibodyPlant
-from .observation import PlantObservation
-from .paper_model import PaperFlywheelPlant, PaperPlant, quaternion_from_matrix
-from .params import SailParameters
+from .paper_model import PaperFlywheelPlant, PaperPlant
 
 MODELS = ("paper", "multibody")
-
-def _area_off_unpowered(params: SailParameters, pattern: ReflectivityPattern,
-                        inside_area_m2: float, film_area_m2: float) -> float:
-    high = params.reflectivity_high
-    return ((inside_area_m2 if pattern.reflectivity_inside != high else 0.0)
-            + ((film_area_m2 - inside_area_m2) if pattern.reflectivity_outside != high else 0.0))
 
 
 class PaperModel:
@@ -47,7 +43,6 @@ class PaperModel:
         self.params = params
         self.has_flywheel = bool(with_flywheel)
         self.core = PaperFlywheelPlant(params) if with_flywheel else PaperPlant(params)
-        self._film_area_m2 = math.pi * (params.film_radius_m ** 2 - params.hub_radius_m ** 2)
 
     def initial_state(self):
         return self.core.initial_state()
@@ -68,11 +63,11 @@ class PaperModel:
         return (np.array([state.theta1_rate_rad_s, 0.0, 0.0]), (hub, np.zeros(3), hub.copy()),
                 abs(state.theta1_rad))
 
-    def observe(self, state, time_s: float, film_now: film.FilmShape) -> PlantObservation:
+    def observe(self, state, time_s: float, film_now: film.FilmShape) -> SailObservation:
         omega, (hub, wheel, total), turn = self._motion(state)
-        return PlantObservation(
+        return SailObservation(
             time_s=float(time_s),
-            q_despun_to_inertial=quaternion_from_matrix(self.core.nonspinning_to_inertial(state)),
+            q_despun_to_inertial=attitude.from_matrix(self.core.nonspinning_to_inertial(state)),
             omega_despun_rad_s=omega,
             spin_rate_rad_s=state.spin_rate_rad_s,
             spin_phase_rad=state.spin_phase_rad % (2.0 * math.pi),
@@ -80,15 +75,15 @@ class PaperModel:
                                  else 0.0),
             momentum_hub_film_n_m_s=hub, momentum_flywheel_n_m_s=wheel,
             momentum_total_n_m_s=total,
-            sun_angle_rad=self.core.sun_angle_rad(state), turn_angle_rad=turn,
+            sun_angle_rad=self.core.sun_angle_rad(state), turned_angle_rad=turn,
             film_edge_angle_rad=film_now.edge_angle_rad,
-            film_edge_deflection_m=film_now.edge_deflection_m)
+            film_edge_deflection_m=film_now.edge_deflection_m,
+            model=self.name, has_flywheel=self.has_flywheel)
 
     def switched_area_m2(self, state, pattern: ReflectivityPattern, dt_s: float) -> float:
         """Eq (21)'s area: the sector lambda/2 (R_f^2 - R_h^2), exact (no panels)."""
-        inside = 0.5 * pattern.width_rad * (self.params.film_radius_m ** 2
-                                            - self.params.hub_radius_m ** 2)
-        return _area_off_unpowered(self.params, pattern, inside, self._film_area_m2)
+        return optics.switched_area_m2(self.params, pattern,
+                                       optics.sector_area_m2(self.params, pattern.width_rad))
 
     def film_shape(self, state, pattern: ReflectivityPattern):
         """Eq (5) for the sector plus eq (28) at the turn rate: |dtheta1/dt| without the
@@ -117,7 +112,7 @@ class MultibodyModel:
     def step(self, state, pattern: ReflectivityPattern, dt_s: float):
         return self.core.step(state, pattern, dt_s)
 
-    def observe(self, state, time_s: float, film_now: film.FilmShape) -> PlantObservation:
+    def observe(self, state, time_s: float, film_now: film.FilmShape) -> SailObservation:
         return self.core.observe(state, time_s, film_now)
 
     def switched_area_m2(self, state, pattern: ReflectivityPattern, dt_s: float) -> float:
@@ -143,19 +138,3 @@ def make_plant(model: str, params: SailParameters, with_flywheel: bool = False):
     if model == "multibody":
         return MultibodyModel(params, with_flywheel)
     raise ValueError(f"model = {model!r}: must be one of {', '.join(MODELS)}")
-
-
-def q_body_to_inertial(obs: PlantObservation) -> np.ndarray:
-    """Attitude of the spinning body B in I, [x, y, z, w]: N turned by the spin phase,
-    q_N * (0, 0, sin(phi/2), cos(phi/2))."""
-    x, y, z, w = (float(c) for c in obs.q_despun_to_inertial)
-    s, c = math.sin(0.5 * obs.spin_phase_rad), math.cos(0.5 * obs.spin_phase_rad)
-    return np.array([x * c + y * s, y * c - x * s, z * c + w * s, w * c - z * s])
-
-
-def omega_body_rad_s(obs: PlantObservation) -> np.ndarray:
-    """Angular velocity of B relative to I, in B, rad/s: N's rate turned into B plus
-    the spin about z_B (what a body-mounted gyro measures)."""
-    c, s = math.cos(obs.spin_phase_rad), math.sin(obs.spin_phase_rad)
-    wx, wy = float(obs.omega_despun_rad_s[0]), float(obs.omega_despun_rad_s[1])
-    return np.array([c * wx + s * wy, -s * wx + c * wy, obs.spin_rate_rad_s])

@@ -53,7 +53,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .params import SPEED_OF_LIGHT_M_S, TWO_PI, SailParameters
+from sail_core.params import SailParameters
+from sail_core.units import SPEED_OF_LIGHT_M_S, TWO_PI
 
 __all__ = ["Optics", "PanelGeometry", "srp_torque", "panel_forces_body"]
 
@@ -86,10 +87,14 @@ class Optics:
 
     def normal_coefficients(self, cos_theta):
         """``(a0, a1)`` with f_n / P = a0 + a1 r per unit area (lit film), any shape."""
-        s, b_f, e = self.specular_fraction, self.front_lambertian_coefficient, self.emission_coefficient
-        a0 = cos_theta * cos_theta + e * cos_theta
-        a1 = s * cos_theta * cos_theta + b_f * (1.0 - s) * cos_theta - e * cos_theta
-        return a0, a1
+        return (cos_theta * cos_theta + self.emission_coefficient * cos_theta,
+                self.reflectivity_coefficient(cos_theta))
+
+    def reflectivity_coefficient(self, cos_theta):
+        """``a1`` of :meth:`normal_coefficients`: the part of f_n / P that grows with r."""
+        s, b_f, e = (self.specular_fraction, self.front_lambertian_coefficient,
+                     self.emission_coefficient)
+        return s * cos_theta * cos_theta + b_f * (1.0 - s) * cos_theta - e * cos_theta
 
 
 @dataclass(frozen=True)
@@ -163,8 +168,7 @@ def srp_torque(optics: Optics, sun_x, sun_y, sun_z, moment_x_m3, moment_y_m3):
     (torque_x, torque_y, torque_z) : N*m. Zero when the sun is behind the film.
     """
     cos_theta = sun_z * (sun_z > 0.0)
-    _, a1 = optics.normal_coefficients(cos_theta)
-    normal = optics.pressure_pa * a1
+    normal = optics.pressure_pa * optics.reflectivity_coefficient(cos_theta)
     # rho x (-f_n z) for the normal part; rho x (-f_t_dir) for the tangential part,
     # whose r-dependent coefficient is -s P cos(theta) times the sun's in-plane part.
     tangential = optics.pressure_pa * optics.specular_fraction * cos_theta

@@ -30,8 +30,8 @@ import math
 
 import numpy as np
 
-from .command import ReflectivityPattern
-from .params import TWO_PI
+from sail_core.pattern import ReflectivityPattern
+from sail_core.units import TWO_PI
 
 __all__ = ["inside_panel_run", "reflectivity_moment", "panel_reflectivities",
            "switched_panel_count"]

@@ -19,7 +19,7 @@ Time
 
 Safety
 ------
-- Every command is validated (:mod:`sail_dynamics.validation`): frame N, finite numbers
+- Every command is validated (:mod:`sail_ros_common.validation`): frame N, finite numbers
   in range, a stamp the mode allows. A refusal is logged, counted in ``/diagnostics``
   and never applied.
 - A command past its ``valid_until`` lapses to the safe pattern (the uniform film).
@@ -43,21 +43,17 @@ import numpy as np
 from rclpy.clock import Clock as RosClock
 from rclpy.clock import ClockType
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
-from sail_msgs.msg import FilmShape, ReflectivityCommand, SailState
+from sail_core.pattern import ReflectivityPattern
+from sail_msgs.msg import AppliedReflectivity, FilmShape, ReflectivityCommand, SailState
+from sail_ros_common import conversions as cv
+from sail_ros_common import qos, validation
+from sail_ros_common.diagnostics import ERROR, OK, WARN, Diagnostics
+from sail_ros_common.node import run
+from sail_ros_common.parameters import declare_node_parameters, declare_sail_parameters
 from sensor_msgs.msg import Imu
 
-from .. import conversions as cv
-from .. import validation
-from ..core.command import ReflectivityPattern
 from ..core.plants import MODELS, make_plant
-from ..diagnostics import ERROR, OK, WARN, Diagnostics
-from ..ros_params import declare_node_parameters, declare_sail_parameters
-from . import run
-
-# Fast DDS's default resource limits hold at most 5000 samples per writer.
-MAX_HISTORY_DEPTH = 5000
 
 NODE_PARAMETERS = (
     ("model", "paper", "Plant model: the paper's reduced model or the 3-D multibody model.",
@@ -83,9 +79,9 @@ NODE_PARAMETERS = (
      "seconds before now, s (lockstep accepts only the current period's).", (0.0, 1e6)),
     ("accept_multiple_sources", False, "Accept commands from any source, not only the "
      "one followed.", None),
-    ("applied_history_depth", MAX_HISTORY_DEPTH, "Periods of reflectivity_applied kept "
+    ("applied_history_depth", qos.MAX_HISTORY_DEPTH, "Periods of reflectivity_applied kept "
      "for late-joining or restarted subscribers (the power monitor).",
-     (1, MAX_HISTORY_DEPTH)),
+     (1, qos.MAX_HISTORY_DEPTH)),
     ("diagnostics_every", 10, "Publish /diagnostics every this many periods.", (1, 1000000)),
 )
 
@@ -116,23 +112,18 @@ class PlantNode(Node):
         self.rng = np.random.default_rng(cfg["imu_seed"])
         self.film = self.plant.film_shape(self.state, self.pattern)   # (cause, FilmShape)
 
-        latched = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-        # The energy books are fed from reflectivity_applied: reliable, and the recent
-        # history kept for a power monitor that joins or restarts late.
-        books = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=cfg["applied_history_depth"],
-                           reliability=ReliabilityPolicy.RELIABLE,
-                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self.pub_clock = self.create_publisher(Clock, "/clock", reliable)
-        self.pub_state = self.create_publisher(SailState, "sail_state", latched)
-        self.pub_imu = self.create_publisher(Imu, "imu", reliable)
-        self.pub_film = self.create_publisher(FilmShape, "film_shape", latched)
-        self.pub_applied = self.create_publisher(ReflectivityCommand, "reflectivity_applied",
-                                                 books)
+        self.pub_clock = self.create_publisher(Clock, "/clock", qos.RELIABLE)
+        self.pub_state = self.create_publisher(SailState, "sail_state", qos.LATCHED)
+        self.pub_imu = self.create_publisher(Imu, "imu", qos.RELIABLE)
+        self.pub_film = self.create_publisher(FilmShape, "film_shape", qos.LATCHED)
+        # The energy books are fed from reflectivity_applied; its recent history is kept
+        # for a power monitor that joins or restarts late.
+        self.pub_applied = self.create_publisher(
+            AppliedReflectivity, "reflectivity_applied",
+            qos.books_writer(cfg["applied_history_depth"]))
         self.diagnostics = Diagnostics(self, "sail/plant", f"sail_plant_{self.plant.name}")
         self.sub_cmd = self.create_subscription(ReflectivityCommand, "reflectivity_cmd",
-                                                self.on_command, reliable)
+                                                self.on_command, qos.RELIABLE)
         steady = RosClock(clock_type=ClockType.STEADY_TIME)
         if cfg["mode"] == "lockstep":
             self.timer = self.create_timer(cfg["lockstep_timeout_s"], self.on_late, clock=steady)
@@ -218,10 +209,9 @@ class PlantNode(Node):
             pattern = self.safe
         dt_s = self.period_ns * 1e-9
         area = self.plant.switched_area_m2(self.state, pattern, dt_s)
-        applied = cv.command_msg(pattern, self.time_ns, switched_area_m2=area, period_s=dt_s)
-        applied.source = "" if pattern is self.safe else (self.source or "")
-        applied.plant_run_id = self.run_id
-        self.pub_applied.publish(applied)
+        self.pub_applied.publish(cv.applied_msg(
+            pattern, self.time_ns, dt_s, area,
+            "" if pattern is self.safe else (self.source or ""), self.run_id))
         self.state = self.plant.step(self.state, pattern, dt_s)
         self.time_ns += self.period_ns
         self.periods += 1
@@ -289,7 +279,7 @@ class PlantNode(Node):
                          self.cfg["imu_rate_stddev_rad_s"], self.rng)
         if self.pub_imu.get_subscription_count() > 0:
             self.pub_imu.publish(imu)
-        msg = cv.sail_state_msg(obs, self.plant.name, self.plant.has_flywheel)
+        msg = cv.sail_state_msg(obs)
         msg.header.stamp = stamp
         self.pub_state.publish(msg)
 

@@ -1,0 +1,1 @@
+"""The sail's node graph: launcher, scenarios, runner, client, graph benchmark."""

@@ -1,0 +1,90 @@
+"""``./sail bench``: the core benchmarks (:mod:`sail_tools.core_bench`) plus the graph's.
+
+Adds to :data:`sail_tools.core_bench.BENCHMARKS`:
+
+- ``graph_rtf``: simulated seconds per wall second of the Table 1 pi turn
+  (scenarios/table1_pi.yaml: paper model, 10 Hz lockstep) through the three node
+  processes, from sending the goal to its result; median of the repeats.
+- ``realtime_pacing_error``: the plant alone in realtime mode at speed 1 for
+  ``PACING_WALL_S``: |simulated time elapsed / wall time elapsed - 1|, from /clock as a
+  subscriber receives it; median of the repeats.
+
+Graph runs are slow, so they take ``ceil(repeats / 3)`` repeats.
+"""
+
+from __future__ import annotations
+
+import math
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import rclpy
+from rosgraph_msgs.msg import Clock
+
+from sail_tools import core_bench
+
+from .launch import Graph, NodeSpec
+from .paths import scenarios_dir
+from .run_scenario import Progress, run
+from .scenario import load_scenario
+
+PACING_WALL_S = 10.0
+
+
+def _graph_repeats(repeats: int) -> int:
+    return max(1, math.ceil(repeats / 3))
+
+
+@core_bench.register("graph")
+def graph_benchmark(repeats: int) -> dict:
+    sc = load_scenario(scenarios_dir() / "table1_pi.yaml")
+    rtf = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for i in range(_graph_repeats(repeats)):
+            summary = run(sc, Path(tmp) / f"run{i}", Progress(enabled=False))
+            if summary["error"] != "NONE":
+                raise RuntimeError(f"graph benchmark run failed: {summary['error_msg']}")
+            rtf.append(summary["real_time_factor"])
+    pacing = [_pacing_error() for _ in range(_graph_repeats(repeats))]
+    return {"graph_rtf": statistics.median(rtf),
+            "realtime_pacing_error": statistics.median(pacing)}
+
+
+def _pacing_error() -> float:
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node("bench_pacing", context=context)
+    executor = rclpy.executors.SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    stamps = []
+    node.create_subscription(
+        Clock, "/clock",
+        lambda m: stamps.append((time.monotonic(), m.clock.sec + m.clock.nanosec * 1e-9)), 100)
+    spec = NodeSpec("sail_dynamics", "plant", "plant",
+                    parameters={"mode": "realtime", "speed_factor": 1.0,
+                                "control_period_s": 0.1})
+    try:
+        with Graph([spec]) as graph:
+            graph.wait_until_up(30.0, probe_node=node)
+            end = time.monotonic() + PACING_WALL_S
+            while time.monotonic() < end:
+                executor.spin_once(timeout_sec=0.05)
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.shutdown(context=context)
+    if len(stamps) < 10:
+        raise RuntimeError("pacing benchmark: too few /clock messages")
+    (w0, s0), (w1, s1) = stamps[1], stamps[-1]
+    return abs((s1 - s0) / (w1 - w0) - 1.0)
+
+
+def main(argv=None) -> int:
+    return core_bench.main(argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

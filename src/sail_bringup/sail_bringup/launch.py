@@ -1,0 +1,284 @@
+"""Launch a graph of node processes: our replacement for `ros2 launch`, which the PyPI
+wheels do not ship.
+
+- Starts each node as its own process, from its installed executable (found through
+  the ament index, as `ros2 run` does), with its YAML parameter files and remappings.
+- Waits until every node has joined the graph (seen by a probe node over DDS).
+- Passes SIGINT and SIGTERM on to the nodes, and stops them in reverse order.
+- Reports a node that died: :meth:`Graph.check` raises :class:`NodeDied`, and the
+  command-line entry exits non-zero.
+
+Command line::
+
+    launch GRAPH.yaml        (console script of sail_bringup; ./sail launch)
+
+where GRAPH.yaml lists ``nodes:`` entries with ``package``, ``executable``, ``name``
+and optional ``params_files``, ``remap`` (a mapping) and ``args``.
+
+From Python, a :class:`NodeSpec` may also carry a command ``prefix`` (e.g.
+``["ip", "netns", "exec", "NS"]`` to start the node in a network namespace; the prefix
+must exec the node, so that signals reach it) and ``env`` entries added to the graph's
+environment for that node only.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+
+class NodeDied(RuntimeError):
+    """A node process exited while the graph was meant to be running."""
+
+
+class GraphTimeout(RuntimeError):
+    """The graph did not come up in time."""
+
+
+@dataclass
+class NodeSpec:
+    """One node process to start."""
+
+    package: str
+    executable: str
+    name: str
+    params_files: list = field(default_factory=list)
+    remap: dict = field(default_factory=dict)
+    parameters: dict = field(default_factory=dict)
+    args: list = field(default_factory=list)
+    prefix: list = field(default_factory=list)   # argv put before the executable
+    env: dict = field(default_factory=dict)      # added to the graph's environment
+
+    def command(self) -> list:
+        """The argv that starts the node, like `ros2 run PACKAGE EXECUTABLE --ros-args ...`."""
+        from ament_index_python.packages import get_package_prefix
+
+        exe = Path(get_package_prefix(self.package)) / "lib" / self.package / self.executable
+        if not os.access(exe, os.X_OK):
+            raise FileNotFoundError(f"package '{self.package}' has no executable "
+                                    f"'{self.executable}' ({exe})")
+        argv = [*self.prefix, str(exe), *self.args, "--ros-args", "-r", f"__node:={self.name}"]
+        for path in self.params_files:
+            argv += ["--params-file", str(path)]
+        for key, value in self.parameters.items():
+            argv += ["-p", f"{key}:={_ros_literal(value)}"]
+        for src, dst in self.remap.items():
+            argv += ["-r", f"{src}:={dst}"]
+        return argv
+
+
+def _ros_literal(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return repr(value) if isinstance(value, float) else str(value)
+
+
+class Graph:
+    """A set of running node processes. Use as a context manager."""
+
+    def __init__(self, specs, *, env=None, log_dir: "Path | None" = None):
+        self.specs = list(specs)
+        self.env = dict(os.environ if env is None else env)
+        self.log_dir = Path(log_dir) if log_dir else None
+        self.procs: dict = {}
+        self._logs = []
+
+    # -- lifecycle -----------------------------------------------------------------
+    def start(self) -> "Graph":
+        for spec in self.specs:
+            out = subprocess.DEVNULL
+            if self.log_dir is not None:
+                self.log_dir.mkdir(parents=True, exist_ok=True)
+                out = open(self.log_dir / f"{spec.name}.log", "wb")
+                self._logs.append(out)
+            self.procs[spec.name] = subprocess.Popen(
+                spec.command(), env={**self.env, **spec.env}, stdout=out,
+                stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+        return self
+
+    def wait_until_up(self, timeout_s: float = 20.0, probe_node=None, stop=None) -> None:
+        """Block until every node is visible in the ROS graph, or raise GraphTimeout.
+
+        ``probe_node``: an rclpy node to look with; if None, a temporary one is made in a
+        context of its own that installs no signal handlers and is shut down afterwards
+        (a live context left behind, or rclpy's handlers, would decide how this process
+        reacts to SIGTERM). ``stop``: a callable; when it returns true, stop waiting.
+        """
+        import rclpy
+        from rclpy.signals import SignalHandlerOptions
+
+        context = None
+        if probe_node is None:
+            context = rclpy.Context()
+            rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
+            probe_node = rclpy.create_node("_sail_launch_probe", context=context)
+        try:
+            wanted = {s.name for s in self.specs}
+            deadline = time.monotonic() + timeout_s
+            while not (stop and stop()):
+                self.check()
+                seen = set(probe_node.get_node_names())
+                if wanted <= seen:
+                    return
+                if time.monotonic() > deadline:
+                    raise GraphTimeout(f"nodes not up after {timeout_s} s: "
+                                       f"{sorted(wanted - seen)}")
+                time.sleep(0.05)  # graph discovery runs in the DDS threads; no spin needed
+        finally:
+            if context is not None:
+                probe_node.destroy_node()
+                rclpy.shutdown(context=context)
+
+    def check(self) -> None:
+        """Raise NodeDied if any node has exited."""
+        for name, proc in self.procs.items():
+            rc = proc.poll()
+            if rc is not None:
+                raise NodeDied(f"node '{name}' exited with code {rc}" + self._tail(name))
+
+    def stop(self, timeout_s: float = 5.0) -> dict:
+        """SIGINT every node (reverse start order), then SIGKILL stragglers.
+
+        Returns ``{name: exit code}``.
+        """
+        for proc in reversed(list(self.procs.values())):
+            if proc.poll() is None:
+                proc.send_signal(signal.SIGINT)
+        deadline = time.monotonic() + timeout_s
+        codes = {}
+        for name, proc in self.procs.items():
+            try:
+                codes[name] = proc.wait(max(0.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                codes[name] = proc.wait()
+        for f in self._logs:
+            f.close()
+        return codes
+
+    def kill(self, name: str) -> None:
+        """SIGKILL one node (fault injection)."""
+        self.procs[name].kill()
+        self.procs[name].wait()
+
+    def restart(self, name: str) -> None:
+        """Start node ``name`` again with the same command (after it died or was killed),
+        as a supervisor would; its log file is appended to."""
+        if self.procs[name].poll() is None:
+            raise RuntimeError(f"node '{name}' is still running")
+        spec = next(s for s in self.specs if s.name == name)
+        out = subprocess.DEVNULL
+        if self.log_dir is not None:
+            out = open(self.log_dir / f"{name}.log", "ab")
+            self._logs.append(out)
+        self.procs[name] = subprocess.Popen(spec.command(), env={**self.env, **spec.env},
+                                            stdout=out, stderr=subprocess.STDOUT,
+                                            stdin=subprocess.DEVNULL)
+
+    def _tail(self, name: str, lines: int = 15) -> str:
+        if self.log_dir is None:
+            return ""
+        path = self.log_dir / f"{name}.log"
+        text = path.read_text(errors="replace").splitlines()[-lines:] if path.exists() else []
+        return ("; last lines of its log:\n  " + "\n  ".join(text)) if text else ""
+
+    def __enter__(self):
+        return self.start()
+
+    def __exit__(self, *exc):
+        self.stop()
+        return False
+
+
+def load_graph_file(path: "str | Path") -> list:
+    """Read a GRAPH.yaml file into NodeSpecs; paths in it are relative to the file."""
+    import yaml
+
+    path = Path(path)
+    data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
+    nodes = data.get("nodes")
+    if not isinstance(nodes, list) or not nodes:
+        raise ValueError(f"{path}: 'nodes' must be a non-empty list")
+    allowed = {"package", "executable", "name", "params_files", "remap", "parameters", "args"}
+    specs = []
+    for i, entry in enumerate(nodes):
+        if not isinstance(entry, dict):
+            raise ValueError(f"{path}: nodes[{i}] must be a mapping")
+        unknown = set(entry) - allowed
+        if unknown:
+            raise ValueError(f"{path}: nodes[{i}] has unknown keys {sorted(unknown)}; "
+                             f"allowed: {sorted(allowed)}")
+        missing = {"package", "executable", "name"} - set(entry)
+        if missing:
+            raise ValueError(f"{path}: nodes[{i}] lacks {sorted(missing)}")
+        files = [str((path.parent / p).resolve()) for p in entry.get("params_files", [])]
+        specs.append(NodeSpec(entry["package"], entry["executable"], entry["name"], files,
+                              dict(entry.get("remap", {})), dict(entry.get("parameters", {})),
+                              list(entry.get("args", []))))
+    return specs
+
+
+def _catch_stop_signals() -> list:
+    """SIGINT and SIGTERM append to the returned list instead of killing this process."""
+    stop = []
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda signum, frame: stop.append(signum))
+    return stop
+
+
+def run_until_signal(graph: Graph, stop: list, poll_s: float = 0.2) -> int:
+    """Run a started graph until a signal lands in ``stop`` (exit 0) or a node dies (exit 1)."""
+    try:
+        while not stop:
+            graph.check()
+            time.sleep(poll_s)
+    except NodeDied as exc:
+        print(f"launch: {exc}", file=sys.stderr)
+        graph.stop()
+        return 1
+    codes = graph.stop()
+    bad = {n: c for n, c in codes.items() if c not in (0, -signal.SIGINT)}
+    if bad:
+        print(f"launch: nodes exited abnormally on shutdown: {bad}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def main(argv=None) -> int:
+    import argparse
+
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("graph", nargs="?", default=None,
+                        help="GRAPH.yaml listing the nodes to start (default: the installed "
+                        "share/sail_bringup/config/graph.yaml)")
+    parser.add_argument("--log-dir", default=None, help="write each node's output here")
+    parser.add_argument("--timeout", type=float, default=20.0,
+                        help="seconds to wait for the graph to come up")
+    args = parser.parse_args(argv)
+    from .paths import config_file
+
+    try:
+        specs = load_graph_file(args.graph or config_file("graph.yaml"))
+    except (OSError, ValueError) as exc:
+        print(f"launch: {exc}", file=sys.stderr)
+        return 2
+    stop = _catch_stop_signals()  # before any child exists, so no signal is missed
+    graph = Graph(specs, log_dir=args.log_dir).start()
+    try:
+        graph.wait_until_up(args.timeout, stop=lambda: bool(stop))
+    except (NodeDied, GraphTimeout) as exc:
+        print(f"launch: {exc}", file=sys.stderr)
+        graph.stop()
+        return 1
+    if not stop:
+        print(f"launch: graph up: {', '.join(s.name for s in specs)}", file=sys.stderr)
+    return run_until_signal(graph, stop)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

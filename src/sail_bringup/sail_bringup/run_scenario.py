@@ -1,0 +1,358 @@
+"""`./sail run SCENARIO.yaml` and `./sail demo`: run one scenario through the node graph.
+
+Starts the plant, the controller and the power monitor as separate processes with
+parameter files written for the run, waits for the graph, sends the Reorient goal,
+shows progress, and prints the result. Turn time and energy come from the graph: the
+controller's result, whose energy is the power monitor's books over DDS.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import rclpy
+import yaml
+from builtin_interfaces.msg import Duration
+from rclpy.action import ActionClient
+from sail_msgs.action import Reorient
+
+from .launch import Graph, GraphTimeout, NodeDied, NodeSpec
+from .paths import find_scenario, scenarios_dir
+from .reorient_client import ResultTimeout, wait_for_result
+from .scenario import Scenario, ScenarioError, load_scenario
+
+DEMO_SCENARIO = "closed_loop_flywheel.yaml"
+ERROR_NAMES = {v: k for k, v in vars(Reorient.Result).items()
+               if k.isupper() and isinstance(v, int)}
+
+
+def write_parameter_files(sc: Scenario, run_dir: Path) -> dict:
+    """One ROS parameter file per node; returns ``{node name: path}``."""
+    run_dir.mkdir(parents=True, exist_ok=True)
+    files = {}
+    for node, values in (("plant", sc.plant_parameters()),
+                         ("controller", sc.controller_parameters()),
+                         ("power_monitor", sc.power_monitor_parameters())):
+        path = run_dir / f"{node}.yaml"
+        path.write_text(yaml.safe_dump({node: {"ros__parameters": values}}, sort_keys=True))
+        files[node] = path
+    return files
+
+
+def graph_specs(sc: Scenario, files: dict) -> list:
+    controller_remap = {"attitude_estimate": "imu"} if sc.estimator else {}
+    return [
+        NodeSpec("sail_dynamics", "plant", "plant", [files["plant"]]),
+        NodeSpec("sail_controller", "power_monitor", "power_monitor", [files["power_monitor"]]),
+        NodeSpec("sail_controller", "controller", "controller", [files["controller"]],
+                 remap=controller_remap),
+    ]
+
+
+RECORDER = "recorder"
+RECORDING_FILE = "recording.mcap"
+"""Wall time given to DDS, once every endpoint is seen here, to match the nodes with each
+other (each pair of participants discovers the other on its own; under load it lags
+what this process sees by some 0.1 s). Not a guarantee: see wait_until_wired."""
+
+
+def recorder_spec(run_dir: Path) -> NodeSpec:
+    return NodeSpec("sail_tools", "recorder", RECORDER,
+                    args=["--output", str(run_dir / RECORDING_FILE)])
+
+
+def graph_edges(sc: Scenario) -> list:
+    """``(topic, publisher node, subscriber node)`` of the README's diagram."""
+    edges = [("/reflectivity_cmd", "controller", "plant"),
+             ("/sail_state", "plant", "controller"),
+             ("/reflectivity_applied", "plant", "power_monitor"),
+             ("/energy", "power_monitor", "controller"),
+             ("/reorient/_action/status", "controller", "power_monitor")]
+    if sc.estimator:
+        edges.append(("/imu", "plant", "controller"))
+    return edges
+
+
+def wait_until_wired(node, graph: Graph, edges, timeout_s: float = 15.0) -> None:
+    """Block until every publisher and subscriber of ``edges`` is seen in the graph.
+
+    A node's name shows before its endpoints are discovered by the others. The books no
+    longer depend on it (``reflectivity_applied`` and ``energy`` are transient-local, and
+    the controller re-sends a command a waiting plant did not get), but a turn that
+    starts wired starts on time, and its recording is whole.
+    """
+    deadline = time.monotonic() + timeout_s
+    while True:
+        graph.check()
+        missing = [(t, p, s) for t, p, s in edges
+                   if p not in {e.node_name for e in node.get_publishers_info_by_topic(t)}
+                   or s not in {e.node_name for e in node.get_subscriptions_info_by_topic(t)}]
+        if not missing:
+            return
+        if time.monotonic() > deadline:
+            raise GraphTimeout(f"not wired within {timeout_s} s: " + ", ".join(
+                f"{t} ({p} -> {s})" for t, p, s in missing))
+        time.sleep(0.05)
+
+
+def wait_for_recorder(node, graph: Graph, timeout_s: float = 15.0) -> None:
+    """Block until the recorder subscribes to every topic that has a publisher, so the
+    turn's first message is recorded (the goal goes out after this)."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        graph.check()
+        missing = []
+        for topic, _types in node.get_topic_names_and_types():
+            if not [p for p in node.get_publishers_info_by_topic(topic)
+                    if p.node_name != RECORDER]:
+                continue
+            if RECORDER not in {s.node_name for s in node.get_subscriptions_info_by_topic(topic)}:
+                missing.append(topic)
+        if not missing:
+            return
+        if time.monotonic() > deadline:
+            raise GraphTimeout(f"the recorder did not subscribe within {timeout_s} s to: "
+                               + ", ".join(sorted(missing)))
+        time.sleep(0.05)
+
+
+def make_goal(sc: Scenario) -> Reorient.Goal:
+    f = sc.goal_fields()
+    goal = Reorient.Goal()
+    goal.target_type = f["target_type"]
+    goal.strategy = f["strategy"]
+    goal.target_turn_angle_rad = float(f["target_turn_angle_rad"])
+    goal.target_sun_angle_rad = float(f["target_sun_angle_rad"])
+    goal.target_spin_axis.x, goal.target_spin_axis.y, goal.target_spin_axis.z = \
+        (float(v) for v in f["target_spin_axis"])
+    goal.sector_angle_rad = float(f["sector_angle_rad"])
+    allowance_ns = round(f["time_allowance_s"] * 1e9)
+    goal.time_allowance = Duration(sec=allowance_ns // 10**9, nanosec=allowance_ns % 10**9)
+    return goal
+
+
+class Progress:
+    """A one-line progress display: redrawn in place on a terminal; in a log, one line
+    whenever another tenth of the way is done, by the error still to go or (when known)
+    by the simulated time against the expected turn time, so a turn whose error falls
+    slowly at first still shows a line at least every 10 % of its simulated time."""
+
+    def __init__(self, enabled: bool, stream=sys.stderr, expected_time_s: "float | None" = None):
+        self.enabled, self.stream = enabled, stream
+        self.tty = stream.isatty()
+        self.expected_time_s = expected_time_s
+        self.last_tenth = (-1, -1)
+
+    def update(self, fb: Reorient.Feedback, start_error_rad: "float | None"):
+        if not self.enabled:
+            return
+        t = fb.time_elapsed.sec + fb.time_elapsed.nanosec * 1e-9
+        done = 0.0 if not start_error_rad else max(0.0, 1.0 - fb.remaining_error_rad
+                                                   / start_error_rad)
+        bar = "#" * int(20 * done) + "." * (20 - int(20 * done))
+        line = (f"[{bar}] {100 * done:3.0f} %  t={t:9.1f} s  "
+                f"error={fb.remaining_error_rad:8.5f} rad  "
+                f"P={fb.power_w:7.1f} W  E={fb.energy_j / 1e3:9.2f} kJ  {fb.phase}")
+        tenths = (int(10 * done), int(10 * t / self.expected_time_s)
+                  if self.expected_time_s else -1)
+        if self.tty:
+            self.stream.write("\r" + line)
+            self.stream.flush()
+        elif any(now > before for now, before in zip(tenths, self.last_tenth)):
+            self.stream.write(line + "\n")
+            self.stream.flush()
+        self.last_tenth = tuple(max(a, b) for a, b in zip(tenths, self.last_tenth))
+
+    def close(self):
+        if self.enabled and self.tty:
+            self.stream.write("\n")
+
+
+def expected_turn_time_s(sc: Scenario) -> "float | None":
+    """For the progress display: the paper core's turn time for an open-loop scenario;
+    for a closed-loop one its time allowance, or None (only the run tells its length)."""
+    if sc.goal.get("strategy") != "paper_open_loop":
+        return sc.goal.get("time_allowance_s") or None
+    from sail_dynamics.core.paper_model import turn_with_flywheel, turn_without_flywheel
+    from sail_core.params import SailParameters
+
+    params = SailParameters.from_mapping(sc.parameters)
+    if sc.goal.get("target") == "turn_angle":
+        params = params.replace(turn_angle_rad=sc.goal["turn_angle_rad"])
+    if sc.goal.get("sector_angle_rad"):
+        params = params.replace(sector_angle_rad=sc.goal["sector_angle_rad"])
+    try:
+        turn = turn_with_flywheel if sc.with_flywheel else turn_without_flywheel
+        return turn(params).turn_time_s
+    except (ValueError, ArithmeticError):
+        return None
+
+
+def run(sc: Scenario, run_dir: Path, progress: Progress, record: bool = False) -> dict:
+    """Run ``sc`` through a fresh graph; return the summary (see README).
+
+    ``record``: a recorder process writes every topic to ``run_dir/recording.mcap``
+    (see :mod:`.recorder`); the goal is sent once it listens on every topic.
+    """
+    files = write_parameter_files(sc, run_dir)
+    wall0 = time.monotonic()
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node("sail_run", context=context)
+    executor = rclpy.executors.SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    client = ActionClient(node, Reorient, "reorient")
+    # The recorder starts first, so it is the last to be told to stop.
+    specs = ([recorder_spec(run_dir)] if record else []) + graph_specs(sc, files)
+    graph = Graph(specs, log_dir=run_dir / "logs").start()
+    start_error = {}
+    try:
+        graph.wait_until_up(30.0, probe_node=node)
+        if not client.wait_for_server(timeout_sec=30.0):
+            raise GraphTimeout("the controller's reorient action server did not appear")
+        wait_until_wired(node, graph, graph_edges(sc))
+        if record:
+            wait_for_recorder(node, graph)
+
+        def on_feedback(msg):
+            start_error.setdefault("rad", msg.feedback.remaining_error_rad)
+            progress.update(msg.feedback, start_error.get("rad"))
+
+        turn_wall0 = time.monotonic()
+        sent = client.send_goal_async(make_goal(sc), feedback_callback=on_feedback)
+        deadline = wall0 + sc.max_wall_time_s
+        while not sent.done():
+            executor.spin_once(timeout_sec=0.1)
+            graph.check()
+        handle = sent.result()
+        if not handle.accepted:
+            raise RuntimeError("the controller rejected the goal")
+        try:
+            # A node that dies raises NodeDied (graph.check); a controller that leaves
+            # the graph otherwise ends the goal ABORTED (reorient_client).
+            result = wait_for_result(executor, client, handle,
+                                     timeout_s=max(deadline - time.monotonic(), 0.0),
+                                     during=graph.check)
+        except ResultTimeout:
+            handle.cancel_goal_async()
+            raise GraphTimeout(f"no result after max_wall_time_s = {sc.max_wall_time_s} s")
+        turn_wall_s = time.monotonic() - turn_wall0
+    finally:
+        progress.close()
+        codes = graph.stop()
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.shutdown(context=context)
+    return {
+        "scenario": sc.name,
+        "model": sc.model,
+        "with_flywheel": sc.with_flywheel,
+        "error_code": result.error_code,
+        "error": ERROR_NAMES.get(result.error_code, str(result.error_code)),
+        "error_msg": result.error_msg,
+        "turn_time_s": result.turn_time_s,
+        "energy_j": result.energy_j,
+        "final_error_rad": result.final_error_rad,
+        "final_rate_rad_s": result.final_rate_rad_s,
+        "sector_angle_rad": result.sector_angle_rad,
+        "wall_time_s": time.monotonic() - wall0,
+        "turn_wall_time_s": turn_wall_s,
+        "real_time_factor": result.turn_time_s / max(turn_wall_s, 1e-9),
+        "node_exit_codes": codes,
+        "run_dir": str(run_dir),
+        "recording": str(run_dir / RECORDING_FILE) if record and codes.get(RECORDER) == 0
+        else None,
+    }
+
+
+def print_summary(summary: dict, stream=sys.stdout):
+    rows = [
+        ("scenario", summary["scenario"]),
+        ("model", f"{summary['model']}{' + flywheel' if summary['with_flywheel'] else ''}"),
+        ("result", summary["error"] + (f" ({summary['error_msg']})" if summary["error_msg"]
+                                       else "")),
+        ("turn time", f"{summary['turn_time_s']:.2f} s"),
+        ("energy", f"{summary['energy_j'] / 1e3:.3f} kJ"),
+        ("final error", f"{summary['final_error_rad']:.3e} rad"),
+        ("final rate", f"{summary['final_rate_rad_s']:.3e} rad/s"),
+        ("sector angle", f"{summary['sector_angle_rad']:.4f} rad"
+                         f" ({summary['sector_angle_rad'] / math.pi:.3f} pi)"),
+        ("wall time", f"{summary['wall_time_s']:.2f} s (the turn: "
+                      f"{summary['turn_wall_time_s']:.2f} s)"),
+        ("real-time factor", f"{summary['real_time_factor']:.0f} (simulated / wall, the turn)"),
+        ("run folder", summary["run_dir"]),
+    ]
+    if summary.get("recording"):
+        rows.append(("recording", f"{summary['recording']}  (./sail replay FILE)"))
+    if summary.get("plots"):
+        folder = Path(summary["plots"][0]).parent
+        rows.append(("plots", f"{folder}/: " + ", ".join(Path(p).name
+                                                         for p in summary["plots"])))
+    width = max(len(k) for k, _ in rows)
+    for key, value in rows:
+        print(f"  {key:<{width}}  {value}", file=stream)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="./sail run", description=__doc__.split("\n\n")[0])
+    parser.add_argument("scenario", nargs="?", help="SCENARIO.yaml (a path, or a name in "
+                        "scenarios/)")
+    parser.add_argument("--demo", action="store_true",
+                        help=f"run the default demo (scenarios/{DEMO_SCENARIO})")
+    parser.add_argument("--json", action="store_true", help="print one JSON object only")
+    parser.add_argument("--quiet", action="store_true", help="no progress line")
+    parser.add_argument("--output", default=None, help="run folder (default: runs/NAME-TIME)")
+    parser.add_argument("--no-record", action="store_true",
+                        help=f"no {RECORDING_FILE} (and so no plots)")
+    parser.add_argument("--no-plots", action="store_true", help="record, but draw no plots")
+    args = parser.parse_args(argv)
+    if args.demo:
+        path = scenarios_dir() / DEMO_SCENARIO
+    elif args.scenario:
+        path = find_scenario(args.scenario)
+    else:
+        parser.error("give a SCENARIO.yaml (or --demo)")
+    try:
+        sc = load_scenario(path)
+    except ScenarioError as exc:
+        print(f"run: {exc}", file=sys.stderr)
+        return 2
+    run_dir = Path(args.output) if args.output else \
+        Path("runs") / f"{sc.name}-{time.strftime('%Y%m%d-%H%M%S')}"
+    progress = Progress(enabled=not (args.quiet or args.json),
+                        expected_time_s=None if (args.quiet or args.json)
+                        else expected_turn_time_s(sc))
+    if not args.json:
+        print(f"running {sc.name}: {sc.description}".rstrip(": "), file=sys.stderr)
+    try:
+        summary = run(sc, run_dir.resolve(), progress, record=not args.no_record)
+    except (GraphTimeout, NodeDied, RuntimeError) as exc:
+        print(f"run: {exc}", file=sys.stderr)
+        return 1
+    summary["plots"] = []
+    if not args.no_record and summary["recording"] is None:
+        print(f"run: the recorder failed (exit code {summary['node_exit_codes'].get(RECORDER)}"
+              f"; see {run_dir / 'logs' / (RECORDER + '.log')})", file=sys.stderr)
+    elif summary["recording"] and not args.no_plots:
+        from sail_tools.plots import make_plots
+
+        plots_wall0 = time.monotonic()
+        summary["plots"] = [str(p) for p in make_plots(
+            summary["recording"], run_dir.resolve() / "plots", title=sc.name,
+            end_s=summary["turn_time_s"])]
+        summary["plots_wall_time_s"] = time.monotonic() - plots_wall0
+    (run_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print_summary(summary)
+    return 0 if summary["error_code"] == 0 else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,228 @@
+"""Scenario files: what one run of the graph is. Loading, validation, node parameters.
+
+Schema (YAML; every key optional except ``goal``; unknown keys are errors naming the key)::
+
+    name: table1_pi                 # default: the file name
+    description: "..."
+    model: paper                    # paper | multibody
+    with_flywheel: false
+    mode: lockstep                  # lockstep | realtime
+    speed_factor: 1.0               # realtime only
+    control_period_s: 0.1
+    parameters:                     # sail parameters, named as in the core (SailParameters)
+      sector_angle_rad: 3.141592653589793
+    goal:
+      target: turn_angle            # turn_angle | spin_axis | sun_angle
+      turn_angle_rad: 1.0           # target: turn_angle (about the paper's axis OM)
+      spin_axis: [0.0, 0.5, 0.8]    # target: spin_axis (inertial frame)
+      sun_angle_rad: 0.3            # target: sun_angle
+      strategy: paper_open_loop     # paper_open_loop | closed_loop
+      sector_angle_rad: auto        # a number (rad), an expression like pi/4, or auto
+      time_allowance_s: 0           # 0 = no limit
+    controller: {arrive_tol_rad: 0.002, ...}   # controller node parameters
+    plant: {imu_rate_stddev_rad_s: 0.0, ...}   # plant node parameters (not model/mode/...)
+    power_monitor: {power_budget_w: 10000.0}   # power monitor node parameters
+    estimator: false                # true: close the loop through sensor_msgs/Imu (the
+                                    # plant's body IMU remapped onto attitude_estimate)
+    max_wall_time_s: 600            # give up after this much wall time
+
+Numbers may be written as expressions of pi (``pi/4``, ``2*pi``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+TOP_KEYS = {"name", "description", "model", "with_flywheel", "mode", "speed_factor",
+            "control_period_s", "parameters", "goal", "controller", "plant", "power_monitor",
+            "estimator", "max_wall_time_s"}
+GOAL_KEYS = {"target", "turn_angle_rad", "spin_axis", "sun_angle_rad", "strategy",
+             "sector_angle_rad", "time_allowance_s"}
+TARGETS = {"sun_angle": 0, "spin_axis": 1, "turn_angle": 2}
+STRATEGIES = {"paper_open_loop": 0, "closed_loop": 1}
+# Sail parameters the controller's model and the power monitor share with the plant.
+CONTROLLER_MODEL_KEYS = ("solar_flux_w_m2", "film_radius_m", "hub_radius_m",
+                         "reflectivity_high", "reflectivity_low", "inertia_spin_kg_m2",
+                         "inertia_transverse_kg_m2", "sail_inertia_kg_m2",
+                         "flywheel_momentum_ratio", "switching_power_w_m2",
+                         "turn_axis_angle_rad", "max_sail_rate_rad_s")
+PLANT_RESERVED = {"model", "with_flywheel", "mode", "speed_factor", "control_period_s"}
+
+
+class ScenarioError(ValueError):
+    """A scenario file is invalid; the message names the file, the key and the value."""
+
+
+def parse_number(value, where: str) -> float:
+    """A number or an expression of pi (``pi``, ``pi/4``, ``2*pi``, ``0.5pi``), finite."""
+    from sail_core.params import parse_number as parse_text
+
+    if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+        raise ScenarioError(f"{where} = {value!r}: must be a number")
+    try:
+        out = float(value) if not isinstance(value, str) else parse_text(value)
+    except ValueError:
+        raise ScenarioError(f"{where} = {value!r}: must be a number or an expression "
+                            "of pi such as pi/4") from None
+    if not math.isfinite(out):
+        raise ScenarioError(f"{where} = {value!r}: must be finite")
+    return out
+
+
+@dataclass
+class Scenario:
+    name: str
+    path: "Path | None"
+    description: str = ""
+    model: str = "paper"
+    with_flywheel: bool = False
+    mode: str = "lockstep"
+    speed_factor: float = 1.0
+    control_period_s: float = 0.1
+    parameters: dict = field(default_factory=dict)
+    goal: dict = field(default_factory=dict)
+    controller: dict = field(default_factory=dict)
+    plant: dict = field(default_factory=dict)
+    power_monitor: dict = field(default_factory=dict)
+    estimator: bool = False
+    max_wall_time_s: float = 600.0
+
+    # -- the goal as Reorient fields ------------------------------------------------
+    def goal_fields(self) -> dict:
+        g = self.goal
+        return dict(
+            target_type=TARGETS[g["target"]],
+            strategy=STRATEGIES[g.get("strategy", "closed_loop")],
+            target_turn_angle_rad=g.get("turn_angle_rad", 0.0),
+            target_spin_axis=tuple(g.get("spin_axis", (0.0, 0.0, 1.0))),
+            target_sun_angle_rad=g.get("sun_angle_rad", 0.0),
+            sector_angle_rad=g.get("sector_angle_rad", 0.0),
+            time_allowance_s=g.get("time_allowance_s", 0.0))
+
+    # -- the three nodes' parameters ------------------------------------------------
+    def plant_parameters(self) -> dict:
+        return {"use_sim_time": True,
+                "model": self.model, "with_flywheel": self.with_flywheel, "mode": self.mode,
+                "speed_factor": self.speed_factor, "control_period_s": self.control_period_s,
+                **self.parameters, **self.plant}
+
+    def controller_parameters(self) -> dict:
+        model = {k: float(v) for k, v in self.parameters.items() if k in CONTROLLER_MODEL_KEYS}
+        return {"use_sim_time": True, "control_period_s": self.control_period_s,
+                "attitude_source": "estimate" if self.estimator else "truth",
+                **model, **self.controller}
+
+    def power_monitor_parameters(self) -> dict:
+        keep = {k: float(v) for k, v in self.parameters.items() if k == "switching_power_w_m2"}
+        return {"use_sim_time": True, **keep, **self.power_monitor}
+
+
+def _choice(data, key, allowed, where, default):
+    value = data.get(key, default)
+    if value not in allowed:
+        raise ScenarioError(f"{where}: '{key}' = {value!r}: must be one of "
+                            + ", ".join(repr(a) for a in allowed))
+    return value
+
+
+def _mapping(data, key, where) -> dict:
+    value = data.get(key, {}) or {}
+    if not isinstance(value, dict):
+        raise ScenarioError(f"{where}: '{key}' must be a mapping of name: value")
+    return dict(value)
+
+
+def load_scenario(path: "str | Path") -> Scenario:
+    """Read and validate a scenario file (see the module docstring for the schema)."""
+    import yaml
+
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ScenarioError(f"{path}: cannot read: {exc.strerror}") from None
+    except yaml.YAMLError as exc:
+        raise ScenarioError(f"{path}: not valid YAML: {exc}") from None
+    return scenario_from_mapping(data, path)
+
+
+def scenario_from_mapping(data, path: "Path | None" = None) -> Scenario:
+    where = str(path) if path else "<scenario>"
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{where}: must be a mapping with at least a 'goal'")
+    unknown = set(data) - TOP_KEYS
+    if unknown:
+        raise ScenarioError(f"{where}: unknown key(s) {sorted(unknown)}; allowed: "
+                            f"{sorted(TOP_KEYS)}")
+    if "goal" not in data:
+        raise ScenarioError(f"{where}: 'goal' is missing")
+    sc = Scenario(name=str(data.get("name", path.stem if path else "scenario")), path=path,
+                  description=str(data.get("description", "")))
+    sc.model = _choice(data, "model", ("paper", "multibody"), where, "paper")
+    sc.mode = _choice(data, "mode", ("lockstep", "realtime"), where, "lockstep")
+    for key in ("with_flywheel", "estimator"):
+        value = data.get(key, False)
+        if not isinstance(value, bool):
+            raise ScenarioError(f"{where}: '{key}' = {value!r}: must be true or false")
+        setattr(sc, key, value)
+    for key, lo in (("speed_factor", 0.0), ("control_period_s", 0.0), ("max_wall_time_s", 0.0)):
+        if key in data:
+            value = parse_number(data[key], f"{where}: '{key}'")
+            if value <= lo:
+                raise ScenarioError(f"{where}: '{key}' = {value!r}: must be > {lo}")
+            setattr(sc, key, value)
+    sc.parameters = {k: (parse_number(v, f"{where}: parameters.{k}")
+                         if not isinstance(v, int) or isinstance(v, bool) else v)
+                     for k, v in _mapping(data, "parameters", where).items()}
+    _check_sail_parameters(sc.parameters, where)
+    sc.controller = _mapping(data, "controller", where)
+    sc.power_monitor = _mapping(data, "power_monitor", where)
+    sc.plant = _mapping(data, "plant", where)
+    reserved = PLANT_RESERVED & set(sc.plant)
+    if reserved:
+        raise ScenarioError(f"{where}: plant.{sorted(reserved)[0]} belongs at the top level")
+
+    goal = data["goal"]
+    if not isinstance(goal, dict):
+        raise ScenarioError(f"{where}: 'goal' must be a mapping")
+    unknown = set(goal) - GOAL_KEYS
+    if unknown:
+        raise ScenarioError(f"{where}: unknown goal key(s) {sorted(unknown)}; allowed: "
+                            f"{sorted(GOAL_KEYS)}")
+    g = {"target": _choice(goal, "target", tuple(TARGETS), f"{where}: goal", None),
+         "strategy": _choice(goal, "strategy", tuple(STRATEGIES), f"{where}: goal",
+                             "closed_loop")}
+    needs = {"turn_angle": "turn_angle_rad", "spin_axis": "spin_axis",
+             "sun_angle": "sun_angle_rad"}[g["target"]]
+    if needs not in goal:
+        raise ScenarioError(f"{where}: goal.target = {g['target']!r} needs goal.{needs}")
+    for key in ("turn_angle_rad", "sun_angle_rad", "time_allowance_s"):
+        if key in goal:
+            g[key] = parse_number(goal[key], f"{where}: goal.{key}")
+    if "spin_axis" in goal:
+        axis = goal["spin_axis"]
+        if not (isinstance(axis, list) and len(axis) == 3):
+            raise ScenarioError(f"{where}: goal.spin_axis = {axis!r}: must be a list of 3 "
+                                "numbers (a direction in the inertial frame)")
+        g["spin_axis"] = [parse_number(v, f"{where}: goal.spin_axis") for v in axis]
+    sector = goal.get("sector_angle_rad", "auto")
+    g["sector_angle_rad"] = 0.0 if sector == "auto" else \
+        parse_number(sector, f"{where}: goal.sector_angle_rad")
+    sc.goal = g
+    return sc
+
+
+def _check_sail_parameters(values: dict, where: str) -> None:
+    """Validate the sail parameters with the plant core's own rules, when importable.
+
+    The runner is operator tooling, not a node: it may use the plant's parameter
+    vocabulary so that a bad value is named before any process starts.
+    """
+    from sail_core.params import ParameterError, SailParameters
+
+    try:
+        SailParameters.from_mapping(values)
+    except ParameterError as exc:
+        raise ScenarioError(f"{where}: parameters: {exc}") from None

@@ -1,0 +1,19 @@
+from setuptools import find_packages, setup
+
+PACKAGE = "sail_core"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
+        (f"share/{PACKAGE}", ["package.xml"]),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="Solar sail GNC developers",
+    maintainer_email="sail-dev@example.org",
+    description="ROS-free core shared by the sail simulation and flight software.",
+    license="Apache-2.0",
+)

@@ -1,0 +1,69 @@
+"""Quaternion utilities ([x, y, z, w], a-to-b convention): core tier, no ROS."""
+
+import math
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from sail_core import attitude
+
+ROUND_OFF = 1e-12
+
+
+def _random_quaternions(n, seed=1):
+    return attitude.normalize(np.random.default_rng(seed).normal(size=(n, 4)))
+
+
+def test_rotation_about_z_by_quarter_turn_maps_x_to_y():
+    q = attitude.from_axis_angle([0.0, 0.0, 2.0], math.pi / 2)
+    assert_allclose(attitude.rotate(q, [1.0, 0.0, 0.0]), [0.0, 1.0, 0.0], atol=ROUND_OFF)
+
+
+def test_product_composes_rotations_and_matches_matrices():
+    p, q = _random_quaternions(50, 2), _random_quaternions(50, 3)
+    v = np.random.default_rng(4).normal(size=(50, 3))
+    # q_a_to_c = q_b_to_c * q_a_to_b: rotating by q then p.
+    assert_allclose(attitude.rotate(attitude.multiply(p, q), v),
+                    attitude.rotate(p, attitude.rotate(q, v)), atol=ROUND_OFF)
+    assert_allclose(attitude.to_matrix(attitude.multiply(p, q)),
+                    attitude.to_matrix(p) @ attitude.to_matrix(q), atol=ROUND_OFF)
+
+
+def test_inverse_rotation_and_conjugate_undo_the_rotation():
+    q = _random_quaternions(20, 5)
+    v = np.random.default_rng(6).normal(size=(20, 3))
+    assert_allclose(attitude.rotate_inverse(q, attitude.rotate(q, v)), v, atol=ROUND_OFF)
+    assert_allclose(attitude.rotate(attitude.conjugate(q), attitude.rotate(q, v)), v,
+                    atol=ROUND_OFF)
+
+
+def test_angle_between_is_accurate_for_tiny_angles():
+    angle = 1e-9
+    assert_allclose(attitude.angle_between([1.0, 0.0, 0.0],
+                                           [math.cos(angle), math.sin(angle), 0.0]),
+                    angle, rtol=1e-9)
+
+
+@pytest.mark.parametrize("call, name", [
+    (lambda: attitude.normalize([1.0, 0.0, 0.0]), "q"),
+    (lambda: attitude.normalize([np.nan, 0.0, 0.0, 1.0]), "q"),
+    (lambda: attitude.normalize([0.0, 0.0, 0.0, 0.0]), "q"),
+    (lambda: attitude.rotate([0.0, 0.0, 0.0, 1.0], [1.0, 0.0]), "v_a"),
+    (lambda: attitude.from_axis_angle([0.0, 0.0, 0.0], 1.0), "axis"),
+    (lambda: attitude.from_axis_angle([0.0, 0.0, 1.0], np.inf), "angle_rad"),
+])
+def test_bad_input_raises_value_error_naming_the_argument(call, name):
+    with pytest.raises(ValueError, match=name):
+        call()
+
+
+def test_from_matrix_round_trips_an_axis_angle_matrix():
+    rng = np.random.default_rng(9)
+    for angle in [0.0, 0.3, 2.0, math.pi - 1e-9, math.pi]:
+        axis = rng.normal(size=3)
+        axis /= np.linalg.norm(axis)
+        q = attitude.from_matrix(attitude.axis_angle_matrix(axis, angle))
+        # Reference: q = [axis sin(angle/2), cos(angle/2)] (scalar last, w >= 0).
+        expected = np.concatenate((axis * math.sin(angle / 2), [math.cos(angle / 2)]))
+        assert_allclose(q, expected, atol=1e-7 if angle > 3 else 1e-14)

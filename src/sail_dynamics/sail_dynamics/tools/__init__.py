@@ -1,1 +1,0 @@
-"""Command-line tools of sail_dynamics (no ROS)."""

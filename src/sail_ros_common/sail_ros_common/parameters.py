@@ -1,0 +1,86 @@
+"""ROS parameters of the nodes: every SailParameters field, and each node's own,
+declared with description, unit and range, and validated at start-up.
+
+They are read-only: a node builds its model and loops from them once, so a change
+at run time could not be applied and is refused by the parameter service (rclpy's
+"read-only parameter" reason) rather than silently accepted. Restart a node with a
+new ``--params-file`` to change them.
+
+Glue between rclpy and :mod:`sail_core.params`; no physics here.
+"""
+
+from __future__ import annotations
+
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.node import Node
+
+from sail_core.params import ParameterError, SailParameters
+
+
+def _descriptor(spec) -> ParameterDescriptor:
+    desc = ParameterDescriptor(
+        description=f"{spec.description} Unit: {spec.unit}.",
+        additional_constraints=f"allowed: {spec.allowed()}", read_only=True)
+    if spec.kind == "int":
+        desc.integer_range = [IntegerRange(from_value=int(spec.lo), to_value=int(spec.hi), step=1)]
+    else:
+        # ROS ranges are closed; open ends are enforced by SailParameters itself.
+        desc.floating_point_range = [FloatingPointRange(
+            from_value=float(spec.lo), to_value=float(spec.hi), step=0.0)]
+    return desc
+
+
+def declare_sail_parameters(node: Node, names=None) -> SailParameters:
+    """Declare the sail parameters on ``node`` (all of them, or only ``names``); keep the
+    validated set in ``node.sail_parameters`` and return it.
+
+    Values come from the node's parameter overrides (``--params-file``) over the
+    paper's defaults; parameters not declared keep their defaults. Every value gets the
+    checks of :class:`SailParameters` (ranges and cross-checks): an invalid one raises
+    :class:`ParameterError` naming the parameter, the value and the allowed range.
+    """
+    values = {}
+    for spec in SailParameters.specs():
+        if names is not None and spec.name not in names:
+            continue
+        default = int(spec.default) if spec.kind == "int" else float(spec.default)
+        values[spec.name] = node.declare_parameter(
+            spec.name, default, _descriptor(spec)).value
+    node.sail_parameters = SailParameters.from_mapping(values)
+    return node.sail_parameters
+
+
+def declare_node_parameters(node: Node, specs) -> dict:
+    """Declare the node's own parameters and return ``{name: value}``.
+
+    ``specs``: tuples ``(name, default, description, allowed)`` where ``allowed`` is a
+    ``(lo, hi)`` closed range for numbers or a tuple of strings for a choice; booleans
+    take ``None``. A value outside ``allowed`` (NaN included) raises
+    :class:`ParameterError` naming the parameter, the value and the range.
+    """
+    values = {}
+    for name, default, description, allowed in specs:
+        desc = ParameterDescriptor(description=description, read_only=True)
+        if isinstance(allowed, tuple) and allowed and isinstance(allowed[0], str):
+            desc.additional_constraints = "one of: " + ", ".join(allowed)
+        elif allowed is not None and isinstance(default, float):
+            desc.floating_point_range = [FloatingPointRange(
+                from_value=float(allowed[0]), to_value=float(allowed[1]), step=0.0)]
+        elif allowed is not None and isinstance(default, int) and not isinstance(default, bool):
+            desc.integer_range = [IntegerRange(from_value=int(allowed[0]),
+                                               to_value=int(allowed[1]), step=1)]
+        value = node.declare_parameter(name, default, desc).value
+        check_node_parameter(name, value, allowed)
+        values[name] = value
+    return values
+
+
+def check_node_parameter(name, value, allowed) -> None:
+    """Raise ParameterError if ``value`` of parameter ``name`` is outside ``allowed``."""
+    if allowed is None:
+        return
+    if isinstance(allowed[0], str):
+        if value not in allowed:
+            raise ParameterError(name, value, "one of " + ", ".join(repr(a) for a in allowed))
+    elif not (allowed[0] <= value <= allowed[1]):
+        raise ParameterError(name, value, f"a number in [{allowed[0]!r}, {allowed[1]!r}]")

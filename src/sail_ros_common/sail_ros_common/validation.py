@@ -1,0 +1,221 @@
+"""Validation of everything that comes into a node: messages, with their stamps.
+
+Each validator takes a message (duck-typed: no rclpy context is needed, so the
+validators are tested with generated inputs, without a graph) and returns the values
+to apply, or raises :class:`Refused` with a short ``reason`` (counted in
+``/diagnostics``) and a message that names the field, the value and what is allowed.
+A refused input is never applied.
+
+Reasons (the keys of :class:`RefusalCounts`):
+
+- ``not_finite``: NaN or infinity in a number;
+- ``out_of_range``: a number outside its range (a reflectivity outside [0, 1], ...);
+- ``frame``: a frame_id other than the one the field is defined in;
+- ``stamp_future``: stamped later than the receiver's simulated time allows;
+- ``stamp_past``: stamped earlier than the receiver's simulated time allows;
+- ``not_unit``: a quaternion that is not of unit length;
+- ``length``: an array of the wrong length;
+- ``second_source``: a command from a second command source (see the plant).
+
+Used by the plant (``sail_dynamics``) and by the controller and the power monitor
+(``sail_controller``), so that one set of rules holds across the graph.
+"""
+
+from __future__ import annotations
+
+import math
+
+from sail_core import frames
+from sail_core.pattern import ReflectivityPattern
+from sail_core.units import NS_PER_S
+
+from .conversions import stamp_ns
+
+REASONS = ("not_finite", "out_of_range", "frame", "stamp_future", "stamp_past", "not_unit",
+           "length", "second_source")
+
+UNIT_QUATERNION_TOL = 1e-5      # | |q| - 1 | allowed on incoming quaternions
+
+
+class Refused(ValueError):
+    """An input that must not be applied; ``reason`` is one of :data:`REASONS`."""
+
+    def __init__(self, reason: str, message: str):
+        assert reason in REASONS, reason
+        super().__init__(message)
+        self.reason = reason
+
+
+class RefusalCounts:
+    """How many inputs a node refused, by reason, and the last refusal's message."""
+
+    def __init__(self):
+        self.by_reason = dict.fromkeys(REASONS, 0)
+        self.last = ""
+
+    def count(self, exc: Refused, what: str) -> str:
+        """Count ``exc``; return the line to log ("refused WHAT: MESSAGE")."""
+        self.by_reason[exc.reason] += 1
+        self.last = f"refused {what}: {exc}"
+        return self.last
+
+    @property
+    def total(self) -> int:
+        return sum(self.by_reason.values())
+
+    def key_values(self) -> list:
+        """``[(key, value), ...]`` for a diagnostic status: the total, each reason, the last."""
+        return ([("refused_total", str(self.total))]
+                + [(f"refused_{r}", str(n)) for r, n in self.by_reason.items()]
+                + [("refused_last", self.last)])
+
+
+# -- the pieces -------------------------------------------------------------------
+def finite(name: str, value) -> float:
+    """``value`` as a float, or Refused(not_finite)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise Refused("not_finite", f"{name} = {value!r}: must be a finite number")
+    return float(value)
+
+
+def in_range(name: str, value, lo: float, hi: float, unit: str = "") -> float:
+    """A finite ``value`` in the closed range [lo, hi], or Refused."""
+    v = finite(name, value)
+    if not lo <= v <= hi:
+        raise Refused("out_of_range", f"{name} = {v!r}{' ' + unit if unit else ''}: must lie "
+                      f"in [{lo!r}, {hi!r}]")
+    return v
+
+
+def valid_stamp_ns(name: str, stamp) -> int:
+    """A builtin_interfaces/Time as integer ns, or Refused (nanosec must be < 1e9)."""
+    if not 0 <= stamp.nanosec < NS_PER_S:
+        raise Refused("out_of_range", f"{name}.nanosec = {stamp.nanosec}: must lie in "
+                      "[0, 999999999]")
+    return stamp_ns(stamp)
+
+
+def stamp_within(name: str, t_ns: int, now_ns: int, ahead_ns: int,
+                 behind_ns: "int | None") -> int:
+    """Refuse a stamp more than ``ahead_ns`` after or ``behind_ns`` before ``now_ns``
+    (``behind_ns`` None: any age is allowed)."""
+    if t_ns > now_ns + ahead_ns:
+        raise Refused("stamp_future", f"{name} = {t_ns * 1e-9:.9f} s is from the future: "
+                      f"simulated time is {now_ns * 1e-9:.9f} s (allowed ahead "
+                      f"{ahead_ns * 1e-9:g} s)")
+    if behind_ns is not None and t_ns < now_ns - behind_ns:
+        raise Refused("stamp_past", f"{name} = {t_ns * 1e-9:.9f} s is too far in the past: "
+                      f"simulated time is {now_ns * 1e-9:.9f} s (allowed behind "
+                      f"{behind_ns * 1e-9:g} s)")
+    return t_ns
+
+
+def frame(name: str, frame_id: str, allowed: tuple) -> str:
+    if frame_id not in allowed:
+        raise Refused("frame", f"{name} = {frame_id!r}: must be one of "
+                      + ", ".join(repr(a) for a in allowed))
+    return frame_id
+
+
+def unit_quaternion(name: str, q) -> tuple:
+    """(x, y, z, w) of a geometry_msgs/Quaternion of unit length, or Refused."""
+    xyzw = tuple(finite(f"{name}.{c}", getattr(q, c)) for c in "xyzw")
+    norm = math.sqrt(sum(c * c for c in xyzw))
+    if abs(norm - 1.0) > UNIT_QUATERNION_TOL:
+        raise Refused("not_unit", f"{name} has norm {norm!r}: must be 1 within "
+                      f"{UNIT_QUATERNION_TOL:g}")
+    return xyzw
+
+
+def vector3(name: str, v, bound: float = 1e12) -> tuple:
+    """(x, y, z) of a geometry_msgs/Vector3, each finite and within +-bound, or Refused."""
+    return tuple(in_range(f"{name}.{c}", getattr(v, c), -bound, bound) for c in "xyz")
+
+
+def array(name: str, values, length: int, lo: float = -math.inf, hi: float = math.inf) -> list:
+    """A float array of exactly ``length`` finite values in [lo, hi], or Refused."""
+    values = list(values)
+    if len(values) != length:
+        raise Refused("length", f"{name} has {len(values)} elements: must have {length}")
+    return [in_range(f"{name}[{i}]", v, lo, hi) for i, v in enumerate(values)]
+
+
+# -- the messages -----------------------------------------------------------------
+def reflectivity_command(msg, now_ns: int, ahead_ns: int, behind_ns: int):
+    """A sail_msgs/ReflectivityCommand on ``reflectivity_cmd``: returns
+    ``(pattern, stamp_ns, valid_until_ns)`` (valid_until 0 = no limit), or Refused.
+
+    The pattern must be in frame N ("despun"), every number finite and in range, the
+    stamp within [now - behind, now + ahead] of the plant's simulated time, and a
+    non-zero valid_until not before the stamp.
+    """
+    frame("header.frame_id", msg.header.frame_id, (frames.DESPUN,))
+    t = stamp_within("header.stamp", valid_stamp_ns("header.stamp", msg.header.stamp), now_ns,
+                     ahead_ns, behind_ns)
+    until = valid_stamp_ns("valid_until", msg.valid_until)
+    if until and until < t:
+        raise Refused("out_of_range", f"valid_until = {until * 1e-9:.9f} s is before the "
+                      f"stamp {t * 1e-9:.9f} s")
+    finite("center_azimuth_rad", msg.center_azimuth_rad)
+    in_range("width_rad", msg.width_rad, 0.0, 2.0 * math.pi, "rad")
+    in_range("reflectivity_inside", msg.reflectivity_inside, 0.0, 1.0)
+    in_range("reflectivity_outside", msg.reflectivity_outside, 0.0, 1.0)
+    pattern = ReflectivityPattern(msg.center_azimuth_rad, msg.width_rad,
+                                  msg.reflectivity_inside, msg.reflectivity_outside)
+    return pattern, t, until
+
+
+def applied_period(msg, max_period_s: float = 1000.0, max_area_m2: float = 1e9):
+    """A sail_msgs/AppliedReflectivity on ``reflectivity_applied``: returns
+    ``(start_ns, period_s, switched_area_m2)``, or Refused. Whether the period fits the
+    books (in order, no overlap) is the ledger's to say."""
+    frame("header.frame_id", msg.header.frame_id, (frames.DESPUN,))
+    start = valid_stamp_ns("header.stamp", msg.header.stamp)
+    period = in_range("period_s", msg.period_s, 0.0, max_period_s, "s")
+    if period == 0.0:
+        raise Refused("out_of_range", "period_s = 0.0 s: an applied period must last > 0 s")
+    area = in_range("switched_area_m2", msg.switched_area_m2, 0.0, max_area_m2, "m^2")
+    return start, period, area
+
+
+def sail_state(msg, now_ns: int, ahead_ns: int, behind_ns: int) -> int:
+    """A sail_msgs/SailState: every number finite, the quaternion of unit length, the
+    frame "inertial", the stamp near the receiver's simulated time. Returns the stamp
+    (ns) or raises Refused."""
+    frame("header.frame_id", msg.header.frame_id, (frames.INERTIAL,))
+    t = stamp_within("header.stamp", valid_stamp_ns("header.stamp", msg.header.stamp), now_ns,
+                     ahead_ns, behind_ns)
+    unit_quaternion("q_despun_to_inertial", msg.q_despun_to_inertial)
+    for name in ("omega_despun_rad_s", "momentum_hub_film_n_m_s", "momentum_flywheel_n_m_s",
+                 "momentum_total_n_m_s"):
+        vector3(name, getattr(msg, name))
+    for name in ("spin_rate_rad_s", "flywheel_rate_rad_s", "film_edge_angle_rad",
+                 "film_edge_deflection_m"):
+        in_range(name, getattr(msg, name), -1e12, 1e12)
+    in_range("spin_phase_rad", msg.spin_phase_rad, 0.0, 2.0 * math.pi, "rad")
+    in_range("sun_angle_rad", msg.sun_angle_rad, 0.0, math.pi, "rad")
+    in_range("turned_angle_rad", msg.turned_angle_rad, 0.0, math.pi, "rad")
+    return t
+
+
+def imu_estimate(msg, now_ns: int, ahead_ns: int, behind_ns: int) -> int:
+    """A sensor_msgs/Imu used as an attitude estimate: frame "despun" or "body", the
+    orientation of unit length, finite rates and covariances (9 each; a covariance of
+    -1 in element 0 marks "not provided" as the message defines). Returns the stamp."""
+    frame("header.frame_id", msg.header.frame_id, (frames.DESPUN, frames.BODY))
+    t = stamp_within("header.stamp", valid_stamp_ns("header.stamp", msg.header.stamp), now_ns,
+                     ahead_ns, behind_ns)
+    unit_quaternion("orientation", msg.orientation)
+    vector3("angular_velocity", msg.angular_velocity, 1e6)
+    array("orientation_covariance", msg.orientation_covariance, 9)
+    array("angular_velocity_covariance", msg.angular_velocity_covariance, 9)
+    return t
+
+
+def energy_report(msg) -> tuple:
+    """A sail_msgs/EnergyReport: returns ``(stamp_ns, energy_j, power_w)`` or Refused."""
+    t = valid_stamp_ns("header.stamp", msg.header.stamp)
+    energy = in_range("energy_j", msg.energy_j, 0.0, math.inf, "J")
+    power = in_range("power_w", msg.power_w, 0.0, math.inf, "W")
+    in_range("turn_energy_j", msg.turn_energy_j, 0.0, math.inf, "J")
+    return t, energy, power

@@ -1,0 +1,1 @@
+"""Tools around the graph and the models: recordings, plots, the paper tables, benchmarks."""

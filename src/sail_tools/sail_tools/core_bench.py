@@ -1,0 +1,115 @@
+"""``./sail bench``: throughput of the cores, as medians of several repeats.
+
+Run as ``bench (console script of sail_bringup) [--json] [--repeats N] [--only NAME ...]``.
+Without ``--json`` it prints one line per figure; with ``--json`` one JSON object whose
+keys are the figures' names.
+
+Each benchmark is a function ``(repeats) -> dict[str, float]`` registered in
+:data:`BENCHMARKS` under its name; other benchmarks (e.g. the ROS graph's) add
+themselves there with :func:`register`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from typing import Callable, Dict
+
+from sail_core.pattern import ReflectivityPattern, sector_center_for_torque_azimuth
+from sail_dynamics.core.multibody import MultibodyPlant, PatternBatch
+from sail_core.params import SailParameters
+
+Benchmark = Callable[[int], Dict[str, float]]
+BENCHMARKS: Dict[str, Benchmark] = {}
+
+BATCH_SIZE = 10_000
+SINGLE_STEPS_PER_REPEAT = 5_000
+BATCH_STEPS_PER_REPEAT = 20
+
+
+def register(name: str) -> Callable[[Benchmark], Benchmark]:
+    """Decorator: add a benchmark under ``name``."""
+    def add(fn: Benchmark) -> Benchmark:
+        if name in BENCHMARKS:
+            raise ValueError(f"benchmark name {name!r} is already registered")
+        BENCHMARKS[name] = fn
+        return fn
+    return add
+
+
+def _median_rate(run: Callable[[], int], repeats: int) -> float:
+    """Median over ``repeats`` of (work units done by ``run``) / wall time."""
+    rates = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        units = run()
+        rates.append(units / (time.perf_counter() - start))
+    return statistics.median(rates)
+
+
+def _paper_plant_and_pattern():
+    params = SailParameters()
+    pattern = ReflectivityPattern(sector_center_for_torque_azimuth(params.turn_axis_angle_rad),
+                                  params.sector_angle_rad, params.reflectivity_low,
+                                  params.reflectivity_high)
+    return params, MultibodyPlant(params, with_flywheel=True), pattern
+
+
+@register("multibody")
+def multibody_benchmark(repeats: int) -> Dict[str, float]:
+    """One integration step (4 torque evaluations, 1 pattern mapping) per call: a
+    single sail through ``MultibodyPlant.step``, and N sails through ``step_batch``."""
+    params, plant, pattern = _paper_plant_and_pattern()
+    dt = params.integration_step_s
+    state = [plant.initial_state()]
+
+    def single() -> int:
+        s = state[0]
+        for _ in range(SINGLE_STEPS_PER_REPEAT):
+            s = plant.step(s, pattern, dt)
+        state[0] = s
+        return SINGLE_STEPS_PER_REPEAT
+
+    batch_state = [plant.initial_state(batch_size=BATCH_SIZE)]
+    patterns = PatternBatch.repeat(pattern, BATCH_SIZE)
+
+    def batch() -> int:
+        s = batch_state[0]
+        for _ in range(BATCH_STEPS_PER_REPEAT):
+            s = plant.step_batch(s, patterns, dt)
+        batch_state[0] = s
+        return BATCH_STEPS_PER_REPEAT * BATCH_SIZE
+
+    single()  # warm-up
+    batch()
+    return {"core_steps_per_s": _median_rate(single, repeats),
+            "batch_sail_steps_per_s": _median_rate(batch, repeats),
+            "batch_size": float(BATCH_SIZE),
+            "panel_count": float(params.panel_count)}
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description="Throughput of the sail cores.")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--repeats", type=int, default=7, help="repeats per figure (median)")
+    parser.add_argument("--only", nargs="+", choices=sorted(BENCHMARKS),
+                        help="run only these benchmarks")
+    args = parser.parse_args(argv)
+    if args.repeats < 1:
+        parser.error(f"--repeats = {args.repeats}: must be at least 1")
+    results: Dict[str, float] = {}
+    for name in args.only or BENCHMARKS:
+        results.update(BENCHMARKS[name](args.repeats))
+    if args.json:
+        print(json.dumps(results))
+    else:
+        for key, value in results.items():
+            print(f"{key:28s} {value:16,.0f}" if abs(value) >= 1.0 else f"{key:28s} {value:16.3e}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
