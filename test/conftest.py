@@ -16,10 +16,13 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 
 from sail_bringup.launch import Graph  # noqa: E402
 
+NOT_GRAPH = {"test_architecture.py"}     # test/ files that start no node
+
 
 def pytest_collection_modifyitems(items):
     for item in items:
-        if "test/" in str(item.fspath).replace(os.sep, "/").split("src/")[-1]:
+        path = str(item.fspath).replace(os.sep, "/")
+        if "test/" in path.split("src/")[-1] and path.rsplit("/", 1)[-1] not in NOT_GRAPH:
             item.add_marker(pytest.mark.graph)
 
 

@@ -11,13 +11,13 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.action import ActionClient
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from sail_msgs.action import Reorient
-from sail_msgs.msg import AppliedReflectivity, EnergyReport
 
 from sail_bringup.launch import Graph
 from sail_bringup.reorient_client import wait_for_result
 from sail_bringup.run_scenario import graph_specs, make_goal, write_parameter_files
 from sail_bringup.scenario import scenario_from_mapping
+from sail_msgs.action import Reorient
+from sail_msgs.msg import AppliedReflectivity, EnergyReport
 
 HISTORY = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)

@@ -16,12 +16,12 @@ import pytest
 import rclpy
 from builtin_interfaces.msg import Time
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from sail_msgs.action import Reorient
-from sail_msgs.msg import ReflectivityCommand
 
 from fault_helpers import FaultGraph
 from sail_bringup.launch import Graph
 from sail_bringup.run_scenario import graph_specs, write_parameter_files
+from sail_msgs.action import Reorient
+from sail_msgs.msg import ReflectivityCommand
 
 W_S = 7.0                        # the paper's switching_power_w_m2, W/m^2
 ENERGY_REL = 1e-3                # issue 7: within 0.1 % of the run without the crash

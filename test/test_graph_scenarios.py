@@ -5,14 +5,13 @@ stated beside each assertion.
 """
 
 import math
-from pathlib import Path
 
 import pytest
 
+from sail_bringup.paths import scenarios_dir
 from sail_bringup.run_scenario import Progress, run
 from sail_bringup.scenario import load_scenario
 from sail_core.params import SailParameters
-from sail_bringup.paths import scenarios_dir
 
 SCENARIOS = scenarios_dir()          # the installed scenarios (share/sail_bringup)
 ARRIVE_TOL_RAD = 0.01         # issue 5: a closed-loop turn ends within 0.01 rad

@@ -5,16 +5,21 @@ import math
 
 from action_msgs.msg import GoalStatusArray
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from graph_helpers import spin_until
 from rclpy.action import ActionClient
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
-from sail_msgs.action import Reorient
-from sail_msgs.msg import (AppliedReflectivity, EnergyReport, FilmShape, ReflectivityCommand,
-                           SailState)
 from sensor_msgs.msg import Imu
 
+from graph_helpers import spin_until
 from sail_bringup.launch import NodeSpec
+from sail_msgs.action import Reorient
+from sail_msgs.msg import (
+    AppliedReflectivity,
+    EnergyReport,
+    FilmShape,
+    ReflectivityCommand,
+    SailState,
+)
 
 TOPICS = {
     "/clock": Clock, "/sail_state": SailState, "/imu": Imu, "/film_shape": FilmShape,

@@ -5,20 +5,19 @@ whose energy is the power monitor's books); the references are the ROS-free core
 """
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from sail_controller.core import reorient as law
+from sail_bringup.paths import scenarios_dir
 from sail_bringup.run_scenario import Progress, run
 from sail_bringup.scenario import load_scenario, scenario_from_mapping
-from sail_core.pattern import ReflectivityPattern
+from sail_controller.core import reorient as law
 from sail_core.observation import SailObservation
-from sail_dynamics.core.paper_model import turn_without_flywheel
 from sail_core.params import SailParameters
+from sail_core.pattern import ReflectivityPattern
+from sail_dynamics.core.paper_model import turn_without_flywheel
 from sail_dynamics.core.plants import make_plant
-from sail_bringup.paths import scenarios_dir
 
 SCENARIOS = scenarios_dir()          # the installed scenarios (share/sail_bringup)
 GRAPH_VS_CORE_REL = 5e-3      # issue 5: the graph matches the core within 0.5 %

@@ -24,8 +24,8 @@ with warnings.catch_warnings():
     from mcap_ros2.reader import read_ros2_messages
 
 from sail_bringup import run_scenario
-from sail_tools import plots, replay
 from sail_core.params import SailParameters
+from sail_tools import plots, replay
 
 NS = 1_000_000_000
 PERIOD_S = 2.0

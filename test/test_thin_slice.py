@@ -4,12 +4,12 @@ the uniform (safe) film, so the sail stays at rest in its spin."""
 
 import math
 
-from graph_helpers import spin_until
 from rosgraph_msgs.msg import Clock
-from sail_msgs.msg import SailState
 
+from graph_helpers import spin_until
 from sail_bringup.launch import NodeSpec
 from sail_core.params import SailParameters
+from sail_msgs.msg import SailState
 
 
 def test_plant_publishes_sail_state_over_dds(probe, launch):

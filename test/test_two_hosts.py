@@ -33,10 +33,10 @@ import pytest
 import yaml
 
 from sail_bringup.launch import Graph
+from sail_bringup.paths import scenarios_dir
 from sail_bringup.run_scenario import graph_specs, write_parameter_files
 from sail_bringup.scenario import scenario_from_mapping
 from test_graph_turns import ARRIVE_TOL_RAD, GRAPH_VS_CORE_REL, RATE_TOL_RAD_S, offline
-from sail_bringup.paths import scenarios_dir
 
 SCENARIO = scenarios_dir() / "closed_loop_paper.yaml"
 TURN_RAD = 0.3        # closed_loop_paper.yaml's turn cut from 1 rad to 0.3: 625 periods

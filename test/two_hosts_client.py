@@ -16,10 +16,10 @@ import time
 import rclpy
 from rclpy.action import ActionClient
 from rclpy.executors import SingleThreadedExecutor
-from sail_msgs.action import Reorient
 
 from sail_bringup.run_scenario import ERROR_NAMES, make_goal
 from sail_bringup.scenario import scenario_from_mapping
+from sail_msgs.action import Reorient
 
 DISCOVERY_TIMEOUT_S = 20.0
 # After discovery, before the goal: nothing. Seeing a node's name does not mean every

@@ -19,6 +19,7 @@ import rclpy
 import yaml
 from builtin_interfaces.msg import Duration
 from rclpy.action import ActionClient
+
 from sail_msgs.action import Reorient
 
 from .launch import Graph, GraphTimeout, NodeDied, NodeSpec
@@ -178,8 +179,8 @@ def expected_turn_time_s(sc: Scenario) -> "float | None":
     for a closed-loop one its time allowance, or None (only the run tells its length)."""
     if sc.goal.get("strategy") != "paper_open_loop":
         return sc.goal.get("time_allowance_s") or None
-    from sail_dynamics.core.paper_model import turn_with_flywheel, turn_without_flywheel
     from sail_core.params import SailParameters
+    from sail_dynamics.core.paper_model import turn_with_flywheel, turn_without_flywheel
 
     params = SailParameters.from_mapping(sc.parameters)
     if sc.goal.get("target") == "turn_angle":
@@ -240,7 +241,8 @@ def run(sc: Scenario, run_dir: Path, progress: Progress, record: bool = False) -
                                      during=graph.check)
         except ResultTimeout:
             handle.cancel_goal_async()
-            raise GraphTimeout(f"no result after max_wall_time_s = {sc.max_wall_time_s} s")
+            raise GraphTimeout(
+                f"no result after max_wall_time_s = {sc.max_wall_time_s} s") from None
         turn_wall_s = time.monotonic() - turn_wall0
     finally:
         progress.close()

@@ -1,12 +1,11 @@
 """Scenario files: the schema, and errors that name the key (no processes started)."""
 
 import math
-from pathlib import Path
 
 import pytest
 
-from sail_bringup.scenario import ScenarioError, load_scenario, scenario_from_mapping
 from sail_bringup.paths import scenarios_dir
+from sail_bringup.scenario import ScenarioError, load_scenario, scenario_from_mapping
 
 SCENARIOS = scenarios_dir()          # the installed scenarios (share/sail_bringup)
 GOAL = {"target": "turn_angle", "turn_angle_rad": 1.0}

@@ -294,7 +294,8 @@ def parse_assignment(text: str) -> "tuple[str, float]":
     try:
         value = parse_number(raw.strip())
     except ValueError:
-        raise ParameterError(name, raw, "a number, or an expression of pi such as pi/4")
+        raise ParameterError(name, raw,
+                             "a number, or an expression of pi such as pi/4") from None
     return name, value
 
 

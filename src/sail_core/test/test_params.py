@@ -4,13 +4,14 @@ Reference values are the paper's (Makarenkova; docs/paper-digest.md) and the ran
 declared in params.py's field metadata.
 """
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from sail_core.params import (ParameterError, SailParameters, parse_assignment)
+from sail_core.params import ParameterError, SailParameters, parse_assignment
 
 SPECS = SailParameters.specs()
 # Fields whose closed bounds collide with a cross-check at the paper's other values.
@@ -162,8 +163,8 @@ def test_replace_keeps_validation_and_immutability():
     p = SailParameters()
     q = p.replace(sector_angle_rad=math.pi / 2)
     assert_allclose([p.sector_angle_rad, q.sector_angle_rad], [math.pi, math.pi / 2], rtol=0)
-    with pytest.raises(Exception):
-        p.sector_angle_rad = 1.0  # frozen dataclass
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        p.sector_angle_rad = 1.0
 
 
 def test_to_dict_round_trip():

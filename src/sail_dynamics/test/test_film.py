@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from sail_dynamics.core import film
 from sail_core.params import SailParameters
+from sail_dynamics.core import film
 
 PAPER = SailParameters()  # the paper's film parameters (text after eq (6))
 QUAD_RTOL = 1e-12         # Gauss-Legendre with 80 nodes on smooth integrands

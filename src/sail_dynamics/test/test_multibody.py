@@ -7,10 +7,10 @@ import pytest
 from numpy.testing import assert_allclose
 
 from sail_core import attitude
-from sail_core.pattern import ReflectivityPattern, sector_center_for_torque_azimuth
-from sail_dynamics.core.multibody import MultibodyPlant, MultibodyState, PatternBatch
 from sail_core.observation import initial_observation
 from sail_core.params import SailParameters
+from sail_core.pattern import ReflectivityPattern, sector_center_for_torque_azimuth
+from sail_dynamics.core.multibody import MultibodyPlant, MultibodyState, PatternBatch
 
 CONSERVATION = 1e-9      # relative, over 10,000 s (issue 4)
 UNIT_NORM = 1e-12
@@ -82,7 +82,8 @@ def test_a_non_spinning_body_under_constant_torque_turns_by_half_m_over_i_t_squa
     params = SailParameters()
     plant = MultibodyPlant(params, srp_enabled=False)
     torque, t = 0.05, 600.0
-    state = plant.step(_non_spinning(plant), UNIFORM, t, external_torque_inertial_n_m=(torque, 0, 0))
+    state = plant.step(_non_spinning(plant), UNIFORM, t,
+                       external_torque_inertial_n_m=(torque, 0, 0))
     expected = 0.5 * torque / params.inertia_transverse_kg_m2 * t ** 2
     assert_allclose(plant.turn_angle_rad(state), expected, rtol=ANALYTIC)
 
@@ -99,7 +100,8 @@ def test_spinning_body_without_flywheel_precesses_at_m_over_h():
     axis_change = plant.spin_axis_inertial(state) - plant.spin_axis_inertial(plant.initial_state())
     assert axis_change[0] > 0.99 * np.linalg.norm(axis_change)    # along +x_I, i.e. along M
     # The non-spinning prediction (eq. 7 without the cos^3) would be ~4000 times larger.
-    assert 0.5 * torque / params.inertia_transverse_kg_m2 * t ** 2 > 30 * plant.turn_angle_rad(state)
+    free_body_rad = 0.5 * torque / params.inertia_transverse_kg_m2 * t ** 2
+    assert free_body_rad > 30 * plant.turn_angle_rad(state)
 
 
 def test_with_the_flywheel_cancelling_momentum_the_sail_turns_as_a_non_spinning_body():

@@ -12,10 +12,10 @@ import pytest
 from numpy.testing import assert_allclose
 
 from sail_core import attitude
-from sail_dynamics.core import paper_model as pm
-from sail_core.pattern import ReflectivityPattern
-from sail_dynamics.core.film import turning_edge_angle_rad
 from sail_core.params import ParameterError, SailParameters
+from sail_core.pattern import ReflectivityPattern
+from sail_dynamics.core import paper_model as pm
+from sail_dynamics.core.film import turning_edge_angle_rad
 from sail_tools.paper_cli import PAPER_TABLE1, PAPER_TABLE2
 
 PAPER = SailParameters()
@@ -174,7 +174,7 @@ def test_time_falls_and_energy_rises_with_the_sector_angle():
                              turn_axis_angle_rad=rng.uniform(-3.0, 3.0),
                              turn_angle_rad=rng.uniform(0.2, 1.2))
         lams = np.sort(rng.uniform(0.1, 2 * math.pi, 3))
-        res = [pm.turn_without_flywheel(base.replace(sector_angle_rad=float(l))) for l in lams]
+        res = [pm.turn_without_flywheel(base.replace(sector_angle_rad=float(lam))) for lam in lams]
         times = np.array([r.turn_time_s for r in res])
         energies = np.array([r.energy_j for r in res])
         assert np.all(np.diff(times) < 0) and np.all(np.diff(energies) > 0)

@@ -8,9 +8,9 @@ import math
 import numpy as np
 from numpy.testing import assert_allclose
 
+from sail_core.params import SailParameters
 from sail_dynamics.core import paper_model as pm
 from sail_dynamics.core.plants import make_plant
-from sail_core.params import SailParameters
 
 PAPER = SailParameters()
 

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from sail_dynamics.core import switching
-from sail_core.pattern import ReflectivityPattern
 from sail_core.params import SailParameters
+from sail_core.pattern import ReflectivityPattern
 from sail_core.units import SPEED_OF_LIGHT_M_S
+from sail_dynamics.core import switching
 from sail_dynamics.core.srp import Optics, PanelGeometry, panel_forces_body, srp_torque
 
 ROUND_OFF = 1e-12

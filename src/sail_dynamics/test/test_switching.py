@@ -5,9 +5,9 @@ import math
 import numpy as np
 from numpy.testing import assert_allclose
 
-from sail_dynamics.core import switching
-from sail_core.pattern import ReflectivityPattern, sector_center_for_torque_azimuth
 from sail_core.params import SailParameters
+from sail_core.pattern import ReflectivityPattern, sector_center_for_torque_azimuth
+from sail_dynamics.core import switching
 from sail_dynamics.core.srp import Optics, PanelGeometry, srp_torque
 
 ROUND_OFF = 1e-12
@@ -23,7 +23,8 @@ def test_inside_panels_are_those_whose_centre_lies_in_the_sector():
     rng = np.random.default_rng(11)
     azimuth = (np.arange(K) + 0.5) * DELTA
     for _ in range(200):
-        center, width, phase = rng.uniform(-10, 10), rng.uniform(0, 2 * math.pi), rng.uniform(-50, 50)
+        center, width = rng.uniform(-10, 10), rng.uniform(0, 2 * math.pi)
+        phase = rng.uniform(-50, 50)
         pattern = ReflectivityPattern(center, width, 0.1, 0.8)
         inside = switching.panel_reflectivities(pattern, phase, K) == 0.1
         offset = np.array([_wrap(a + phase - center) for a in azimuth])

@@ -12,13 +12,19 @@ import math
 import numpy as np
 from builtin_interfaces.msg import Duration, Time
 from geometry_msgs.msg import Quaternion, Vector3
+from sensor_msgs.msg import Imu
+
 from sail_core import attitude, frames
 from sail_core.observation import SailObservation
 from sail_core.pattern import ReflectivityPattern
 from sail_core.units import NS_PER_S, seconds_to_ns
-from sail_msgs.msg import (AppliedReflectivity, EnergyReport, FilmShape, ReflectivityCommand,
-                           SailState)
-from sensor_msgs.msg import Imu
+from sail_msgs.msg import (
+    AppliedReflectivity,
+    EnergyReport,
+    FilmShape,
+    ReflectivityCommand,
+    SailState,
+)
 
 
 # -- time -----------------------------------------------------------------------------

@@ -6,16 +6,7 @@ to apply, or raises :class:`Refused` with a short ``reason`` (counted in
 ``/diagnostics``) and a message that names the field, the value and what is allowed.
 A refused input is never applied.
 
-Reasons (the keys of :class:`RefusalCounts`):
-
-- ``not_finite``: NaN or infinity in a number;
-- ``out_of_range``: a number outside its range (a reflectivity outside [0, 1], ...);
-- ``frame``: a frame_id other than the one the field is defined in;
-- ``stamp_future``: stamped later than the receiver's simulated time allows;
-- ``stamp_past``: stamped earlier than the receiver's simulated time allows;
-- ``not_unit``: a quaternion that is not of unit length;
-- ``length``: an array of the wrong length;
-- ``second_source``: a command from a second command source (see the plant).
+The reasons are those of :mod:`sail_core.refusals`.
 
 Used by the plant (``sail_dynamics``) and by the controller and the power monitor
 (``sail_controller``), so that one set of rules holds across the graph.
@@ -27,47 +18,12 @@ import math
 
 from sail_core import frames
 from sail_core.pattern import ReflectivityPattern
+from sail_core.refusals import Refused
 from sail_core.units import NS_PER_S
 
 from .conversions import stamp_ns
 
-REASONS = ("not_finite", "out_of_range", "frame", "stamp_future", "stamp_past", "not_unit",
-           "length", "second_source")
-
 UNIT_QUATERNION_TOL = 1e-5      # | |q| - 1 | allowed on incoming quaternions
-
-
-class Refused(ValueError):
-    """An input that must not be applied; ``reason`` is one of :data:`REASONS`."""
-
-    def __init__(self, reason: str, message: str):
-        assert reason in REASONS, reason
-        super().__init__(message)
-        self.reason = reason
-
-
-class RefusalCounts:
-    """How many inputs a node refused, by reason, and the last refusal's message."""
-
-    def __init__(self):
-        self.by_reason = dict.fromkeys(REASONS, 0)
-        self.last = ""
-
-    def count(self, exc: Refused, what: str) -> str:
-        """Count ``exc``; return the line to log ("refused WHAT: MESSAGE")."""
-        self.by_reason[exc.reason] += 1
-        self.last = f"refused {what}: {exc}"
-        return self.last
-
-    @property
-    def total(self) -> int:
-        return sum(self.by_reason.values())
-
-    def key_values(self) -> list:
-        """``[(key, value), ...]`` for a diagnostic status: the total, each reason, the last."""
-        return ([("refused_total", str(self.total))]
-                + [(f"refused_{r}", str(n)) for r, n in self.by_reason.items()]
-                + [("refused_last", self.last)])
 
 
 # -- the pieces -------------------------------------------------------------------

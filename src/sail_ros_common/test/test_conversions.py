@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from sail_ros_common.conversions import sail_state_msg, time_msg
 from sail_core.observation import initial_observation
 from sail_core.params import SailParameters
+from sail_ros_common.conversions import sail_state_msg, time_msg
 
 
 @pytest.mark.parametrize("time_s, sec, nanosec", [
@@ -47,8 +47,8 @@ def test_imu_is_the_body_frame_of_the_observation():
     quaternion product q_N * q_z(phi)), and its rate is N's rate seen in B plus the spin."""
     from dataclasses import replace
 
-    from sail_ros_common.conversions import imu_msg
     from sail_core import attitude
+    from sail_ros_common.conversions import imu_msg
 
     obs = replace(initial_observation(SailParameters()), spin_phase_rad=1.3,
                   omega_despun_rad_s=np.array([1e-3, -2e-3, 0.0]))

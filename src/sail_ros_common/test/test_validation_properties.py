@@ -13,16 +13,16 @@ import json
 import math
 
 import pytest
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
-
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Quaternion, Vector3
-from sail_msgs.msg import AppliedReflectivity, EnergyReport, ReflectivityCommand, SailState
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from sensor_msgs.msg import Imu
 
-from sail_ros_common import checkpoint, validation
 from sail_core.params import ParameterError, SailParameters
+from sail_core.refusals import REASONS, Refused
+from sail_msgs.msg import AppliedReflectivity, EnergyReport, ReflectivityCommand, SailState
+from sail_ros_common import checkpoint, validation
 from sail_ros_common.parameters import check_node_parameter
 
 EXAMPLES = 1000
@@ -83,8 +83,8 @@ def judged(seen, validator, *args):
     message; marks the outcome in ``seen`` (True accepted, False refused)."""
     try:
         values = validator(*args)
-    except validation.Refused as exc:
-        assert exc.reason in validation.REASONS and str(exc)
+    except Refused as exc:
+        assert exc.reason in REASONS and str(exc)
         seen.append(False)
         return None
     seen.append(True)
@@ -206,7 +206,7 @@ test_imu_estimate_validator = counted(_imu_estimate)
 def test_array_validator_refuses_the_wrong_length():
     # Fixed-size message arrays cannot arrive with the wrong length; the variable-size
     # ones that the validators take (lists) are checked.
-    with pytest.raises(validation.Refused) as exc:
+    with pytest.raises(Refused) as exc:
         validation.array("deflection_m", [0.0] * 8, 9)
     assert exc.value.reason == "length" and "8 elements" in str(exc.value)
 
@@ -324,6 +324,6 @@ def test_checkpoint_write_is_atomic_and_read_back(tmp_path):
 def test_stamp_window_without_a_past_bound():
     # Reports may lag without limit (behind None) but never lead by more than allowed.
     assert validation.stamp_within("t", 0, 10 * NS, NS, None) == 0
-    with pytest.raises(validation.Refused) as exc:
+    with pytest.raises(Refused) as exc:
         validation.stamp_within("t", 12 * NS, 10 * NS, NS, None)
     assert exc.value.reason == "stamp_future"

@@ -30,10 +30,11 @@ from pathlib import Path
 
 import numpy as np
 
+from sail_core.params import SailParameters
 from sail_core.pattern import ReflectivityPattern, sector_center_for_torque_azimuth
 from sail_dynamics.core.multibody import MultibodyPlant
 from sail_dynamics.core.paper_model import turn_with_flywheel, turn_without_flywheel
-from sail_core.params import SailParameters
+
 from . import figures
 
 SECTOR_ANGLES_RAD = (math.pi, math.pi / 2, math.pi / 4)
@@ -185,7 +186,8 @@ def markdown(rows1: list, rows2: list) -> str:
             f"| {r['sector']} | {r['paper_turn_time_s']:.1f} | {r['paper_energy_j'] / 1e3:.0f} | "
             f"{_fmt(r['multibody_turn_time_s'], '.4g')} | {r['multibody_energy_j'] / 1e3:.4g} | "
             f"{r['multibody_angle_at_paper_time_rad']:.3e} | "
-            f"{r['multibody_precession_rate_rad_s']:.4e} | {r['precession_rate_m_over_h_rad_s']:.4e} | "
+            f"{r['multibody_precession_rate_rad_s']:.4e} | "
+            f"{r['precession_rate_m_over_h_rad_s']:.4e} | "
             f"{r['turn_axis_from_om_rad']:.3f} | {r['paper_spin_rate_change_rad_s']:.2e} | "
             f"{r['multibody_spin_rate_change_rad_s']:.2e} |")
     out += ["", "Table 2 (flywheel cancelling the hub + film momentum)", "",

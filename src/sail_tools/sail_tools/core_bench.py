@@ -18,9 +18,9 @@ import sys
 import time
 from typing import Callable, Dict
 
+from sail_core.params import SailParameters
 from sail_core.pattern import ReflectivityPattern, sector_center_for_torque_azimuth
 from sail_dynamics.core.multibody import MultibodyPlant, PatternBatch
-from sail_core.params import SailParameters
 
 Benchmark = Callable[[int], Dict[str, float]]
 BENCHMARKS: Dict[str, Benchmark] = {}

@@ -22,6 +22,7 @@ import sys
 from pathlib import Path
 
 from sail_core.params import ParameterError, SailParameters, parse_assignment
+
 from . import figures
 from .paper_cli import PAPER_TABLE1, PAPER_TABLE2, table1_row, table2_row
 

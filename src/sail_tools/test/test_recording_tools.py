@@ -11,13 +11,13 @@ import math
 
 import pytest
 from builtin_interfaces.msg import Duration
-from rclpy.serialization import serialize_message
 from mcap_ros2._dynamic import generate_dynamic
+from rclpy.serialization import serialize_message
 
-from sail_tools import recorder, recording, replay
 from sail_bringup.run_scenario import Progress
 from sail_msgs.action import Reorient
 from sail_msgs.msg import EnergyReport, FilmShape, SailState
+from sail_tools import recorder, recording, replay
 
 NS = 1_000_000_000
 
@@ -81,7 +81,8 @@ def test_action_feedback_definition_is_the_goal_id_and_the_feedback_section():
     msg.feedback.time_elapsed = Duration(sec=12, nanosec=5)
     with pytest.raises(Exception, match="invalid message name"):
         generate_dynamic(name, text)         # mcap-ros2-support's parser refuses the '_'
-    decoders = generate_dynamic(recording._without_underscores(name), recording._tolerant_text(text))
+    decoders = generate_dynamic(recording._without_underscores(name),
+                                recording._tolerant_text(text))
     got = decoders["sail_msgs/action/ReorientFeedbackMessage"](serialize_message(msg))
     assert list(got.goal_id.uuid) == list(range(16))
     assert (got.feedback.remaining_error_rad, got.feedback.phase) == (0.25,
@@ -151,8 +152,9 @@ def test_progress_without_an_expected_time_logs_tenths_of_the_error():
 
 
 def test_window_mean_of_a_pulsing_sector_is_its_duty_cycle_power():
-    from sail_tools.plots import window_mean
     import numpy as np
+
+    from sail_tools.plots import window_mean
 
     # 1000 periods of 1 s, the sector on every other period at 6597.3 W (Table 1, pi).
     t = np.arange(1001, dtype=float)

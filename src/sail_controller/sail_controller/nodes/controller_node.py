@@ -24,7 +24,10 @@ from builtin_interfaces.msg import Duration, Time
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.node import Node
 from rclpy.task import Future
+from sensor_msgs.msg import Imu
+
 from sail_core.params import SailParameters
+from sail_core.refusals import RefusalCounts, Refused
 from sail_core.units import NS_PER_S as NS
 from sail_msgs.action import Reorient
 from sail_msgs.msg import EnergyReport, ReflectivityCommand, SailState
@@ -33,7 +36,6 @@ from sail_ros_common import qos, validation
 from sail_ros_common.diagnostics import OK, WARN, Diagnostics
 from sail_ros_common.node import run
 from sail_ros_common.parameters import declare_node_parameters
-from sensor_msgs.msg import Imu
 
 from ..core import reorient as core
 
@@ -113,7 +115,7 @@ class ControllerNode(Node):
         self.last_command = None             # the last command sent, for a re-send
         self._energy_timer = None
         self.steady = rclpy.clock.Clock(clock_type=rclpy.clock.ClockType.STEADY_TIME)
-        self.refusals = validation.RefusalCounts()
+        self.refusals = RefusalCounts()
         self.states = 0
         self.diagnostics = Diagnostics(self, "sail/controller", "sail_controller")
         self._last_state_wall_ns = None
@@ -138,7 +140,7 @@ class ControllerNode(Node):
         # a message (a plain rejection could not say why).
         return GoalResponse.ACCEPT
 
-    def _refuse(self, exc: validation.Refused, what: str) -> None:
+    def _refuse(self, exc: Refused, what: str) -> None:
         self.get_logger().warn(self.refusals.count(exc, what), throttle_duration_sec=1.0)
         self.publish_diagnostics()
 
@@ -155,7 +157,7 @@ class ControllerNode(Node):
             # than the period they close (stamped at its end) and the skew.
             now, ahead, _ = self._skew()
             validation.stamp_within("header.stamp", stamp, now, ahead + self.period_ns, None)
-        except validation.Refused as exc:
+        except Refused as exc:
             self._refuse(exc, "energy report")
             return
         self.energy_by_stamp[stamp] = (energy, power)
@@ -177,7 +179,7 @@ class ControllerNode(Node):
     def on_estimate(self, msg: Imu):
         try:
             validation.imu_estimate(msg, *self._skew())
-        except validation.Refused as exc:
+        except Refused as exc:
             self._refuse(exc, "attitude estimate")
             return
         self.estimate = msg
@@ -229,7 +231,7 @@ class ControllerNode(Node):
     def on_state(self, state: SailState):
         try:
             stamp = validation.sail_state(state, *self._skew())
-        except validation.Refused as exc:
+        except Refused as exc:
             self._refuse(exc, "sail state")
             return
         self.states += 1

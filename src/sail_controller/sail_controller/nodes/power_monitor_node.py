@@ -21,6 +21,8 @@ import sys
 import rclpy
 from action_msgs.msg import GoalStatus, GoalStatusArray
 from rclpy.node import Node
+
+from sail_core.refusals import RefusalCounts, Refused
 from sail_core.units import NS_PER_S as NS
 from sail_msgs.msg import AppliedReflectivity, EnergyReport
 from sail_ros_common import checkpoint, qos, validation
@@ -56,7 +58,7 @@ class PowerMonitorNode(Node):
         self.cfg = declare_node_parameters(self, NODE_PARAMETERS)
         self.ledger = EnergyLedger(self.cfg["switching_power_w_m2"])
         self.turn_goal = None
-        self.refusals = validation.RefusalCounts()
+        self.refusals = RefusalCounts()
         self.resumed_from = ""
         if self.cfg["checkpoint_path"]:
             self._resume(self.cfg["checkpoint_path"])
@@ -133,13 +135,13 @@ class PowerMonitorNode(Node):
                     f"a new plant simulation ({msg.plant_run_id}): the plant restarted; "
                     f"the books go on from {self.ledger.energy_j:.9g} J")
             outcome = self.ledger.add_period(start_ns, period_s, area)
-        except validation.Refused as exc:
+        except Refused as exc:
             self.get_logger().warn(self.refusals.count(exc, "applied-command report"))
             self.publish_diagnostics()
             return
         except ValueError as exc:     # straddles the books: cannot be booked exactly
             self.get_logger().warn(self.refusals.count(
-                validation.Refused("out_of_range", str(exc)), "applied-command report"))
+                Refused("out_of_range", str(exc)), "applied-command report"))
             self.publish_diagnostics()
             return
         if outcome == "duplicate":

@@ -44,14 +44,16 @@ from rclpy.clock import Clock as RosClock
 from rclpy.clock import ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Imu
+
 from sail_core.pattern import ReflectivityPattern
+from sail_core.refusals import RefusalCounts, Refused
 from sail_msgs.msg import AppliedReflectivity, FilmShape, ReflectivityCommand, SailState
 from sail_ros_common import conversions as cv
 from sail_ros_common import qos, validation
 from sail_ros_common.diagnostics import ERROR, OK, WARN, Diagnostics
 from sail_ros_common.node import run
 from sail_ros_common.parameters import declare_node_parameters, declare_sail_parameters
-from sensor_msgs.msg import Imu
 
 from ..core.plants import MODELS, make_plant
 
@@ -104,7 +106,7 @@ class PlantNode(Node):
         self.commanded = False               # lockstep: no hold policy before the first command
         self.periods = 0
         self.late_commands = 0               # lockstep periods run by the hold policy
-        self.refusals = validation.RefusalCounts()
+        self.refusals = RefusalCounts()
         self.last_command_ns = None          # stamp of the last accepted command
         self.watchdog_tripped = False
         self.source = None                   # the command source followed
@@ -145,7 +147,7 @@ class PlantNode(Node):
             pattern, stamp, until = validation.reflectivity_command(
                 msg, self.time_ns, ahead, behind)
             self._check_source(msg.source)
-        except validation.Refused as exc:
+        except Refused as exc:
             self.get_logger().warn(self.refusals.count(exc, "reflectivity command"),
                                    throttle_duration_sec=1.0)
             self.publish_diagnostics()
@@ -170,7 +172,7 @@ class PlantNode(Node):
             self.source = source
             return
         if self.source is not None and self.source in self._command_publishers():
-            raise validation.Refused(
+            raise Refused(
                 "second_source", f"source {source!r} is not {self.source!r}, the command "
                 f"source followed (publishers on the topic: {', '.join(self.cmd_publishers)})")
         if self.source is not None:
