@@ -1,9 +1,15 @@
 """Graph tier: the launcher starts processes, reports a node that dies, and stops them."""
 
+import json
 import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
+
+from ament_index_python.packages import get_package_prefix
+
+LAUNCH = str(Path(get_package_prefix("sail_bringup")) / "lib" / "sail_bringup" / "launch")
 
 
 def test_launcher_exits_non_zero_when_a_node_dies(tmp_path):
@@ -13,7 +19,7 @@ def test_launcher_exits_non_zero_when_a_node_dies(tmp_path):
         "  - {package: sail_controller, executable: power_monitor, name: power_monitor}\n"
         "  - {package: sail_dynamics, executable: plant, name: plant,\n"
         "     parameters: {mode: realtime}}\n")
-    proc = subprocess.Popen([sys.executable, "-m", "sail_bringup.launch", str(graph),
+    proc = subprocess.Popen([LAUNCH, str(graph),
                              "--log-dir", str(tmp_path / "logs")],
                             stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 30
@@ -36,7 +42,7 @@ def test_launcher_passes_sigterm_on_and_exits_zero(tmp_path):
     graph = tmp_path / "graph.yaml"
     graph.write_text("nodes:\n"
                      "  - {package: sail_dynamics, executable: plant, name: plant}\n")
-    proc = subprocess.Popen([sys.executable, "-m", "sail_bringup.launch", str(graph)],
+    proc = subprocess.Popen([LAUNCH, str(graph)],
                             stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 30
     err_lines = []
@@ -49,3 +55,58 @@ def test_launcher_passes_sigterm_on_and_exits_zero(tmp_path):
     assert proc.wait(timeout=30) == 0, "".join(err_lines) + proc.stderr.read()
     kids = subprocess.run(["pgrep", "-P", str(proc.pid)], capture_output=True, text=True)
     assert kids.stdout.strip() == ""
+
+
+def _isolated_install(tmp_path):
+    """sail_bringup built by colcon's default (isolated, copying) install into tmp_path,
+    and an environment in which that install comes first."""
+    import os
+
+    root = Path(__file__).resolve().parents[1]
+    built = subprocess.run(
+        ["colcon", "--log-base", str(tmp_path / "log"), "build", "--base-paths",
+         str(root / "src" / "sail_bringup"), "--build-base", str(tmp_path / "build"),
+         "--install-base", str(tmp_path / "install")],
+        cwd=tmp_path, capture_output=True, text=True)
+    assert built.returncode == 0, built.stdout + built.stderr
+    prefix = tmp_path / "install" / "sail_bringup"
+    site = next(prefix.glob("lib/python*/site-packages"))
+    env = dict(os.environ)
+    env["AMENT_PREFIX_PATH"] = f"{prefix}:{env['AMENT_PREFIX_PATH']}"
+    env["PYTHONPATH"] = f"{site}:{env.get('PYTHONPATH', '')}"
+    return prefix, env
+
+
+def test_installed_graph_and_scenarios_work_in_an_isolated_install(tmp_path):
+    """The graph and parameter files and the scenarios are found through the ament index
+    and refer only to files of their own install (a path into another package's share
+    folder resolves only in a merged or symlinked install). Then the installed launcher
+    starts the installed graph."""
+    prefix, env = _isolated_install(tmp_path)
+    probe = subprocess.run([sys.executable, "-c", (
+        "import json; from sail_bringup import paths; "
+        "from sail_bringup.launch import load_graph_file; "
+        "specs = load_graph_file(paths.config_file('graph.yaml')); "
+        "print(json.dumps({'graph': str(paths.config_file('graph.yaml')), "
+        "'params': [p for s in specs for p in s.params_files], "
+        "'scenarios': sorted(str(p) for p in paths.scenarios_dir().glob('*.yaml'))}))")],
+        env=env, capture_output=True, text=True)
+    assert probe.returncode == 0, probe.stderr
+    found = json.loads(probe.stdout)
+    share = prefix / "share" / "sail_bringup"
+    assert Path(found["graph"]) == share / "config" / "graph.yaml"
+    assert len(found["params"]) == 3
+    for path in [found["graph"], *found["params"], *found["scenarios"]]:
+        assert Path(path).is_file() and not Path(path).is_symlink(), path
+        assert Path(path).is_relative_to(share), path
+    assert {Path(p).name for p in found["scenarios"]} >= {"table1_pi.yaml",
+                                                          "closed_loop_flywheel.yaml"}
+    proc = subprocess.Popen([str(prefix / "lib" / "sail_bringup" / "launch")], env=env,
+                            stderr=subprocess.PIPE, text=True)
+    lines = []
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline and not any("graph up" in ln for ln in lines):
+        lines.append(proc.stderr.readline())
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(timeout=30) == 0, "".join(lines) + proc.stderr.read()
+    assert any("graph up: plant, power_monitor, controller" in ln for ln in lines), lines

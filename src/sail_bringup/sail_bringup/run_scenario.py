@@ -21,6 +21,7 @@ from builtin_interfaces.msg import Duration
 from rclpy.action import ActionClient
 
 from sail_msgs.action import Reorient
+from sail_ros_common.conversions import PHASE_NAMES
 
 from .launch import Graph, GraphTimeout, NodeDied, NodeSpec
 from .paths import find_scenario, scenarios_dir
@@ -158,7 +159,8 @@ class Progress:
         bar = "#" * int(20 * done) + "." * (20 - int(20 * done))
         line = (f"[{bar}] {100 * done:3.0f} %  t={t:9.1f} s  "
                 f"error={fb.remaining_error_rad:8.5f} rad  "
-                f"P={fb.power_w:7.1f} W  E={fb.energy_j / 1e3:9.2f} kJ  {fb.phase}")
+                f"P={fb.power_w:7.1f} W  E={fb.energy_j / 1e3:9.2f} kJ  "
+                f"{PHASE_NAMES.get(fb.phase, fb.phase)}")
         tenths = (int(10 * done), int(10 * t / self.expected_time_s)
                   if self.expected_time_s else -1)
         if self.tty:

@@ -18,6 +18,7 @@ from sail_core import attitude, frames
 from sail_core.observation import SailObservation
 from sail_core.pattern import ReflectivityPattern
 from sail_core.units import NS_PER_S, seconds_to_ns
+from sail_msgs.action import Reorient
 from sail_msgs.msg import (
     AppliedReflectivity,
     EnergyReport,
@@ -25,6 +26,10 @@ from sail_msgs.msg import (
     ReflectivityCommand,
     SailState,
 )
+
+PHASE_NAMES = {value: name.removeprefix("PHASE_").lower()
+               for name, value in vars(Reorient.Feedback).items() if name.startswith("PHASE_")}
+"""Reorient feedback phase -> its name ("accelerate", "coast", ...), for displays."""
 
 
 # -- time -----------------------------------------------------------------------------

@@ -16,6 +16,7 @@ import sys
 from pathlib import Path
 
 from sail_core.units import NS_PER_S as NS
+from sail_ros_common.conversions import PHASE_NAMES
 
 from .recording import RecordingError, check_recording, read_messages, stamp_s
 
@@ -102,7 +103,7 @@ def format_text(s: dict) -> str:
                      ("switched area x time", f"{t['switched_area_time_m2_s']:.6g} m^2 s")]
         if "last_feedback_phase" in t:
             rows += [("last feedback", f"{t['last_feedback_remaining_error_rad']:.5f} rad "
-                      f"to go, phase {t['last_feedback_phase']}")]
+                      f"to go, phase {PHASE_NAMES.get(t['last_feedback_phase'], '?')}")]
         w = max(len(k) for k, _ in rows)
         lines += [f"  {k:<{w}}  {v}" for k, v in rows]
     return "\n".join(lines)
