@@ -1,7 +1,8 @@
 """Graph tier, fault injection: real node processes killed, restarted, stalled, fed
 hostile messages, given a second command source and a lossy command link.
 
-Each test names the fault; the note of issue 7 tabulates them. The references: the
+Each test names the fault; the README's "When things go wrong" tabulates them. The
+references: the
 energy the plant reported applying (eq 21 summed over ``reflectivity_applied``), the
 uncrashed run of the same scenario, and the plant's own safe pattern (zero switched
 area).
@@ -24,7 +25,7 @@ from sail_msgs.action import Reorient
 from sail_msgs.msg import ReflectivityCommand
 
 W_S = 7.0                        # the paper's switching_power_w_m2, W/m^2
-ENERGY_REL = 1e-3                # issue 7: within 0.1 % of the run without the crash
+ENERGY_REL = 1e-3                # a crash costs no energy: within 0.1 % of the clean run
 
 # A closed-loop turn of the paper model: 0.5 rad, 0.5 s periods (~500 periods, a few
 # seconds of wall time), so that a fault can land in the middle of it.
@@ -114,7 +115,7 @@ def test_controller_kill_9_leaves_the_plant_safe_and_a_restart_serves_a_new_goal
         fg.graph.restart("controller")
         result = fg.result(fg.send_goal())
     assert result.error_code == Reorient.Result.NONE, result.error_msg
-    assert result.final_error_rad < 0.01        # issue 5's arrival tolerance, rad
+    assert result.final_error_rad < 0.01        # closed-loop arrival tolerance, rad
 
 
 def test_plant_kill_9_and_restart_aborts_the_goal_and_keeps_the_books(tmp_path):

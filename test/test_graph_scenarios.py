@@ -14,7 +14,7 @@ from sail_bringup.scenario import load_scenario
 from sail_core.params import SailParameters
 
 SCENARIOS = scenarios_dir()          # the installed scenarios (share/sail_bringup)
-ARRIVE_TOL_RAD = 0.01         # issue 5: a closed-loop turn ends within 0.01 rad
+ARRIVE_TOL_RAD = 0.01         # a closed-loop turn ends within 0.01 rad of its target
 
 
 def run_file(name, tmp_path):

@@ -20,8 +20,8 @@ from sail_dynamics.core.paper_model import turn_without_flywheel
 from sail_dynamics.core.plants import make_plant
 
 SCENARIOS = scenarios_dir()          # the installed scenarios (share/sail_bringup)
-GRAPH_VS_CORE_REL = 5e-3      # issue 5: the graph matches the core within 0.5 %
-ARRIVE_TOL_RAD = 0.01         # issue 5: a closed-loop turn ends within 0.01 rad
+GRAPH_VS_CORE_REL = 5e-3      # the graph matches the ROS-free cores within 0.5 %
+ARRIVE_TOL_RAD = 0.01         # a closed-loop turn ends within 0.01 rad of its target
 RATE_TOL_RAD_S = 2e-5         # the controller's rate_tol_rad_s: "stopped"
 
 

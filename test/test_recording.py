@@ -135,7 +135,7 @@ def test_counts_and_values_match_the_runs_result(recorded, messages):
     rate = math.hypot(final.omega_despun_rad_s.x, final.omega_despun_rad_s.y)
     assert rate == pytest.approx(recorded["final_rate_rad_s"], rel=1e-9)
     assert final.turned_angle_rad == pytest.approx(SCENARIO["goal"]["turn_angle_rad"],
-                                                 abs=0.01)    # issue 5's arrival tolerance
+                                                 abs=0.01)    # closed-loop arrival tolerance, rad
     assert final.model == "multibody" and final.has_flywheel
 
     # The film shape (latched) every FILM_SHAPE_EVERY periods; the clock every period

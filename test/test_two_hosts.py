@@ -1,4 +1,4 @@
-"""Graph tier, issue 7 "Two hosts": the plant and the flight software in two network
+"""Graph tier, "Two hosts" (README): the plant and the flight software in two network
 namespaces joined by a veth pair, talking DDS over UDP, complete a turn.
 
 Host A (10.231.0.1) runs the plant. Host B (10.231.0.2) runs the controller, the power
@@ -172,7 +172,7 @@ def test_turn_across_two_hosts(hosts, discovery, tmp_path):
     # stop are only shown: on a loaded machine a node has been seen to need more than
     # Graph.stop()'s 5 s after SIGINT (SIGKILLed, -9), which is no two-hosts matter.
     # Reference: the ROS-free cores stepped in a plain loop (test_graph_turns.offline),
-    # the same reference and tolerance as the one-host graph tests (issue 5: 0.5 %).
+    # the same reference and tolerance as the one-host graph tests (0.5 %).
     ref = offline(sc)
     assert got["turn_time_s"] == pytest.approx(ref["turn_time_s"], rel=GRAPH_VS_CORE_REL)
     assert got["energy_j"] == pytest.approx(ref["energy_j"], rel=GRAPH_VS_CORE_REL)

@@ -24,9 +24,9 @@ from sail_msgs.action import Reorient
 DISCOVERY_TIMEOUT_S = 20.0
 # After discovery, before the goal: nothing. Seeing a node's name does not mean every
 # reader has matched its writers (a discovery message lost at start-up is repaired on
-# the next 3 s heartbeat), but the books no longer depend on it: reflectivity_applied
-# and energy are transient-local, and the controller re-sends a command the waiting
-# plant did not get. (With volatile books, 5 of 16 runs here came back with NaN energy.)
+# the next 3 s heartbeat), but the books do not depend on it: reflectivity_applied and
+# energy are transient-local, and the controller re-sends a command the waiting plant
+# did not get (with volatile books, 5 of 16 runs here came back with NaN energy).
 SETTLE_S = 0.0
 
 

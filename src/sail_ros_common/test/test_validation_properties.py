@@ -5,7 +5,7 @@ mixed with good ones.
 The property, for every input: the validator either returns values that an
 independent oracle (plain math below) finds valid, or raises its documented refusal
 with a reason and a message; it never crashes with anything else, and never lets an
-invalid value through. Each test counts its examples and asserts the 1000 (issue 7).
+invalid value through. Each test counts its examples and asserts all 1000 ran.
 Examples are derandomised, so CI is reproducible.
 """
 

@@ -1,7 +1,7 @@
 """The ``./sail paper`` command, run in-process through ``main(argv)``.
 
-References: the paper's tables (PAPER_TABLE1/2 in paper_cli.py) and the key layout
-required by issue 3.
+References: the paper's tables (PAPER_TABLE1/2 in paper_cli.py) and the JSON key layout
+the README documents.
 """
 
 import json
