@@ -12,7 +12,7 @@ import pytest
 from sail_bringup.paths import scenarios_dir
 from sail_bringup.run_scenario import Progress, run
 from sail_bringup.scenario import load_scenario, scenario_from_mapping
-from sail_controller.core import reorient as law
+from sail_controller.core.goals import Goal, plan
 from sail_core.observation import SailObservation
 from sail_core.params import SailParameters
 from sail_core.pattern import ReflectivityPattern
@@ -34,26 +34,20 @@ def offline(scenario) -> dict:
     reference the graph must reproduce. Lockstep: one law decision per period."""
     params = SailParameters.from_mapping(scenario.parameters)
     plant = make_plant(scenario.model, params, scenario.with_flywheel)
-    model = law.SailModel(**{k: getattr(params, k) for k in law.SailModel.__dataclass_fields__})
     period = scenario.control_period_s
-    goal = law.Goal(**scenario.goal_fields())
+    goal = Goal(**scenario.goal_fields())
     state, t, energy = plant.initial_state(), 0.0, 0.0
     safe = ReflectivityPattern.uniform(params.reflectivity_high)
     controller = None
     while True:
         film = plant.film_shape(state, safe)[1]
         obs: SailObservation = plant.observe(state, t, film)
-        meas = law.Measurement(t, obs.q_despun_to_inertial, obs.omega_despun_rad_s,
-                               obs.momentum_total_n_m_s, model=plant.name,
-                               has_flywheel=plant.has_flywheel)
         if controller is None:
-            controller = law.plan(goal, meas, model, period)[0]
-        decision = controller.decide(meas)
+            controller = plan(goal, obs, params, period).law
+        decision = controller.decide(obs)
         if decision.done:
             return {"turn_time_s": t, "energy_j": energy}
-        p = decision.pattern
-        pattern = ReflectivityPattern(p.center_azimuth_rad, p.width_rad,
-                                      p.reflectivity_inside, p.reflectivity_outside)
+        pattern = decision.pattern
         energy += params.switching_power_w_m2 * plant.switched_area_m2(state, pattern, period) \
             * period
         state = plant.step(state, pattern, period)

@@ -35,19 +35,19 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from sail_controller.core.model import MODEL_PARAMETER_NAMES
+from sail_controller.core.reorient_action import Strategy, Target, scenario_name
+
 TOP_KEYS = {"name", "description", "model", "with_flywheel", "mode", "speed_factor",
             "control_period_s", "parameters", "goal", "controller", "plant", "power_monitor",
             "estimator", "max_wall_time_s"}
 GOAL_KEYS = {"target", "turn_angle_rad", "spin_axis", "sun_angle_rad", "strategy",
              "sector_angle_rad", "time_allowance_s"}
-TARGETS = {"sun_angle": 0, "spin_axis": 1, "turn_angle": 2}
-STRATEGIES = {"paper_open_loop": 0, "closed_loop": 1}
-# Sail parameters the controller's model and the power monitor share with the plant.
-CONTROLLER_MODEL_KEYS = ("solar_flux_w_m2", "film_radius_m", "hub_radius_m",
-                         "reflectivity_high", "reflectivity_low", "inertia_spin_kg_m2",
-                         "inertia_transverse_kg_m2", "sail_inertia_kg_m2",
-                         "flywheel_momentum_ratio", "switching_power_w_m2",
-                         "turn_axis_angle_rad", "max_sail_rate_rad_s")
+# The Reorient constants under their scenario names ("turn_angle", "closed_loop").
+TARGETS = {scenario_name(t): int(t) for t in Target}
+STRATEGIES = {scenario_name(s): int(s) for s in Strategy}
+# The sail parameters of the controller's model (the power monitor's w_s is its own).
+CONTROLLER_MODEL_KEYS = MODEL_PARAMETER_NAMES
 PLANT_RESERVED = {"model", "with_flywheel", "mode", "speed_factor", "control_period_s"}
 
 

@@ -1,0 +1,172 @@
+"""Reorient goals and their planning: from a goal and the first observation to a law.
+
+:func:`plan` checks the goal, resolves its target (the registry :data:`TARGETS`, one
+resolver per :class:`~.reorient_action.Target`), chooses the sector angle
+(:mod:`.sectors`) and builds the law of the goal's strategy (:data:`.laws.LAWS`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable, NamedTuple, Optional
+
+import numpy as np
+
+from sail_core import attitude
+from sail_core.observation import SailObservation
+from sail_core.params import SailParameters
+from sail_core.units import TWO_PI
+
+from .geometry import paper_turn_axis
+from .laws import LAWS, ControlLaw, LawRequest
+from .reorient_action import ErrorCode, GoalError, Strategy, Target, choices_text
+from .sectors import choose_sector_angle
+
+SIDE_MIN_NORM = 1e-12
+"""The spin axis counts as on the sun line when its part across it is below this."""
+
+MIN_TURN_RAD = 1e-9
+"""The sector choice plans a turn of at least this angle, rad."""
+
+
+@dataclass(frozen=True)
+class Goal:
+    """The fields of a Reorient goal in SI units. ``target_type`` and ``strategy`` are the
+    message's integers (checked by :func:`plan`); ``time_allowance_s`` 0 = no limit."""
+
+    target_type: int
+    strategy: int
+    target_sun_angle_rad: float = 0.0
+    target_spin_axis: tuple = (0.0, 0.0, 1.0)
+    target_turn_angle_rad: float = 0.0
+    sector_angle_rad: float = 0.0
+    time_allowance_s: float = 0.0
+
+
+@dataclass(frozen=True)
+class ResolvedTarget:
+    """Where a goal takes z_B: the unit target in I, (3,), and, for a turn about the
+    paper's OM, that axis in I (else None)."""
+
+    axis_inertial: np.ndarray
+    turn_axis_inertial: Optional[np.ndarray] = None
+
+
+class Plan(NamedTuple):
+    """The law that serves a goal, and the sector angle it uses, rad."""
+
+    law: ControlLaw
+    sector_angle_rad: float
+
+
+TargetResolver = Callable[[Goal, SailObservation, SailParameters], ResolvedTarget]
+
+TARGETS: "dict[Target, TargetResolver]" = {}
+"""The registry: the resolver of each kind of target."""
+
+
+def register_target(target: Target):
+    """Decorator: register the decorated resolver for goals of ``target``."""
+    target = Target(target)
+
+    def add(resolver: TargetResolver) -> TargetResolver:
+        if target in TARGETS:
+            raise ValueError(f"a resolver is already registered for {target!r}")
+        TARGETS[target] = resolver
+        return resolver
+    return add
+
+
+def _invalid(message: str) -> GoalError:
+    return GoalError(ErrorCode.INVALID_GOAL, message)
+
+
+@register_target(Target.TURN_ANGLE)
+def turn_angle_target(goal: Goal, start: SailObservation,
+                      params: SailParameters) -> ResolvedTarget:
+    """z_B turned by ``target_turn_angle_rad`` about the paper's OM (eq 9)."""
+    if not 0.0 < goal.target_turn_angle_rad <= math.pi:
+        raise _invalid(f"target_turn_angle_rad = {goal.target_turn_angle_rad!r}: must lie in "
+                       "(0, pi] rad")
+    turn_axis = paper_turn_axis(start, params)
+    target = np.array(attitude.rotate_vector(turn_axis, goal.target_turn_angle_rad,
+                                             start.spin_axis))
+    return ResolvedTarget(target, turn_axis)
+
+
+@register_target(Target.SPIN_AXIS)
+def spin_axis_target(goal: Goal, start: SailObservation,
+                     params: SailParameters) -> ResolvedTarget:
+    """z_B onto the direction ``target_spin_axis`` (I, any length)."""
+    t = np.asarray(goal.target_spin_axis, dtype=float)
+    t = t / max(np.max(np.abs(t)), 1e-300)    # scale first: (0, 0, 1e308) is a direction
+    if np.linalg.norm(t) == 0.0:
+        raise _invalid("target_spin_axis = (0, 0, 0): must be a non-zero direction")
+    return ResolvedTarget(t / np.linalg.norm(t))
+
+
+@register_target(Target.SUN_ANGLE)
+def sun_angle_target(goal: Goal, start: SailObservation,
+                     params: SailParameters) -> ResolvedTarget:
+    """The nearest axis at the sun angle ``target_sun_angle_rad``: in the plane of the
+    spin axis and the sun line (about OM if the spin axis is on the sun line)."""
+    if not 0.0 <= goal.target_sun_angle_rad < math.pi / 2:
+        raise _invalid(f"target_sun_angle_rad = {goal.target_sun_angle_rad!r}: must lie in "
+                       "[0, pi/2) rad")
+    z0, sun = start.spin_axis, start.sun_direction_inertial
+    side = z0 - np.dot(z0, sun) * sun
+    side = side / np.linalg.norm(side) if np.linalg.norm(side) > SIDE_MIN_NORM else \
+        paper_turn_axis(start, params)
+    return ResolvedTarget(math.cos(goal.target_sun_angle_rad) * sun
+                          + math.sin(goal.target_sun_angle_rad) * side)
+
+
+def _check_fields(goal: Goal) -> "tuple[Target, Strategy]":
+    for name in ("target_sun_angle_rad", "target_spin_axis", "target_turn_angle_rad",
+                 "sector_angle_rad", "time_allowance_s"):
+        value = getattr(goal, name)
+        if not np.all(np.isfinite(np.atleast_1d(np.asarray(value, dtype=float)))):
+            raise _invalid(f"{name} = {value!r}: must be finite")
+    if goal.strategy not in LAWS:
+        raise _invalid(f"strategy = {goal.strategy!r}: must be {choices_text(Strategy)}")
+    if not 0.0 <= goal.sector_angle_rad <= TWO_PI:
+        raise _invalid(f"sector_angle_rad = {goal.sector_angle_rad!r}: must lie in "
+                       "(0, 2*pi] rad, or be 0 for automatic")
+    if goal.time_allowance_s < 0.0:
+        raise _invalid(f"time_allowance = {goal.time_allowance_s!r} s: must be >= 0 "
+                       "(0 = no limit)")
+    if goal.target_type not in TARGETS:
+        raise _invalid(f"target_type = {goal.target_type!r}: must be {choices_text(Target)}")
+    return Target(goal.target_type), Strategy(goal.strategy)
+
+
+def plan(goal: Goal, start: SailObservation, params: SailParameters, control_period_s: float,
+         arrive_tol_rad: float = 2e-3, rate_tol_rad_s: float = 2e-5) -> Plan:
+    """The law that serves ``goal`` from ``start``, and its sector angle.
+
+    Raises
+    ------
+    GoalError
+        INVALID_GOAL (a field out of range, named with its value) or INFEASIBLE (no
+        sector angle meets the time allowance).
+    """
+    target_type, strategy = _check_fields(goal)
+    target = TARGETS[target_type](goal, start, params)
+    turn_angle_rad = attitude.angle_between(start.spin_axis, target.axis_inertial)
+    if goal.sector_angle_rad > 0.0:
+        sector_rad = goal.sector_angle_rad
+    else:
+        cos_sun = min(start.cos_sun_angle,
+                      float(np.dot(target.axis_inertial, start.sun_direction_inertial)))
+        choice = choose_sector_angle(params, max(turn_angle_rad, MIN_TURN_RAD),
+                                     goal.time_allowance_s, start.has_flywheel, cos_sun)
+        if choice is None:
+            raise GoalError(ErrorCode.INFEASIBLE, f"no sector angle up to 2*pi turns "
+                            f"{turn_angle_rad:.4f} rad within the allowance of "
+                            f"{goal.time_allowance_s} s")
+        sector_rad = choice.sector_angle_rad
+    law = LAWS[strategy](LawRequest(
+        params, start, target.axis_inertial, turn_angle_rad, target.turn_axis_inertial,
+        sector_rad, control_period_s, arrive_tol_rad, rate_tol_rad_s))
+    return Plan(law, sector_rad)

@@ -1,0 +1,287 @@
+"""The control laws, and the registry from strategy to law. Plain numpy, no ROS.
+
+Every law follows :class:`ControlLaw`: it is built once per goal, from the planned goal
+(:class:`LawRequest`), and answers each control period's
+:class:`~sail_core.observation.SailObservation` with a :class:`Decision`: the
+reflectivity pattern in the despun frame N, the phase, the angle still to go, and
+whether the goal is reached. A new law is a class with ``decide`` and a factory
+registered for its :class:`~.reorient_action.Strategy` with :func:`register_law`.
+
+The laws
+--------
+- :class:`OpenLoopTurn`: the paper's profile for Table 1 (eqs 7-21): hold the sector so
+  that its torque points along the turn axis OM (eq 9) until the spin axis has turned
+  by the commanded angle. It never brakes, as in the paper.
+- :class:`OpenLoopFlywheelTurn`: the paper's profile for Table 2 (eqs 22-40): hold the
+  sector until the sail's rate about the total momentum reaches ``max_sail_rate_rad_s``
+  (eq 25 and the limit of eq 29), then let it turn freely until the attitude has turned
+  by the commanded angle.
+- :class:`ClosedLoopTurn`: a momentum-error law that arrives at the target and stops
+  there (the paper never stops).
+
+``Strategy.PAPER_OPEN_LOOP`` takes the first or the second by whether the flywheel is on
+board; ``Strategy.CLOSED_LOOP`` the third.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable, Optional, Protocol, runtime_checkable
+
+import numpy as np
+
+from sail_core import attitude
+from sail_core.observation import SailObservation
+from sail_core.params import SailParameters
+from sail_core.pattern import ReflectivityPattern
+
+from .geometry import paper_turn_axis, pattern_for_torque
+from .model import sector_torque_n_m, transverse_inertia_kg_m2
+from .reorient_action import ErrorCode, GoalError, Phase, Strategy
+
+AXIS_MIN_NORM = 1e-12
+"""|z x z_target| below this: the target is the present axis or its opposite."""
+
+
+@dataclass(frozen=True)
+class Decision:
+    """What a law decides for one control period.
+
+    Attributes
+    ----------
+    pattern : the reflectivity pattern to hold, in N.
+    phase : what the law is doing (``Reorient.Feedback.phase``).
+    remaining_error_rad : angle still to go, rad, >= 0.
+    done : the goal is reached; ``pattern`` is then the uniform film.
+    """
+
+    pattern: ReflectivityPattern
+    phase: Phase
+    remaining_error_rad: float
+    done: bool = False
+
+
+@runtime_checkable
+class ControlLaw(Protocol):
+    """A law serving one goal. ``target_axis_inertial`` is the unit target of z_B in I,
+    (3,): the result's ``final_error_rad`` is measured from it."""
+
+    target_axis_inertial: np.ndarray
+
+    def decide(self, obs: SailObservation) -> Decision:
+        """The decision for the period that starts at ``obs``."""
+        ...
+
+
+@dataclass(frozen=True)
+class LawRequest:
+    """A planned goal: what a law is built from (:func:`~.goals.plan` makes it).
+
+    Attributes
+    ----------
+    params : the controller's model of the sail (:mod:`.model`).
+    start : the observation the goal started from.
+    target_axis_inertial : (3,) unit target of z_B in I.
+    turn_angle_rad : the commanded turn, rad: the angle from z_B at the start to the target.
+    turn_axis_inertial : (3,) the paper's OM (eq 9) for a turn-angle goal, else None.
+    sector_angle_rad : lambda, rad, in (0, 2 pi].
+    control_period_s : the control period, s.
+    arrive_tol_rad, rate_tol_rad_s : the closed loop's "arrived" (rad) and "stopped"
+        (rad/s) tolerances.
+    """
+
+    params: SailParameters
+    start: SailObservation
+    target_axis_inertial: np.ndarray
+    turn_angle_rad: float
+    turn_axis_inertial: Optional[np.ndarray]
+    sector_angle_rad: float
+    control_period_s: float
+    arrive_tol_rad: float = 2e-3
+    rate_tol_rad_s: float = 2e-5
+
+
+LawFactory = Callable[[LawRequest], ControlLaw]
+
+LAWS: "dict[Strategy, LawFactory]" = {}
+"""The registry: the factory of the law that serves each strategy."""
+
+
+def register_law(strategy: Strategy):
+    """Decorator: register the decorated factory as the law of ``strategy``."""
+    strategy = Strategy(strategy)
+
+    def add(factory: LawFactory) -> LawFactory:
+        if strategy in LAWS:
+            raise ValueError(f"a law is already registered for {strategy!r}")
+        LAWS[strategy] = factory
+        return factory
+    return add
+
+
+# --------------------------------------------------------------------------------
+class OpenLoopTurn:
+    """The paper's Table 1 profile: the torque along a fixed axis (the paper's OM) until
+    the spin axis has turned by ``turn_angle_rad`` (the commanded turn, rad) from where
+    it was at the start.
+
+    ``turn_axis_inertial``: the turn axis in I, (3,), any length; None takes the paper's
+    OM (eq 9).
+    """
+
+    def __init__(self, params: SailParameters, start: SailObservation, turn_angle_rad: float,
+                 sector_angle_rad: float, turn_axis_inertial=None):
+        self.params, self.sector_angle_rad = params, sector_angle_rad
+        self.turn_axis_inertial = paper_turn_axis(start, params) \
+            if turn_axis_inertial is None \
+            else np.asarray(turn_axis_inertial, float) / np.linalg.norm(turn_axis_inertial)
+        self.start_spin_axis_inertial = start.spin_axis
+        self.turn_angle_rad = turn_angle_rad
+        self.target_axis_inertial = np.array(attitude.rotate_vector(
+            self.turn_axis_inertial, turn_angle_rad, self.start_spin_axis_inertial))
+
+    def turned_angle_rad(self, obs: SailObservation) -> float:
+        """The angle z_B has turned since the start, rad."""
+        return attitude.angle_between(self.start_spin_axis_inertial, obs.spin_axis)
+
+    def decide(self, obs: SailObservation) -> Decision:
+        remaining_rad = self.turn_angle_rad - self.turned_angle_rad(obs)
+        if remaining_rad <= 0.0:
+            return Decision(ReflectivityPattern.uniform(self.params.reflectivity_high),
+                            Phase.HOLD, 0.0, True)
+        return Decision(pattern_for_torque(self.turn_axis_inertial, obs, self.sector_angle_rad,
+                                           self.params), Phase.ACCELERATE, remaining_rad)
+
+
+class OpenLoopFlywheelTurn(OpenLoopTurn):
+    """The paper's Table 2 profile: the torque along OM while the sail's rate is below
+    ``max_sail_rate_rad_s`` (eq 25, with the limit that keeps eq 29 small), then a free
+    turn until the attitude has turned by ``turn_angle_rad``."""
+
+    def __init__(self, params: SailParameters, start: SailObservation, *args, **kwargs):
+        super().__init__(params, start, *args, **kwargs)
+        self.start_rotation = start.rotation
+        self.controlling = True
+
+    def turned_angle_rad(self, obs: SailObservation) -> float:
+        """With the flywheel the sail turns about its total momentum, not about OM: the
+        angle turned is that of the rotation from the start attitude to this one (the
+        paper's vartheta, eqs 36-38), rad."""
+        return attitude.rotation_angle_rad(self.start_rotation.T @ obs.rotation)
+
+    def decide(self, obs: SailObservation) -> Decision:
+        remaining_rad = self.turn_angle_rad - self.turned_angle_rad(obs)
+        if remaining_rad <= 0.0:
+            return Decision(ReflectivityPattern.uniform(self.params.reflectivity_high),
+                            Phase.HOLD, 0.0, True)
+        rate_rad_s = float(np.linalg.norm(obs.omega_inertial_rad_s))
+        if self.controlling and rate_rad_s >= self.params.max_sail_rate_rad_s:
+            self.controlling = False
+        if self.controlling:
+            return Decision(pattern_for_torque(self.turn_axis_inertial, obs,
+                                               self.sector_angle_rad, self.params),
+                            Phase.CONTROL, remaining_rad)
+        return Decision(ReflectivityPattern.uniform(self.params.reflectivity_high),
+                        Phase.FREE_TURN, remaining_rad)
+
+
+class ClosedLoopTurn:
+    """A momentum-error law that brings the spin axis onto ``target_axis_inertial`` and
+    stops.
+
+    Let z be the spin axis, omega_t the rate of N (the axis' angular velocity) and I_t
+    the transverse inertia the torque turns. The part of the momentum the law steers is
+
+        H = h z + I_t omega_t,   h = H_total . z  (0 for the paper model, whose eq (7)
+                                                   ignores the spin's gyroscopic stiffness)
+
+    and it asks for  H_d = h z_T + I_t v(e) e_hat,  where e is the angle to the target,
+    e_hat the axis that turns z onto z_T, and v(e) = min(v_max, sqrt(2 k a e)) the rate
+    that can still be braked at the least acceleration a the sector gives between here
+    and the target (eq 1 with cos^3 theta), with margin k < 1. The torque, which can only
+    lie in the film plane, is commanded along the film-plane part of H_d - H, at full
+    sector, while that part exceeds a dead band of two periods' impulse; else the film
+    is left uniform. For a free body (with the flywheel cancelling the momentum, or the
+    paper's eq (7)) this is a bang-bang law on a braking curve; for the spinning body
+    without flywheel (h >> I_t omega_t) it steers the momentum, and the axis precesses
+    after it. Done when e <= ``arrive_tol_rad`` and |omega_t| <= ``rate_tol_rad_s``.
+    """
+
+    def __init__(self, params: SailParameters, target_axis_inertial, sector_angle_rad: float,
+                 control_period_s: float, arrive_tol_rad: float = 2e-3,
+                 rate_tol_rad_s: float = 2e-5, margin: float = 0.5,
+                 max_rate_rad_s: "float | None" = None):
+        t = np.asarray(target_axis_inertial, dtype=float)
+        n = float(np.linalg.norm(t))
+        if not (math.isfinite(n) and n > 0.0):
+            raise ValueError(f"target_axis_inertial = {list(t)!r}: must be a finite non-zero "
+                             "vector")
+        if not 0.0 < margin < 1.0:
+            raise ValueError(f"margin = {margin!r}: must lie in (0, 1)")
+        self.params, self.sector_angle_rad = params, sector_angle_rad
+        self.control_period_s = control_period_s
+        self.target_axis_inertial = t / n
+        self.arrive_tol_rad, self.rate_tol_rad_s, self.margin = \
+            arrive_tol_rad, rate_tol_rad_s, margin
+        self.max_rate_rad_s = max_rate_rad_s if max_rate_rad_s is not None \
+            else params.max_sail_rate_rad_s
+
+    def decide(self, obs: SailObservation) -> Decision:
+        z, target = obs.spin_axis, self.target_axis_inertial
+        error_rad = attitude.angle_between(z, target)
+        omega_t = obs.omega_inertial_rad_s
+        inertia = transverse_inertia_kg_m2(self.params, obs.has_flywheel)
+        h = 0.0 if obs.model == "paper" else float(np.dot(obs.momentum_total_n_m_s, z))
+        torque_n_m = sector_torque_n_m(self.params, self.sector_angle_rad)
+        uniform = ReflectivityPattern.uniform(self.params.reflectivity_high)
+
+        if error_rad <= self.arrive_tol_rad and np.linalg.norm(omega_t) <= self.rate_tol_rad_s:
+            return Decision(uniform, Phase.HOLD, error_rad, True)
+
+        axis = np.cross(z, target)
+        axis_norm = float(np.linalg.norm(axis))
+        e_hat = axis / axis_norm if axis_norm > AXIS_MIN_NORM else np.zeros(3)
+        # The least braking acceleration between here and the target: cos^3 of the worse
+        # of the two sun angles (eq 1).
+        cos_now = max(obs.cos_sun_angle, 0.0)
+        cos_target = max(float(np.dot(target, obs.sun_direction_inertial)), 0.0)
+        accel_rad_s2 = torque_n_m * min(cos_now, cos_target) ** 3 / inertia
+        speed_rad_s = min(self.max_rate_rad_s,
+                          math.sqrt(2.0 * self.margin * accel_rad_s2 * error_rad))
+
+        h_now = h * z + inertia * omega_t
+        h_want = h * target + inertia * speed_rad_s * e_hat
+        dh = h_want - h_now
+        dh_plane = dh - np.dot(dh, z) * z
+        # cos^3 floored at 1e-3: the dead band must not vanish with the sun edge-on.
+        dead_band_n_m_s = 2.0 * torque_n_m * max(cos_now, 1e-3) ** 3 * self.control_period_s
+        if np.linalg.norm(dh_plane) <= dead_band_n_m_s:
+            return Decision(uniform, Phase.COAST, error_rad)
+        phase = Phase.ACCELERATE if np.dot(dh_plane, e_hat) >= 0.0 else Phase.BRAKE
+        return Decision(pattern_for_torque(dh_plane, obs, self.sector_angle_rad, self.params),
+                        phase, error_rad)
+
+
+# --------------------------------------------------------------------------------
+@register_law(Strategy.PAPER_OPEN_LOOP)
+def paper_open_loop(request: LawRequest) -> ControlLaw:
+    """The paper's profile: Table 2's with the flywheel on board, Table 1's without.
+    The turn is about OM for a turn-angle goal, else about z x z_target."""
+    axis = request.turn_axis_inertial
+    if axis is None:
+        axis = np.cross(request.start.spin_axis, request.target_axis_inertial)
+        if np.linalg.norm(axis) < AXIS_MIN_NORM:
+            raise GoalError(ErrorCode.INVALID_GOAL, "the target is the present axis (or its "
+                            "opposite): no turn axis for the open-loop profile")
+    law_type = OpenLoopFlywheelTurn if request.start.has_flywheel else OpenLoopTurn
+    return law_type(request.params, request.start, request.turn_angle_rad,
+                    request.sector_angle_rad, axis)
+
+
+@register_law(Strategy.CLOSED_LOOP)
+def closed_loop(request: LawRequest) -> ControlLaw:
+    """:class:`ClosedLoopTurn` onto the target, at the planned sector."""
+    return ClosedLoopTurn(request.params, request.target_axis_inertial,
+                          request.sector_angle_rad, request.control_period_s,
+                          request.arrive_tol_rad, request.rate_tol_rad_s)
