@@ -17,14 +17,17 @@ import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from sail_controller.core import reorient as core
 from sail_controller.core.energy import EnergyLedger
+from sail_controller.core.goals import Goal, plan
+from sail_controller.core.reorient_action import ErrorCode, GoalError
+from sail_core.observation import SailObservation
+from sail_core.params import SailParameters
 
 EXAMPLES = 1000
 PROPERTY = settings(max_examples=EXAMPLES, deadline=None, derandomize=True, database=None,
                     suppress_health_check=list(HealthCheck))
-MODEL = core.SailModel()
-START = core.Measurement(0.0, np.array([0.0, 0.0, 0.0, 1.0]), np.zeros(3), np.zeros(3))
+PARAMS = SailParameters()
+START = SailObservation(0.0, np.array([0.0, 0.0, 0.0, 1.0]), np.zeros(3), np.zeros(3))
 HOSTILE = [math.nan, math.inf, -math.inf, 0.0, -0.0, 1e308, -1e308, 5e-324]
 
 
@@ -42,16 +45,16 @@ def test_goal_validator():
            turn=number(-1, 4), sector=number(-1, 7),
            allowance=st.one_of(st.just(0.0), number(-10, 5000)))
     def goal_property(target_type, strategy, sun, axis, turn, sector, allowance):
-        goal = core.Goal(target_type, strategy, sun, axis, turn, sector, allowance)
+        goal = Goal(target_type, strategy, sun, axis, turn, sector, allowance)
         try:
-            law, sector_rad = core.plan(goal, START, MODEL, 1.0)
-        except core.GoalError as exc:
-            assert exc.code in (core.GoalError.INVALID_GOAL, core.GoalError.INFEASIBLE)
+            law, sector_rad = plan(goal, START, PARAMS, 1.0)
+        except GoalError as exc:
+            assert exc.code in (ErrorCode.INVALID_GOAL, ErrorCode.INFEASIBLE)
             assert str(exc)
             outcomes.append(False)
             return
         outcomes.append(True)
-        target = np.asarray(law.target, float)
+        target = np.asarray(law.target_axis_inertial, float)
         assert np.all(np.isfinite(target)) and abs(np.linalg.norm(target) - 1.0) < 1e-9
         assert 0.0 < sector_rad <= 2.0 * math.pi
         assert math.isfinite(allowance) and allowance >= 0.0

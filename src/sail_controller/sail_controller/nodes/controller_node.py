@@ -79,8 +79,8 @@ ENERGY_POLL_S = 0.05         # wall seconds between checks while a result waits 
 
 
 class ControllerNode(Node):
-    def __init__(self):
-        super().__init__("controller")
+    def __init__(self, **node_options):
+        super().__init__("controller", **node_options)
         self.cfg = declare_node_parameters(self, NODE_PARAMETERS)
         params = declare_sail_parameters(self, names=MODEL_PARAMETER_NAMES)
         self.supervisor = GoalSupervisor(params, SupervisorSettings(

@@ -55,8 +55,8 @@ LEVELS = {b: level for level, b in LEVEL_BYTES.items()}
 
 
 class PowerMonitorNode(Node):
-    def __init__(self):
-        super().__init__("power_monitor")
+    def __init__(self, **node_options):
+        super().__init__("power_monitor", **node_options)
         self.cfg = declare_node_parameters(self, NODE_PARAMETERS)
         self.monitor = PowerMonitor(self.cfg["switching_power_w_m2"],
                                     self.cfg["power_budget_w"], self.cfg["diagnostics_every"])

@@ -1,0 +1,296 @@
+"""The goal supervisor without ROS (runs under test/no_ros.py): every branch of the
+controller node's goal handling, with exact outputs.
+
+The plant is a fixed observation (the paper's initial attitude, 0.1 rad from the sun
+line), so the law asks for the same sector every period; the references for the
+commanded patterns are the law itself (planned here on the same observation): these
+tests check the supervisor, test_laws.py the laws. Simulated and wall time both
+advance one second per control period unless a test stalls one of them. The branches
+of the DDS fault tests (test/test_faults.py) are marked "fault:".
+"""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from sail_controller.core.estimate import AttitudeEstimate, observation_with_estimate
+from sail_controller.core.goals import Goal, plan
+from sail_controller.core.reorient_action import ErrorCode, Phase, Strategy, Target
+from sail_controller.supervision.goal_supervisor import (
+    NO_ENERGY_REPORT,
+    Actions,
+    Command,
+    Feedback,
+    GoalResult,
+    GoalSupervisor,
+    SupervisorSettings,
+)
+from sail_controller.supervision.levels import Level
+from sail_core import attitude, frames
+from sail_core.observation import SailObservation, initial_observation
+from sail_core.params import SailParameters
+from sail_core.pattern import ReflectivityPattern
+from sail_core.refusals import Refused
+
+S = 1_000_000_000                    # ns per s
+PARAMS = SailParameters()
+SETTINGS = SupervisorSettings(control_period_s=1.0, feedback_every=2, energy_wait_s=5.0,
+                              state_timeout_s=10.0)
+TILTED = initial_observation(PARAMS, model="paper")
+AT_SUN = SailObservation(0.0, np.array([0.0, 0.0, 0.0, 1.0]), np.zeros(3), np.zeros(3),
+                         model="paper")
+TO_SUN = Goal(Target.SPIN_AXIS, Strategy.CLOSED_LOOP, target_spin_axis=(0.0, 0.0, 1.0),
+              sector_angle_rad=math.pi)
+UNIFORM = ReflectivityPattern.uniform(PARAMS.reflectivity_high)
+NAN = float("nan")
+
+
+def decision_of(goal, obs=TILTED):
+    """The law's decision on ``obs`` (the reference for what is commanded)."""
+    return plan(goal, obs, PARAMS, SETTINGS.control_period_s).law.decide(obs)
+
+
+def same(a: GoalResult, b: GoalResult) -> bool:
+    """Field by field, NaN equal to NaN."""
+    return all(x == y or (isinstance(x, float) and math.isnan(x) and math.isnan(y))
+               for x, y in zip(dataclasses.astuple(a), dataclasses.astuple(b)))
+
+
+def run_states(sup, first_s, last_s, obs=TILTED):
+    """States at first_s .. last_s (whole seconds, wall time = simulated time)."""
+    return [sup.on_state(t * S, obs, t * S) for t in range(first_s, last_s + 1)]
+
+
+def supervisor(settings=SETTINGS):
+    return GoalSupervisor(PARAMS, settings)
+
+
+def test_a_goal_is_planned_on_its_first_state_and_commands_every_period():
+    sup = supervisor()
+    assert sup.on_state(0, TILTED, 0) == Actions() and sup.goal_status == "none"
+    assert sup.start_goal("g", TO_SUN, 0) == Actions()
+    ref = decision_of(TO_SUN)
+    assert ref.phase == Phase.ACCELERATE
+    first, second = run_states(sup, 5, 6)
+    assert first == Actions(commands=[Command(ref.pattern, 5 * S)])
+    # feedback_every = 2: the second period brings feedback, no energy reported yet.
+    assert second == Actions(commands=[Command(ref.pattern, 6 * S)], feedback=[
+        ("g", Feedback(ref.remaining_error_rad, 1 * S, 0.0, 0.0, Phase.ACCELERATE))])
+    assert (sup.goal_status, sup.processed_ns) == ("active", 6 * S)
+
+
+def test_done_waits_for_the_last_periods_energy_and_feedback_gives_the_mean_power():
+    sup = supervisor()
+    sup.start_goal("g", TO_SUN, 0)
+    # The monitor's books: reports stamped at the end of each period booked, with the
+    # total since its start (100 J before the goal) and the period's power 2, 4, 6, 8 W.
+    sup.on_energy(5 * S, 100.0, 0.0, 5 * S)              # before the goal: not its energy
+    sup.on_state(5 * S, TILTED, 5 * S)
+    sup.on_energy(6 * S, 102.0, 2.0, 6 * S)
+    first_feedback = sup.on_state(6 * S, TILTED, 6 * S).feedback
+    sup.on_energy(7 * S, 106.0, 4.0, 7 * S)
+    sup.on_energy(8 * S, 112.0, 6.0, 8 * S)
+    sup.on_state(7 * S, TILTED, 7 * S)
+    second_feedback = sup.on_state(8 * S, TILTED, 8 * S).feedback
+    # Reference: energy since the goal's start = total - (first report - its period's
+    # energy) = 102 - 2 = 100 J at the start; the mean power since the previous
+    # feedback = (12 - 2) J / (8 - 6) s = 5 W, which sampling (6 W) would miss.
+    phase = decision_of(TO_SUN).phase
+    assert [f for _, f in first_feedback] == [
+        Feedback(decision_of(TO_SUN).remaining_error_rad, 1 * S, 2.0, 2.0, phase)]
+    assert [(f.energy_j, f.power_w, f.elapsed_ns) for _, f in second_feedback] == [
+        (12.0, 5.0, 3 * S)]
+    end = sup.on_state(9 * S, AT_SUN, 9 * S)
+    assert end == Actions(commands=[Command(UNIFORM, 9 * S)])
+    assert sup.awaiting_energy and sup.goal_status == "ended"
+    assert sup.tick(9 * S + 4 * S) == Actions()            # within energy_wait_s
+    got = sup.on_energy(9 * S, 120.0, 8.0, 9 * S + 4 * S)
+    # Reference: 120 - 100 = 20 J over [5, 9) s; arrived exactly (final error 0).
+    assert got == Actions(results=[("g", GoalResult(ErrorCode.NONE, "", 4.0, 20.0, 0.0, 0.0,
+                                                   math.pi))])
+    assert not sup.awaiting_energy
+    assert sup.on_state(10 * S, AT_SUN, 10 * S) == Actions()      # nothing after the end
+
+
+def test_a_result_whose_energy_never_comes_goes_out_with_nan_and_a_message():
+    sup = supervisor()
+    sup.start_goal("g", TO_SUN, 0)
+    run_states(sup, 5, 6)
+    sup.on_state(7 * S, AT_SUN, 7 * S)
+    assert sup.tick(7 * S + 5 * S - 1) == Actions()
+    (key, result), = sup.tick(7 * S + 5 * S).results
+    assert key == "g" and same(result, GoalResult(ErrorCode.NONE, NO_ENERGY_REPORT, 2.0, NAN,
+                                                  0.0, 0.0, math.pi))
+
+
+def test_cancel_ends_the_goal_at_the_next_state_with_the_uniform_film():
+    sup = supervisor()
+    sup.start_goal("g", TO_SUN, 0)
+    sup.on_state(5 * S, TILTED, 5 * S)
+    sup.request_cancel("another goal")
+    sup.request_cancel("g")
+    sup.on_energy(6 * S, 7.0, 7.0, 6 * S)
+    got = sup.on_state(6 * S, TILTED, 6 * S)
+    # Reference: the angle from the start axis to the sun line is the initial sun angle
+    # 0.1 rad (final error); one period at 7 W = 7 J.
+    assert got.commands == [Command(UNIFORM, 6 * S)]
+    (key, result), = got.results
+    assert key == "g" and result == GoalResult(
+        ErrorCode.CANCELLED, "cancelled by the client", 1.0, 7.0,
+        pytest.approx(0.1, abs=1e-15), 0.0, math.pi)
+
+
+def test_the_time_allowance_ends_the_goal_with_timeout():
+    sup = supervisor()
+    sup.start_goal("g", dataclasses.replace(TO_SUN, time_allowance_s=3.0), 0)
+    assert all(a.results == [] for a in run_states(sup, 5, 7))
+    got = sup.on_state(8 * S, TILTED, 8 * S)
+    error = decision_of(TO_SUN).remaining_error_rad
+    assert got.commands == [Command(UNIFORM, 8 * S)] and sup.awaiting_energy
+    (_, result), = sup.on_energy(8 * S, 10.0, 1.0, 8 * S).results + \
+        sup.on_energy(6 * S, 3.0, 3.0, 8 * S).results
+    assert result.error_code == ErrorCode.TIMEOUT and result.turn_time_s == 3.0
+    assert result.error_msg == f"time allowance of 3.0 s ran out {error:.4g} rad from the target"
+    assert result.energy_j == 10.0 - (3.0 - 3.0)
+
+
+@pytest.mark.parametrize("goal, code, words", [
+    (Goal(Target.TURN_ANGLE, Strategy.CLOSED_LOOP, target_turn_angle_rad=4.0),
+     ErrorCode.INVALID_GOAL, "target_turn_angle_rad = 4.0"),
+    (Goal(Target.TURN_ANGLE, Strategy.CLOSED_LOOP, target_turn_angle_rad=1.0,
+          time_allowance_s=60.0), ErrorCode.INFEASIBLE, "allowance of 60.0 s")])
+def test_a_goal_the_planner_refuses_ends_at_once(goal, code, words):
+    sup = supervisor()
+    sup.start_goal("g", goal, 0)
+    got = sup.on_state(5 * S, TILTED, 5 * S)
+    assert got.commands == [Command(UNIFORM, 5 * S)]
+    (key, result), = got.results
+    assert key == "g" and result.error_code == code and words in result.error_msg
+    assert (result.turn_time_s, result.energy_j, result.final_error_rad,
+            result.final_rate_rad_s, result.sector_angle_rad) == (0.0, 0.0, 0.0, 0.0, 0.0)
+    assert sup.processed_ns == -1 and sup.goal_status == "ended"
+
+
+def test_fault_a_stalled_plant_clock_aborts_the_goal_and_a_new_goal_is_served():
+    sup = supervisor()
+    assert sup.tick(100 * S) == Actions()                 # no goal
+    sup.start_goal("g", TO_SUN, 0)
+    assert sup.tick(100 * S) == Actions()                 # not yet planned: no plant yet
+    run_states(sup, 5, 6)
+    sup.on_energy(6 * S, 2.0, 2.0, 6 * S)
+    assert sup.tick(6 * S + 10 * S) == Actions()          # silent 10 s: not more than that
+    got = sup.tick(6 * S + 10 * S + 1)
+    message = ("no sail state for 10.0 s of wall time (state_timeout_s = 10.0 s): the plant "
+               "or its clock stalled at 6.000 s")
+    # Reference: one period, [5, 6) s at 2 W, booked; the attitude at the end is unknown.
+    assert got.commands == [] and got.errors == [message]
+    (key, result), = got.results
+    assert key == "g" and same(result, GoalResult(ErrorCode.ABORTED, message, 1.0, 2.0, NAN,
+                                                  NAN, math.pi))
+    sup.start_goal("g2", TO_SUN, 20 * S)
+    assert sup.on_state(7 * S, TILTED, 21 * S).commands == [
+        Command(decision_of(TO_SUN).pattern, 7 * S)]
+
+
+def test_fault_a_plant_restart_aborts_the_goal_and_the_next_is_served_on_its_time_line():
+    sup = supervisor()
+    sup.start_goal("g", TO_SUN, 0)
+    run_states(sup, 5, 7)
+    got = sup.on_state(0, TILTED, 8 * S)
+    message = ("the plant's simulated time went back from 7.000 s to 0.000 s: the plant was "
+               "restarted")
+    assert got.commands == [] and got.errors == [message]
+    (key, result), = got.results
+    # No energy report has come: unknown, not zero.
+    assert key == "g" and same(result, GoalResult(ErrorCode.ABORTED, message, 2.0, NAN, NAN,
+                                                  NAN, math.pi))
+    assert sup.processed_ns == -1
+    sup.start_goal("g2", TO_SUN, 9 * S)
+    assert sup.on_state(0, TILTED, 9 * S).commands == [Command(decision_of(TO_SUN).pattern, 0)]
+
+
+def test_fault_a_restarted_controller_serves_a_goal_from_the_plant_running_on():
+    sup = supervisor()                    # started while the plant is at 50 s
+    assert run_states(sup, 50, 51) == [Actions(), Actions()]
+    sup.start_goal("g", TO_SUN, 52 * S)
+    run_states(sup, 52, 53)
+    sup.on_energy(53 * S, 1000.0, 5.0, 53 * S)
+    sup.on_energy(54 * S, 1005.0, 5.0, 54 * S)
+    (_, result), = sup.on_state(54 * S, AT_SUN, 54 * S).results
+    # Reference: two periods at 5 W from 52 s; the books' earlier 995 J are not the goal's.
+    assert (result.error_code, result.turn_time_s, result.energy_j) == (ErrorCode.NONE, 2.0,
+                                                                         10.0)
+
+
+def test_fault_a_restarted_power_monitor_replays_its_reports_and_the_window_is_exact():
+    sup = supervisor()
+    sup.start_goal("g", TO_SUN, 0)
+    run_states(sup, 5, 9)
+    sup.on_energy(6 * S, 4.0, 4.0, 9 * S)              # then the monitor dies: 7, 8 never come
+    sup.on_energy(6 * S, 4.0, 4.0, 9 * S)              # its history, replayed after the restart
+    sup.on_energy(9 * S, 16.0, 4.0, 9 * S)
+    (_, result), = sup.on_state(10 * S, AT_SUN, 10 * S).results + \
+        sup.on_energy(10 * S, 20.0, 4.0, 10 * S).results
+    # Reference: 5 periods at 4 W; the window needs only its first and last reports.
+    assert (result.turn_time_s, result.energy_j) == (5.0, 20.0)
+
+
+def test_fault_a_state_already_answered_gets_the_last_command_again():
+    sup = supervisor()
+    sup.start_goal("g", TO_SUN, 0)
+    (sent,) = sup.on_state(5 * S, TILTED, 5 * S).commands
+    # A lockstep plant that did not get the command re-publishes the same instant.
+    assert sup.on_state(5 * S, TILTED, 6 * S) == Actions(commands=[sent])
+    # The re-send is no new period: the feedback still comes on the second period.
+    assert len(sup.on_state(6 * S, TILTED, 7 * S).feedback) == 1
+
+
+def test_a_newer_goal_supersedes_the_one_in_hand():
+    sup = supervisor()
+    sup.start_goal("never planned", TO_SUN, 0)
+    (key, result), = sup.start_goal("under way", TO_SUN, 0).results
+    assert key == "never planned" and same(result, GoalResult(
+        ErrorCode.ABORTED, "superseded by a newer goal", NAN, NAN, NAN, NAN, 0.0))
+    run_states(sup, 5, 6)
+    (key, result), = sup.start_goal("ended", TO_SUN, 7 * S).results
+    assert key == "under way" and same(result, GoalResult(
+        ErrorCode.ABORTED, "superseded by a newer goal", 1.0, NAN, NAN, NAN, math.pi))
+    run_states(sup, 7, 8)
+    sup.on_state(9 * S, AT_SUN, 9 * S)
+    (key, result), = sup.start_goal("last", TO_SUN, 10 * S).results
+    assert key == "ended" and same(result, GoalResult(
+        ErrorCode.NONE, "superseded by a newer goal before the power monitor's report of "
+        "its periods", 2.0, NAN, 0.0, 0.0, math.pi))
+
+
+def test_a_state_waits_for_the_estimate_of_its_stamp_and_the_law_sees_the_estimate():
+    sup = supervisor(dataclasses.replace(SETTINGS, use_estimate=True))
+    sup.start_goal("g", TO_SUN, 0)
+    # A body-frame estimate 0.3 rad off the truth about z_B: the sector must follow it.
+    spun = dataclasses.replace(TILTED, spin_phase_rad=1.2)
+    q_body = attitude.multiply(spun.q_body_to_inertial(),
+                               attitude.from_axis_angle([0.0, 0.0, 1.0], 0.3))
+
+    def estimate(t):
+        return AttitudeEstimate(t * S, frames.BODY, q_body, np.zeros(3))
+    assert sup.on_state(5 * S, spun, 5 * S) == Actions()            # no estimate yet
+    assert sup.on_estimate(estimate(4), 5 * S) == Actions()          # not of its stamp
+    got = sup.on_estimate(estimate(5), 5 * S)
+    seen = observation_with_estimate(spun, estimate(5), PARAMS)
+    ref = decision_of(TO_SUN, seen).pattern
+    assert got == Actions(commands=[Command(ref, 5 * S)])
+    assert ref != decision_of(TO_SUN, spun).pattern
+    # An estimate that comes first is used when its state comes.
+    assert sup.on_estimate(estimate(6), 6 * S) == Actions()
+    assert sup.on_state(6 * S, spun, 6 * S).commands == [Command(ref, 6 * S)]
+
+
+def test_status_warns_once_an_input_was_refused():
+    sup = supervisor()
+    assert sup.status() == (Level.OK, "ok")
+    sup.refusals.count(Refused("not_finite", "energy_j = nan: must be a finite number"),
+                       "energy report")
+    assert sup.status() == (Level.WARN, "refused energy report: energy_j = nan: must be a "
+                                        "finite number")

@@ -1,0 +1,150 @@
+"""The power monitor's logic without ROS (runs under test/no_ros.py): the books of the
+applied periods, plant runs, turn books from the action status, checkpoint and resume,
+and the status level, with exact outputs. The DDS fault tests' branches
+(test/test_faults.py) are marked "fault:"."""
+
+import json
+import math
+
+import pytest
+
+from sail_controller.supervision.levels import Level
+from sail_controller.supervision.power_monitor import Booking, PowerMonitor
+from sail_core.refusals import Refused
+
+MS_100 = 100_000_000                 # one 0.1 s period, ns
+W_S = 7.0                            # the paper's switching power, W/m^2
+AREA = math.pi / 2 * (25.0 ** 2 - 5.0 ** 2)      # a pi sector of the paper's film, m^2
+
+
+def book(monitor, first, last, run="run-a", area=AREA):
+    """Periods first .. last (0.1 s each) of plant run ``run``; their outcomes."""
+    return [monitor.on_applied(k * MS_100, 0.1, area, run).outcome
+            for k in range(first, last + 1)]
+
+
+def test_periods_are_booked_once_and_a_gap_is_booked_around_and_reported():
+    monitor = PowerMonitor(W_S, 10000.0)
+    assert book(monitor, 0, 9) == ["booked"] * 10
+    # Reference: eq (21) over 1 s: 7 W/m^2 * 1885 m^2 * 1 s.
+    assert monitor.ledger.energy_j == pytest.approx(W_S * AREA * 1.0, rel=1e-15)
+    assert monitor.on_applied(5 * MS_100, 0.1, AREA, "run-a") == Booking("duplicate")
+    got = monitor.on_applied(15 * MS_100, 0.1, AREA, "run-a")
+    assert got == Booking("gap", errors=[
+        "the books have a gap: no applied-command report before 1.500 s; 0.500 s of "
+        "simulated time unreported in all"])
+    assert got.report_due and monitor.status() == (Level.ERROR, "books have a gap of 0.500 s")
+
+
+def test_a_period_that_straddles_the_books_is_refused_and_counted():
+    monitor = PowerMonitor(W_S, 10000.0)
+    book(monitor, 0, 2)
+    monitor.dirty = False
+    got = monitor.on_applied(2 * MS_100 + 50_000_000, 0.1, AREA, "run-a")
+    message = ("refused applied-command report: period [250000000, 350000000) ns straddles "
+               "the end of the books at 300000000 ns")
+    assert got == Booking("refused", warning=message) and not got.report_due
+    assert monitor.refusals.by_reason["out_of_range"] == 1 and not monitor.dirty
+    assert monitor.status() == (Level.WARN, message)
+
+
+def test_fault_a_restarted_plant_starts_a_new_time_line_and_the_totals_go_on():
+    monitor = PowerMonitor(W_S, 10000.0)
+    book(monitor, 0, 9, "run-a")
+    before = monitor.ledger.energy_j
+    first = monitor.on_applied(0, 0.1, AREA, "run-b")
+    assert first == Booking("booked", errors=[
+        f"a new plant simulation (run-b): the plant restarted; the books go on from "
+        f"{before:.9g} J"])
+    book(monitor, 1, 9, "run-b")
+    # Reference: two runs of 1 s each at the same power, one after the other.
+    assert monitor.ledger.energy_j == pytest.approx(2.0 * W_S * AREA, rel=1e-15)
+    assert (monitor.ledger.plant_runs, monitor.ledger.gap_s) == (2, 0.0)
+
+
+def test_the_action_status_opens_and_closes_the_turn_books():
+    monitor = PowerMonitor(W_S, 10000.0)
+    book(monitor, 0, 4)
+    monitor.on_status([(1, b"old"), (2, b"new")])           # the newest goal's turn
+    assert monitor.turn_goal == b"new" and monitor.ledger.turn_start_ns == 5 * MS_100
+    book(monitor, 5, 9)
+    monitor.on_status([(2, b"new")])                        # the same goal: the turn goes on
+    book(monitor, 10, 14)
+    monitor.on_status([])                                   # no goal left: the turn closes
+    book(monitor, 15, 19)
+    # Reference: the turn's books hold periods 5 .. 14 only: 1 s at 7 W/m^2 * AREA.
+    assert monitor.ledger.turn_energy_j == pytest.approx(W_S * AREA * 1.0, rel=1e-15)
+    assert monitor.ledger.energy_j == pytest.approx(W_S * AREA * 2.0, rel=1e-15)
+    assert not monitor.ledger.turn_active
+
+
+def test_fault_a_killed_monitor_resumes_from_its_checkpoint_and_loses_nothing():
+    clean = PowerMonitor(W_S, 10000.0)
+    clean.on_status([(1, b"goal")])
+    book(clean, 0, 199)
+    crashed = PowerMonitor(W_S, 10000.0)
+    crashed.on_status([(1, b"goal")])
+    book(crashed, 0, 139)
+    saved = json.loads(json.dumps(crashed.checkpoint_payload()))     # the last checkpoint
+    book(crashed, 140, 150)                  # booked, then kill -9 before the next one
+    restarted = PowerMonitor(W_S, 10000.0)
+    restarted.resume(saved, "/tmp/books.json")
+    assert restarted.resumed_from == (f"resumed from checkpoint /tmp/books.json: "
+                                      f"{saved_energy(saved):.9g} J booked up to 14.000 s")
+    # The plant's transient-local history: the last 100 periods, then the run goes on.
+    outcomes = book(restarted, 100, 199)
+    assert outcomes == ["duplicate"] * 40 + ["booked"] * 60
+    # Conservation: the same periods in the same order, so the same bits as the clean books.
+    assert restarted.ledger.energy_j == clean.ledger.energy_j
+    assert restarted.ledger.turn_energy_j == clean.ledger.turn_energy_j
+    assert (restarted.ledger.gap_s, restarted.ledger.duplicates) == (0.0, 40)
+    assert restarted.turn_goal == b"goal" and restarted.status() == (Level.OK, "ok")
+
+
+def saved_energy(payload):
+    total, carry = payload["ledger"]["total"]
+    return total + carry
+
+
+def test_a_checkpoint_that_does_not_fit_is_refused_naming_the_file():
+    monitor = PowerMonitor(W_S, 10000.0)
+    book(monitor, 0, 3)
+    payload = monitor.checkpoint_payload()
+    with pytest.raises(ValueError, match="booked at switching_power_w_m2 = 7.0 W/m\\^2, not "
+                                         "the 8.0 W/m\\^2 configured"):
+        PowerMonitor(8.0, 10000.0).resume(payload, "books.json")
+    with pytest.raises(ValueError, match="turn_goal = 'xyz'"):
+        PowerMonitor(W_S, 10000.0).resume(payload | {"turn_goal": "xyz"}, "books.json")
+    with pytest.raises(ValueError, match="energy checkpoint is invalid"):
+        PowerMonitor(W_S, 10000.0).resume({"ledger": {}}, "books.json")
+
+
+def test_status_levels_and_when_diagnostics_are_due():
+    monitor = PowerMonitor(W_S, power_budget_w=1000.0, diagnostics_every=10)
+    assert monitor.status() == (Level.OK, "ok")
+    monitor.refuse(Refused("frame", "header.frame_id = 'body': must be one of 'despun'"))
+    assert monitor.status()[0] == Level.WARN
+    book(monitor, 0, 0, area=1000.0)                  # 7 kW over a 1 kW budget
+    assert monitor.status() == (Level.ERROR, "power over budget")
+    # An event (a refusal) always; a periodic report when the level changed or every
+    # diagnostics_every booked periods.
+    assert monitor.diagnostics_due(Level.ERROR, Level.ERROR, periodic=False)
+    assert monitor.diagnostics_due(Level.ERROR, Level.OK, periodic=True)
+    assert not monitor.diagnostics_due(Level.ERROR, Level.ERROR, periodic=True)
+    book(monitor, 1, 9, area=1000.0)
+    assert monitor.diagnostics_due(Level.ERROR, Level.ERROR, periodic=True)
+    values = dict(monitor.key_values())
+    assert (values["periods_booked"], values["refused_total"], values["resumed"]) == \
+        (10, "1", "no")
+
+
+def test_the_books_are_dirty_until_checkpointed():
+    monitor = PowerMonitor(W_S, 10000.0)
+    assert not monitor.dirty
+    book(monitor, 0, 0)
+    assert monitor.dirty
+    monitor.dirty = False
+    book(monitor, 0, 0)                               # a duplicate changes nothing
+    assert not monitor.dirty
+    monitor.on_status([(1, b"g")])
+    assert monitor.dirty
