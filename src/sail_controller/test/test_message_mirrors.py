@@ -6,8 +6,8 @@ import math
 
 import pytest
 import rclpy
-from rclpy.parameter import Parameter
 from diagnostic_msgs.msg import DiagnosticStatus
+from rclpy.parameter import Parameter
 
 from sail_controller.core.model import MODEL_PARAMETER_NAMES
 from sail_controller.core.reorient_action import (
