@@ -230,13 +230,14 @@ class ClosedLoopTurn:
     def decide(self, obs: SailObservation) -> Decision:
         z, target = obs.spin_axis, self.target_axis_inertial
         error_rad = attitude.angle_between(z, target)
-        omega_t = obs.omega_inertial_rad_s
-        inertia = transverse_inertia_kg_m2(self.params, obs.has_flywheel)
-        h = 0.0 if obs.model == "paper" else float(np.dot(obs.momentum_total_n_m_s, z))
+        omega_t_rad_s = obs.omega_inertial_rad_s
+        inertia_kg_m2 = transverse_inertia_kg_m2(self.params, obs.has_flywheel)
+        h_n_m_s = 0.0 if obs.model == "paper" else float(np.dot(obs.momentum_total_n_m_s, z))
         torque_n_m = sector_torque_n_m(self.params, self.sector_angle_rad)
         uniform = ReflectivityPattern.uniform(self.params.reflectivity_high)
 
-        if error_rad <= self.arrive_tol_rad and np.linalg.norm(omega_t) <= self.rate_tol_rad_s:
+        if error_rad <= self.arrive_tol_rad \
+                and np.linalg.norm(omega_t_rad_s) <= self.rate_tol_rad_s:
             return Decision(uniform, Phase.HOLD, error_rad, True)
 
         axis = np.cross(z, target)
@@ -246,21 +247,21 @@ class ClosedLoopTurn:
         # of the two sun angles (eq 1).
         cos_now = max(obs.cos_sun_angle, 0.0)
         cos_target = max(float(np.dot(target, obs.sun_direction_inertial)), 0.0)
-        accel_rad_s2 = torque_n_m * min(cos_now, cos_target) ** 3 / inertia
+        accel_rad_s2 = torque_n_m * min(cos_now, cos_target) ** 3 / inertia_kg_m2
         speed_rad_s = min(self.max_rate_rad_s,
                           math.sqrt(2.0 * self.margin * accel_rad_s2 * error_rad))
 
-        h_now = h * z + inertia * omega_t
-        h_want = h * target + inertia * speed_rad_s * e_hat
-        dh = h_want - h_now
-        dh_plane = dh - np.dot(dh, z) * z
+        momentum_n_m_s = h_n_m_s * z + inertia_kg_m2 * omega_t_rad_s
+        wanted_n_m_s = h_n_m_s * target + inertia_kg_m2 * speed_rad_s * e_hat
+        error_n_m_s = wanted_n_m_s - momentum_n_m_s
+        in_plane_n_m_s = error_n_m_s - np.dot(error_n_m_s, z) * z
         # cos^3 floored at 1e-3: the dead band must not vanish with the sun edge-on.
         dead_band_n_m_s = 2.0 * torque_n_m * max(cos_now, 1e-3) ** 3 * self.control_period_s
-        if np.linalg.norm(dh_plane) <= dead_band_n_m_s:
+        if np.linalg.norm(in_plane_n_m_s) <= dead_band_n_m_s:
             return Decision(uniform, Phase.COAST, error_rad)
-        phase = Phase.ACCELERATE if np.dot(dh_plane, e_hat) >= 0.0 else Phase.BRAKE
-        return Decision(pattern_for_torque(dh_plane, obs, self.sector_angle_rad, self.params),
-                        phase, error_rad)
+        phase = Phase.ACCELERATE if np.dot(in_plane_n_m_s, e_hat) >= 0.0 else Phase.BRAKE
+        return Decision(pattern_for_torque(in_plane_n_m_s, obs, self.sector_angle_rad,
+                                           self.params), phase, error_rad)
 
 
 # --------------------------------------------------------------------------------
