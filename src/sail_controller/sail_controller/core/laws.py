@@ -226,6 +226,8 @@ class ClosedLoopTurn:
             arrive_tol_rad, rate_tol_rad_s, margin
         self.max_rate_rad_s = max_rate_rad_s if max_rate_rad_s is not None \
             else params.max_sail_rate_rad_s
+        self.torque_n_m = sector_torque_n_m(params, sector_angle_rad)
+        self.uniform = ReflectivityPattern.uniform(params.reflectivity_high)
 
     def decide(self, obs: SailObservation) -> Decision:
         z, target = obs.spin_axis, self.target_axis_inertial
@@ -233,8 +235,7 @@ class ClosedLoopTurn:
         omega_t_rad_s = obs.omega_inertial_rad_s
         inertia_kg_m2 = transverse_inertia_kg_m2(self.params, obs.has_flywheel)
         h_n_m_s = 0.0 if obs.model == "paper" else float(np.dot(obs.momentum_total_n_m_s, z))
-        torque_n_m = sector_torque_n_m(self.params, self.sector_angle_rad)
-        uniform = ReflectivityPattern.uniform(self.params.reflectivity_high)
+        torque_n_m, uniform = self.torque_n_m, self.uniform
 
         if error_rad <= self.arrive_tol_rad \
                 and np.linalg.norm(omega_t_rad_s) <= self.rate_tol_rad_s:
