@@ -128,12 +128,31 @@ def to_matrix(q) -> np.ndarray:
 
     ``q`` need not be of unit norm; it is normalised first.
     """
+    if len(np.shape(q)) == 1 and len(q) == 4:
+        return _matrix_of_one(q)
     x, y, z, w = np.moveaxis(normalize(q), -1, 0)
     return np.stack([
         np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
         np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
         np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
     ], axis=-2)
+
+
+def _matrix_of_one(q) -> np.ndarray:
+    """:func:`to_matrix` of one quaternion on floats: the same operations in the same
+    order (so the same bits), without the batch machinery, which costs ten times the
+    arithmetic for a single (4,) quaternion (the controller builds one every period)."""
+    x, y, z, w = (float(c) for c in q)
+    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z) and math.isfinite(w)):
+        raise ValueError("q must be finite")
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    if n == 0.0:
+        raise ValueError("q must have a non-zero norm")
+    x, y, z, w = x / n, y / n, z / n, w / n
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
 
 
 def rotate(q_a_to_b, v_a) -> np.ndarray:

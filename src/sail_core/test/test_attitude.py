@@ -30,6 +30,18 @@ def test_product_composes_rotations_and_matches_matrices():
                     attitude.to_matrix(p) @ attitude.to_matrix(q), atol=ROUND_OFF)
 
 
+def test_one_quaternion_gets_the_same_matrix_bits_as_a_batch():
+    rng = np.random.default_rng(7)
+    q = rng.normal(size=(20000, 4)) * 10.0 ** rng.uniform(-3, 3, size=(20000, 1))
+    batch = attitude.to_matrix(q)
+    # Exactly: the controller's matrices must not depend on which path built them.
+    assert all(np.array_equal(attitude.to_matrix(one), m) for one, m in zip(q, batch))
+    assert all(np.array_equal(attitude.to_matrix(list(one)), m) for one, m in zip(q[:100], batch))
+    for bad in ([np.nan, 0.0, 0.0, 1.0], [0.0, 0.0, 0.0, 0.0]):
+        with pytest.raises(ValueError, match="q must"):
+            attitude.to_matrix(bad)
+
+
 def test_inverse_rotation_and_conjugate_undo_the_rotation():
     q = _random_quaternions(20, 5)
     v = np.random.default_rng(6).normal(size=(20, 3))
