@@ -139,9 +139,10 @@ def to_matrix(q) -> np.ndarray:
 
 
 def _matrix_of_one(q) -> np.ndarray:
-    """:func:`to_matrix` of one quaternion on floats: the same operations in the same
-    order (so the same bits), without the batch machinery, which costs ten times the
-    arithmetic for a single (4,) quaternion (the controller builds one every period)."""
+    """:func:`to_matrix` of one quaternion on floats, without the batch machinery, which
+    costs ten times the arithmetic for a single (4,) quaternion (the controller builds
+    one every period). The same operations on the same values: the same bits as the
+    batch path (test_attitude checks it on 2e4 quaternions of any norm)."""
     x, y, z, w = (float(c) for c in q)
     if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z) and math.isfinite(w)):
         raise ValueError("q must be finite")
