@@ -7,6 +7,7 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
 from ament_index_python.packages import get_package_prefix
 
 LAUNCH = str(Path(get_package_prefix("sail_bringup")) / "lib" / "sail_bringup" / "launch")
@@ -110,3 +111,31 @@ def test_installed_graph_and_scenarios_work_in_an_isolated_install(tmp_path):
     proc.send_signal(signal.SIGTERM)
     assert proc.wait(timeout=30) == 0, "".join(lines) + proc.stderr.read()
     assert any("graph up: plant, power_monitor, controller" in ln for ln in lines), lines
+
+
+def _processes_naming(text: str) -> list:
+    out = subprocess.run(["pgrep", "-f", "-a", text], capture_output=True, text=True)
+    return [line for line in out.stdout.splitlines() if "pgrep" not in line]
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_a_stopped_run_stops_its_node_processes(tmp_path, sig):
+    """``./sail run`` stopped by a signal takes its plant, controller and power monitor
+    with it (found by the run folder in their parameter-file arguments) and exits
+    128 + the signal number."""
+    run_dir = tmp_path / "run"
+    exe = Path(get_package_prefix("sail_bringup")) / "lib" / "sail_bringup" / "run_scenario"
+    proc = subprocess.Popen([str(exe), "table1_pi_4", "--quiet", "--no-record",
+                             "--output", str(run_dir)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 30
+        while len(_processes_naming(f"{run_dir}/")) < 3 and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert len(_processes_naming(f"{run_dir}/")) == 3, "the three nodes did not start"
+        proc.send_signal(sig)
+        assert proc.wait(timeout=30) == 128 + sig, proc.stderr.read()
+        assert _processes_naming(f"{run_dir}/") == []
+    finally:
+        proc.kill()
+        subprocess.run(["pkill", "-KILL", "-f", f"{run_dir}/"], check=False)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import signal
 import sys
 import time
 from pathlib import Path
@@ -19,6 +20,7 @@ import rclpy
 import yaml
 from builtin_interfaces.msg import Duration
 from rclpy.action import ActionClient
+from rclpy.signals import SignalHandlerOptions
 
 from sail_msgs.action import Reorient
 from sail_ros_common.conversions import PHASE_NAMES
@@ -205,7 +207,9 @@ def run(sc: Scenario, run_dir: Path, progress: Progress, record: bool = False) -
     files = write_parameter_files(sc, run_dir)
     wall0 = time.monotonic()
     context = rclpy.Context()
-    rclpy.init(context=context)
+    # Our own handlers (main()), not rclpy's: a signal must unwind through the finally
+    # below, which stops the node processes.
+    rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node("sail_run", context=context)
     executor = rclpy.executors.SingleThreadedExecutor(context=context)
     executor.add_node(node)
@@ -302,7 +306,21 @@ def print_summary(summary: dict, stream=sys.stdout):
         print(f"  {key:<{width}}  {value}", file=stream)
 
 
+class Interrupted(Exception):
+    """SIGINT or SIGTERM arrived: the run unwinds and stops its node processes."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _raise_interrupted(signum, _frame):
+    raise Interrupted(signum)
+
+
 def main(argv=None) -> int:
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, _raise_interrupted)
     parser = argparse.ArgumentParser(prog="./sail run", description=__doc__.split("\n\n")[0])
     parser.add_argument("scenario", nargs="?", help="SCENARIO.yaml (a path, or a name in "
                         "scenarios/)")
@@ -338,6 +356,10 @@ def main(argv=None) -> int:
     except (GraphTimeout, NodeDied, RuntimeError) as exc:
         print(f"run: {exc}", file=sys.stderr)
         return 1
+    except Interrupted as exc:
+        print(f"run: stopped by {signal.Signals(exc.signum).name}; the nodes were stopped",
+              file=sys.stderr)
+        return 128 + exc.signum
     summary["plots"] = []
     if not args.no_record and summary["recording"] is None:
         print(f"run: the recorder failed (exit code {summary['node_exit_codes'].get(RECORDER)}"

@@ -1,5 +1,5 @@
 """docs/parameters.md must say what the code declares (regenerate it if this fails:
-``./sail exec parameter_table > docs/parameters.md``)."""
+``./sail node sail_tools parameter_table > docs/parameters.md``)."""
 
 from pathlib import Path
 

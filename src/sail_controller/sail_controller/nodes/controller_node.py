@@ -22,7 +22,6 @@ from rclpy.node import Node
 from rclpy.task import Future
 from sensor_msgs.msg import Imu
 
-from sail_core.params import SailParameters
 from sail_core.refusals import Refused
 from sail_core.units import NS_PER_S as NS
 from sail_msgs.action import Reorient
@@ -46,11 +45,6 @@ from ..supervision.goal_supervisor import (
     SupervisorSettings,
 )
 from ..supervision.levels import Level
-
-SAIL_MODEL_PARAMETERS = tuple((spec.name, spec.unit, spec.allowed())
-                              for spec in SailParameters.specs()
-                              if spec.name in MODEL_PARAMETER_NAMES)
-"""(name, unit, allowed) of the sail parameters the node declares: its model of the sail."""
 
 NODE_PARAMETERS = (
     ("control_period_s", 0.1, "Control period, s: must equal the plant's.", (1e-3, 1000.0)),
