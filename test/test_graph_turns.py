@@ -16,8 +16,8 @@ from sail_controller.core import reorient as law
 from sail_core.observation import SailObservation
 from sail_core.params import SailParameters
 from sail_core.pattern import ReflectivityPattern
-from sail_dynamics.core.paper_model import turn_without_flywheel
-from sail_dynamics.core.plants import make_plant
+from sail_dynamics.core.models import make_plant
+from sail_dynamics.core.turns import turn_without_flywheel
 
 SCENARIOS = scenarios_dir()          # the installed scenarios (share/sail_bringup)
 GRAPH_VS_CORE_REL = 5e-3      # issue 5: the graph matches the core within 0.5 %
@@ -54,9 +54,8 @@ def offline(scenario) -> dict:
         p = decision.pattern
         pattern = ReflectivityPattern(p.center_azimuth_rad, p.width_rad,
                                       p.reflectivity_inside, p.reflectivity_outside)
-        energy += params.switching_power_w_m2 * plant.switched_area_m2(state, pattern, period) \
-            * period
-        state = plant.step(state, pattern, period)
+        state, area = plant.step(state, pattern, period)
+        energy += params.switching_power_w_m2 * area * period
         t = round((t + period) * 1e9) * 1e-9
 
 

@@ -180,7 +180,7 @@ def expected_turn_time_s(sc: Scenario) -> "float | None":
     if sc.goal.get("strategy") != "paper_open_loop":
         return sc.goal.get("time_allowance_s") or None
     from sail_core.params import SailParameters
-    from sail_dynamics.core.paper_model import turn_with_flywheel, turn_without_flywheel
+    from sail_dynamics.core.turns import turn_with_flywheel, turn_without_flywheel
 
     params = SailParameters.from_mapping(sc.parameters)
     if sc.goal.get("target") == "turn_angle":

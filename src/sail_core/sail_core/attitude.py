@@ -28,6 +28,7 @@ __all__ = ["as_quaternion", "multiply", "multiply_components", "multiply_z_compo
            "conjugate", "normalize", "rotate", "rotate_inverse",
            "rotate_inverse_components", "to_matrix", "from_matrix", "from_axis_angle",
            "axis_angle_matrix", "rotate_vector", "rotation_angle_rad", "angle_between",
+           "angular_velocity_from_matrix_rate",
            "q_body_to_inertial", "despun_to_body_xy", "body_to_despun_xy"]
 
 
@@ -235,3 +236,14 @@ def from_matrix(matrix) -> np.ndarray:
         q[3] = (m[k, j] - m[j, k]) / s
     q /= np.linalg.norm(q)
     return q if q[3] >= 0.0 else -q
+
+
+def angular_velocity_from_matrix_rate(matrix, matrix_rate) -> np.ndarray:
+    """Angular velocity of frame a relative to b, in a, shape (3,), from the rotation
+    ``matrix`` (3, 3) with ``v_b = matrix @ v_a`` and its time derivative ``matrix_rate``
+    (3, 3), per s: the vector of the skew matrix ``matrix^T @ matrix_rate`` (its
+    antisymmetric part, so a ``matrix_rate`` from a finite difference gives no
+    spurious symmetric error), rad/s."""
+    skew = np.asarray(matrix).T @ np.asarray(matrix_rate)
+    return 0.5 * np.array([skew[2, 1] - skew[1, 2], skew[0, 2] - skew[2, 0],
+                           skew[1, 0] - skew[0, 1]])

@@ -32,8 +32,8 @@ import numpy as np
 
 from sail_core.params import SailParameters
 from sail_core.pattern import ReflectivityPattern, sector_center_for_torque_azimuth
-from sail_dynamics.core.multibody import MultibodyPlant
-from sail_dynamics.core.paper_model import turn_with_flywheel, turn_without_flywheel
+from sail_dynamics.core.multibody import MultibodyModel
+from sail_dynamics.core.turns import turn_with_flywheel, turn_without_flywheel
 
 from . import figures
 
@@ -52,7 +52,7 @@ def _om_pattern(params: SailParameters, sign: float = 1.0) -> ReflectivityPatter
                                params.reflectivity_high)
 
 
-def _run(plant: MultibodyPlant, schedule, max_time_s: float, target_rad: "float | None",
+def _run(plant: MultibodyModel, schedule, max_time_s: float, target_rad: "float | None",
          switch_times_s=()):
     """Step in chunks; ``schedule(t) -> pattern``, constant between ``switch_times_s``
     (chunks end there). Stops at ``target_rad`` (linear interpolation inside the last
@@ -65,20 +65,20 @@ def _run(plant: MultibodyPlant, schedule, max_time_s: float, target_rad: "float 
     while t < max_time_s - 1e-9:
         pattern = schedule(t)
         dt = min([CHUNK_S, max_time_s - t] + [b - t for b in switch_times_s if b > t + 1e-9])
-        energy += plant.switching_power_w(state, pattern) * dt
-        state = plant.step(state, pattern, dt)
+        state, area_m2 = plant.step(state, pattern, dt)
+        energy += plant.params.switching_power_w_m2 * area_m2 * dt
         t += dt
-        angle = float(plant.turn_angle_rad(state))
+        angle = float(plant.turned_angle_rad(state))
         times.append(t)
         angles.append(angle)
         if target_rad is not None and angle >= target_rad:
             arrival = times[-2] + (target_rad - angles[-2]) / (angle - angles[-2]) * dt
             break
-    return {"state": state, "time_s": np.array(times), "turn_angle_rad": np.array(angles),
+    return {"state": state, "time_s": np.array(times), "turned_angle_rad": np.array(angles),
             "arrival_s": arrival, "energy_j": energy, "end_s": t}
 
 
-def _turn_axis_error_rad(plant: MultibodyPlant, state, params: SailParameters) -> float:
+def _turn_axis_error_rad(plant: MultibodyModel, state, params: SailParameters) -> float:
     """Angle between the axis the sail actually turned about (z0 x z) and OM in I."""
     z0 = plant.spin_axis_inertial(plant.initial_state())
     axis = np.cross(z0, plant.spin_axis_inertial(state))
@@ -94,10 +94,10 @@ def table1(base: SailParameters, max_time_s: float) -> list:
     for lam in SECTOR_ANGLES_RAD:
         params = base.replace(sector_angle_rad=lam)
         paper = turn_without_flywheel(params)
-        plant = MultibodyPlant(params)
+        plant = MultibodyModel(params)
         pattern = _om_pattern(params)
         run = _run(plant, lambda t: pattern, max_time_s, params.turn_angle_rad)
-        hist_t, hist_a = run["time_s"], run["turn_angle_rad"]
+        hist_t, hist_a = run["time_s"], run["turned_angle_rad"]
         at_paper_time = float(np.interp(paper.turn_time_s, hist_t, hist_a))
         early = hist_t <= 1.0e4
         rate = float(np.polyfit(hist_t[early], hist_a[early], 1)[0])
@@ -115,12 +115,12 @@ def table1(base: SailParameters, max_time_s: float) -> list:
             "multibody_spin_rate_change_rad_s": float(run["state"].spin_rate_rad_s)
             - params.spin_rate_rad_s,
             "turn_axis_from_om_rad": _turn_axis_error_rad(plant, run["state"], params),
-            "history": (hist_t, hist_a, paper.time_s, paper.turn_angle_rad),
+            "history": (hist_t, hist_a, paper.time_s, paper.turned_angle_rad),
         })
     return rows
 
 
-def _m_over_h(plant: MultibodyPlant, params: SailParameters) -> float:
+def _m_over_h(plant: MultibodyModel, params: SailParameters) -> float:
     """Gyroscope estimate M / H at the start: the physical sector moment (srp.py)
     over the hub + film spin momentum, rad/s."""
     geometry = plant.geometry
@@ -138,7 +138,7 @@ def table2(base: SailParameters, max_time_s: float) -> list:
     for lam in SECTOR_ANGLES_RAD:
         params = base.replace(sector_angle_rad=lam, flywheel_momentum_ratio=1.0)
         paper = turn_with_flywheel(params)
-        plant = MultibodyPlant(params, with_flywheel=True)
+        plant = MultibodyModel(params, with_flywheel=True)
         up, down = _om_pattern(params, 1.0), _om_pattern(params, -1.0)
         uniform = ReflectivityPattern.uniform(params.reflectivity_high)
 
@@ -159,13 +159,13 @@ def table2(base: SailParameters, max_time_s: float) -> list:
             "paper_switch_time_s": paper.switch_time_s,
             "paper_turn_time_s": paper.turn_time_s, "paper_energy_j": paper.energy_j,
             "replay_end_time_s": replay["end_s"],
-            "replay_final_angle_rad": float(replay["turn_angle_rad"][-1]),
+            "replay_final_angle_rad": float(replay["turned_angle_rad"][-1]),
             "replay_energy_j": replay["energy_j"],
             "coast_turn_time_s": coast["arrival_s"],
             "coast_energy_j": coast["energy_j"],
             "coast_rate_rad_s": float(np.linalg.norm(coast["state"].omega_despun_xy_rad_s)),
-            "history": (coast["time_s"], coast["turn_angle_rad"], paper.time_s,
-                        paper.rotation_angle_rad, replay["time_s"], replay["turn_angle_rad"]),
+            "history": (coast["time_s"], coast["turned_angle_rad"], paper.time_s,
+                        paper.rotation_angle_rad, replay["time_s"], replay["turned_angle_rad"]),
         })
     return rows
 

@@ -20,7 +20,7 @@ from typing import Callable, Dict
 
 from sail_core.params import SailParameters
 from sail_core.pattern import ReflectivityPattern, sector_center_for_torque_azimuth
-from sail_dynamics.core.multibody import MultibodyPlant, PatternBatch
+from sail_dynamics.core.multibody import MultibodyModel, PatternBatch
 
 Benchmark = Callable[[int], Dict[str, float]]
 BENCHMARKS: Dict[str, Benchmark] = {}
@@ -55,13 +55,13 @@ def _paper_plant_and_pattern():
     pattern = ReflectivityPattern(sector_center_for_torque_azimuth(params.turn_axis_angle_rad),
                                   params.sector_angle_rad, params.reflectivity_low,
                                   params.reflectivity_high)
-    return params, MultibodyPlant(params, with_flywheel=True), pattern
+    return params, MultibodyModel(params, with_flywheel=True), pattern
 
 
 @register("multibody")
 def multibody_benchmark(repeats: int) -> Dict[str, float]:
     """One integration step (4 torque evaluations, 1 pattern mapping) per call: a
-    single sail through ``MultibodyPlant.step``, and N sails through ``step_batch``."""
+    single sail through ``MultibodyModel.step``, and N sails through ``step_batch``."""
     params, plant, pattern = _paper_plant_and_pattern()
     dt = params.integration_step_s
     state = [plant.initial_state()]
@@ -69,7 +69,7 @@ def multibody_benchmark(repeats: int) -> Dict[str, float]:
     def single() -> int:
         s = state[0]
         for _ in range(SINGLE_STEPS_PER_REPEAT):
-            s = plant.step(s, pattern, dt)
+            s = plant.step(s, pattern, dt).state
         state[0] = s
         return SINGLE_STEPS_PER_REPEAT
 
@@ -79,7 +79,7 @@ def multibody_benchmark(repeats: int) -> Dict[str, float]:
     def batch() -> int:
         s = batch_state[0]
         for _ in range(BATCH_STEPS_PER_REPEAT):
-            s = plant.step_batch(s, patterns, dt)
+            s = plant.step_batch(s, patterns, dt).state
         batch_state[0] = s
         return BATCH_STEPS_PER_REPEAT * BATCH_SIZE
 

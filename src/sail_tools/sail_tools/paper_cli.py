@@ -19,12 +19,8 @@ from pathlib import Path
 
 from sail_core.params import ParameterError, SailParameters, parse_assignment
 from sail_dynamics.core import film
-from sail_dynamics.core.paper_model import (
-    momentum_triangle,
-    tilt_for_sail_rate_rad,
-    turn_with_flywheel,
-    turn_without_flywheel,
-)
+from sail_dynamics.core.momentum_triangle import momentum_triangle, tilt_for_sail_rate_rad
+from sail_dynamics.core.turns import turn_with_flywheel, turn_without_flywheel
 
 from . import figures
 

@@ -1,4 +1,4 @@
-"""The 3-D multibody plant: spinning hub + film, optional flywheel, panelled SRP.
+"""The 3-D multibody model: spinning hub + film, optional flywheel, panelled SRP.
 
 Bodies
 ------
@@ -13,7 +13,7 @@ Bodies
   whatever else the flywheel design adds) carries ``I_sail - I_x``. Without it the
   transverse inertia is I_x. Either way we call it I_t below.
 
-Frames (see :mod:`sail_dynamics.core.command`): inertial I, body B, despun N
+Frames (see :mod:`sail_core.frames`): inertial I, body B, despun N
 (z_N = z_B, no angular velocity about z_N). The centre of mass is the film centre.
 
 Equations (gyrostat in the despun / Resal frame: Hughes, *Spacecraft Attitude
@@ -30,33 +30,20 @@ H = (I_t w_x, I_t w_y, H_z) and ``dH/dt|_N + Omega x H = M`` gives::
 
 The 1 rad/s spin enters only through phi and H_z, never the attitude kinematics.
 
-Integrator
-----------
-Fixed-step, 4th order: the symmetric composition of Yoshida (Phys. Lett. A 150, 1990)
-of a Strang splitting into (i) the exact torque-free flow and (ii) the torque "kick"
-(q, phi frozen, so M is constant and the kick is exact). The torque-free flow is
-closed form: w_xy turns in N at H_z / I_t, and
-``q(t) = q(0) * rot(H_N / |H|, |H| t / I_t) * rot(z, -H_z t / I_t)`` (N rotates about the
-fixed H at |H|/I_t and about its own z at -H_z/I_t). Without torque the step is exact,
-so |H| and the kinetic energy are conserved to round-off over any time (an RK4 step
-at 0.05 s would lose ~1e-8 of |w_xy| per step to the 2 rad/s nutation). The
-quaternion is normalised after each step. Each step uses 4 torque evaluations, like RK4.
+Integration and switching
+-------------------------
+:mod:`.multibody_integrator` integrates these equations (exact torque-free drift,
+torque kick, Yoshida composition); :mod:`.switching` maps the pattern onto the panels
+once per substep for the film's mid-substep phase and owns the substep schedule. The
+switched area a step books is the time-mean of the areas the integrator mapped.
 
-Switching: the pattern is mapped onto the panels once per integration step
-(:mod:`sail_dynamics.core.switching`, the one place that does it), for the phase the
-film will have at mid-step (phase + w_z h / 2: the switching is clocked at the
-integration rate and leads by half a period, so the step-mean torque has no phase
-bias); within the step the panel states are held and turn with the film.
-
-Single-sail and batch plants run the same functions: on floats (``math``) for one
+Single-sail and batch steps run the same functions: on floats (``math``) for one
 sail, on numpy arrays of shape (N,) for N sails.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 
@@ -66,137 +53,19 @@ from sail_core.params import SailParameters
 from sail_core.pattern import ReflectivityPattern
 
 from . import film, switching
-from .srp import Optics, PanelGeometry, srp_torque
+from .multibody_integrator import IntegratorConstants, integrate
+from .multibody_state import MultibodyState, PatternBatch
+from .plant import Step
+from .srp import Optics, PanelGeometry
 
-__all__ = ["MultibodyState", "PatternBatch", "MultibodyPlant"]
+__all__ = ["MultibodyState", "PatternBatch", "MultibodyModel"]
 
-_YOSHIDA_W1 = 1.0 / (2.0 - 2.0 ** (1.0 / 3.0))
-_YOSHIDA_W0 = 1.0 - 2.0 * _YOSHIDA_W1
-# (kick, drift) fractions of the step: K D K D K D K.
-_KICKS = (0.5 * _YOSHIDA_W1, 0.5 * (_YOSHIDA_W0 + _YOSHIDA_W1),
-          0.5 * (_YOSHIDA_W0 + _YOSHIDA_W1), 0.5 * _YOSHIDA_W1)
-_DRIFTS = (_YOSHIDA_W1, _YOSHIDA_W0, _YOSHIDA_W1)
-_SMALL_HALF_ANGLE = 1e-4  # below it, sin(x)/x by its series (error < x^4/120)
+_new_step = tuple.__new__
 
 
-@dataclass(frozen=True)
-class MultibodyState:
-    """State of one sail (arrays of the shapes given) or of N sails (leading axis N).
-
-    Attributes
-    ----------
-    q_despun_to_inertial : (4,) or (N, 4), unit quaternion [x, y, z, w] of N in I.
-    omega_despun_xy_rad_s : (2,) or (N, 2), rate of N relative to I, x_N and y_N
-        components, rad/s (its z component is 0 by definition of N). Equal to the
-        transverse body rate expressed in N.
-    spin_rate_rad_s : () or (N,), w_z: hub + film rate about z_B relative to I, which
-        is also the rate of B relative to N, rad/s.
-    spin_phase_rad : () or (N,), angle of x_B from x_N about z_N, rad (not wrapped).
-    flywheel_rate_rad_s : () or (N,), flywheel rate about z_B relative to B, rad/s
-        (0 without a flywheel).
-    """
-
-    q_despun_to_inertial: np.ndarray
-    omega_despun_xy_rad_s: np.ndarray
-    spin_rate_rad_s: np.ndarray
-    spin_phase_rad: np.ndarray
-    flywheel_rate_rad_s: np.ndarray
-
-    def __post_init__(self):
-        q = attitude.as_quaternion(self.q_despun_to_inertial, "q_despun_to_inertial")
-        batch = q.shape[:-1]
-        if len(batch) > 1:
-            raise ValueError("q_despun_to_inertial must have shape (4,) or (N, 4), "
-                             f"got {q.shape}")
-        object.__setattr__(self, "q_despun_to_inertial", q)
-        for name, shape in (("omega_despun_xy_rad_s", batch + (2,)),
-                            ("spin_rate_rad_s", batch), ("spin_phase_rad", batch),
-                            ("flywheel_rate_rad_s", batch)):
-            value = np.asarray(getattr(self, name), dtype=float)
-            if value.shape != shape:
-                raise ValueError(f"{name} must have shape {shape}, got {value.shape}")
-            if not np.all(np.isfinite(value)):
-                raise ValueError(f"{name} must be finite")
-            object.__setattr__(self, name, value)
-
-    @property
-    def batch_size(self) -> "int | None":
-        """N for a batch state, None for one sail."""
-        return self.q_despun_to_inertial.shape[0] if self.q_despun_to_inertial.ndim == 2 else None
-
-    def _components(self) -> list:
-        """The 9 state scalars (floats or (N,) arrays) the integrator works on."""
-        q = self.q_despun_to_inertial
-        w = self.omega_despun_xy_rad_s
-        if q.ndim == 1:
-            return (q.tolist() + w.tolist()
-                    + [float(self.spin_rate_rad_s), float(self.spin_phase_rad),
-                       float(self.flywheel_rate_rad_s)])
-        return [q[:, 0], q[:, 1], q[:, 2], q[:, 3], w[:, 0], w[:, 1],
-                self.spin_rate_rad_s, self.spin_phase_rad, self.flywheel_rate_rad_s]
-
-    @classmethod
-    def _from_components(cls, x) -> "MultibodyState":
-        # Integrator output is finite by construction when its input was; skip checks
-        # (and the frozen dataclass's __setattr__: this is on the stepping path).
-        state = object.__new__(cls)
-        fields = state.__dict__
-        stack = np.stack if isinstance(x[0], np.ndarray) else (lambda v, axis: np.array(v))
-        fields["q_despun_to_inertial"] = stack(x[0:4], axis=-1)
-        fields["omega_despun_xy_rad_s"] = stack(x[4:6], axis=-1)
-        fields["spin_rate_rad_s"] = np.asarray(x[6], dtype=float)
-        fields["spin_phase_rad"] = np.asarray(x[7], dtype=float)
-        fields["flywheel_rate_rad_s"] = np.asarray(x[8], dtype=float)
-        return state
-
-
-@dataclass(frozen=True)
-class PatternBatch:
-    """Reflectivity patterns of N sails, as arrays of shape (N,) (fields as in
-    :class:`~sail_dynamics.core.command.ReflectivityPattern`)."""
-
-    center_azimuth_rad: np.ndarray
-    width_rad: np.ndarray
-    reflectivity_inside: np.ndarray
-    reflectivity_outside: np.ndarray
-
-    @classmethod
-    def from_patterns(cls, patterns: Sequence[ReflectivityPattern]) -> "PatternBatch":
-        """Stack validated patterns."""
-        for i, p in enumerate(patterns):
-            if not isinstance(p, ReflectivityPattern):
-                raise ValueError(f"patterns[{i}] must be a ReflectivityPattern, got {p!r}")
-        return cls(*(np.array([getattr(p, f) for p in patterns], dtype=float)
-                     for f in ("center_azimuth_rad", "width_rad",
-                               "reflectivity_inside", "reflectivity_outside")))
-
-    @classmethod
-    def repeat(cls, pattern: ReflectivityPattern, n: int) -> "PatternBatch":
-        """The same pattern for ``n`` sails."""
-        return cls(*(np.full(n, float(getattr(pattern, f))) for f in (
-            "center_azimuth_rad", "width_rad", "reflectivity_inside", "reflectivity_outside")))
-
-    def _components(self):
-        return (self.center_azimuth_rad, self.width_rad,
-                self.reflectivity_inside, self.reflectivity_outside)
-
-
-@dataclass(frozen=True)
-class _Model:
-    """Constants the integrator needs, unpacked once."""
-
-    inertia_transverse: float    # I_t of the whole spacecraft
-    inertia_spin: float          # I_s of hub + film
-    inertia_flywheel: float      # J_w, 0 without a flywheel
-    flywheel_flag: float         # 1.0 with a flywheel, else 0.0
-    sun: tuple                   # unit vector to the sun in I
-    optics: "Optics | None"      # None: SRP off
-    panel_count: int
-    radial_moment_m3: float
-
-
-class MultibodyPlant:
-    """The 3-D plant of one sail or of a batch of sails; no ROS, no clock.
+class MultibodyModel:
+    """The 3-D model of one sail or of a batch of sails; no ROS, no clock. Implements
+    :class:`.plant.Plant` (one sail) and steps batches with :meth:`step_batch`.
 
     Parameters
     ----------
@@ -207,11 +76,13 @@ class MultibodyPlant:
 
     Examples
     --------
-    >>> plant = MultibodyPlant(SailParameters(), with_flywheel=True)
-    >>> state = plant.initial_state()
+    >>> model = MultibodyModel(SailParameters(), with_flywheel=True)
+    >>> state = model.initial_state()
     >>> pattern = ReflectivityPattern(1.77, math.pi, 0.1, 0.8)
-    >>> state = plant.step(state, pattern, 1.0)      # 20 integration steps
+    >>> state, area_m2 = model.step(state, pattern, 1.0)      # 20 integration steps
     """
+
+    name = "multibody"
 
     def __init__(self, params: SailParameters, with_flywheel: bool = False,
                  sun_direction_inertial=(0.0, 0.0, 1.0), srp_enabled: bool = True):
@@ -223,15 +94,15 @@ class MultibodyPlant:
             raise ValueError("sun_direction_inertial must be a finite unit vector of shape "
                              f"(3,), got {sun_direction_inertial!r}")
         self.params = params
-        self.with_flywheel = bool(with_flywheel)
+        self.has_flywheel = bool(with_flywheel)
         self.sun_direction_inertial = sun / np.linalg.norm(sun)
         self.geometry = PanelGeometry.from_params(params)
-        self._model = _Model(
-            inertia_transverse=(params.sail_inertia_kg_m2 if self.with_flywheel
+        self._model = IntegratorConstants(
+            inertia_transverse=(params.sail_inertia_kg_m2 if self.has_flywheel
                                 else params.inertia_transverse_kg_m2),
             inertia_spin=params.inertia_spin_kg_m2,
-            inertia_flywheel=params.flywheel_inertia_spin_kg_m2 if self.with_flywheel else 0.0,
-            flywheel_flag=1.0 if self.with_flywheel else 0.0,
+            inertia_flywheel=params.flywheel_inertia_spin_kg_m2 if self.has_flywheel else 0.0,
+            flywheel_flag=1.0 if self.has_flywheel else 0.0,
             sun=tuple(self.sun_direction_inertial.tolist()),
             optics=Optics.from_params(params) if srp_enabled else None,
             panel_count=self.geometry.panel_count,
@@ -258,7 +129,7 @@ class MultibodyPlant:
         half = 0.5 * p.initial_sun_angle_rad
         q = np.array([math.sin(half), 0.0, 0.0, math.cos(half)])
         wheel_rel = 0.0
-        if self.with_flywheel:
+        if self.has_flywheel:
             wheel_abs = (-p.flywheel_momentum_ratio * p.inertia_spin_kg_m2 * p.spin_rate_rad_s
                          / p.flywheel_inertia_spin_kg_m2)
             wheel_rel = wheel_abs - p.spin_rate_rad_s
@@ -271,13 +142,6 @@ class MultibodyPlant:
                               np.full(n, p.spin_rate_rad_s), np.zeros(n), np.full(n, wheel_rel))
 
     # --- Stepping -------------------------------------------------------------------
-    def _substeps(self, dt_s) -> "tuple[int, float]":
-        if isinstance(dt_s, bool) or not isinstance(dt_s, (int, float)) \
-                or not math.isfinite(dt_s) or dt_s <= 0.0:
-            raise ValueError(f"dt_s = {dt_s!r}: must be a finite number > 0 s")
-        n = max(1, math.ceil(dt_s / self.params.integration_step_s - 1e-9))
-        return n, dt_s / n
-
     @staticmethod
     def _torque(external_torque_inertial_n_m, batch_size):
         if external_torque_inertial_n_m is None:
@@ -292,29 +156,36 @@ class MultibodyPlant:
         return (m[:, 0], m[:, 1], m[:, 2])
 
     def step(self, state: MultibodyState, pattern: ReflectivityPattern, dt_s: float,
-             external_torque_inertial_n_m=None) -> MultibodyState:
-        """Advance one sail by ``dt_s`` s.
+             external_torque_inertial_n_m=None) -> Step:
+        """Advance one sail by ``dt_s`` s; return the new state and the step's time-mean
+        switched area, m^2.
 
-        ``dt_s`` is split into ``ceil(dt_s / integration_step_s)`` equal integration
-        steps. The pattern is held over ``dt_s`` and re-mapped onto the panels at each
-        integration step. ``external_torque_inertial_n_m`` (3,) is an extra torque fixed
-        in I, N*m (for tests and disturbance studies).
+        ``dt_s`` is cut into the substeps of :func:`.switching.substep_schedule`
+        (``ceil(dt_s / integration_step_s)`` equal steps). The pattern is held over
+        ``dt_s`` and re-mapped onto the panels at each substep; the area is the mean of
+        the areas so mapped. ``external_torque_inertial_n_m`` (3,) is an extra torque
+        fixed in I, N*m (for tests and disturbance studies).
         """
         if not isinstance(state, MultibodyState) or state.batch_size is not None:
             raise ValueError("state must be a single-sail MultibodyState (use step_batch)")
         if not isinstance(pattern, ReflectivityPattern):
             raise ValueError(f"pattern must be a ReflectivityPattern, got {pattern!r}")
-        n, h = self._substeps(dt_s)
-        x = _integrate(state._components(),
-                       (pattern.center_azimuth_rad, pattern.width_rad,
-                        pattern.reflectivity_inside, pattern.reflectivity_outside),
-                       self._torque(external_torque_inertial_n_m, None), n, h,
-                       self._model, math)
-        return MultibodyState._from_components(x)
+        n, h = switching.substep_schedule(dt_s, self.params.integration_step_s)
+        x, inside = integrate(state._components(),
+                              (pattern.center_azimuth_rad, pattern.width_rad,
+                               pattern.reflectivity_inside, pattern.reflectivity_outside),
+                              self._torque(external_torque_inertial_n_m, None), n, h,
+                              self._model, math)
+        # tuple.__new__: Step's own __new__ is Python code, this is the stepping path.
+        return _new_step(Step, (MultibodyState._from_components(x), switching.mean_switched_area_m2(
+            inside, n, pattern.reflectivity_inside, pattern.reflectivity_outside,
+            self._model.panel_count, self.geometry.panel_area_m2,
+            self.params.reflectivity_high)))
 
     def step_batch(self, states: MultibodyState, patterns, dt_s: float,
-                   external_torque_inertial_n_m=None) -> MultibodyState:
-        """Advance N sails by ``dt_s`` s, vectorised over N; as :meth:`step`.
+                   external_torque_inertial_n_m=None) -> Step:
+        """Advance N sails by ``dt_s`` s, vectorised over N; as :meth:`step` (the
+        switched areas have shape (N,)).
 
         ``patterns`` is one :class:`ReflectivityPattern` for all sails or a
         :class:`PatternBatch` of N; the torque is (3,) or (N, 3).
@@ -323,16 +194,22 @@ class MultibodyPlant:
             raise ValueError("states must be a batch MultibodyState (see initial_state)")
         nb = states.batch_size
         if isinstance(patterns, ReflectivityPattern):
-            patterns = PatternBatch.repeat(patterns, nb)
-        if not isinstance(patterns, PatternBatch):
+            # One pattern for all: its floats broadcast against the states' arrays.
+            pat = (patterns.center_azimuth_rad, patterns.width_rad,
+                   patterns.reflectivity_inside, patterns.reflectivity_outside)
+        elif isinstance(patterns, PatternBatch):
+            pat = patterns._components()
+            if any(np.shape(a) != (nb,) for a in pat):
+                raise ValueError(f"patterns must hold arrays of shape ({nb},)")
+        else:
             raise ValueError("patterns must be a ReflectivityPattern or a PatternBatch")
-        pat = patterns._components()
-        if any(np.shape(a) != (nb,) for a in pat):
-            raise ValueError(f"patterns must hold arrays of shape ({nb},)")
-        n, h = self._substeps(dt_s)
-        x = _integrate(states._components(), pat,
-                       self._torque(external_torque_inertial_n_m, nb), n, h, self._model, np)
-        return MultibodyState._from_components(x)
+        n, h = switching.substep_schedule(dt_s, self.params.integration_step_s)
+        x, inside = integrate(states._components(), pat,
+                              self._torque(external_torque_inertial_n_m, nb), n, h,
+                              self._model, np)
+        return Step(MultibodyState._from_components(x), switching.mean_switched_area_m2(
+            inside, n, pat[2], pat[3], self._model.panel_count, self.geometry.panel_area_m2,
+            self.params.reflectivity_high))
 
     # --- Observations (single or batch states) ---------------------------------------
     def q_body_to_inertial(self, state: MultibodyState) -> np.ndarray:
@@ -386,7 +263,7 @@ class MultibodyPlant:
                       + m.inertia_flywheel * (state.spin_rate_rad_s
                                               + state.flywheel_rate_rad_s) ** 2)
 
-    def turn_angle_rad(self, state: MultibodyState) -> np.ndarray:
+    def turned_angle_rad(self, state: MultibodyState) -> np.ndarray:
         """Angle z_B has turned from its initial direction, rad, () or (N,)."""
         return attitude.angle_between(self.spin_axis_inertial(state),
                                       self.spin_axis_inertial(self.initial_state()))
@@ -396,18 +273,6 @@ class MultibodyPlant:
         """Reflectivity of each panel (K,) of one sail for ``pattern`` at its spin phase."""
         return switching.panel_reflectivities(pattern, float(state.spin_phase_rad),
                                               self.geometry.panel_count)
-
-    def switched_area_m2(self, state: MultibodyState, pattern: ReflectivityPattern) -> float:
-        """Film area held away from ``reflectivity_high`` (it draws power), m^2."""
-        count = switching.switched_panel_count(
-            pattern.center_azimuth_rad, pattern.width_rad, pattern.reflectivity_inside,
-            pattern.reflectivity_outside, float(state.spin_phase_rad),
-            self.geometry.panel_count, self.params.reflectivity_high, math)
-        return count * self.geometry.panel_area_m2
-
-    def switching_power_w(self, state: MultibodyState, pattern: ReflectivityPattern) -> float:
-        """Electric power of the switched panels, eq. (21): w_s * switched area, W."""
-        return self.params.switching_power_w_m2 * self.switched_area_m2(state, pattern)
 
     def film_shape(self, state: MultibodyState, pattern: ReflectivityPattern):
         """Quasi-static film shape of one sail, ``(cause, FilmShape)``
@@ -447,67 +312,4 @@ class MultibodyPlant:
             turned_angle_rad=attitude.angle_between(axis, self._initial_axis),
             film_edge_angle_rad=film_now.edge_angle_rad,
             film_edge_deflection_m=film_now.edge_deflection_m,
-            model="multibody", has_flywheel=self.with_flywheel)
-
-
-# --- The integrator (the one place that integrates the 3-D model) ---------------------
-
-def _drift(x, h, m: _Model, xp):
-    """Exact torque-free flow over ``h`` s (see the module docstring)."""
-    qx, qy, qz, qw, wx, wy, wz, phi, nu = x
-    p = (m.inertia_spin * wz + m.inertia_flywheel * (wz + nu)) / m.inertia_transverse
-    rate = xp.sqrt(wx * wx + wy * wy + p * p)           # |H| / I_t
-    half = 0.5 * h * rate
-    series = 0.5 * h * (1.0 - half * half / 6.0)
-    if xp is math:
-        s = series if abs(half) < _SMALL_HALF_ANGLE else math.sin(half) / rate
-    else:
-        s = np.where(np.abs(half) < _SMALL_HALF_ANGLE, series,
-                     np.sin(half) / np.where(rate > 0.0, rate, 1.0))
-    ax, ay, az, aw = wx * s, wy * s, p * s, xp.cos(half)
-    bz, bw = -xp.sin(0.5 * p * h), xp.cos(0.5 * p * h)
-    # step = rot(H_N, |H| h / I_t) * rot(z, -p h)
-    step = attitude.multiply_z_components((ax, ay, az, aw), bz, bw)
-    cos_ph, sin_ph = bw * bw - bz * bz, -2.0 * bz * bw
-    return (*attitude.multiply_components((qx, qy, qz, qw), step),
-            cos_ph * wx - sin_ph * wy, sin_ph * wx + cos_ph * wy,
-            wz, phi + wz * h, nu)
-
-
-def _kick(x, h, m: _Model, moment0, phi0, external, xp):
-    """Exact flow of the torque alone over ``h`` s (q and phi frozen)."""
-    qx, qy, qz, qw, wx, wy, wz, phi, nu = x
-    tx = ty = tz = 0.0
-    if m.optics is not None:
-        ux, uy, uz = attitude.rotate_inverse_components((qx, qy, qz, qw), m.sun)
-        # The panel states were mapped for phase phi0 and turn with the film.
-        c, s = xp.cos(phi - phi0), xp.sin(phi - phi0)
-        mx, my = c * moment0[0] - s * moment0[1], s * moment0[0] + c * moment0[1]
-        tx, ty, tz = srp_torque(m.optics, ux, uy, uz, mx, my)
-    if external is not None:
-        ex, ey, ez = attitude.rotate_inverse_components((qx, qy, qz, qw), external)
-        tx, ty, tz = tx + ex, ty + ey, tz + ez
-    k = h / m.inertia_transverse
-    dwz = h * tz / m.inertia_spin
-    return (qx, qy, qz, qw, wx + k * tx, wy + k * ty, wz + dwz, phi,
-            nu - m.flywheel_flag * dwz)
-
-
-def _integrate(x, pattern, external, n_steps: int, h: float, m: _Model, xp):
-    """``n_steps`` Yoshida steps of ``h`` s; the pattern is re-mapped at each step."""
-    for _ in range(n_steps):
-        # Map at the mid-step phase: the held sector then straddles the command over
-        # the step, so the step-mean torque has no phase bias of w_z h / 2.
-        phi0 = x[7] + 0.5 * h * x[6]
-        moment0 = None
-        if m.optics is not None:
-            moment0 = switching.reflectivity_moment(*pattern, phi0, m.panel_count,
-                                                    m.radial_moment_m3, xp)
-        for i in range(3):
-            x = _kick(x, _KICKS[i] * h, m, moment0, phi0, external, xp)
-            x = _drift(x, _DRIFTS[i] * h, m, xp)
-        x = _kick(x, _KICKS[3] * h, m, moment0, phi0, external, xp)
-        qx, qy, qz, qw = x[0:4]
-        inv = 1.0 / xp.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
-        x = (qx * inv, qy * inv, qz * inv, qw * inv) + tuple(x[4:])
-    return x
+            model="multibody", has_flywheel=self.has_flywheel)

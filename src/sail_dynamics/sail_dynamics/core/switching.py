@@ -1,8 +1,9 @@
-"""Phase-locked switching: the one place that maps a reflectivity pattern onto the panels.
+"""Phase-locked switching: the one place that maps a reflectivity pattern onto the panels,
+for the torque and for the energy books alike.
 
-A :class:`~sail_dynamics.core.command.ReflectivityPattern` is fixed in the despun
-frame N. The film turns under it: panel k, centred at body azimuth
-psi_k = (k + 1/2) Delta, lies at azimuth ``psi_k + spin_phase`` in N.
+A :class:`~sail_core.pattern.ReflectivityPattern` is fixed in the despun frame N. The
+film turns under it: panel k, centred at body azimuth psi_k = (k + 1/2) Delta, lies at
+azimuth ``psi_k + spin_phase`` in N.
 
 Quantisation rule
 -----------------
@@ -14,11 +15,17 @@ with ``a = (c - phase - lambda/2)/Delta - 1/2``; so ``count`` is ``floor(lambda/
 or that plus one, and the quantised sector's edges lie within Delta/2 of the
 commanded ones.
 
-The plant re-maps once per integration step (zero-order hold, as a switching
-controller clocked at the integration rate would), for the film's mid-step phase:
-within a step the panel states are fixed in B and turn with the film by
-``spin_rate * dt``, from half that behind the command to half ahead. The resulting
-torque ripple is described in docs/model-comparison.md.
+When the mapping happens
+------------------------
+A step of ``dt_s`` is cut into the substeps of :func:`substep_schedule`. At the start of
+each substep the pattern is mapped (zero-order hold, as a switching controller clocked
+at the integration rate would) for the film's mid-substep phase,
+:func:`mapping_phase_rad`: within the substep the panel states are fixed in B and turn
+with the film by ``spin_rate * h``, from half that behind the command to half ahead,
+so the substep-mean torque has no phase bias. The torque ripple that remains is
+described in docs/model-comparison.md. The integrator counts the inside panels as it
+maps them, and the books take the step's switched area from those counts
+(:func:`mean_switched_area_m2`): the area booked is the area the torque used.
 
 All functions work on floats (pass ``xp=math``) or on numpy arrays (``xp=numpy``, the
 batch path), so single and batch plants share this code.
@@ -33,8 +40,35 @@ import numpy as np
 from sail_core.pattern import ReflectivityPattern
 from sail_core.units import TWO_PI
 
-__all__ = ["inside_panel_run", "reflectivity_moment", "panel_reflectivities",
-           "switched_panel_count"]
+__all__ = ["substep_schedule", "mapping_phase_rad", "inside_panel_run", "map_pattern",
+           "reflectivity_moment", "panel_reflectivities", "switched_panels",
+           "switched_panel_count", "mean_switched_area_m2"]
+
+SCHEDULE_ROUND_OFF = 1e-9
+"""A step that is a whole number of integration steps up to this fraction of one is
+cut into that number (``dt_s / integration_step_s`` carries round-off), 1."""
+
+
+def substep_schedule(dt_s: float, integration_step_s: float) -> "tuple[int, float]":
+    """``(n, h)``: a step of ``dt_s`` s (> 0) as ``n = ceil(dt_s / integration_step_s)``
+    equal substeps of ``h = dt_s / n`` s, each mapped once.
+
+    Raises
+    ------
+    ValueError
+        Naming ``dt_s`` when it is not a finite number > 0.
+    """
+    if isinstance(dt_s, bool) or not isinstance(dt_s, (int, float)) \
+            or not math.isfinite(dt_s) or dt_s <= 0.0:
+        raise ValueError(f"dt_s = {dt_s!r}: must be a finite number > 0 s")
+    n = max(1, math.ceil(dt_s / integration_step_s - SCHEDULE_ROUND_OFF))
+    return n, dt_s / n
+
+
+def mapping_phase_rad(spin_phase_rad, spin_rate_rad_s, substep_s: float):
+    """The spin phase the pattern is mapped for at the start of a substep of
+    ``substep_s`` s: the film's phase at mid-substep, ``phase + rate h / 2``, rad."""
+    return spin_phase_rad + 0.5 * substep_s * spin_rate_rad_s
 
 
 def inside_panel_run(center_azimuth_rad, width_rad, spin_phase_rad, panel_count: int, xp=np):
@@ -57,10 +91,10 @@ def inside_panel_run(center_azimuth_rad, width_rad, spin_phase_rad, panel_count:
     return first, xp.ceil(a + width_rad / delta) - first
 
 
-def reflectivity_moment(center_azimuth_rad, width_rad, reflectivity_inside,
-                        reflectivity_outside, spin_phase_rad, panel_count: int,
-                        radial_moment_m3: float, xp=np):
-    """Reflectivity-weighted first moment S1 = sum A r rho of the film, in N, m^3.
+def map_pattern(center_azimuth_rad, width_rad, reflectivity_inside, reflectivity_outside,
+                spin_phase_rad, panel_count: int, radial_moment_m3: float, xp=np):
+    """Map the pattern at ``spin_phase_rad``: the reflectivity-weighted first moment
+    S1 = sum A r rho of the film, in N, m^3, and the number of inside panels.
 
     The whole film's first moment is zero (the centre of mass is its centre), so
     S1 = (r_in - r_out) * (first moment of the inside panels). The inside run of
@@ -69,7 +103,7 @@ def reflectivity_moment(center_azimuth_rad, width_rad, reflectivity_inside,
 
     Returns
     -------
-    (moment_x_m3, moment_y_m3) in N, float or arrays.
+    (moment_x_m3, moment_y_m3, inside_count) : in N, floats or arrays.
     """
     delta = TWO_PI / panel_count
     first, count = inside_panel_run(center_azimuth_rad, width_rad, spin_phase_rad,
@@ -77,23 +111,53 @@ def reflectivity_moment(center_azimuth_rad, width_rad, reflectivity_inside,
     mid_azimuth_n = (first + 0.5 * count) * delta + spin_phase_rad
     magnitude = ((reflectivity_inside - reflectivity_outside) * radial_moment_m3
                  * 2.0 * xp.sin(0.5 * delta * count))
-    return magnitude * xp.cos(mid_azimuth_n), magnitude * xp.sin(mid_azimuth_n)
+    return magnitude * xp.cos(mid_azimuth_n), magnitude * xp.sin(mid_azimuth_n), count
+
+
+def reflectivity_moment(center_azimuth_rad, width_rad, reflectivity_inside,
+                        reflectivity_outside, spin_phase_rad, panel_count: int,
+                        radial_moment_m3: float, xp=np):
+    """``(moment_x_m3, moment_y_m3)`` of :func:`map_pattern`, in N, m^3."""
+    return map_pattern(center_azimuth_rad, width_rad, reflectivity_inside,
+                       reflectivity_outside, spin_phase_rad, panel_count,
+                       radial_moment_m3, xp)[:2]
 
 
 def panel_reflectivities(pattern: ReflectivityPattern, spin_phase_rad: float,
                          panel_count: int) -> np.ndarray:
-    """Reflectivity of each panel, shape (K,), for the pattern at this spin phase."""
+    """Reflectivity of each panel, shape (K,), for the pattern mapped at this spin phase."""
     first, count = inside_panel_run(pattern.center_azimuth_rad, pattern.width_rad,
                                     spin_phase_rad, panel_count, math)
     inside = (np.arange(panel_count) - first) % panel_count < count
     return np.where(inside, pattern.reflectivity_inside, pattern.reflectivity_outside)
 
 
+def switched_panels(inside_count, reflectivity_inside, reflectivity_outside,
+                    panel_count, unpowered_reflectivity: float):
+    """Panels held away from ``unpowered_reflectivity`` (they draw power, eq. 21) when
+    ``inside_count`` of ``panel_count`` take the inside level. Linear in the counts, so
+    sums of counts over substeps give sums of switched panels."""
+    return (inside_count * (reflectivity_inside != unpowered_reflectivity)
+            + (panel_count - inside_count) * (reflectivity_outside != unpowered_reflectivity))
+
+
 def switched_panel_count(center_azimuth_rad, width_rad, reflectivity_inside,
                          reflectivity_outside, spin_phase_rad, panel_count: int,
                          unpowered_reflectivity: float, xp=np):
-    """Number of panels held away from ``unpowered_reflectivity`` (they draw power, eq. 21)."""
+    """Number of panels held away from ``unpowered_reflectivity`` for the pattern mapped
+    at ``spin_phase_rad``."""
     _, count = inside_panel_run(center_azimuth_rad, width_rad, spin_phase_rad,
                                 panel_count, xp)
-    return (count * (reflectivity_inside != unpowered_reflectivity)
-            + (panel_count - count) * (reflectivity_outside != unpowered_reflectivity))
+    return switched_panels(count, reflectivity_inside, reflectivity_outside, panel_count,
+                           unpowered_reflectivity)
+
+
+def mean_switched_area_m2(inside_count_sum, substeps: int, reflectivity_inside,
+                          reflectivity_outside, panel_count: int, panel_area_m2: float,
+                          unpowered_reflectivity: float):
+    """Time-mean switched area over a step of ``substeps`` equal substeps, m^2, from the
+    sum of the inside counts the integrator mapped (the counts are whole numbers, so
+    the sum and the mean are exact up to the final division and product)."""
+    switched = switched_panels(inside_count_sum, reflectivity_inside, reflectivity_outside,
+                               substeps * panel_count, unpowered_reflectivity)
+    return switched / substeps * panel_area_m2

@@ -55,7 +55,7 @@ from sail_ros_common.diagnostics import ERROR, OK, WARN, Diagnostics
 from sail_ros_common.node import run
 from sail_ros_common.parameters import declare_node_parameters, declare_sail_parameters
 
-from ..core.plants import MODELS, make_plant
+from ..core.models import MODELS, make_plant
 
 NODE_PARAMETERS = (
     ("model", "paper", "Plant model: the paper's reduced model or the 3-D multibody model.",
@@ -210,11 +210,10 @@ class PlantNode(Node):
         if self._watchdog():
             pattern = self.safe
         dt_s = self.period_ns * 1e-9
-        area = self.plant.switched_area_m2(self.state, pattern, dt_s)
+        self.state, area = self.plant.step(self.state, pattern, dt_s)
         self.pub_applied.publish(cv.applied_msg(
             pattern, self.time_ns, dt_s, area,
             "" if pattern is self.safe else (self.source or ""), self.run_id))
-        self.state = self.plant.step(self.state, pattern, dt_s)
         self.time_ns += self.period_ns
         self.periods += 1
         self.publish_state(pattern)

@@ -1,5 +1,5 @@
-"""The paper model: Tables 1 and 2, analytic limits, conservation laws, scaling laws,
-event location, and the stepping form PaperPlant.
+"""The paper's turn scripts and equations: Tables 1 and 2, analytic limits, conservation
+laws, scaling laws, event location, the momentum triangle.
 
 References: PAPER_TABLE1 / PAPER_TABLE2 (the paper's tables, copied once in
 paper_cli.py); analytic solutions written out in each test.
@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from sail_core import attitude
 from sail_core.params import ParameterError, SailParameters
-from sail_core.pattern import ReflectivityPattern
-from sail_dynamics.core import paper_model as pm
+from sail_dynamics.core import integrate, turns
+from sail_dynamics.core import momentum_triangle as mt
+from sail_dynamics.core import paper_equations as eq
 from sail_dynamics.core.film import turning_edge_angle_rad
 from sail_tools.paper_cli import PAPER_TABLE1, PAPER_TABLE2
 
@@ -24,13 +24,13 @@ LAMBDAS = [row["sector_angle_rad"] for row in PAPER_TABLE1]
 
 @pytest.fixture(scope="module")
 def table1():
-    return {lam: pm.turn_without_flywheel(PAPER.replace(sector_angle_rad=lam))
+    return {lam: turns.turn_without_flywheel(PAPER.replace(sector_angle_rad=lam))
             for lam in LAMBDAS}
 
 
 @pytest.fixture(scope="module")
 def table2():
-    return {lam: pm.turn_with_flywheel(PAPER.replace(sector_angle_rad=lam))
+    return {lam: turns.turn_with_flywheel(PAPER.replace(sector_angle_rad=lam))
             for lam in LAMBDAS}
 
 
@@ -86,15 +86,15 @@ def test_energy_is_power_times_time_exactly(table1):
 def test_event_lands_on_the_target_angle():
     rng = np.random.default_rng(11)
     for target in rng.uniform(0.05, 1.5, 6):
-        r = pm.turn_without_flywheel(PAPER.replace(turn_angle_rad=float(target)))
-        assert abs(r.turn_angle_rad[-1] - target) <= 1e-9          # event location
-        assert r.turn_angle_rad[-2] < target                         # first crossing
+        r = turns.turn_without_flywheel(PAPER.replace(turn_angle_rad=float(target)))
+        assert abs(r.turned_angle_rad[-1] - target) <= 1e-9          # event location
+        assert r.turned_angle_rad[-2] < target                         # first crossing
 
 
 def test_step_convergence():
     # RK4 truncation error: halving the step changes the turn time by < 1e-9 relative.
-    coarse = pm.turn_without_flywheel(PAPER, step_s=pm.TURN_STEP_S)
-    fine = pm.turn_without_flywheel(PAPER, step_s=pm.TURN_STEP_S / 2)
+    coarse = turns.turn_without_flywheel(PAPER, step_s=integrate.TURN_STEP_S)
+    fine = turns.turn_without_flywheel(PAPER, step_s=integrate.TURN_STEP_S / 2)
     assert_allclose(coarse.turn_time_s, fine.turn_time_s, rtol=1e-9)
     assert_allclose(coarse.spin_rate_change_rad_s, fine.spin_rate_change_rad_s, rtol=1e-8)
 
@@ -103,17 +103,17 @@ def test_small_turn_follows_the_constant_torque_parabola():
     # theta0 = 0 and a 1e-4 rad turn: cos^3(theta) = 1 - 1.5e-8 at most, so
     # theta1 = a t^2 / 2 (eq 7 with constant torque) to ~1e-8 relative.
     p = PAPER.replace(initial_sun_angle_rad=0.0, turn_angle_rad=1e-4)
-    r = pm.turn_without_flywheel(p, step_s=0.1)
+    r = turns.turn_without_flywheel(p, step_s=0.1)
     a = torque_per_inertia(p)
     assert_allclose(r.turn_time_s, math.sqrt(2e-4 / a), rtol=1e-7)
-    assert_allclose(r.turn_angle_rad[1:], 0.5 * a * r.time_s[1:] ** 2, rtol=1e-7)
+    assert_allclose(r.turned_angle_rad[1:], 0.5 * a * r.time_s[1:] ** 2, rtol=1e-7)
 
 
 def test_first_integral_of_eq7_holds_along_the_turn(table1):
     # Conservation law: (dtheta1/dt)^2/2 = a int cos^3(theta) dtheta1 (see first_integral).
     for lam, r in table1.items():
         p = PAPER.replace(sector_angle_rad=lam)
-        assert_allclose(0.5 * r.turn_rate_rad_s ** 2, first_integral(r.turn_angle_rad, p),
+        assert_allclose(0.5 * r.turn_rate_rad_s ** 2, first_integral(r.turned_angle_rad, p),
                         rtol=1e-9, atol=1e-18)
 
 
@@ -129,10 +129,10 @@ def test_turn_time_and_spin_change_by_quadrature(table1):
 
     u_end = math.sqrt(p.turn_angle_rad)
     time = quad(lambda u: 2 * u / rate(u * u), 0.0, u_end)
-    u_in = pm.TorqueInput.from_pattern(pm.paper_pattern(p), p)
+    u_in = eq.TorqueInput.from_pattern(eq.paper_pattern(p), p)
 
     def spin_acc(th):
-        return np.array([pm.spin_acceleration_rad_s2(t, float(pm.cos_sun_angle(t, p)), u_in, p)
+        return np.array([eq.spin_acceleration_rad_s2(t, float(eq.cos_sun_angle(t, p)), u_in, p)
                          for t in th])
     spin = quad(lambda u: 2 * u * spin_acc(u * u) / rate(u * u), 0.0, u_end)
     assert_allclose(r.turn_time_s, time, rtol=1e-8)
@@ -174,7 +174,8 @@ def test_time_falls_and_energy_rises_with_the_sector_angle():
                              turn_axis_angle_rad=rng.uniform(-3.0, 3.0),
                              turn_angle_rad=rng.uniform(0.2, 1.2))
         lams = np.sort(rng.uniform(0.1, 2 * math.pi, 3))
-        res = [pm.turn_without_flywheel(base.replace(sector_angle_rad=float(lam))) for lam in lams]
+        res = [turns.turn_without_flywheel(base.replace(sector_angle_rad=float(lam)))
+               for lam in lams]
         times = np.array([r.turn_time_s for r in res])
         energies = np.array([r.energy_j for r in res])
         assert np.all(np.diff(times) < 0) and np.all(np.diff(energies) > 0)
@@ -198,7 +199,7 @@ def test_table2_control_time_pi_over_4_is_the_reconstructions():
     # Paper: 200 s. The reconstruction gives 210.8 s (+5.4 %): its sun angle grows while
     # the sail turns during control (cos^3 falls); with cos^3 = 1 it would be 202.9 s.
     # See docs/paper-reproduction.md, "Table 2".
-    r = pm.turn_with_flywheel(PAPER.replace(sector_angle_rad=math.pi / 4))
+    r = turns.turn_with_flywheel(PAPER.replace(sector_angle_rad=math.pi / 4))
     assert_allclose(r.control_time_s, 210.757, rtol=1e-5)
 
 
@@ -217,7 +218,7 @@ def test_table2_total_time_pi_over_2_is_the_reconstructions(table2):
 
 def test_control_phase_ends_at_rest_at_the_rate_limit(table2):
     for r in table2.values():
-        assert abs(r.turn_rate_rad_s[r.time_s <= r.control_time_s][-1]) <= 1e-12
+        assert abs(r.hub_tilt_rate_rad_s[r.time_s <= r.control_time_s][-1]) <= 1e-12
         assert_allclose(r.final_triangle.sail_rate_rad_s, PAPER.max_sail_rate_rad_s,
                         rtol=1e-12)
         assert np.all(r.sail_rate_rad_s <= PAPER.max_sail_rate_rad_s * (1 + 1e-12))
@@ -226,8 +227,8 @@ def test_control_phase_ends_at_rest_at_the_rate_limit(table2):
 
 
 def test_momentum_triangle_at_the_limit():
-    theta = pm.tilt_for_sail_rate_rad(3.5e-3, PAPER)
-    tri = pm.momentum_triangle(theta, PAPER)
+    theta = mt.tilt_for_sail_rate_rad(3.5e-3, PAPER)
+    tri = mt.momentum_triangle(theta, PAPER)
     # Eq (25): L_sail = I_sail omega_sail = 40000 * 3.5e-3 = 140 N m s.
     assert_allclose(tri.sail_momentum, 140.0, rtol=1e-12)
     # Eq (29) holds at the solution (fixed point of delta, solved to ~1e-14 rad).
@@ -262,161 +263,13 @@ def test_paper_conclusions_hold_in_the_reconstruction(table1, table2):
 
 def test_film_heavier_than_the_spin_inertia_is_refused():
     with pytest.raises(ParameterError, match="inertia_spin_kg_m2"):
-        pm.momentum_triangle(0.01, PAPER.replace(film_areal_density_kg_m2=0.1))
-
-
-# --- PaperPlant ---------------------------------------------------------------------
-
-def test_plant_steps_reproduce_the_turn_time():
-    # Same derivative as turn_without_flywheel; 0.1 s steps resolve 677 s to 0.015 %.
-    plant = pm.PaperPlant(PAPER)
-    state, pattern = plant.initial_state(), pm.paper_pattern(PAPER)
-    while state.theta1_rad < PAPER.turn_angle_rad:
-        state = plant.step(state, pattern, 0.1)
-    assert_allclose(state.time_s, pm.turn_without_flywheel(PAPER).turn_time_s, rtol=1e-3)
-
-
-@pytest.mark.parametrize("center,inside,outside,sign", [
-    (math.pi / 2, 0.1, 0.8, 1.0),     # low sector at +pi/2: torque along +OM
-    (-math.pi / 2, 0.1, 0.8, -1.0),   # low sector at -pi/2: torque along -OM
-    (math.pi / 2, 0.8, 0.1, -1.0),    # high sector at +pi/2: reversed
-    (0.0, 0.1, 0.8, 0.0),             # torque along azimuth -pi/2, normal to OM
-])
-def test_plant_torque_sign_follows_the_command_convention(center, inside, outside, sign):
-    plant = pm.PaperPlant(PAPER)
-    s = plant.step(plant.initial_state(), ReflectivityPattern(center, math.pi, inside, outside),
-                   10.0)
-    # theta1 = a cos^3(theta0) t^2/2 to first order: a = 5.1279e-6 rad/s^2 (eq 7).
-    expected = sign * 0.5 * torque_per_inertia(PAPER) * math.cos(0.1) ** 3 * 100.0
-    assert_allclose(s.theta1_rad, expected, rtol=2e-3, atol=1e-15)
-
-
-def test_plant_coasts_under_a_uniform_pattern():
-    plant = pm.PaperPlant(PAPER)
-    s0 = pm.PaperState(5.0, 0.3, 1e-3, 1.0, 0.0)
-    s1 = plant.step(s0, ReflectivityPattern.uniform(0.8), 20.0)
-    # No torque: theta1 += rate dt, rates unchanged, spin phase += omega_s dt (mod 2 pi).
-    assert_allclose([s1.time_s, s1.theta1_rad, s1.theta1_rate_rad_s, s1.spin_rate_rad_s],
-                    [25.0, 0.32, 1e-3, 1.0], rtol=1e-14)
-    assert_allclose(s1.spin_phase_rad, math.remainder(20.0, 2 * math.pi), rtol=1e-12)
-
-
-def test_plant_quaternion_gives_the_sun_angle_of_eq12():
-    plant = pm.PaperPlant(PAPER)
-    rng = np.random.default_rng(5)
-    for th, ph in zip(rng.uniform(-1.5, 1.5, 10), rng.uniform(-3, 3, 10)):
-        s = pm.PaperState(0.0, float(th), 0.0, 1.0, float(ph))
-        x, y, z, w = plant.q_body_to_inertial(s)
-        assert_allclose(x * x + y * y + z * z + w * w, 1.0, rtol=1e-14)
-        # z component of q z_B q*: 1 - 2(x^2 + y^2) = cos(theta), inertial +z = sun.
-        assert_allclose(1 - 2 * (x * x + y * y), math.cos(plant.sun_angle_rad(s)), atol=1e-13)
-        # x_N = OM: the N frame's x axis is the turn axis, eq (9), rotated by F1.
-        m = plant.nonspinning_to_inertial(s)
-        om = pm._initial_attitude(PAPER) @ np.array([math.cos(0.2), math.sin(0.2), 0.0])
-        assert_allclose(m[:, 0], om, atol=1e-14)
-
-
-def test_plant_refuses_bad_arguments():
-    with pytest.raises(ValueError, match="params"):
-        pm.PaperPlant({"film_radius_m": 25.0})
-    plant = pm.PaperPlant(PAPER)
-    for bad in (0.0, -1.0, float("nan"), True):
-        with pytest.raises(ValueError, match="dt_s"):
-            plant.step(plant.initial_state(), pm.paper_pattern(PAPER), bad)
-    with pytest.raises(ValueError, match="direction"):
-        pm.paper_pattern(PAPER, 0.5)
-
-
-# --- PaperFlywheelPlant -------------------------------------------------------------
-
-def scripted_pattern(k, dt_s, script):
-    """The reconstructed script's pattern held over step k (zero-order hold: the
-    pattern in force at the step's start): +OM sector, -OM sector, uniform."""
-    t = k * dt_s
-    if t < script.switch_time_s:
-        return pm.paper_pattern(PAPER, 1.0)
-    if t < script.control_time_s:
-        return pm.paper_pattern(PAPER, -1.0)
-    return ReflectivityPattern.uniform(PAPER.reflectivity_high)
-
-
-def test_flywheel_plant_steps_reproduce_the_script(table2):
-    # Same right-hand side as turn_with_flywheel (flywheel_derivative). The 0.1 s hold
-    # moves the switch and the end of control by < 0.1 s each; the residual tilt rate
-    # (~a dt, a = 5.1e-6 rad/s^2) then drifts theta1 over the 234 s free turn, which
-    # moves the total time by up to ~0.5 %.
-    script, dt = table2[math.pi], 0.1
-    plant = pm.PaperFlywheelPlant(PAPER)
-    state, k = plant.initial_state(), 0
-    while plant.turn_angle_rad(state) < PAPER.turn_angle_rad:
-        state = plant.step(state, scripted_pattern(k, dt, script), dt)
-        k += 1
-    assert_allclose(state.time_s, script.turn_time_s, rtol=5e-3)
-    assert_allclose(state.theta1_rad, script.final_triangle.turn_angle_rad, rtol=1e-2)
-    assert abs(state.theta1_rate_rad_s) <= 2 * dt * torque_per_inertia(PAPER)
-
-
-def test_flywheel_plant_stays_at_rest_under_a_uniform_pattern():
-    plant = pm.PaperFlywheelPlant(PAPER)
-    s = plant.initial_state()
-    for _ in range(5):
-        s = plant.step(s, ReflectivityPattern.uniform(0.8), 20.0)
-    # No torque, no tilt: L_sail = 0 (equal, opposite momenta), so the sail does not turn.
-    assert [s.theta1_rad, s.theta1_rate_rad_s, s.sail_angle_rad] == [0.0, 0.0, 0.0]
-    assert plant.sail_rate_rad_s(s) == 0.0 and plant.turn_angle_rad(s) == 0.0
-    assert_allclose(plant.sun_angle_rad(s), PAPER.initial_sun_angle_rad, rtol=1e-14)
-    assert_allclose(plant.omega_nonspinning_rad_s(s), np.zeros(3), atol=1e-15)
-    assert_allclose(s.spin_phase_rad, math.remainder(100.0, 2 * math.pi), rtol=1e-12)
-
-
-def test_flywheel_plant_observables_follow_eqs_24_38_39():
-    plant = pm.PaperFlywheelPlant(PAPER)
-    s = pm.PaperFlywheelState(0.0, 0.0131893, 0.0, 0.4, 1.0, 0.0)
-    tri = plant.momentum_triangle(s)
-    n = plant.nonspinning_to_inertial(s)
-    assert_allclose(n.T @ n, np.eye(3), atol=1e-15)
-    # z_N = film normal, eq (39): z_I . z_N = cos(theta).
-    assert_allclose(n[2, 2], math.cos(plant.sun_angle_rad(s)), rtol=1e-14)
-    hub, wheel, total = plant.momenta_inertial(s)
-    # Eqs (22)-(24): |L_c|, |L_wheel| = I_z omega_s, |total| = L_sail = 140 N m s.
-    assert_allclose([np.linalg.norm(hub), np.linalg.norm(wheel), np.linalg.norm(total)],
-                    [tri.system_momentum, 20000.0, tri.sail_momentum], rtol=1e-12)
-    assert_allclose(tri.sail_momentum, 140.0, rtol=1e-5)
-    # Hub at rest: N turns at omega_sail along the total momentum (eq 25, our sense).
-    assert_allclose(n @ plant.omega_nonspinning_rad_s(s),
-                    tri.sail_rate_rad_s * total / np.linalg.norm(total), atol=1e-12)
-    # Flywheel rate relative to B: -I_z omega_s / I_wheel - omega_s = -10 - 1 rad/s.
-    assert_allclose(plant.flywheel_rate_rad_s(s), -11.0, rtol=1e-14)
-
-
-def test_flywheel_plant_rate_integrates_its_attitude():
-    # During control (hub accelerating) the published omega of N must carry N from one
-    # step to the next: N(t + dt) = N(t) exp([omega(t + dt/2)] dt) to O(dt^3).
-    plant, dt = pm.PaperFlywheelPlant(PAPER), 0.05
-    s = plant.step(plant.initial_state(), pm.paper_pattern(PAPER), 30.0)
-    mid = plant.step(s, pm.paper_pattern(PAPER), dt / 2)
-    end = plant.step(s, pm.paper_pattern(PAPER), dt)
-    w = plant.omega_nonspinning_rad_s(mid)
-    predicted = plant.nonspinning_to_inertial(s) @ attitude.axis_angle_matrix(
-        w / np.linalg.norm(w), np.linalg.norm(w) * dt)
-    assert_allclose(predicted, plant.nonspinning_to_inertial(end), atol=1e-10)
-    # The film tilts against the hub: kappa = theta1 - delta falls (d delta/d theta1 > 1).
-    assert w[0] < 0 < s.theta1_rate_rad_s
+        mt.momentum_triangle(0.01, PAPER.replace(film_areal_density_kg_m2=0.1))
 
 
 def test_momentum_triangle_mirrors_a_negative_tilt():
-    a, b = pm.momentum_triangle(0.01, PAPER), pm.momentum_triangle(-0.01, PAPER)
+    a, b = mt.momentum_triangle(0.01, PAPER), mt.momentum_triangle(-0.01, PAPER)
     assert_allclose([b.film_lag_rad, b.hub_to_system_rad, b.system_tilt_rad,
                      b.system_to_sail_rad, b.spin_to_sail_rad],
                     [-a.film_lag_rad, -a.hub_to_system_rad, -a.system_tilt_rad,
                      -a.system_to_sail_rad, -a.spin_to_sail_rad], rtol=1e-15)
     assert (b.system_momentum, b.sail_momentum) == (a.system_momentum, a.sail_momentum)
-
-
-def test_flywheel_plant_refuses_bad_arguments():
-    with pytest.raises(ValueError, match="params"):
-        pm.PaperFlywheelPlant(None)
-    plant = pm.PaperFlywheelPlant(PAPER)
-    for bad in (0.0, float("inf"), False):
-        with pytest.raises(ValueError, match="dt_s"):
-            plant.step(plant.initial_state(), pm.paper_pattern(PAPER), bad)
