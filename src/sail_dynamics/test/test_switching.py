@@ -1,4 +1,5 @@
-"""Phase-locked mapping of the reflectivity pattern onto the spinning panels."""
+"""Phase-locked mapping of the reflectivity pattern onto the spinning panels, the substep
+schedule, and the one mapping that the torque and the energy books share."""
 
 import math
 
@@ -8,6 +9,7 @@ from numpy.testing import assert_allclose
 from sail_core.params import SailParameters
 from sail_core.pattern import ReflectivityPattern, sector_center_for_torque_azimuth
 from sail_dynamics.core import switching
+from sail_dynamics.core.multibody import MultibodyModel
 from sail_dynamics.core.srp import Optics, PanelGeometry, srp_torque
 
 ROUND_OFF = 1e-12
@@ -88,3 +90,52 @@ def test_switched_panel_count_counts_panels_away_from_the_unpowered_level():
     assert switching.switched_panel_count(*args, 0.8, math) == 36
     assert switching.switched_panel_count(0.3, math.pi, 0.1, 0.5, 0.0, K, 0.8, math) == K
     assert switching.switched_panel_count(0.3, 0.0, 0.1, 0.8, 0.0, K, 0.8, math) == 0
+
+
+# --- One mapping for the torque and the books ------------------------------------------
+
+BOOKS_REL = 1e-12       # the books equal the torque model's mean area to round-off
+PERIOD_S = 0.1          # a control period: two integration steps of 0.05 s
+
+
+def _books_and_torque_mean(phase_of_substep):
+    """Over one spin revolution (63 periods of 0.1 s at 1 rad/s) of the 3-D model with a
+    lambda = 1 rad sector (11.46 panels: the run flips between 11 and 12): the area the
+    steps booked, and the time-mean of the switched area recomputed substep by substep
+    from each substep's start state, mapped at ``phase_of_substep(phase, rate, h)``."""
+    params = SailParameters()
+    model = MultibodyModel(params, with_flywheel=True)
+    pattern = ReflectivityPattern(sector_center_for_torque_azimuth(0.2), 1.0, 0.1, 0.8)
+    n, h = switching.substep_schedule(PERIOD_S, params.integration_step_s)
+    assert (n, h) == (2, 0.05)
+    booked = recomputed = 0.0
+    state = sub = model.initial_state()
+    for _ in range(63):
+        state, area_m2 = model.step(state, pattern, PERIOD_S)
+        booked += area_m2 * PERIOD_S
+        for _ in range(n):
+            phase = phase_of_substep(float(sub.spin_phase_rad), float(sub.spin_rate_rad_s), h)
+            count = switching.switched_panel_count(
+                pattern.center_azimuth_rad, pattern.width_rad, pattern.reflectivity_inside,
+                pattern.reflectivity_outside, phase, K, params.reflectivity_high, math)
+            recomputed += count * model.geometry.panel_area_m2 * h
+            sub = model.step(sub, pattern, h).state
+    # Stepping substep by substep is the same trajectory, bit for bit.
+    assert list(sub.q_despun_to_inertial) == list(state.q_despun_to_inertial)
+    return booked, recomputed
+
+
+def test_booked_area_is_the_time_mean_of_the_area_the_torque_used():
+    # Reference: the area recomputed independently, each substep's start state mapped
+    # at switching's own mapping phase (the phase the torque is computed for).
+    booked, used = _books_and_torque_mean(switching.mapping_phase_rad)
+    assert abs(booked - used) <= BOOKS_REL * used
+
+
+def test_books_at_the_start_of_step_phase_would_differ_from_the_torque():
+    # The check above can fail: books kept apart from the integrator and mapped at the
+    # start-of-substep phase would, for a sector that is not a whole number of panels,
+    # charge a different area than the torque used.
+    _, used = _books_and_torque_mean(switching.mapping_phase_rad)
+    _, start_phase = _books_and_torque_mean(lambda phase, rate, h: phase)
+    assert abs(start_phase - used) > 1e-4 * used
