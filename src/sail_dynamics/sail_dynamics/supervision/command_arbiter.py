@@ -1,0 +1,281 @@
+"""The plant's command arbiter: which reflectivity pattern is held over each control
+period, ROS-free (no rclpy, no messages; the plant node is its adapter).
+
+Time is passed in (simulated ns); the arbiter never reads a clock.
+
+Modes
+-----
+- ``lockstep``: the plant advances one period when the command stamped with the
+  period's start arrives (:meth:`CommandArbiter.command` says so). If it does not come
+  in time (the node's wall-clock timer calls :meth:`CommandArbiter.late`), the hold
+  policy decides: ``hold_last`` repeats the last pattern, ``safe`` holds the uniform
+  film; each such period is counted (``periods_by_hold_policy``). Before the very first
+  command the plant waits and re-publishes its state instead.
+- ``realtime``: the node advances on its own timer; the newest command is in force.
+
+Each mode has its stamp window (:meth:`CommandArbiter.stamp_window_ns`): lockstep
+accepts only the current period's stamp, realtime up to one period ahead and
+``command_max_age_ns`` behind.
+
+Safety
+------
+- Lapse: a command past its ``valid_until`` gives way to the safe pattern.
+- Watchdog: when no command has been accepted for ``command_timeout_ns`` of simulated
+  time, the safe pattern is held, said once; when commands return the plant resumes
+  from them and says so.
+- Sources: the arbiter follows one command source; a command from another is refused
+  (``second_source``) while the followed one is still among the command topic's
+  publishers, unless ``accept_multiple_sources``; when it has left, the arbiter
+  switches to the new source with a warning.
+- The applied report names the source of the pattern held, or "" for the safe pattern
+  (before any command, lapsed, watchdog, or the ``safe`` hold policy).
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+from typing import Callable, Sequence
+
+from sail_core.pattern import ReflectivityPattern
+from sail_core.refusals import RefusalCounts, Refused
+
+MODES = ("lockstep", "realtime")
+HOLD_POLICIES = ("hold_last", "safe")
+
+
+class Level(enum.IntEnum):
+    """Diagnostic level, with the values of diagnostic_msgs/DiagnosticStatus."""
+
+    OK = 0
+    WARN = 1
+    ERROR = 2
+
+
+@dataclass(frozen=True)
+class Notice:
+    """A line for the node's log: ``level`` is "info" or "warn"."""
+
+    level: str
+    text: str
+
+
+@dataclass(frozen=True)
+class Period:
+    """What to hold over the period that starts now.
+
+    Attributes
+    ----------
+    pattern : ReflectivityPattern
+        The pattern the plant holds over the period.
+    source : str
+        The command source it came from; "" for the safe pattern.
+    notices : tuple of Notice
+        What to log (the watchdog tripping); when not empty, the diagnostics changed.
+    """
+
+    pattern: ReflectivityPattern
+    source: str
+    notices: tuple = ()
+
+
+@dataclass(frozen=True)
+class Accepted:
+    """An accepted command.
+
+    Attributes
+    ----------
+    advance : bool
+        Whether the plant steps now (lockstep).
+    notices : tuple of Notice
+        What to log: a change of source, the watchdog clearing.
+    status_changed : bool
+        The watchdog cleared: the diagnostics changed.
+    """
+
+    advance: bool
+    notices: tuple = ()
+    status_changed: bool = False
+
+
+@dataclass(frozen=True)
+class Diagnostic:
+    """The plant's status for ``/diagnostics``: level, message and key-values."""
+
+    level: Level
+    message: str
+    values: tuple
+
+
+class CommandArbiter:
+    """Decides the pattern of each period from the commands accepted (see the module
+    docstring).
+
+    Parameters
+    ----------
+    mode : "lockstep" or "realtime".
+    control_period_ns : int
+        Simulated time per period, ns (> 0).
+    safe_pattern : ReflectivityPattern
+        The uniform film at the unpowered reflectivity (no torque, no power).
+    command_timeout_ns : int
+        Watchdog: simulated time without an accepted command before the safe pattern, ns.
+    hold_policy : "hold_last" or "safe"
+        lockstep: what a period whose command is late holds.
+    command_max_age_ns : int
+        realtime: the oldest stamp accepted, ns before now.
+    accept_multiple_sources : bool
+        Accept commands from any source, not only the one followed.
+    """
+
+    def __init__(self, mode: str, control_period_ns: int, safe_pattern: ReflectivityPattern,
+                 command_timeout_ns: int, hold_policy: str = "hold_last",
+                 command_max_age_ns: int = 0, accept_multiple_sources: bool = False):
+        if mode not in MODES:
+            raise ValueError(f"mode = {mode!r}: must be one of {', '.join(MODES)}")
+        if hold_policy not in HOLD_POLICIES:
+            raise ValueError(f"hold_policy = {hold_policy!r}: must be one of "
+                             f"{', '.join(HOLD_POLICIES)}")
+        for name, value in (("control_period_ns", control_period_ns),
+                            ("command_timeout_ns", command_timeout_ns),
+                            ("command_max_age_ns", command_max_age_ns)):
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0 \
+                    or (value == 0 and name == "control_period_ns"):
+                raise ValueError(f"{name} = {value!r}: must be an integer number of ns "
+                                 f"{'> 0' if name == 'control_period_ns' else '>= 0'}")
+        if not isinstance(safe_pattern, ReflectivityPattern) or not safe_pattern.is_uniform:
+            raise ValueError(f"safe_pattern = {safe_pattern!r}: must be a uniform "
+                             "ReflectivityPattern")
+        self.mode = mode
+        self.control_period_ns = control_period_ns
+        self.safe = safe_pattern
+        self.command_timeout_ns = command_timeout_ns
+        self.hold_policy = hold_policy
+        self.command_max_age_ns = command_max_age_ns
+        self.accept_multiple_sources = bool(accept_multiple_sources)
+        self.pattern = safe_pattern           # the last pattern in force (lapse aside)
+        self.pattern_until_ns = 0             # its valid_until, 0 = none
+        self._pending = None                  # lockstep: the command for the current period
+        self.commanded = False                # lockstep: no hold policy before the first
+        self.periods = 0
+        self.periods_by_hold_policy = 0
+        self.refusals = RefusalCounts()
+        self.last_command_ns = None           # stamp of the last accepted command
+        self.watchdog_tripped = False
+        self.source = None                    # the command source followed
+        self.publishers: tuple = ()           # the command topic's publishers, last seen
+
+    # -- commands --------------------------------------------------------------------
+    def stamp_window_ns(self) -> "tuple[int, int]":
+        """``(ahead_ns, behind_ns)``: how far from now a command's stamp may lie."""
+        if self.mode == "realtime":
+            return self.control_period_ns, self.command_max_age_ns
+        return 0, 0                           # lockstep: only the current period's command
+
+    def refuse(self, exc: Refused) -> str:
+        """Count a refused command; return the line to log."""
+        return self.refusals.count(exc, "reflectivity command")
+
+    def command(self, pattern: ReflectivityPattern, stamp_ns: int, valid_until_ns: int,
+                source: str, publishers: Callable[[], Sequence[str]]) -> Accepted:
+        """A validated command (its stamp within :meth:`stamp_window_ns`).
+
+        ``publishers()`` names the nodes publishing on the command topic; it is asked
+        only when the source differs from the one followed. Raises
+        :class:`~sail_core.refusals.Refused` (``second_source``); the caller passes it
+        to :meth:`refuse`.
+        """
+        notices = self._follow(source, publishers)
+        self.last_command_ns = stamp_ns
+        cleared = self.watchdog_tripped
+        if cleared:
+            self.watchdog_tripped = False
+            notices += (Notice("info", f"commands are back (from {source or '(unnamed)'} at "
+                                       f"{stamp_ns * 1e-9:.3f} s): resuming from them"),)
+        if self.mode == "realtime":
+            self.pattern, self.pattern_until_ns = pattern, valid_until_ns
+            return Accepted(False, notices, cleared)
+        self.commanded = True
+        self._pending = (pattern, valid_until_ns)
+        return Accepted(True, notices, cleared)
+
+    def _follow(self, source: str, publishers: Callable[[], Sequence[str]]) -> tuple:
+        """Follow one source; the notice of a change of source, or Refused."""
+        if source == self.source or self.accept_multiple_sources:
+            self.source = source
+            return ()
+        notices = ()
+        if self.source is not None:
+            self.publishers = tuple(publishers())
+            if self.source in self.publishers:
+                raise Refused(
+                    "second_source", f"source {source!r} is not {self.source!r}, the command "
+                    f"source followed (publishers on the topic: {', '.join(self.publishers)})")
+            notices = (Notice("warn", f"command source changed from {self.source!r} (gone "
+                                      f"from the graph) to {source!r}"),)
+        self.source = source
+        return notices
+
+    def late(self) -> bool:
+        """lockstep: the period's command did not come in time. True: advance, the hold
+        policy deciding the pattern (counted); False: no command has come yet, so wait
+        and re-publish the state (a run starts when its controller does)."""
+        if not self.commanded:
+            return False
+        self.periods_by_hold_policy += 1
+        if self.hold_policy == "safe":
+            self._pending = (self.safe, 0)
+        return True
+
+    # -- periods ---------------------------------------------------------------------
+    def period(self, now_ns: int) -> Period:
+        """The pattern held over the period starting at ``now_ns`` (then counted)."""
+        if self._pending is not None:
+            self.pattern, self.pattern_until_ns = self._pending
+            self._pending = None
+        pattern = self.pattern
+        source = "" if pattern is self.safe else (self.source or "")
+        if self.pattern_until_ns and now_ns >= self.pattern_until_ns:
+            pattern, source = self.safe, ""   # lapsed
+        notices = self._watchdog(now_ns)
+        if self.watchdog_tripped:
+            pattern, source = self.safe, ""
+        self.periods += 1
+        return Period(pattern, source, notices)
+
+    def _watchdog(self, now_ns: int) -> tuple:
+        if self.last_command_ns is None:
+            return ()                         # never commanded: the film is uniform anyway
+        if now_ns - self.last_command_ns <= self.command_timeout_ns:
+            return ()
+        if self.watchdog_tripped:
+            return ()
+        self.watchdog_tripped = True
+        return (Notice("warn", f"no command since {self.last_command_ns * 1e-9:.3f} s "
+                               f"(> command_timeout_s = {self.command_timeout_ns * 1e-9:g} s): "
+                               "holding the safe pattern"),)
+
+    # -- health ----------------------------------------------------------------------
+    def diagnostic(self, publishers: Sequence[str]) -> Diagnostic:
+        """ERROR with two command publishers (WARN if multiple sources are accepted);
+        WARN while the watchdog holds the safe pattern or after a refusal; OK
+        otherwise. ``publishers``: the command topic's publishers now."""
+        self.publishers = tuple(publishers)
+        if len(self.publishers) > 1:
+            level = Level.WARN if self.accept_multiple_sources else Level.ERROR
+            message = (f"{len(self.publishers)} publishers on the command topic: "
+                       + ", ".join(self.publishers))
+        elif self.watchdog_tripped:
+            level, message = Level.WARN, "command watchdog: holding the safe pattern"
+        elif self.refusals.total:
+            level, message = Level.WARN, self.refusals.last
+        else:
+            level, message = Level.OK, "ok"
+        return Diagnostic(level, message, (
+            ("periods", self.periods),
+            ("mode", self.mode),
+            ("command_source", self.source if self.source is not None else "(none)"),
+            ("command_publishers", ", ".join(self.publishers)),
+            ("watchdog", "safe pattern" if self.watchdog_tripped else "ok"),
+            ("periods_by_hold_policy", self.periods_by_hold_policy),
+            *self.refusals.key_values()))

@@ -1,0 +1,218 @@
+"""The plant's command arbiter without ROS (test/no_ros.py runs this file where rclpy and
+the message packages cannot be imported).
+
+Each test mirrors a DDS fault test of test/test_faults.py (hostile commands, a second
+publisher, the watchdog's hold and resume, a lossy link under each hold policy) or a
+branch of the plant's rules, and asserts the exact periods and patterns. The reference
+is the rule as the plant node documents it; times are in simulated ns.
+"""
+
+import math
+
+import pytest
+
+from sail_core.pattern import ReflectivityPattern
+from sail_core.refusals import REASONS, Refused
+from sail_dynamics.supervision.command_arbiter import CommandArbiter, Level
+
+S = 10**9                                   # ns per s
+PERIOD = S // 2                             # the fault tests' 0.5 s periods
+SAFE = ReflectivityPattern.uniform(0.8)
+TURN = ReflectivityPattern(0.0, math.pi, 0.0, 0.9)     # the fault probe's command
+PROBE, ROGUE = "/fault_probe", "/rogue"
+
+
+class Plant:
+    """The node's loop around an arbiter: simulated time and the applied periods."""
+
+    def __init__(self, **kw):
+        args = dict(mode="lockstep", control_period_ns=PERIOD, safe_pattern=SAFE,
+                    command_timeout_ns=S)
+        args.update(kw)
+        self.arbiter = CommandArbiter(**args)
+        self.now = 0
+        self.applied = []                   # (start_ns, pattern, source)
+        self.log = []
+        self.publishers = [PROBE]
+
+    def advance(self):
+        period = self.arbiter.period(self.now)
+        self.log += [n.text for n in period.notices]
+        self.applied.append((self.now, period.pattern, period.source))
+        self.now += PERIOD
+
+    def command(self, pattern=TURN, stamp=None, until=0, source=PROBE):
+        """Offer a command; True when accepted."""
+        try:
+            accepted = self.arbiter.command(pattern, self.now if stamp is None else stamp,
+                                            until, source, lambda: self.publishers)
+        except Refused as exc:
+            self.log.append(self.arbiter.refuse(exc))
+            return False
+        self.log += [n.text for n in accepted.notices]
+        if accepted.advance:
+            self.advance()
+        return True
+
+    def late(self):
+        if self.arbiter.late():
+            self.advance()
+            return True
+        return False
+
+    def level(self):
+        return self.arbiter.diagnostic(self.publishers).level
+
+    def value(self, key):
+        return dict(self.arbiter.diagnostic(self.publishers).values)[key]
+
+
+def test_stamp_windows_of_the_two_modes():
+    # lockstep: only the current period's stamp; realtime: a period ahead, max age behind.
+    assert Plant().arbiter.stamp_window_ns() == (0, 0)
+    rt = Plant(mode="realtime", command_max_age_ns=S)
+    assert rt.arbiter.stamp_window_ns() == (PERIOD, S)
+
+
+def test_before_the_first_command_the_plant_waits_and_counts_no_hold():
+    plant = Plant()
+    assert [plant.late() for _ in range(3)] == [False] * 3
+    assert plant.applied == [] and plant.value("periods_by_hold_policy") == 0
+    assert plant.level() == Level.OK and plant.value("command_source") == "(none)"
+
+
+def test_hostile_commands_are_counted_by_reason_and_never_applied():
+    # test_faults: six hostile commands refused (as validation raises them), then a valid
+    # one applied with its pattern and source.
+    plant = Plant()
+    hostile = ["not_finite", "not_finite", "out_of_range", "out_of_range", "frame",
+               "stamp_future"]
+    for reason in hostile:
+        plant.log.append(plant.arbiter.refuse(Refused(reason, f"bad {reason}")))
+    assert plant.applied == []
+    assert plant.value("refused_total") == "6"
+    for reason in REASONS:
+        assert plant.value(f"refused_{reason}") == str(hostile.count(reason))
+    assert plant.level() == Level.WARN
+    assert plant.arbiter.diagnostic([PROBE]).message == \
+        "refused reflectivity command: bad stamp_future"
+    assert plant.command(until=0)
+    assert plant.applied == [(0, TURN, PROBE)]
+
+
+def test_a_second_source_is_refused_while_the_first_publishes():
+    # test_faults: the probe runs 12 periods; at period 4 a rogue node commands the same
+    # instant. Refused once, an ERROR naming both publishers, nothing of it applied.
+    plant = Plant()
+    plant.publishers = [PROBE, ROGUE]
+    for k in range(12):
+        if k == 4:
+            assert not plant.command(ReflectivityPattern(1.0, 1.0, 0.1, 0.8), source=ROGUE)
+        assert plant.command()
+    assert [t for t, _, _ in plant.applied] == [k * PERIOD for k in range(12)]
+    assert {source for _, _, source in plant.applied} == {PROBE}
+    assert all(p is TURN for _, p, _ in plant.applied)
+    assert plant.value("refused_second_source") == "1"
+    d = plant.arbiter.diagnostic(plant.publishers)
+    assert d.level == Level.ERROR and PROBE in d.message and ROGUE in d.message
+    assert dict(d.values)["command_publishers"] == f"{PROBE}, {ROGUE}"
+
+
+def test_accept_multiple_sources_takes_both_and_only_warns():
+    plant = Plant(accept_multiple_sources=True)
+    plant.publishers = [PROBE, ROGUE]
+    assert plant.command() and plant.command(source=ROGUE)
+    assert [s for _, _, s in plant.applied] == [PROBE, ROGUE]
+    assert plant.level() == Level.WARN
+
+
+def test_the_followed_source_gone_the_arbiter_switches_with_a_warning():
+    plant = Plant()
+    assert plant.command()
+    plant.publishers = [ROGUE]              # the probe has left the graph
+    assert plant.command(source=ROGUE)
+    assert plant.applied[-1] == (PERIOD, TURN, ROGUE)
+    assert plant.log[-1] == f"command source changed from {PROBE!r} (gone from the graph) " \
+        f"to {ROGUE!r}"
+    assert plant.value("command_source") == ROGUE
+
+
+def test_watchdog_holds_the_safe_pattern_and_resumes():
+    # test_faults: one command at 0, then silence. hold_last repeats it at 0.5 and 1.0 s
+    # (silent 1.0 s is not more than command_timeout_s = 1 s); the 1.5 s period is the
+    # first safe one, said once; a command at 3.0 s resumes.
+    plant = Plant()
+    assert plant.command()
+    for _ in range(5):
+        assert plant.late()
+    assert [(t, p, s) for t, p, s in plant.applied] == [
+        (0, TURN, PROBE), (PERIOD, TURN, PROBE), (2 * PERIOD, TURN, PROBE),
+        (3 * PERIOD, SAFE, ""), (4 * PERIOD, SAFE, ""), (5 * PERIOD, SAFE, "")]
+    assert [line for line in plant.log if "no command since" in line] == [
+        "no command since 0.000 s (> command_timeout_s = 1 s): holding the safe pattern"]
+    assert plant.value("watchdog") == "safe pattern" and plant.level() == Level.WARN
+    assert plant.value("periods_by_hold_policy") == 5
+    assert plant.now == 6 * PERIOD
+    assert plant.command()
+    assert plant.applied[-1] == (6 * PERIOD, TURN, PROBE)
+    assert plant.log[-1] == f"commands are back (from {PROBE} at 3.000 s): resuming from them"
+    assert plant.value("watchdog") == "ok" and plant.level() == Level.OK
+
+
+@pytest.mark.parametrize("policy", ["hold_last", "safe"])
+def test_a_lossy_link_is_covered_by_the_hold_policy(policy):
+    # test_faults: every third command is lost; the late periods are held by the policy
+    # and counted, and the books see exactly what was held.
+    plant = Plant(hold_policy=policy, command_timeout_ns=10 * S)
+    pattern_of = {}
+    for k in range(12):
+        pattern = ReflectivityPattern(0.1 * k, math.pi, 0.0, 0.9)
+        pattern_of[k] = pattern
+        if k % 3 == 2:
+            assert plant.late()
+        else:
+            assert plant.command(pattern)
+    assert plant.value("periods_by_hold_policy") == 4
+    for k, (t, pattern, source) in enumerate(plant.applied):
+        assert t == k * PERIOD
+        if k % 3 != 2:
+            assert (pattern, source) == (pattern_of[k], PROBE)
+        elif policy == "hold_last":
+            assert (pattern, source) == (pattern_of[k - 1], PROBE)
+        else:
+            assert (pattern, source) == (SAFE, "")
+
+
+def test_a_command_past_valid_until_lapses_to_the_safe_pattern():
+    plant = Plant(command_timeout_ns=10 * S)
+    assert plant.command(until=PERIOD)      # valid for the period at 0 only
+    assert plant.late() and plant.late()
+    assert plant.applied == [(0, TURN, PROBE), (PERIOD, SAFE, ""), (2 * PERIOD, SAFE, "")]
+    assert plant.value("watchdog") == "ok"  # a lapse is not the watchdog
+
+
+def test_realtime_holds_the_newest_command_and_advances_on_its_own_clock():
+    plant = Plant(mode="realtime", command_max_age_ns=S)
+    plant.advance()                         # no command yet: the uniform film
+    older = ReflectivityPattern(1.0, 1.0, 0.1, 0.8)
+    assert plant.command(older, stamp=PERIOD) and plant.command(TURN, stamp=PERIOD)
+    assert len(plant.applied) == 1          # commands do not step the plant
+    plant.advance()
+    assert plant.applied == [(0, SAFE, ""), (PERIOD, TURN, PROBE)]
+    assert plant.arbiter.late() is False    # realtime never commands a hold
+    for _ in range(3):                      # silence: the watchdog trips past 1 s
+        plant.advance()
+    assert plant.applied[-1] == (4 * PERIOD, SAFE, "") and plant.applied[-2][1] is TURN
+
+
+@pytest.mark.parametrize("kw, name", [
+    ({"mode": "paced"}, "mode"),
+    ({"hold_policy": "last"}, "hold_policy"),
+    ({"control_period_ns": 0}, "control_period_ns"),
+    ({"control_period_ns": 0.5}, "control_period_ns"),
+    ({"command_timeout_ns": -1}, "command_timeout_ns"),
+    ({"safe_pattern": TURN}, "safe_pattern"),
+])
+def test_bad_configuration_raises_value_error_naming_it(kw, name):
+    with pytest.raises(ValueError, match=name):
+        Plant(**kw)
