@@ -12,7 +12,7 @@ from sail_core.params import SailParameters
 from sail_core.pattern import ReflectivityPattern, sector_center_for_torque_azimuth
 from sail_dynamics.core.multibody import MultibodyModel, MultibodyState, PatternBatch
 
-CONSERVATION = 1e-9      # relative, over 10,000 s (issue 4)
+CONSERVATION = 1e-9      # relative, over 10,000 s of torque-free motion
 UNIT_NORM = 1e-12
 ANALYTIC = 1e-6          # relative, constant-torque turn
 PRECESSION = 1e-2        # relative, gyroscope precession at M/H
@@ -99,7 +99,8 @@ def test_spinning_body_without_flywheel_precesses_at_m_over_h():
     assert_allclose(plant.turned_angle_rad(state), torque / momentum * t, rtol=PRECESSION)
     axis_change = plant.spin_axis_inertial(state) - plant.spin_axis_inertial(plant.initial_state())
     assert axis_change[0] > 0.99 * np.linalg.norm(axis_change)    # along +x_I, i.e. along M
-    # The non-spinning prediction (eq. 7 without the cos^3) would be ~4000 times larger.
+    # The prediction for a body that does not spin (eq. 7 without the cos^3) would be
+    # ~4000 times larger.
     free_body_rad = 0.5 * torque / params.inertia_transverse_kg_m2 * t ** 2
     assert free_body_rad > 30 * plant.turned_angle_rad(state)
 

@@ -30,9 +30,12 @@ from pathlib import Path
 
 import numpy as np
 
+from sail_core import attitude
 from sail_core.params import SailParameters
 from sail_core.pattern import ReflectivityPattern, sector_center_for_torque_azimuth
+from sail_core.units import SPEED_OF_LIGHT_M_S
 from sail_dynamics.core.multibody import MultibodyModel
+from sail_dynamics.core.paper_equations import initial_attitude, turn_axis
 from sail_dynamics.core.turns import turn_with_flywheel, turn_without_flywheel
 
 from . import figures
@@ -82,10 +85,8 @@ def _turn_axis_error_rad(plant: MultibodyModel, state, params: SailParameters) -
     """Angle between the axis the sail actually turned about (z0 x z) and OM in I."""
     z0 = plant.spin_axis_inertial(plant.initial_state())
     axis = np.cross(z0, plant.spin_axis_inertial(state))
-    om = np.array([math.cos(params.turn_axis_angle_rad),
-                   math.sin(params.turn_axis_angle_rad) * math.cos(params.initial_sun_angle_rad),
-                   math.sin(params.turn_axis_angle_rad) * math.sin(params.initial_sun_angle_rad)])
-    return math.acos(float(np.clip(np.dot(axis, om) / np.linalg.norm(axis), -1.0, 1.0)))
+    om = initial_attitude(params) @ np.array(turn_axis(params))     # eq (9) in I, via F1
+    return attitude.angle_between(axis, om)
 
 
 def table1(base: SailParameters, max_time_s: float) -> list:
@@ -126,7 +127,7 @@ def _m_over_h(plant: MultibodyModel, params: SailParameters) -> float:
     geometry = plant.geometry
     count = round(params.sector_angle_rad / geometry.panel_width_rad)
     moment = ((params.reflectivity_high - params.reflectivity_low)
-              * params.solar_flux_w_m2 / 299_792_458.0
+              * params.solar_flux_w_m2 / SPEED_OF_LIGHT_M_S
               * math.cos(params.initial_sun_angle_rad) ** 2 * geometry.radial_moment_m3
               * 2.0 * math.sin(0.5 * count * geometry.panel_width_rad))
     return moment / (params.inertia_spin_kg_m2 * params.spin_rate_rad_s)

@@ -1,7 +1,7 @@
 """The ``./sail paper`` command, run in-process through ``main(argv)``.
 
-References: the paper's tables (PAPER_TABLE1/2 in paper_cli.py) and the key layout
-required by issue 3.
+References: the paper's tables (PAPER_TABLE1/2 in paper_cli.py) and the key layout of
+``--json`` that scripts read.
 """
 
 import json
@@ -54,7 +54,7 @@ def test_set_removes_the_paper_object(capsys):
 def test_set_sector_angle_gives_one_row(capsys):
     report = run_json(capsys, "--set", "sector_angle_rad=pi/3")
     assert [r["sector_angle_rad"] for r in report["table1"]] == [math.pi / 3]
-    # T ~ lambda^-1/2 (test_paper_model): 677.3017 s * sqrt(3) at lambda = pi/3.
+    # T ~ lambda^-1/2 (test_turns): 677.3017 s * sqrt(3) at lambda = pi/3.
     assert_allclose(report["table1"][0]["turn_time_s"], 677.3017226 * math.sqrt(3), rtol=1e-8)
 
 

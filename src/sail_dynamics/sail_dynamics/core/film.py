@@ -105,7 +105,9 @@ def static_coefficient_m(params: SailParameters, sun_angle_rad: float = 0.0) -> 
     """The common factor K of eqs (4)-(6), m.
 
     ``K = 4 S (N1 - N2) lambda cos^3(theta) / (3 c pi sigma (3 + mu) omega_s^2)``.
-    ``sun_angle_rad`` is theta (the paper evaluates the shape at theta = 0).
+    ``sun_angle_rad`` is theta (the paper evaluates the shape at theta = 0). K is a
+    slope coefficient of the membrane, not the torque of eq (1), which has its one
+    place in :func:`sail_core.optics.normal_torque_n_m`.
     """
     p = params
     return (4.0 * p.solar_flux_w_m2 * (p.reflectivity_high - p.reflectivity_low)

@@ -15,7 +15,7 @@ import numpy as np
 TURN_STEP_S = 1.0
 """Step of the fixed-step RK4 integrator of the paper model, s. The turns last
 10^2-10^3 s and the right-hand side is smooth, so the truncation error is far below
-the 1e-9 relative level (checked in test_paper_model); events are located exactly."""
+the 1e-9 relative level (checked in test_turns); events are located exactly."""
 
 MAX_TURN_TIME_S = 1.0e7
 """A turn that has not reached its target after this long is reported as an error, s."""

@@ -141,9 +141,12 @@ class PlantNode(Node):
         return sorted((i.node_namespace.rstrip("/") + "/" + i.node_name) for i in infos)
 
     def _log(self, notices):
+        # One call site per severity: rclpy refuses a call site that changes severity.
         for notice in notices:
-            log = self.get_logger()
-            (log.warn if notice.level == "warn" else log.info)(notice.text)
+            if notice.level == "warn":
+                self.get_logger().warn(notice.text)
+            else:
+                self.get_logger().info(notice.text)
 
     def on_late(self):
         """lockstep: the period's command did not come in time; the arbiter's hold
