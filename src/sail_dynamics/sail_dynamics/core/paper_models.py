@@ -129,8 +129,8 @@ class PaperModel:
     def q_body_to_inertial(self, state: PaperState) -> np.ndarray:
         """Attitude of B in I as a unit quaternion ``[x, y, z, w]`` (scalar last, as
         geometry_msgs/Quaternion), shape (4,): ``F1 F2 Rz(alpha) Rz(spin phase)``."""
-        return attitude.from_matrix(self.despun_to_inertial(state)
-                                    @ attitude.axis_angle_matrix(_Z, state.spin_phase_rad))
+        return attitude.q_body_to_inertial(attitude.from_matrix(self.despun_to_inertial(state)),
+                                           state.spin_phase_rad)
 
     def observe(self, state: PaperState, time_s: float,
                 film_now: film.FilmShape) -> SailObservation:
