@@ -165,10 +165,14 @@ class PlantNode(Node):
             self.publish_diagnostics()
         dt_s = self.period_ns * 1e-9
         self.state, area = self.plant.step(self.state, period.pattern, dt_s)
-        self.pub_applied.publish(cv.applied_msg(
-            period.pattern, self.time_ns, dt_s, area, period.source, self.run_id))
+        start_ns = self.time_ns
         self.time_ns += self.period_ns
-        self.publish_state(period.pattern)
+        # The new instant goes out first, so that a subscriber judging the stamps of what
+        # follows (the state, the books) against its clock is not one period behind.
+        self._publish_clock()
+        self.pub_applied.publish(cv.applied_msg(
+            period.pattern, start_ns, dt_s, area, period.source, self.run_id))
+        self.publish_state(period.pattern, clock_sent=True)
         if self.arbiter.periods % self.cfg["diagnostics_every"] == 0:
             self.publish_diagnostics(periodic=True)
         if self.cfg["mode"] == "lockstep":
@@ -182,7 +186,11 @@ class PlantNode(Node):
                 ("time_s", f"{self.time_ns * 1e-9:.9f}"),
                 ("plant_run_id", self.run_id), *d.values], periodic)
 
-    def publish_state(self, pattern: "ReflectivityPattern | None" = None):
+    def _publish_clock(self):
+        self.pub_clock.publish(Clock(clock=cv.time_msg_ns(self.time_ns)))
+
+    def publish_state(self, pattern: "ReflectivityPattern | None" = None,
+                      clock_sent: bool = False):
         pattern = pattern or self.arbiter.pattern
         time_s = self.time_ns * 1e-9
         if self.arbiter.periods % self.cfg["film_shape_every"] == 0:
@@ -190,8 +198,8 @@ class PlantNode(Node):
             self.pub_film.publish(cv.film_shape_msg(*self.film, time_s,
                                                     self.plant.params.film_radius_m))
         obs = self.plant.observe(self.state, time_s, self.film[1])
-        stamp = cv.time_msg_ns(self.time_ns)
-        self.pub_clock.publish(Clock(clock=stamp))
+        if not clock_sent:
+            self._publish_clock()
         # The IMU costs a message per period: only when someone listens. Its noise is
         # drawn every period all the same, so a run's noise does not depend on who listens.
         imu = cv.imu_msg(obs, self.cfg["imu_orientation_stddev_rad"],
@@ -199,7 +207,7 @@ class PlantNode(Node):
         if self.pub_imu.get_subscription_count() > 0:
             self.pub_imu.publish(imu)
         msg = cv.sail_state_msg(obs)
-        msg.header.stamp = stamp
+        msg.header.stamp = cv.time_msg_ns(self.time_ns)
         self.pub_state.publish(msg)
 
 
