@@ -16,8 +16,8 @@ from sail_controller.core.goals import Goal, plan
 from sail_core.observation import SailObservation
 from sail_core.params import SailParameters
 from sail_core.pattern import ReflectivityPattern
-from sail_dynamics.core.paper_model import turn_without_flywheel
-from sail_dynamics.core.plants import make_plant
+from sail_dynamics.core.models import make_plant
+from sail_dynamics.core.turns import turn_without_flywheel
 
 SCENARIOS = scenarios_dir()          # the installed scenarios (share/sail_bringup)
 GRAPH_VS_CORE_REL = 5e-3      # the graph matches the ROS-free cores within 0.5 %
@@ -47,10 +47,8 @@ def offline(scenario) -> dict:
         decision = controller.decide(obs)
         if decision.done:
             return {"turn_time_s": t, "energy_j": energy}
-        pattern = decision.pattern
-        energy += params.switching_power_w_m2 * plant.switched_area_m2(state, pattern, period) \
-            * period
-        state = plant.step(state, pattern, period)
+        state, area = plant.step(state, decision.pattern, period)
+        energy += params.switching_power_w_m2 * area * period
         t = round((t + period) * 1e9) * 1e-9
 
 
