@@ -69,3 +69,20 @@ def test_no_source_file_is_long_without_a_reason():
             and not LONG_FILE_REASON.search("\n".join(p.read_text().splitlines()[:40]))]
     assert not long, (f"files over {MAX_LINES} lines need 'This file is long because ...' "
                       "near their top: " + ", ".join(long))
+
+
+SUPERVISOR_TESTS = ("src/sail_dynamics/test/test_command_arbiter.py",
+                    "src/sail_controller/test/test_goal_supervisor.py",
+                    "src/sail_controller/test/test_power_monitor.py",
+                    "src/sail_controller/test/test_laws.py")
+
+
+def test_the_nodes_logic_is_tested_where_ros_cannot_be_imported():
+    """The plant's command arbiter, the controller's goal supervisor, the power
+    monitor's books and the laws run and pass in an interpreter in which importing
+    rclpy, a message package or sail_ros_common fails (test/no_ros.py)."""
+    from no_ros import run_without_ros
+
+    out = run_without_ros(*(ROOT / f for f in SUPERVISOR_TESTS))
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert " passed" in out.stdout and "error" not in out.stdout.splitlines()[-1]

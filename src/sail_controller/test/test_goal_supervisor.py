@@ -27,12 +27,12 @@ from sail_controller.supervision.goal_supervisor import (
     GoalSupervisor,
     SupervisorSettings,
 )
-from sail_controller.supervision.levels import Level
 from sail_core import attitude, frames
 from sail_core.observation import SailObservation, initial_observation
 from sail_core.params import SailParameters
 from sail_core.pattern import ReflectivityPattern
 from sail_core.refusals import Refused
+from sail_core.status import Level
 
 S = 1_000_000_000                    # ns per s
 PARAMS = SailParameters()

@@ -20,8 +20,8 @@ from sail_controller.core.reorient_action import (
 )
 from sail_controller.nodes.controller_node import ControllerNode
 from sail_controller.supervision.goal_supervisor import Feedback, GoalResult
-from sail_controller.supervision.levels import Level
 from sail_core.params import SailParameters
+from sail_core.status import Level
 from sail_msgs.action import Reorient
 
 MIRRORS = {Reorient.Goal: (Target, Strategy), Reorient.Result: (ErrorCode,),

@@ -8,9 +8,9 @@ import math
 
 import pytest
 
-from sail_controller.supervision.levels import Level
 from sail_controller.supervision.power_monitor import Booking, PowerMonitor
 from sail_core.refusals import Refused
+from sail_core.status import Level
 
 MS_100 = 100_000_000                 # one 0.1 s period, ns
 W_S = 7.0                            # the paper's switching power, W/m^2

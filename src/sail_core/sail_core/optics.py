@@ -26,11 +26,16 @@ def normal_torque_n_m(params, sector_angle_rad: float, reflectivity_difference: 
             / (3.0 * SPEED_OF_LIGHT_M_S) * sector_angle_rad)
 
 
+def switching_power_w(switching_power_w_m2: float, switched_area_m2: float) -> float:
+    """Eq (21): the power that holds ``switched_area_m2`` of film switched,
+    ``w_s * A``, W (``switching_power_w_m2`` is w_s, W/m^2)."""
+    return switching_power_w_m2 * switched_area_m2
+
+
 def sector_switching_power_w(params, sector_angle_rad: float) -> float:
-    """Eq (21): the power that holds a sector of angle lambda switched,
-    ``w_s * lambda/2 * (R_f^2 - R_h^2)``, W."""
-    return (params.switching_power_w_m2 * 0.5 * sector_angle_rad
-            * (params.film_radius_m ** 2 - params.hub_radius_m ** 2))
+    """Eq (21) for a sector of angle lambda: ``w_s * lambda/2 * (R_f^2 - R_h^2)``, W."""
+    return switching_power_w(params.switching_power_w_m2,
+                             sector_area_m2(params, sector_angle_rad))
 
 
 def sector_area_m2(params, sector_angle_rad: float) -> float:

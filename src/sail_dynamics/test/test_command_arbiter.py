@@ -13,7 +13,8 @@ import pytest
 
 from sail_core.pattern import ReflectivityPattern
 from sail_core.refusals import REASONS, Refused
-from sail_dynamics.supervision.command_arbiter import CommandArbiter, Level
+from sail_core.status import Level
+from sail_dynamics.supervision.command_arbiter import CommandArbiter
 
 S = 10**9                                   # ns per s
 PERIOD = S // 2                             # the fault tests' 0.5 s periods

@@ -14,7 +14,7 @@ import time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
 
-OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
+from sail_core.status import Level
 
 
 class Diagnostics:
@@ -30,8 +30,10 @@ class Diagnostics:
         node.create_timer(min_interval_s, self._flush,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
 
-    def publish(self, stamp, level: bytes, message: str, values, periodic: bool) -> None:
-        """``values``: ``[(key, value), ...]``; ``stamp``: builtin_interfaces/Time."""
+    def publish(self, stamp, level: Level, message: str, values, periodic: bool) -> None:
+        """``level``: :class:`sail_core.status.Level`; ``values``: ``[(key, value), ...]``;
+        ``stamp``: builtin_interfaces/Time."""
+        level = Level(level)
         now = time.monotonic()
         array = self._array(stamp, level, message, values)
         if not periodic and level == self.level and now - self._last_wall < self.min_interval_s:
@@ -46,8 +48,8 @@ class Diagnostics:
             self._held, self._last_wall = None, time.monotonic()
 
     def _array(self, stamp, level, message, values) -> DiagnosticArray:
-        status = DiagnosticStatus(level=level, name=self.name, hardware_id=self.hardware_id,
-                                  message=message)
+        status = DiagnosticStatus(level=bytes([level]), name=self.name,
+                                  hardware_id=self.hardware_id, message=message)
         status.values = [KeyValue(key=str(k), value=str(v)) for k, v in values]
         array = DiagnosticArray()
         array.header.stamp = stamp

@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sail_core import attitude
+from sail_core import attitude, optics
 from sail_core.params import SailParameters
 from sail_core.pattern import ReflectivityPattern, sector_center_for_torque_azimuth
 from sail_core.units import SPEED_OF_LIGHT_M_S
@@ -69,7 +69,7 @@ def _run(plant: MultibodyModel, schedule, max_time_s: float, target_rad: "float 
         pattern = schedule(t)
         dt = min([CHUNK_S, max_time_s - t] + [b - t for b in switch_times_s if b > t + 1e-9])
         state, area_m2 = plant.step(state, pattern, dt)
-        energy += plant.params.switching_power_w_m2 * area_m2 * dt
+        energy += optics.switching_power_w(plant.params.switching_power_w_m2, area_m2) * dt
         t += dt
         angle = float(plant.turned_angle_rad(state))
         times.append(t)

@@ -20,10 +20,11 @@ from typing import Callable, Dict
 
 from sail_core.params import SailParameters
 from sail_core.pattern import ReflectivityPattern, sector_center_for_torque_azimuth
+from sail_core.registry import Registry
 from sail_dynamics.core.multibody import MultibodyModel, PatternBatch
 
 Benchmark = Callable[[int], Dict[str, float]]
-BENCHMARKS: Dict[str, Benchmark] = {}
+BENCHMARKS = Registry("benchmark")
 
 BATCH_SIZE = 10_000
 SINGLE_STEPS_PER_REPEAT = 5_000
@@ -32,12 +33,7 @@ BATCH_STEPS_PER_REPEAT = 20
 
 def register(name: str) -> Callable[[Benchmark], Benchmark]:
     """Decorator: add a benchmark under ``name``."""
-    def add(fn: Benchmark) -> Benchmark:
-        if name in BENCHMARKS:
-            raise ValueError(f"benchmark name {name!r} is already registered")
-        BENCHMARKS[name] = fn
-        return fn
-    return add
+    return BENCHMARKS.register(name)
 
 
 def _median_rate(run: Callable[[], int], repeats: int) -> float:

@@ -12,6 +12,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from sail_core import optics
+
 
 @dataclass
 class _Sum:
@@ -87,7 +89,7 @@ class EnergyLedger:
         if start_ns < self.integrated_to_ns:
             raise ValueError(f"period [{start_ns}, {end_ns}) ns straddles the end of the "
                              f"books at {self.integrated_to_ns} ns")
-        energy = self.w_s * switched_area_m2 * period_s
+        energy = optics.switching_power_w(self.w_s, switched_area_m2) * period_s
         if not math.isfinite(self._total.total + energy):
             raise ValueError(f"switched_area_m2 = {switched_area_m2!r} over {period_s!r} s: "
                              "the energy would overflow the books")
@@ -98,7 +100,7 @@ class EnergyLedger:
         self._total.add(energy)
         if self.turn_active and self.turn_start_ns is not None and start_ns >= self.turn_start_ns:
             self._turn.add(energy)
-        self.power_w = self.w_s * switched_area_m2
+        self.power_w = optics.switching_power_w(self.w_s, switched_area_m2)
         self.switched_area_m2 = switched_area_m2
         self.integrated_to_ns = end_ns
         self.periods += 1

@@ -16,6 +16,7 @@ import numpy as np
 from sail_core import attitude
 from sail_core.observation import SailObservation
 from sail_core.params import SailParameters
+from sail_core.registry import Registry
 from sail_core.units import TWO_PI
 
 from .geometry import paper_turn_axis
@@ -62,20 +63,13 @@ class Plan(NamedTuple):
 
 TargetResolver = Callable[[Goal, SailObservation, SailParameters], ResolvedTarget]
 
-TARGETS: "dict[Target, TargetResolver]" = {}
+TARGETS = Registry("target resolver")
 """The registry: the resolver of each kind of target."""
 
 
 def register_target(target: Target):
     """Decorator: register the decorated resolver for goals of ``target``."""
-    target = Target(target)
-
-    def add(resolver: TargetResolver) -> TargetResolver:
-        if target in TARGETS:
-            raise ValueError(f"a resolver is already registered for {target!r}")
-        TARGETS[target] = resolver
-        return resolver
-    return add
+    return TARGETS.register(Target(target))
 
 
 def _invalid(message: str) -> GoalError:

@@ -35,6 +35,7 @@ from sail_core import attitude
 from sail_core.observation import SailObservation
 from sail_core.params import SailParameters
 from sail_core.pattern import ReflectivityPattern
+from sail_core.registry import Registry
 
 from .geometry import paper_turn_axis, pattern_for_torque
 from .model import sector_torque_n_m, transverse_inertia_kg_m2
@@ -104,20 +105,13 @@ class LawRequest:
 
 LawFactory = Callable[[LawRequest], ControlLaw]
 
-LAWS: "dict[Strategy, LawFactory]" = {}
+LAWS = Registry("law")
 """The registry: the factory of the law that serves each strategy."""
 
 
 def register_law(strategy: Strategy):
     """Decorator: register the decorated factory as the law of ``strategy``."""
-    strategy = Strategy(strategy)
-
-    def add(factory: LawFactory) -> LawFactory:
-        if strategy in LAWS:
-            raise ValueError(f"a law is already registered for {strategy!r}")
-        LAWS[strategy] = factory
-        return factory
-    return add
+    return LAWS.register(Strategy(strategy))
 
 
 # --------------------------------------------------------------------------------

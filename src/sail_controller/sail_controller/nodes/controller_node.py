@@ -28,7 +28,7 @@ from sail_msgs.action import Reorient
 from sail_msgs.msg import EnergyReport, ReflectivityCommand, SailState
 from sail_ros_common import conversions as cv
 from sail_ros_common import qos, validation
-from sail_ros_common.diagnostics import ERROR, OK, WARN, Diagnostics
+from sail_ros_common.diagnostics import Diagnostics
 from sail_ros_common.node import run
 from sail_ros_common.parameters import declare_node_parameters, declare_sail_parameters
 
@@ -44,7 +44,6 @@ from ..supervision.goal_supervisor import (
     GoalSupervisor,
     SupervisorSettings,
 )
-from ..supervision.levels import Level
 
 NODE_PARAMETERS = (
     ("control_period_s", 0.1, "Control period, s: must equal the plant's.", (1e-3, 1000.0)),
@@ -67,7 +66,6 @@ NODE_PARAMETERS = (
      "many wall seconds (a stalled plant or clock), s.", (0.1, 3600.0)),
 )
 
-LEVEL_BYTES = {Level.OK: OK, Level.WARN: WARN, Level.ERROR: ERROR}
 TICK_S = 1.0                 # wall seconds between stall checks
 ENERGY_POLL_S = 0.05         # wall seconds between checks while a result waits for energy
 
@@ -240,7 +238,7 @@ class ControllerNode(Node):
     def publish_diagnostics(self, periodic: bool = False) -> None:
         """``sail/controller``: WARN once an input was refused, OK otherwise."""
         level, message = self.supervisor.status()
-        self.diagnostics.publish(self.get_clock().now().to_msg(), LEVEL_BYTES[level], message, [
+        self.diagnostics.publish(self.get_clock().now().to_msg(), level, message, [
             ("goal", self.supervisor.goal_status), ("states", self.states),
             ("last_command_s", f"{max(self.supervisor.processed_ns, 0) / NS:.9f}"),
             ("attitude_source", self.cfg["attitude_source"]),

@@ -28,11 +28,10 @@ from sail_core.units import NS_PER_S as NS
 from sail_msgs.msg import AppliedReflectivity, EnergyReport
 from sail_ros_common import checkpoint, qos, validation
 from sail_ros_common import conversions as cv
-from sail_ros_common.diagnostics import ERROR, OK, WARN, Diagnostics
+from sail_ros_common.diagnostics import Diagnostics
 from sail_ros_common.node import run
 from sail_ros_common.parameters import declare_node_parameters
 
-from ..supervision.levels import Level
 from ..supervision.power_monitor import CHECKPOINT_KIND, PowerMonitor
 
 NODE_PARAMETERS = (
@@ -50,8 +49,6 @@ NODE_PARAMETERS = (
 )
 
 ACTIVE_STATUSES = (GoalStatus.STATUS_ACCEPTED, GoalStatus.STATUS_EXECUTING)
-LEVEL_BYTES = {Level.OK: OK, Level.WARN: WARN, Level.ERROR: ERROR}
-LEVELS = {b: level for level, b in LEVEL_BYTES.items()}
 
 
 class PowerMonitorNode(Node):
@@ -126,10 +123,10 @@ class PowerMonitorNode(Node):
     def publish_diagnostics(self, periodic: bool = False) -> None:
         """The books' status (:meth:`PowerMonitor.status`), when it is due."""
         level, message = self.monitor.status()
-        if not self.monitor.diagnostics_due(level, LEVELS.get(self.diagnostics.level), periodic):
+        if not self.monitor.diagnostics_due(level, self.diagnostics.level, periodic):
             return
         self.diagnostics.publish(cv.time_msg_ns(self.monitor.ledger.integrated_to_ns),
-                                 LEVEL_BYTES[level], message, self.monitor.key_values(),
+                                 level, message, self.monitor.key_values(),
                                  periodic)
 
 

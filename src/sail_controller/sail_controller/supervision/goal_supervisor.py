@@ -38,13 +38,13 @@ from sail_core.observation import SailObservation
 from sail_core.params import SailParameters
 from sail_core.pattern import ReflectivityPattern
 from sail_core.refusals import RefusalCounts
+from sail_core.status import Level
 from sail_core.units import NS_PER_S as NS
 
 from ..core.estimate import AttitudeEstimate, observation_with_estimate
 from ..core.goals import Goal, plan
 from ..core.laws import ControlLaw, Decision
 from ..core.reorient_action import ErrorCode, GoalError, Phase
-from .levels import Level
 
 NAN = float("nan")
 NO_ENERGY_REPORT = "no energy report from the power monitor for the goal's periods"

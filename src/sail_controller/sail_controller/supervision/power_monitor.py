@@ -12,9 +12,9 @@ from dataclasses import dataclass, field
 from typing import Iterable, Optional
 
 from sail_core.refusals import RefusalCounts, Refused
+from sail_core.status import Level
 
 from ..core.energy import EnergyLedger
-from .levels import Level
 
 CHECKPOINT_KIND = "sail_power_monitor"
 APPLIED = "applied-command report"

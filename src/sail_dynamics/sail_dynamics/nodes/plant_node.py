@@ -35,12 +35,12 @@ from sail_core.units import NS_PER_S
 from sail_msgs.msg import AppliedReflectivity, FilmShape, ReflectivityCommand, SailState
 from sail_ros_common import conversions as cv
 from sail_ros_common import qos, validation
-from sail_ros_common.diagnostics import ERROR, OK, WARN, Diagnostics
+from sail_ros_common.diagnostics import Diagnostics
 from sail_ros_common.node import run
 from sail_ros_common.parameters import declare_node_parameters, declare_sail_parameters
 
 from ..core.models import MODELS, make_plant
-from ..supervision.command_arbiter import HOLD_POLICIES, MODES, CommandArbiter, Level
+from ..supervision.command_arbiter import HOLD_POLICIES, MODES, CommandArbiter
 
 NODE_PARAMETERS = (
     ("model", "paper", "Plant model: the paper's reduced model or the 3-D multibody model.",
@@ -72,7 +72,6 @@ NODE_PARAMETERS = (
     ("diagnostics_every", 10, "Publish /diagnostics every this many periods.", (1, 1000000)),
 )
 
-_LEVELS = {Level.OK: OK, Level.WARN: WARN, Level.ERROR: ERROR}
 
 
 class PlantNode(Node):
@@ -182,7 +181,7 @@ class PlantNode(Node):
         """``sail/plant`` with the arbiter's level, message and key-values."""
         d = self.arbiter.diagnostic(self._command_publishers())
         self.diagnostics.publish(
-            cv.time_msg_ns(self.time_ns), _LEVELS[d.level], d.message, [
+            cv.time_msg_ns(self.time_ns), d.level, d.message, [
                 ("time_s", f"{self.time_ns * 1e-9:.9f}"),
                 ("plant_run_id", self.run_id), *d.values], periodic)
 

@@ -33,23 +33,15 @@ Safety
 
 from __future__ import annotations
 
-import enum
 from dataclasses import dataclass
 from typing import Callable, Sequence
 
 from sail_core.pattern import ReflectivityPattern
 from sail_core.refusals import RefusalCounts, Refused
+from sail_core.status import Level
 
 MODES = ("lockstep", "realtime")
 HOLD_POLICIES = ("hold_last", "safe")
-
-
-class Level(enum.IntEnum):
-    """Diagnostic level, with the values of diagnostic_msgs/DiagnosticStatus."""
-
-    OK = 0
-    WARN = 1
-    ERROR = 2
 
 
 @dataclass(frozen=True)
