@@ -59,8 +59,9 @@ NODE_PARAMETERS = (
     ("feedback_every", 10, "Publish action feedback every this many periods.", (1, 1000000)),
     ("energy_wait_s", 30.0, "Wall seconds to wait for the power monitor's report of the "
      "goal's last period before reporting the result, s.", (0.0, 600.0)),
-    ("max_stamp_skew_s", 2.0, "Inputs stamped more than this before or after the "
-     "controller's simulated time are refused, s.", (0.0, 1e6)),
+    ("max_stamp_skew_s", 2.0, "Inputs stamped more than this before the controller's "
+     "simulated time, or more than this plus one control period after it, are refused, s.",
+     (0.0, 1e6)),
     ("diagnostics_every", 10, "Publish /diagnostics every this many states.", (1, 1000000)),
     ("state_timeout_s", 10.0, "A goal ends ABORTED when no sail state has come for this "
      "many wall seconds (a stalled plant or clock), s.", (0.1, 3600.0)),
@@ -106,9 +107,14 @@ class ControllerNode(Node):
         return self.steady.now().nanoseconds
 
     def _skew(self):
-        """(now, ahead, behind) in ns for stamp checks against simulated time."""
+        """(now, ahead, behind) in ns for stamp checks against simulated time. A state
+        (or its estimate) may lead by one control period more than the skew: the plant
+        publishes the state of t_k+1 and the /clock of t_k+1 on separate topics, and the
+        state can arrive first (with a period longer than the skew it was refused, and a
+        lockstep plant then waited out its timeout: results depended on timing)."""
         skew_ns = round(self.cfg["max_stamp_skew_s"] * NS)
-        return self.get_clock().now().nanoseconds, skew_ns, skew_ns
+        return (self.get_clock().now().nanoseconds, skew_ns + self.supervisor.period_ns,
+                skew_ns)
 
     def _refuse(self, exc: Refused, what: str) -> None:
         self.get_logger().warn(self.supervisor.refusals.count(exc, what),
@@ -154,8 +160,7 @@ class ControllerNode(Node):
             # Reports may lag (the monitor books behind the plant), never lead by more
             # than the period they close (stamped at its end) and the skew.
             now_ns, ahead_ns, _ = self._skew()
-            validation.stamp_within("header.stamp", stamp_ns, now_ns,
-                                    ahead_ns + self.supervisor.period_ns, None)
+            validation.stamp_within("header.stamp", stamp_ns, now_ns, ahead_ns, None)
         except Refused as exc:
             self._refuse(exc, "energy report")
             return

@@ -1,0 +1,72 @@
+"""Graph tier: the controller's stamp window, fed by a plain rclpy node.
+
+The plant publishes the state of t_k+1 and the /clock of t_k+1 on two topics, so the
+state may reach the controller first: a state may lead the controller's clock by one
+control period (plus ``max_stamp_skew_s``), never more. With a period longer than the
+skew such states used to be refused, and a lockstep plant then waited out its timeout,
+so the results of a long-period scenario depended on timing."""
+
+import math
+
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+
+from graph_helpers import spin_until
+from sail_bringup.launch import NodeSpec
+from sail_msgs.msg import SailState
+
+PERIOD_S = 10.0        # longer than the skew
+SKEW_S = 2.0           # the controller's max_stamp_skew_s
+CLOCK_S = 100          # the only /clock the controller ever hears
+
+
+def _state(stamp_s: float) -> SailState:
+    msg = SailState(model="paper", spin_rate_rad_s=1.0, sun_angle_rad=0.1)
+    msg.header.frame_id = "inertial"
+    msg.header.stamp.sec = int(stamp_s)
+    msg.header.stamp.nanosec = round((stamp_s - int(stamp_s)) * 1e9)
+    msg.q_despun_to_inertial.x = math.sin(0.05)
+    msg.q_despun_to_inertial.w = math.cos(0.05)
+    return msg
+
+
+def test_a_state_one_period_ahead_of_the_clock_is_taken_and_more_is_refused(probe, launch):
+    status = {}
+
+    def on_diagnostics(msg):
+        for s in msg.status:
+            if s.name == "sail/controller":
+                status.update({kv.key: kv.value for kv in s.values})
+
+    probe.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics, 100)
+    clock = probe.create_publisher(Clock, "/clock", 10)
+    states = probe.create_publisher(
+        SailState, "sail_state", QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                                            durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    launch(NodeSpec("sail_controller", "controller", "controller",
+                    parameters={"use_sim_time": True, "control_period_s": PERIOD_S,
+                                "max_stamp_skew_s": SKEW_S, "diagnostics_every": 1}),
+           probe_node=probe)
+
+    def counts():
+        return int(status.get("states", 0)), int(status.get("refused_stamp_future", 0))
+
+    def outcome(stamp_s):
+        """Publish one state and spin until the controller has taken or refused it."""
+        before = counts()
+        states.publish(_state(stamp_s))
+        assert spin_until(probe, lambda: counts() != before, 10.0), status
+        return "taken" if counts()[0] > before[0] else "refused"
+
+    # Until the controller has the clock, a state at the clock's instant is refused as
+    # from the future (its clock reads 0); then it is taken.
+    for _ in range(100):
+        clock.publish(Clock(clock=_state(CLOCK_S).header.stamp))
+        spin_until(probe, lambda: False, 0.05)
+        if outcome(CLOCK_S) == "taken":
+            break
+    else:
+        raise AssertionError(f"the controller never took a state: {status}")
+    assert outcome(CLOCK_S + PERIOD_S) == "taken"                   # one period ahead
+    assert outcome(CLOCK_S + PERIOD_S + SKEW_S + 1.0) == "refused"  # beyond the window
