@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True)
 class ReflectivityPattern:
-    """One commanded reflectivity pattern, fixed in the non-spinning frame N.
+    """One commanded reflectivity pattern, fixed in the despun frame N.
 
     Attributes
     ----------
