@@ -2,9 +2,9 @@
 
 The plant publishes the state of t_k+1 and the /clock of t_k+1 on two topics, so the
 state may reach the controller first: a state may lead the controller's clock by one
-control period (plus ``max_stamp_skew_s``), never more. With a period longer than the
-skew such states used to be refused, and a lockstep plant then waited out its timeout,
-so the results of a long-period scenario depended on timing."""
+control period (plus ``max_stamp_skew_s``), never more. Were such states refused (a
+period longer than the skew), a lockstep plant would wait out its timeout for the
+command, and a long-period scenario's results would depend on timing."""
 
 import math
 
