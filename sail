@@ -161,15 +161,21 @@ needs_build() {
 
 ensure_build() {
   needs_build || return 0
-  local t0=$SECONDS
+  # One build at a time: a second ./sail started meanwhile waits here, then finds the
+  # workspace built (two colcon runs in one build folder would corrupt it).
+  exec 9>"$ROOT/build/.sail-build.lock"
+  if command -v flock >/dev/null 2>&1; then flock 9; fi
+  if ! needs_build; then exec 9>&-; return 0; fi
+  local t0=$SECONDS started="$ROOT/build/.sail-build-started.$$"
   say "building the workspace with colcon (the packages in src/)"
   # The stamp takes the time the build started, so an edit made during it is seen next time.
-  touch "$ROOT/build/.sail-build-started"
+  touch "$started"
   (cd "$ROOT" && colcon --log-base build/log build \
       --base-paths src --build-base build --install-base install \
       --metas colcon.meta --symlink-install --event-handlers console_cohesion- console_stderr+ >&2) \
-    || die "colcon build failed (above; logs in build/log)"
-  mv "$ROOT/build/.sail-build-started" "$ROOT/install/.sail-built"
+    || { rm -f "$started"; die "colcon build failed (above; logs in build/log)"; }
+  mv "$started" "$ROOT/install/.sail-built"
+  exec 9>&-
   say "build done in $((SECONDS - t0)) s"
 }
 
