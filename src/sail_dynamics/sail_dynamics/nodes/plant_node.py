@@ -73,7 +73,6 @@ NODE_PARAMETERS = (
 )
 
 
-
 class PlantNode(Node):
     """The adapter: messages in, :class:`CommandArbiter` and model calls, messages out."""
 
