@@ -20,10 +20,12 @@ usage: ./sail COMMAND [ARGS...]
 
 commands:
   demo               the main job: a closed-loop turn through the node graph, with a summary
-  test [PYTEST...]   the whole test suite (all three packages and the graph tests in test/)
+  test [PYTEST...]   the whole suite: every package's tests, the architecture checks (ruff,
+                     import contracts) and the graph tests in test/
   paper [ARGS...]    the paper's Tables 1 and 2 and the film-shape claim, ours beside theirs
                      (--figure [film|tables|all]: Fig. 2 and the tables chart as PNG)
-  run SCENARIO.yaml  one scenario through the node graph: progress, summary, recording.mcap
+  run SCENARIO       one scenario (a file, or an installed name such as table1_pi) through
+                     the node graph: progress, summary, recording.mcap
                      and plots in runs/NAME-TIME/ (--json, --quiet, --no-record, --no-plots)
   replay FILE.mcap   what a recording holds: topics, counts, the turn (--json, --plots DIR)
   trade [ARGS...]    time-energy trade-off over the sector angle, both configurations (PNG)
