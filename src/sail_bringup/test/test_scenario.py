@@ -6,6 +6,7 @@ import pytest
 
 from sail_bringup.paths import scenarios_dir
 from sail_bringup.scenario import ScenarioError, load_scenario, scenario_from_mapping
+from sail_controller.core.reorient_action import Strategy
 
 SCENARIOS = scenarios_dir()          # the installed scenarios (share/sail_bringup)
 GOAL = {"target": "turn_angle", "turn_angle_rad": 1.0}
@@ -26,7 +27,7 @@ def test_pi_expressions_and_node_parameters():
     assert sc.goal_fields()["sector_angle_rad"] == math.pi / 2
     # The controller's model takes the sail parameters it shares with the plant.
     assert sc.controller_parameters()["arrive_tol_rad"] == 0.001
-    assert sc.goal_fields()["strategy"] == 1          # closed_loop by default
+    assert sc.goal_fields()["strategy"] == Strategy.CLOSED_LOOP     # by default
 
 
 @pytest.mark.parametrize("data, named", [

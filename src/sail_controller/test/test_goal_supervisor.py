@@ -18,15 +18,14 @@ import pytest
 from sail_controller.core.estimate import AttitudeEstimate, observation_with_estimate
 from sail_controller.core.goals import Goal, plan
 from sail_controller.core.reorient_action import ErrorCode, Phase, Strategy, Target
-from sail_controller.supervision.goal_supervisor import (
-    NO_ENERGY_REPORT,
+from sail_controller.supervision.goal_io import (
     Actions,
     Command,
     Feedback,
     GoalResult,
-    GoalSupervisor,
     SupervisorSettings,
 )
+from sail_controller.supervision.goal_supervisor import NO_ENERGY_REPORT, GoalSupervisor
 from sail_core import attitude, frames
 from sail_core.observation import SailObservation, initial_observation
 from sail_core.params import SailParameters
@@ -103,7 +102,8 @@ def test_done_waits_for_the_last_periods_energy_and_feedback_gives_the_mean_powe
     assert [(f.energy_j, f.power_w, f.elapsed_ns) for _, f in second_feedback] == [
         (12.0, 5.0, 3 * S)]
     end = sup.on_state(9 * S, AT_SUN, 9 * S)
-    assert end == Actions(commands=[Command(UNIFORM, 9 * S)])
+    # The uniform film with no time limit: the goal is over, a lockstep plant may wait.
+    assert end == Actions(commands=[Command(UNIFORM, 9 * S, hold=True)])
     assert sup.awaiting_energy and sup.goal_status == "ended"
     assert sup.tick(9 * S + 4 * S) == Actions()            # within energy_wait_s
     got = sup.on_energy(9 * S, 120.0, 8.0, 9 * S + 4 * S)
@@ -129,13 +129,13 @@ def test_cancel_ends_the_goal_at_the_next_state_with_the_uniform_film():
     sup = supervisor()
     sup.start_goal("g", TO_SUN, 0)
     sup.on_state(5 * S, TILTED, 5 * S)
-    sup.request_cancel("another goal")
-    sup.request_cancel("g")
+    sup.request_cancel("another goal", 5 * S)
+    sup.request_cancel("g", 5 * S)
     sup.on_energy(6 * S, 7.0, 7.0, 6 * S)
     got = sup.on_state(6 * S, TILTED, 6 * S)
     # Reference: the angle from the start axis to the sun line is the initial sun angle
     # 0.1 rad (final error); one period at 7 W = 7 J.
-    assert got.commands == [Command(UNIFORM, 6 * S)]
+    assert got.commands == [Command(UNIFORM, 6 * S, hold=True)]
     (key, result), = got.results
     assert key == "g" and result == GoalResult(
         ErrorCode.CANCELLED, "cancelled by the client", 1.0, 7.0,
@@ -148,7 +148,7 @@ def test_the_time_allowance_ends_the_goal_with_timeout():
     assert all(a.results == [] for a in run_states(sup, 5, 7))
     got = sup.on_state(8 * S, TILTED, 8 * S)
     error = decision_of(TO_SUN).remaining_error_rad
-    assert got.commands == [Command(UNIFORM, 8 * S)] and sup.awaiting_energy
+    assert got.commands == [Command(UNIFORM, 8 * S, hold=True)] and sup.awaiting_energy
     (_, result), = sup.on_energy(8 * S, 10.0, 1.0, 8 * S).results + \
         sup.on_energy(6 * S, 3.0, 3.0, 8 * S).results
     assert result.error_code == ErrorCode.TIMEOUT and result.turn_time_s == 3.0
@@ -165,33 +165,45 @@ def test_a_goal_the_planner_refuses_ends_at_once(goal, code, words):
     sup = supervisor()
     sup.start_goal("g", goal, 0)
     got = sup.on_state(5 * S, TILTED, 5 * S)
-    assert got.commands == [Command(UNIFORM, 5 * S)]
+    assert got.commands == [Command(UNIFORM, 5 * S, hold=True)]
     (key, result), = got.results
     assert key == "g" and result.error_code == code and words in result.error_msg
-    assert (result.turn_time_s, result.energy_j, result.final_error_rad,
-            result.final_rate_rad_s, result.sector_angle_rad) == (0.0, 0.0, 0.0, 0.0, 0.0)
+    # Nothing was spent; with no target there is no error to give.
+    assert same(result, GoalResult(code, result.error_msg, 0.0, 0.0, NAN, NAN, 0.0))
     assert sup.processed_ns == -1 and sup.goal_status == "ended"
 
 
-def test_fault_a_stalled_plant_clock_aborts_the_goal_and_a_new_goal_is_served():
+def test_fault_a_stalled_plant_clock_ends_the_goal_no_state_and_a_new_goal_is_served():
     sup = supervisor()
     assert sup.tick(100 * S) == Actions()                 # no goal
     sup.start_goal("g", TO_SUN, 0)
-    assert sup.tick(100 * S) == Actions()                 # not yet planned: no plant yet
     run_states(sup, 5, 6)
     sup.on_energy(6 * S, 2.0, 2.0, 6 * S)
     assert sup.tick(6 * S + 10 * S) == Actions()          # silent 10 s: not more than that
     got = sup.tick(6 * S + 10 * S + 1)
     message = ("no sail state for 10.0 s of wall time (state_timeout_s = 10.0 s): the plant "
                "or its clock stalled at 6.000 s")
-    # Reference: one period, [5, 6) s at 2 W, booked; the attitude at the end is unknown.
-    assert got.commands == [] and got.errors == [message]
+    # The film uniform from the instant after the last one answered.
+    assert got.commands == [Command(UNIFORM, 7 * S, hold=True)] and got.errors == [message]
     (key, result), = got.results
-    assert key == "g" and same(result, GoalResult(ErrorCode.ABORTED, message, 1.0, 2.0, NAN,
-                                                  NAN, math.pi))
+    # Reference: what it spent: one period answered ([5, 6) s at 2 W, booked), and the
+    # error of the last state used: the initial sun angle, 0.1 rad from the sun line.
+    assert key == "g" and result == GoalResult(ErrorCode.NO_STATE, message, 1.0, 2.0,
+                                               pytest.approx(0.1, abs=1e-15), 0.0, math.pi)
     sup.start_goal("g2", TO_SUN, 20 * S)
     assert sup.on_state(7 * S, TILTED, 21 * S).commands == [
         Command(decision_of(TO_SUN).pattern, 7 * S)]
+
+
+def test_a_goal_with_no_plant_at_all_ends_no_state():
+    sup = supervisor()
+    sup.start_goal("g", TO_SUN, 0)
+    assert sup.tick(10 * S) == Actions()
+    (key, result), = sup.tick(10 * S + 1).results
+    # Never planned: nothing spent, nothing commanded, nothing known.
+    assert key == "g" and same(result, GoalResult(
+        ErrorCode.NO_STATE, "no sail state for 10.0 s of wall time (state_timeout_s = 10.0 s)"
+        ": the plant or its clock stalled at 0.000 s", NAN, NAN, NAN, NAN, 0.0))
 
 
 def test_fault_a_plant_restart_aborts_the_goal_and_the_next_is_served_on_its_time_line():
@@ -201,11 +213,13 @@ def test_fault_a_plant_restart_aborts_the_goal_and_the_next_is_served_on_its_tim
     got = sup.on_state(0, TILTED, 8 * S)
     message = ("the plant's simulated time went back from 7.000 s to 0.000 s: the plant was "
                "restarted")
-    assert got.commands == [] and got.errors == [message]
+    # The new plant waits for its first command: the uniform film.
+    assert got.commands == [Command(UNIFORM, 0, hold=True)] and got.errors == [message]
     (key, result), = got.results
-    # No energy report has come: unknown, not zero.
-    assert key == "g" and same(result, GoalResult(ErrorCode.ABORTED, message, 2.0, NAN, NAN,
-                                                  NAN, math.pi))
+    # No energy report has come: unknown, not zero; the error of the last state used.
+    assert key == "g" and same(result, GoalResult(ErrorCode.ABORTED, message, 2.0, NAN,
+                                                  result.final_error_rad, 0.0, math.pi))
+    assert result.final_error_rad == pytest.approx(0.1, abs=1e-15)
     assert sup.processed_ns == -1
     sup.start_goal("g2", TO_SUN, 9 * S)
     assert sup.on_state(0, TILTED, 9 * S).commands == [Command(decision_of(TO_SUN).pattern, 0)]
@@ -247,50 +261,155 @@ def test_fault_a_state_already_answered_gets_the_last_command_again():
     assert len(sup.on_state(6 * S, TILTED, 7 * S).feedback) == 1
 
 
-def test_a_newer_goal_supersedes_the_one_in_hand():
+def test_a_newer_goal_supersedes_the_one_in_hand_which_reports_what_it_spent():
     sup = supervisor()
     sup.start_goal("never planned", TO_SUN, 0)
     (key, result), = sup.start_goal("under way", TO_SUN, 0).results
     assert key == "never planned" and same(result, GoalResult(
         ErrorCode.ABORTED, "superseded by a newer goal", NAN, NAN, NAN, NAN, 0.0))
     run_states(sup, 5, 6)
-    (key, result), = sup.start_goal("ended", TO_SUN, 7 * S).results
-    assert key == "under way" and same(result, GoalResult(
-        ErrorCode.ABORTED, "superseded by a newer goal", 1.0, NAN, NAN, NAN, math.pi))
-    run_states(sup, 7, 8)
-    sup.on_state(9 * S, AT_SUN, 9 * S)
-    (key, result), = sup.start_goal("last", TO_SUN, 10 * S).results
-    assert key == "ended" and same(result, GoalResult(
-        ErrorCode.NONE, "superseded by a newer goal before the power monitor's report of "
-        "its periods", 2.0, NAN, 0.0, 0.0, math.pi))
+    sup.on_energy(6 * S, 3.0, 3.0, 6 * S)
+    # Superseded at 7 s: no command (the new goal answers the next state itself).
+    superseded = sup.start_goal("next", TO_SUN, 7 * S)
+    assert superseded == Actions()
+    # Its result waits for the report of the period its last command started, [6, 7) s.
+    (key, result), = sup.on_energy(7 * S, 7.0, 4.0, 7 * S).results
+    # Reference: two periods answered at 3 W and 4 W: 7 J; the last state's error 0.1 rad.
+    assert key == "under way" and result == GoalResult(
+        ErrorCode.ABORTED, "superseded by a newer goal", 1.0, 7.0,
+        pytest.approx(0.1, abs=1e-15), 0.0, math.pi)
+    assert sup.on_state(7 * S, TILTED, 7 * S).commands == [
+        Command(decision_of(TO_SUN).pattern, 7 * S)]
+
+
+def test_an_ended_goal_still_awaiting_its_energy_is_not_superseded():
+    sup = supervisor()
+    sup.start_goal("ended", TO_SUN, 0)
+    run_states(sup, 5, 6)
+    sup.on_state(7 * S, AT_SUN, 7 * S)
+    assert sup.start_goal("next", TO_SUN, 7 * S) == Actions()
+    sup.on_energy(6 * S, 2.0, 2.0, 7 * S)
+    (key, result), = sup.on_energy(7 * S, 4.0, 2.0, 7 * S).results
+    assert key == "ended" and (result.error_code, result.energy_j) == (ErrorCode.NONE, 4.0)
+
+
+def test_energy_reported_before_the_goal_was_accepted_counts_for_its_first_period():
+    """realtime: the plant runs on; the goal is planned on the last state seen, whose
+    period's report can come before the goal itself (the books were emptied then, and
+    the goal's energy came back NaN after energy_wait_s)."""
+    sup = supervisor()
+    sup.on_state(5 * S, TILTED, 5 * S)
+    sup.on_energy(6 * S, 10.0, 2.0, 6 * S)              # booked before the goal arrives
+    sup.start_goal("g", TO_SUN, 6 * S)
+    sup.on_state(5 * S, TILTED, 6 * S)                   # the node re-feeds its last state
+    fb = sup.on_state(6 * S, TILTED, 6 * S).feedback     # feedback_every = 2
+    # Reference: [5, 6) s at 2 W = 2 J, from the report that came before the goal.
+    assert [f.energy_j for _, f in fb] == [2.0]
 
 
 def test_a_state_waits_for_the_estimate_of_its_stamp_and_the_law_sees_the_estimate():
     sup = supervisor(dataclasses.replace(SETTINGS, use_estimate=True))
     sup.start_goal("g", TO_SUN, 0)
     # A body-frame estimate 0.3 rad off the truth about z_B: the sector must follow it.
-    spun = dataclasses.replace(TILTED, spin_phase_rad=1.2)
-    q_body = attitude.multiply(spun.q_body_to_inertial(),
+    # The state of t: 1.2 rad of spin phase (the film spins at 1 rad/s).
+    def spun(t):
+        return dataclasses.replace(TILTED, time_s=float(t), spin_phase_rad=1.2 + (t - 5))
+    q_body = attitude.multiply(spun(5).q_body_to_inertial(),
                                attitude.from_axis_angle([0.0, 0.0, 1.0], 0.3))
 
-    def estimate(t):
-        return AttitudeEstimate(t * S, frames.BODY, q_body, np.zeros(3))
-    assert sup.on_state(5 * S, spun, 5 * S) == Actions()            # no estimate yet
-    assert sup.on_estimate(estimate(4), 5 * S) == Actions()          # not of its stamp
+    def estimate(t, lead_s=0.0):
+        """The body attitude of t + lead (its spin phase turned on by the lead)."""
+        q = attitude.multiply(q_body, attitude.from_axis_angle([0.0, 0.0, 1.0],
+                                                               (t - 5) + lead_s))
+        return AttitudeEstimate(round((t + lead_s) * S), frames.BODY, q, np.zeros(3))
+    assert sup.on_state(5 * S, spun(5), 5 * S) == Actions()         # no estimate yet
+    with pytest.raises(Refused) as stale:                            # 1 s off: no state's
+        sup.on_estimate(estimate(4), 5 * S)
+    assert stale.value.reason == "stamp_past"
     got = sup.on_estimate(estimate(5), 5 * S)
-    seen = observation_with_estimate(spun, estimate(5), PARAMS)
+    seen = observation_with_estimate(spun(5), estimate(5), PARAMS)
     ref = decision_of(TO_SUN, seen).pattern
     assert got == Actions(commands=[Command(ref, 5 * S)])
-    assert ref != decision_of(TO_SUN, spun).pattern
-    # An estimate that comes first is used when its state comes.
+    assert ref != decision_of(TO_SUN, spun(5)).pattern
+    # An estimate that comes first is used when its state comes; one stamped 30 ms after
+    # its state (within the 50 ms tolerance) is paired too, its spin phase taken back.
     assert sup.on_estimate(estimate(6), 6 * S) == Actions()
-    assert sup.on_state(6 * S, spun, 6 * S).commands == [Command(ref, 6 * S)]
+    assert sup.on_state(6 * S, spun(6), 6 * S).commands == [Command(ref, 6 * S)]
+    assert sup.on_estimate(estimate(7, lead_s=0.03), 7 * S) == Actions()
+    (command,) = sup.on_state(7 * S, spun(7), 7 * S).commands
+    # Reference: the same attitude, so the same sector, to the propagation's round-off.
+    assert command.stamp_ns == 7 * S
+    assert math.remainder(command.pattern.center_azimuth_rad - ref.center_azimuth_rad,
+                          2 * math.pi) == pytest.approx(0.0, abs=1e-9)
 
 
-def test_status_warns_once_an_input_was_refused():
+def test_status_warns_while_a_refusal_is_recent_and_says_ok_after():
+    sup = supervisor(dataclasses.replace(SETTINGS, refusal_warn_s=10.0))
+    assert sup.status(0) == (Level.OK, "ok")
+    sup.refuse(Refused("not_finite", "energy_j = nan: must be a finite number"),
+               "energy report", 5 * S)
+    warn = (Level.WARN, "refused energy report: energy_j = nan: must be a finite number")
+    assert sup.status(5 * S) == warn and sup.status(15 * S - 1) == warn
+    # The condition has passed; the counts keep the history.
+    assert sup.status(15 * S) == (Level.OK, "ok") and sup.refusals.total == 1
+    sup.conditions["model"] = "the plant's sail is not the controller's model"
+    assert sup.status(15 * S) == (Level.ERROR, "the plant's sail is not the controller's model")
+
+
+def test_a_state_that_waits_too_long_for_its_estimate_ends_the_goal_no_state():
+    sup = supervisor(dataclasses.replace(SETTINGS, use_estimate=True, estimate_timeout_s=3.0))
+    sup.start_goal("g", TO_SUN, 0)
+    est = AttitudeEstimate(5 * S, frames.DESPUN, TILTED.q_despun_to_inertial, np.zeros(3))
+    sup.on_estimate(est, 5 * S)
+    sup.on_state(5 * S, dataclasses.replace(TILTED, time_s=5.0), 5 * S)
+    assert sup.on_state(6 * S, dataclasses.replace(TILTED, time_s=6.0), 6 * S) == Actions()
+    sup.on_energy(6 * S, 1.0, 1.0, 6 * S)
+    assert sup.tick(9 * S) == Actions()                  # waited 3 s: not more than that
+    got = sup.tick(9 * S + 1)
+    message = ("no attitude estimate within 0.05 s of the state at 6.000 s for 3.0 s of wall "
+               "time (estimate_timeout_s = 3.0 s)")
+    assert got.errors == [message] and got.commands == [Command(UNIFORM, 6 * S, hold=True)]
+    (_, result), = got.results
+    assert (result.error_code, result.turn_time_s, result.energy_j) == (ErrorCode.NO_STATE,
+                                                                         0.0, 1.0)
+
+
+def test_energy_reports_that_stop_end_the_goal_no_energy():
+    sup = supervisor(dataclasses.replace(SETTINGS, energy_timeout_s=4.0))
+    sup.start_goal("g", TO_SUN, 0)
+    run_states(sup, 5, 6)
+    sup.on_energy(6 * S, 2.0, 2.0, 6 * S)
+    run_states(sup, 7, 10)                               # the monitor is gone from here
+    assert sup.tick(10 * S) == Actions()                 # 4 s without a report
+    got = sup.tick(10 * S + 1)
+    (_, result), = got.results
+    # What it spent is unknown (NaN); the message says what the books held.
+    assert result.error_code == ErrorCode.NO_ENERGY and math.isnan(result.energy_j)
+    assert result.error_msg == (
+        "no energy report from the power monitor for 4.0 s of wall time (energy_timeout_s = "
+        "4.0 s): the goal's books are unknown (booked 2 J up to 6.000 s)")
+    assert got.commands == [Command(UNIFORM, 11 * S, hold=True)]
+    assert result.turn_time_s == 5.0
+
+
+def test_a_cancel_ends_the_goal_even_when_no_state_comes():
+    sup = supervisor(dataclasses.replace(SETTINGS, cancel_wait_s=1.0))
+    sup.start_goal("g", TO_SUN, 0)
+    run_states(sup, 5, 6)
+    sup.request_cancel("g", 6 * S)
+    assert sup.tick(7 * S) == Actions()
+    (_, result), = sup.tick(7 * S + 1).results
+    assert result.error_code == ErrorCode.CANCELLED and result.turn_time_s == 1.0
+    assert "no sail state came within cancel_wait_s = 1.0 s" in result.error_msg
+
+
+def test_a_zero_filled_goal_is_refused_and_nothing_moves():
+    """A goal left zero-filled (every field 0) is no goal: INVALID_GOAL, nothing commanded
+    but the uniform film."""
     sup = supervisor()
-    assert sup.status() == (Level.OK, "ok")
-    sup.refusals.count(Refused("not_finite", "energy_j = nan: must be a finite number"),
-                       "energy report")
-    assert sup.status() == (Level.WARN, "refused energy report: energy_j = nan: must be a "
-                                        "finite number")
+    sup.start_goal("g", Goal(0, 0), 0)
+    got = sup.on_state(5 * S, TILTED, 5 * S)
+    (_, result), = got.results
+    assert result.error_code == ErrorCode.INVALID_GOAL
+    assert "target_type = 0" in result.error_msg
+    assert got.commands == [Command(UNIFORM, 5 * S, hold=True)]

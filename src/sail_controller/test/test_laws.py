@@ -128,15 +128,16 @@ def test_goal_validation_names_the_field():
         goals.plan(goals.Goal(Target.TURN_ANGLE, Strategy.CLOSED_LOOP,
                               target_turn_angle_rad=4.0), AT_REST, PARAMS, 1.0)
     assert info.value.code == ErrorCode.INVALID_GOAL
-    with pytest.raises(GoalError, match=r"strategy = 7: must be STRATEGY_PAPER_OPEN_LOOP \(0\) "
-                                        r"or STRATEGY_CLOSED_LOOP \(1\)"):
+    with pytest.raises(GoalError, match=r"strategy = 7: must be STRATEGY_PAPER_OPEN_LOOP \(1\) "
+                                        r"or STRATEGY_CLOSED_LOOP \(2\)"):
         goals.plan(goals.Goal(Target.TURN_ANGLE, 7, target_turn_angle_rad=1.0), AT_REST,
                    PARAMS, 1.0)
-    with pytest.raises(GoalError, match=r"target_type = 9: must be TARGET_SUN_ANGLE \(0\), "
-                                        r"TARGET_SPIN_AXIS \(1\) or TARGET_TURN_ANGLE \(2\)"):
+    with pytest.raises(GoalError, match=r"target_type = 9: must be TARGET_SUN_ANGLE \(1\), "
+                                        r"TARGET_SPIN_AXIS \(2\) or TARGET_TURN_ANGLE \(3\)"):
         goals.plan(goals.Goal(9, Strategy.CLOSED_LOOP), AT_REST, PARAMS, 1.0)
     with pytest.raises(GoalError, match="target_spin_axis"):
-        goals.plan(goals.Goal(Target.SPIN_AXIS, 1, target_spin_axis=(0, 0, float("nan"))),
+        goals.plan(goals.Goal(Target.SPIN_AXIS, Strategy.PAPER_OPEN_LOOP,
+                              target_spin_axis=(0, 0, float("nan"))),
                    AT_REST, PARAMS, 1.0)
     with pytest.raises(GoalError, match="no turn axis") as info:
         goals.plan(goals.Goal(Target.SPIN_AXIS, Strategy.PAPER_OPEN_LOOP), AT_REST, PARAMS, 1.0)

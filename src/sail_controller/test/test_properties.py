@@ -40,7 +40,7 @@ def test_goal_validator():
     outcomes = []
 
     @PROPERTY
-    @given(target_type=st.integers(-1, 3), strategy=st.integers(-1, 2),
+    @given(target_type=st.integers(-1, 4), strategy=st.integers(-1, 3),
            sun=number(-1, 2), axis=st.tuples(number(-2, 2), number(-2, 2), number(-2, 2)),
            turn=number(-1, 4), sector=number(-1, 7),
            allowance=st.one_of(st.just(0.0), number(-10, 5000)))

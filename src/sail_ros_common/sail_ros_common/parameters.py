@@ -11,7 +11,12 @@ Glue between rclpy and :mod:`sail_core.params`; no physics here.
 
 from __future__ import annotations
 
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    SetParametersResult,
+)
 from rclpy.node import Node
 
 from sail_core.params import ParameterError, SailParameters
@@ -50,17 +55,22 @@ def declare_sail_parameters(node: Node, names=None) -> SailParameters:
     return node.sail_parameters
 
 
-def declare_node_parameters(node: Node, specs) -> dict:
+def declare_node_parameters(node: Node, specs, settable=(), on_set=None) -> dict:
     """Declare the node's own parameters and return ``{name: value}``.
 
     ``specs``: tuples ``(name, default, description, allowed)`` where ``allowed`` is a
     ``(lo, hi)`` closed range for numbers or a tuple of strings for a choice; booleans
     take ``None``. A value outside ``allowed`` (NaN included) raises
     :class:`ParameterError` naming the parameter, the value and the range.
+
+    The parameters named in ``settable`` (thresholds, timeouts, tolerances) may be set
+    while the node runs: each new value is checked against its ``allowed`` (a refusal
+    names it, and nothing changes), then ``on_set({name: value, ...})`` applies them.
+    All others are read-only.
     """
     values = {}
     for name, default, description, allowed in specs:
-        desc = ParameterDescriptor(description=description, read_only=True)
+        desc = ParameterDescriptor(description=description, read_only=name not in settable)
         if isinstance(allowed, tuple) and allowed and isinstance(allowed[0], str):
             desc.additional_constraints = "one of: " + ", ".join(allowed)
         elif allowed is not None and isinstance(default, float):
@@ -72,7 +82,25 @@ def declare_node_parameters(node: Node, specs) -> dict:
         value = node.declare_parameter(name, default, desc).value
         check_node_parameter(name, value, allowed)
         values[name] = value
+    if settable:
+        node.add_on_set_parameters_callback(_settable_callback(specs, settable, on_set))
     return values
+
+
+def _settable_callback(specs, settable, on_set):
+    allowed_by_name = {name: allowed for name, _, _, allowed in specs if name in settable}
+
+    def callback(parameters):
+        changed = {p.name: p.value for p in parameters if p.name in allowed_by_name}
+        try:
+            for name, value in changed.items():
+                check_node_parameter(name, value, allowed_by_name[name])
+        except ParameterError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        if changed and on_set is not None:
+            on_set(changed)
+        return SetParametersResult(successful=True)
+    return callback
 
 
 def check_node_parameter(name, value, allowed) -> None:

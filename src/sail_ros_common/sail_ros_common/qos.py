@@ -1,6 +1,8 @@
 """The QoS profiles of the graph, defined once so that every writer and reader agrees.
 
 - :data:`RELIABLE`: commands, ``/clock``, the IMU (keep last 10).
+- :data:`SENSOR_READER`: best effort, keep last 10 (SensorDataQoS's reliability): a
+  reader that matches best-effort writers (a user's estimator) as well as reliable ones.
 - :data:`LATCHED`: the newest state for late joiners (``sail_state``, ``film_shape``,
   the action status): reliable, transient local, keep last 10.
 - the books (``reflectivity_applied``, ``energy``): every sample must arrive and a
@@ -17,6 +19,7 @@ MAX_HISTORY_DEPTH = 5000
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 LATCHED = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+SENSOR_READER = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
 BOOKS_READER = QoSProfile(history=HistoryPolicy.KEEP_ALL,
                           reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.TRANSIENT_LOCAL)

@@ -154,18 +154,21 @@ def sail_state(msg, now_ns: int, ahead_ns: int, behind_ns: int) -> int:
     return t
 
 
-def imu_estimate(msg, now_ns: int, ahead_ns: int, behind_ns: int) -> int:
-    """A sensor_msgs/Imu used as an attitude estimate: frame "despun" or "body", the
+def imu_estimate(msg, now_ns: int, ahead_ns: int, behind_ns: int,
+                 body_frame_ids=(frames.BODY,)) -> "tuple[int, str]":
+    """A sensor_msgs/Imu used as an attitude estimate: frame "despun", or one of
+    ``body_frame_ids`` (names of the spinning body B, e.g. REP 105's "base_link"), the
     orientation of unit length, finite rates and covariances (9 each; a covariance of
-    -1 in element 0 marks "not provided" as the message defines). Returns the stamp."""
-    frame("header.frame_id", msg.header.frame_id, (frames.DESPUN, frames.BODY))
+    -1 in element 0 marks "not provided" as the message defines). Returns the stamp and
+    the frame as :mod:`sail_core.frames` names it (DESPUN or BODY)."""
+    frame("header.frame_id", msg.header.frame_id, (frames.DESPUN, *body_frame_ids))
     t = stamp_within("header.stamp", valid_stamp_ns("header.stamp", msg.header.stamp), now_ns,
                      ahead_ns, behind_ns)
     unit_quaternion("orientation", msg.orientation)
     vector3("angular_velocity", msg.angular_velocity, 1e6)
     array("orientation_covariance", msg.orientation_covariance, 9)
     array("angular_velocity_covariance", msg.angular_velocity_covariance, 9)
-    return t
+    return t, (frames.DESPUN if msg.header.frame_id == frames.DESPUN else frames.BODY)
 
 
 def energy_report(msg) -> tuple:

@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass
 
 from sail_core import optics
+from sail_core.units import NS_PER_S
 
 
 @dataclass
@@ -165,3 +166,47 @@ class EnergyLedger:
         if ledger.integrated_to_ns < 0 or ledger.periods < 0:
             raise ValueError("energy checkpoint is invalid: negative time or period count")
         return ledger
+
+
+class ReportedEnergy:
+    """The power monitor's reports as a reader of ``energy`` keeps them: the total booked
+    up to each report's stamp, and the power of the period that report closed.
+
+    A report is stamped at the end of the period it books, so the energy over
+    [start, end) is the report at ``end`` less the total at ``start``; that total is the
+    first period's report less that period's energy (its power is constant, eq 21).
+    At most ``depth`` reports are kept (the oldest go first): memory stays bounded, and a
+    goal still finds the reports of its own periods.
+    """
+
+    def __init__(self, period_ns: int, depth: int = 100_000):
+        self.period_ns = int(period_ns)
+        self.depth = int(depth)
+        self._by_stamp: dict = {}            # stamp ns -> (energy J, power W), by arrival
+
+    def add(self, stamp_ns: int, energy_j: float, power_w: float) -> None:
+        self._by_stamp.pop(stamp_ns, None)
+        self._by_stamp[stamp_ns] = (energy_j, power_w)
+        while len(self._by_stamp) > self.depth:
+            del self._by_stamp[next(iter(self._by_stamp))]
+
+    def latest_ns(self, default: int) -> int:
+        """The newest report's stamp, ns, or ``default`` if there is none."""
+        return max(self._by_stamp, default=default)
+
+    def between_j(self, start_ns: int, end_ns: int) -> "float | None":
+        """Energy booked over [start_ns, end_ns), J; None while a report is missing."""
+        if end_ns <= start_ns:
+            return 0.0
+        first = self._by_stamp.get(start_ns + self.period_ns)
+        last = self._by_stamp.get(end_ns)
+        if first is None or last is None:
+            return None
+        start_total = first[0] - first[1] * self.period_ns / NS_PER_S
+        return last[0] - start_total
+
+    def booked_end_ns(self, start_ns: int, limit_ns: int) -> "int | None":
+        """The last report stamp in (start_ns, limit_ns], ns: how far the books of a
+        window that starts at ``start_ns`` reach; None if none has come."""
+        stamps = [t for t in self._by_stamp if start_ns < t <= limit_ns]
+        return max(stamps) if stamps else None

@@ -117,6 +117,10 @@ def sun_angle_target(goal: Goal, start: SailObservation,
 
 
 def _check_fields(goal: Goal) -> "tuple[Target, Strategy]":
+    if goal.target_type not in TARGETS:
+        unset = " (unset: a zero-filled goal is none)" if goal.target_type == 0 else ""
+        raise _invalid(f"target_type = {goal.target_type!r}{unset}: must be "
+                       f"{choices_text(Target)}")
     for name in ("target_sun_angle_rad", "target_spin_axis", "target_turn_angle_rad",
                  "sector_angle_rad", "time_allowance_s"):
         value = getattr(goal, name)
@@ -130,8 +134,6 @@ def _check_fields(goal: Goal) -> "tuple[Target, Strategy]":
     if goal.time_allowance_s < 0.0:
         raise _invalid(f"time_allowance = {goal.time_allowance_s!r} s: must be >= 0 "
                        "(0 = no limit)")
-    if goal.target_type not in TARGETS:
-        raise _invalid(f"target_type = {goal.target_type!r}: must be {choices_text(Target)}")
     return Target(goal.target_type), Strategy(goal.strategy)
 
 

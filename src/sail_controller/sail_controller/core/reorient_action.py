@@ -24,18 +24,19 @@ from enum import IntEnum
 
 
 class Target(IntEnum):
-    """What the goal asks for (``Reorient.Goal.TARGET_*``)."""
+    """What the goal asks for (``Reorient.Goal.TARGET_*``; 0, a zero-filled goal, is
+    none of them)."""
 
-    SUN_ANGLE = 0          # the angle between the sun line and z_B
-    SPIN_AXIS = 1          # z_B onto a direction in I
-    TURN_ANGLE = 2         # z_B turned by an angle about the paper's axis OM (eq 9)
+    SUN_ANGLE = 1          # the angle between the sun line and z_B
+    SPIN_AXIS = 2          # z_B onto a direction in I
+    TURN_ANGLE = 3         # z_B turned by an angle about the paper's axis OM (eq 9)
 
 
 class Strategy(IntEnum):
     """Which control law serves the goal (``Reorient.Goal.STRATEGY_*``)."""
 
-    PAPER_OPEN_LOOP = 0    # the paper's profiles of Tables 1 and 2
-    CLOSED_LOOP = 1        # arrives at the target and stops there
+    PAPER_OPEN_LOOP = 1    # the paper's profiles of Tables 1 and 2
+    CLOSED_LOOP = 2        # arrives at the target and stops there
 
 
 class Phase(IntEnum):
@@ -59,6 +60,7 @@ class ErrorCode(IntEnum):
     CANCELLED = 4
     NO_STATE = 5
     ABORTED = 6
+    NO_ENERGY = 7
 
 
 MESSAGE_PREFIX = {Target: "TARGET_", Strategy: "STRATEGY_", Phase: "PHASE_", ErrorCode: ""}

@@ -14,6 +14,7 @@ answers. While no goal is active it sends nothing, so a lockstep plant waits.
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 
 import rclpy
@@ -36,20 +37,27 @@ from ..core.estimate import AttitudeEstimate
 from ..core.goals import Goal
 from ..core.model import MODEL_PARAMETER_NAMES
 from ..core.reorient_action import ErrorCode
-from ..supervision.goal_supervisor import (
-    Actions,
-    Command,
-    Feedback,
-    GoalResult,
-    GoalSupervisor,
-    SupervisorSettings,
-)
+from ..supervision.goal_io import Actions, Command, Feedback, GoalResult, SupervisorSettings
+from ..supervision.goal_supervisor import GoalSupervisor
 
 NODE_PARAMETERS = (
     ("control_period_s", 0.1, "Control period, s: must equal the plant's.", (1e-3, 1000.0)),
     ("attitude_source", "truth", "truth: attitude from sail_state; estimate: from the "
-     "sensor_msgs/Imu on attitude_estimate (frame_id 'despun' for N, or 'body' for B, "
-     "which then needs sail_state's spin phase).", ("truth", "estimate")),
+     "sensor_msgs/Imu on attitude_estimate (frame_id 'despun' for N, or one of "
+     "body_frame_ids for B, which then needs sail_state's spin phase).",
+     ("truth", "estimate")),
+    ("body_frame_ids", ["body", "base_link"], "frame_ids that name the spinning body B in "
+     "an attitude estimate (REP 105: base_link is the body).", None),
+    ("estimate_tolerance_periods", 0.5, "A state is paired with the newest estimate stamped "
+     "within this many control periods of it; with none, it waits.", (0.0, 1e6)),
+    ("estimate_timeout_s", 10.0, "A goal ends NO_STATE when a state has waited this many "
+     "wall seconds for its estimate, s.", (0.1, 3600.0)),
+    ("energy_timeout_s", 30.0, "A goal ends NO_ENERGY when no energy report has come for "
+     "this many wall seconds, s.", (0.1, 3600.0)),
+    ("cancel_wait_s", 1.0, "A cancelled goal ends at the next state, or after this many "
+     "wall seconds if none comes, s.", (0.0, 3600.0)),
+    ("refusal_warn_s", 10.0, "/diagnostics says WARN while an input was refused less "
+     "than this many wall seconds ago (the counts keep the history), s.", (0.0, 1e6)),
     ("arrive_tol_rad", 2e-3, "Closed loop: arrived when the error is below this, rad.",
      (1e-9, 1.0)),
     ("rate_tol_rad_s", 2e-5, "Closed loop: and the spin axis' rate is below this, rad/s.",
@@ -63,9 +71,16 @@ NODE_PARAMETERS = (
      "simulated time, or more than this plus one control period after it, are refused, s.",
      (0.0, 1e6)),
     ("diagnostics_every", 10, "Publish /diagnostics every this many states.", (1, 1000000)),
-    ("state_timeout_s", 10.0, "A goal ends ABORTED when no sail state has come for this "
+    ("state_timeout_s", 10.0, "A goal ends NO_STATE when no sail state has come for this "
      "many wall seconds (a stalled plant or clock), s.", (0.1, 3600.0)),
 )
+
+SETTABLE = ("arrive_tol_rad", "rate_tol_rad_s", "command_valid_for_s", "feedback_every",
+            "energy_wait_s", "max_stamp_skew_s", "diagnostics_every", "state_timeout_s",
+            "estimate_tolerance_periods", "estimate_timeout_s", "energy_timeout_s",
+            "cancel_wait_s", "refusal_warn_s")
+"""Thresholds, tolerances and timeouts: settable while the node runs. The others (the
+control period, the attitude source, the model of the sail) are read-only."""
 
 TICK_S = 1.0                 # wall seconds between stall checks
 ENERGY_POLL_S = 0.05         # wall seconds between checks while a result waits for energy
@@ -74,14 +89,11 @@ ENERGY_POLL_S = 0.05         # wall seconds between checks while a result waits 
 class ControllerNode(Node):
     def __init__(self, **node_options):
         super().__init__("controller", **node_options)
-        self.cfg = declare_node_parameters(self, NODE_PARAMETERS)
+        self.cfg = declare_node_parameters(self, NODE_PARAMETERS, SETTABLE, self._on_set)
         params = declare_sail_parameters(self, names=MODEL_PARAMETER_NAMES)
         self.supervisor = GoalSupervisor(params, SupervisorSettings(
-            control_period_s=self.cfg["control_period_s"],
             use_estimate=self.cfg["attitude_source"] == "estimate",
-            arrive_tol_rad=self.cfg["arrive_tol_rad"], rate_tol_rad_s=self.cfg["rate_tol_rad_s"],
-            feedback_every=self.cfg["feedback_every"], energy_wait_s=self.cfg["energy_wait_s"],
-            state_timeout_s=self.cfg["state_timeout_s"]))
+            **self._supervisor_values(self.cfg)))
         self.goals: dict = {}                # goal id -> (goal handle, Future of its result)
         self.last_state = None
         self.states = 0
@@ -97,7 +109,10 @@ class ControllerNode(Node):
         # this reader matched (discovery can lag seconds behind the node names) still comes.
         self.create_subscription(EnergyReport, "energy", self.on_energy, qos.BOOKS_READER)
         if self.supervisor.settings.use_estimate:
-            self.create_subscription(Imu, "attitude_estimate", self.on_estimate, qos.RELIABLE)
+            # A best-effort reader hears best-effort estimators; the reliable one keeps a
+            # reliable writer's every sample (the buffer drops the second copy).
+            for profile in (qos.RELIABLE, qos.SENSOR_READER):
+                self.create_subscription(Imu, "attitude_estimate", self.on_estimate, profile)
         self.server = ActionServer(
             self, Reorient, "reorient", execute_callback=self.execute,
             goal_callback=self.on_goal, cancel_callback=self.on_cancel)
@@ -105,6 +120,21 @@ class ControllerNode(Node):
 
     def _wall_ns(self) -> int:
         return self.steady.now().nanoseconds
+
+    def _supervisor_values(self, cfg: dict) -> dict:
+        """The supervisor's settings among the node parameters ``cfg``."""
+        names = {f.name for f in dataclasses.fields(SupervisorSettings)}
+        values = {k: v for k, v in cfg.items() if k in names}
+        if "estimate_tolerance_periods" in cfg:
+            values["estimate_tolerance_s"] = (cfg["estimate_tolerance_periods"]
+                                              * self.cfg["control_period_s"])
+        return values
+
+    def _on_set(self, changed: dict) -> None:
+        """Settable parameters changed at run time (already checked)."""
+        self.cfg.update(changed)
+        self.supervisor.update(**self._supervisor_values(changed))
+        self.get_logger().info(f"parameters set: {changed}")
 
     def _skew(self):
         """(now, ahead, behind) in ns for stamp checks against simulated time. A state
@@ -117,7 +147,7 @@ class ControllerNode(Node):
                 skew_ns)
 
     def _refuse(self, exc: Refused, what: str) -> None:
-        self.get_logger().warn(self.supervisor.refusals.count(exc, what),
+        self.get_logger().warn(self.supervisor.refuse(exc, what, self._wall_ns()),
                                throttle_duration_sec=1.0)
         self.publish_diagnostics()
 
@@ -128,7 +158,7 @@ class ControllerNode(Node):
         return GoalResponse.ACCEPT
 
     def on_cancel(self, handle) -> CancelResponse:
-        self.supervisor.request_cancel(_goal_id(handle))
+        self.supervisor.request_cancel(_goal_id(handle), self._wall_ns())
         return CancelResponse.ACCEPT
 
     def on_state(self, state: SailState) -> None:
@@ -145,14 +175,15 @@ class ControllerNode(Node):
 
     def on_estimate(self, msg: Imu) -> None:
         try:
-            stamp_ns = validation.imu_estimate(msg, *self._skew())
+            stamp_ns, frame = validation.imu_estimate(msg, *self._skew(),
+                                                      tuple(self.cfg["body_frame_ids"]))
+            estimate = AttitudeEstimate(stamp_ns, frame, cv.quaternion(msg.orientation),
+                                        cv.vector(msg.angular_velocity))
+            actions = self.supervisor.on_estimate(estimate, self._wall_ns())
         except Refused as exc:
             self._refuse(exc, "attitude estimate")
             return
-        estimate = AttitudeEstimate(stamp_ns, msg.header.frame_id,
-                                    cv.quaternion(msg.orientation),
-                                    cv.vector(msg.angular_velocity))
-        self._apply(self.supervisor.on_estimate(estimate, self._wall_ns()))
+        self._apply(actions)
 
     def on_energy(self, msg: EnergyReport) -> None:
         try:
@@ -183,7 +214,7 @@ class ControllerNode(Node):
         self.goals[goal_id] = (handle, future)
         self._apply(self.supervisor.start_goal(goal_id, goal, self._wall_ns()))
         if handle.is_cancel_requested:
-            self.supervisor.request_cancel(goal_id)
+            self.supervisor.request_cancel(goal_id, self._wall_ns())
         if self.last_state is not None:
             self.on_state(self.last_state)    # the plant may already be waiting on us
         result = self._result_msg(await future)
@@ -222,7 +253,8 @@ class ControllerNode(Node):
     def _command_msg(self, command: Command) -> ReflectivityCommand:
         valid_ns = round(self.cfg["command_valid_for_s"] * NS)
         return cv.command_msg(command.pattern, command.stamp_ns, self.get_fully_qualified_name(),
-                              command.stamp_ns + valid_ns if valid_ns else 0)
+                              command.stamp_ns + valid_ns if valid_ns and not command.hold
+                              else 0)
 
     @staticmethod
     def _feedback_msg(feedback: Feedback) -> Reorient.Feedback:
@@ -242,7 +274,7 @@ class ControllerNode(Node):
 
     def publish_diagnostics(self, periodic: bool = False) -> None:
         """``sail/controller``: WARN once an input was refused, OK otherwise."""
-        level, message = self.supervisor.status()
+        level, message = self.supervisor.status(self._wall_ns())
         self.diagnostics.publish(self.get_clock().now().to_msg(), level, message, [
             ("goal", self.supervisor.goal_status), ("states", self.states),
             ("last_command_s", f"{max(self.supervisor.processed_ns, 0) / NS:.9f}"),

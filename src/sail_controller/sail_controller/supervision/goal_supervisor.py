@@ -3,32 +3,42 @@ its result. No ROS: the controller node turns messages into the calls below and
 publishes the :class:`Actions` they return.
 
 Time: simulated time travels as integer ns (the states' stamps); the wall clock, which
-only measures silence (a stalled plant, a late energy report), is passed in as
-``wall_ns`` (a steady clock), never read.
+only measures silence (a stalled plant, a dead estimator or power monitor), is passed in
+as ``wall_ns`` (a steady clock), never read.
 
 One goal's life
 ---------------
 1. :meth:`GoalSupervisor.start_goal`: the goal waits for the next state; an unfinished
-   goal before it ends ABORTED ("superseded").
+   goal before it ends ABORTED ("superseded"), reporting what it spent.
 2. Its first state plans it (:func:`~sail_controller.core.goals.plan`): a refused goal
    ends at once with INVALID_GOAL or INFEASIBLE, turn time 0 and energy 0.
 3. Every later state is one control period: the law decides, and the supervisor
    commands its pattern (stamped with the state's time, as lockstep requires), with
    feedback every ``feedback_every`` periods. A state of an instant already answered
    (a waiting lockstep plant re-publishing it) gets the last command again.
-   With ``use_estimate``, a state waits for the external estimate of the same stamp.
-4. The goal ends when the client cancels (CANCELLED), the law is done (NONE) or the
-   time allowance runs out (TIMEOUT): the film is commanded uniform, and the result
-   waits up to ``energy_wait_s`` of wall time for the power monitor's report of the
-   goal's last period (then NaN energy, and a message saying so).
-5. It ends ABORTED at once, with NaN for what is unknown, when the plant's simulated
-   time goes back (a restarted plant) or no state comes for ``state_timeout_s`` of wall
-   time (a stalled plant or clock).
+   With ``use_estimate``, a state is paired with the newest estimate stamped within
+   ``estimate_tolerance_s`` of it (:class:`~sail_controller.core.estimate.EstimateBuffer`),
+   and waits for one if none has come.
+4. The goal ends when the law is done (NONE), the time allowance runs out (TIMEOUT) or
+   the client cancels (CANCELLED, at the next state, or after ``cancel_wait_s`` of wall
+   time without one): the film is commanded uniform with no time limit (a lockstep plant
+   then waits idle), and the result waits up to ``energy_wait_s`` of wall time for the
+   power monitor's report of the goal's last period (then NaN energy, and a message).
+5. It ends at once when an input it needs stops, with a message naming it and the film
+   commanded uniform: no state for ``state_timeout_s`` of wall time, or a state waiting
+   ``estimate_timeout_s`` for its estimate (NO_STATE); no energy report for
+   ``energy_timeout_s`` (NO_ENERGY); the plant's simulated time going back (ABORTED: a
+   restarted plant).
+
+Every ended goal reports what it spent up to its end: the turn time, the energy the
+books hold for its periods, and the error and rate of the last observation it used.
+NaN means unknown.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import dataclasses
+from dataclasses import dataclass
 from typing import Hashable, Optional
 
 import numpy as np
@@ -37,93 +47,37 @@ from sail_core import attitude
 from sail_core.observation import SailObservation
 from sail_core.params import SailParameters
 from sail_core.pattern import ReflectivityPattern
-from sail_core.refusals import RefusalCounts
+from sail_core.refusals import RefusalCounts, Refused
 from sail_core.status import Level
 from sail_core.units import NS_PER_S as NS
 
-from ..core.estimate import AttitudeEstimate, observation_with_estimate
+from ..core.energy import ReportedEnergy
+from ..core.estimate import AttitudeEstimate, EstimateBuffer, observation_with_estimate
 from ..core.goals import Goal, plan
 from ..core.laws import ControlLaw, Decision
-from ..core.reorient_action import ErrorCode, GoalError, Phase
+from ..core.reorient_action import ErrorCode, GoalError
+from .goal_io import Actions, Command, Feedback, GoalResult, SupervisorSettings
 
-NAN = float("nan")
 NO_ENERGY_REPORT = "no energy report from the power monitor for the goal's periods"
 SUPERSEDED = "superseded by a newer goal"
-
-
-@dataclass(frozen=True)
-class SupervisorSettings:
-    """The controller node's parameters that the supervisor uses (their descriptions
-    are the node's ``NODE_PARAMETERS``)."""
-
-    control_period_s: float = 0.1
-    use_estimate: bool = False
-    arrive_tol_rad: float = 2e-3
-    rate_tol_rad_s: float = 2e-5
-    feedback_every: int = 10
-    energy_wait_s: float = 30.0
-    state_timeout_s: float = 10.0
-
-
-@dataclass(frozen=True)
-class Command:
-    """Hold ``pattern`` (in N) from simulated time ``stamp_ns``."""
-
-    pattern: ReflectivityPattern
-    stamp_ns: int
-
-
-@dataclass(frozen=True)
-class Feedback:
-    """The fields of Reorient feedback; ``power_w`` is the mean power booked since the
-    previous feedback (a sector that pulses period by period would alias into 0 W or
-    full power if sampled)."""
-
-    remaining_error_rad: float
-    elapsed_ns: int
-    energy_j: float
-    power_w: float
-    phase: Phase
-
-
-@dataclass
-class GoalResult:
-    """The fields of a Reorient result; NaN means unknown."""
-
-    error_code: ErrorCode
-    error_msg: str = ""
-    turn_time_s: float = NAN
-    energy_j: float = NAN
-    final_error_rad: float = NAN
-    final_rate_rad_s: float = NAN
-    sector_angle_rad: float = 0.0
-
-
-@dataclass
-class Actions:
-    """What the node must do after a call, in this order: publish ``commands``, the
-    ``feedback`` of goal ``key``, end goals with their ``results``, log ``errors``."""
-
-    commands: list = field(default_factory=list)      # [Command]
-    feedback: list = field(default_factory=list)      # [(key, Feedback)]
-    results: list = field(default_factory=list)       # [(key, GoalResult)]
-    errors: list = field(default_factory=list)        # [str]
 
 
 @dataclass
 class _Goal:
     key: Hashable
     goal: Goal
+    accepted_wall_ns: int
     law: Optional[ControlLaw] = None
     sector_angle_rad: float = 0.0
     start_ns: Optional[int] = None
-    end_ns: Optional[int] = None
+    last_obs: Optional[SailObservation] = None
     last_feedback: tuple = (0, 0.0)      # (stamp ns, energy J) at the previous feedback
     periods: int = 0
-    cancel_requested: bool = False
+    cancel_wall_ns: Optional[int] = None
+    energy_wall_ns: int = 0              # when the last energy report came
     result: Optional[GoalResult] = None
+    energy_window: tuple = (0, 0)        # [start, end) ns of the periods it spent
     energy_deadline_wall_ns: int = 0
-    finished: bool = False               # the result has been handed out
 
 
 class GoalSupervisor:
@@ -133,20 +87,29 @@ class GoalSupervisor:
         self.params, self.settings = params, settings
         self.period_ns = round(settings.control_period_s * NS)
         self.refusals = RefusalCounts()
-        self._goal: Optional[_Goal] = None
-        self._estimate: Optional[AttitudeEstimate] = None
-        self._waiting_state = None           # (stamp ns, observation) awaiting its estimate
+        self.energy = ReportedEnergy(self.period_ns)
+        self.estimates = EstimateBuffer(round(settings.estimate_tolerance_s * NS))
+        self.conditions: dict = {}           # name -> message of a present ERROR condition
+        self._active: Optional[_Goal] = None
+        self._ending: list = []              # ended goals whose energy report is awaited
+        self._waiting_state = None           # (stamp ns, observation, since wall ns)
         self._processed_ns = -1              # the last instant a command was sent for
         self._last_command: Optional[Command] = None
-        self._energy_by_stamp: dict = {}     # report stamp ns -> (energy J, power W)
         self._last_state_wall_ns: Optional[int] = None
+        self._refused_wall_ns: Optional[int] = None
+
+    def update(self, **values) -> None:
+        """Change tolerances or timeouts (names of :class:`SupervisorSettings`)."""
+        self.settings = dataclasses.replace(self.settings, **values)
+        self.estimates.tolerance_ns = round(self.settings.estimate_tolerance_s * NS)
 
     # -- what the node reports ----------------------------------------------------
     @property
     def goal_status(self) -> str:
-        """"none", "active" or "ended" (the goal in hand)."""
-        g = self._goal
-        return "none" if g is None else ("ended" if g.end_ns is not None else "active")
+        """"active" (a goal in hand), "ended" (the last one ended) or "none"."""
+        if self._active is not None:
+            return "active"
+        return "none" if self._last_command is None else "ended"
 
     @property
     def processed_ns(self) -> int:
@@ -156,76 +119,87 @@ class GoalSupervisor:
     @property
     def awaiting_energy(self) -> bool:
         """A goal has ended and its result waits for the power monitor's report."""
-        g = self._goal
-        return g is not None and g.result is not None and not g.finished
+        return bool(self._ending)
 
-    def status(self) -> "tuple[Level, str]":
-        """WARN once an input was refused, OK otherwise."""
-        return (Level.WARN, self.refusals.last) if self.refusals.total else (Level.OK, "ok")
+    def refuse(self, exc: Refused, what: str, wall_ns: int) -> str:
+        """Count a refused input; the line to log."""
+        self._refused_wall_ns = wall_ns
+        return self.refusals.count(exc, what)
+
+    def status(self, wall_ns: int) -> "tuple[Level, str]":
+        """ERROR while a condition of :attr:`conditions` holds; WARN while an input was
+        refused less than ``refusal_warn_s`` ago; OK otherwise (the counts keep the
+        history)."""
+        if self.conditions:
+            return Level.ERROR, "; ".join(self.conditions.values())
+        if self._refused_wall_ns is not None \
+                and wall_ns - self._refused_wall_ns < self.settings.refusal_warn_s * NS:
+            return Level.WARN, self.refusals.last
+        return Level.OK, "ok"
 
     def energy_between_j(self, start_ns: int, end_ns: int) -> "float | None":
-        """Energy booked by the power monitor over [start_ns, end_ns), J; None if its
-        reports of those periods have not come. A report is stamped at the end of the
-        period it books, with the total up to there: the total at ``start_ns`` is the
-        first period's report less that period's energy (its power is constant)."""
-        if end_ns <= start_ns:
-            return 0.0
-        first = self._energy_by_stamp.get(start_ns + self.period_ns)
-        last = self._energy_by_stamp.get(end_ns)
-        if first is None or last is None:
-            return None
-        start_total = first[0] - first[1] * self.period_ns / NS
-        return last[0] - start_total
+        """Energy booked by the power monitor over [start_ns, end_ns), J (None while a
+        report is missing)."""
+        return self.energy.between_j(start_ns, end_ns)
 
     # -- inputs -------------------------------------------------------------------
     def start_goal(self, key: Hashable, goal: Goal, wall_ns: int) -> Actions:
         """Take ``goal`` (``key``: the node's handle of it); it is planned on the next
-        state. The energy reports seen so far are dropped: they belong to the past."""
+        state. A goal in hand before it ends ABORTED (superseded)."""
         out = Actions()
-        old = self._goal
-        if old is not None and not old.finished:
-            self._supersede(old, out)
-        self._goal = _Goal(key, goal)
-        self._energy_by_stamp.clear()
+        old = self._active
+        if old is not None:
+            # No command: the new goal answers the next state itself.
+            self._end_between_states(old, ErrorCode.ABORTED, SUPERSEDED, wall_ns, out,
+                                     wait=True, command=False)
+        self._active = _Goal(key, goal, wall_ns)
+        self._waiting_state = None
         return out
 
-    def request_cancel(self, key: Hashable) -> None:
-        """The client asked to cancel goal ``key``: it ends CANCELLED at the next state."""
-        if self._goal is not None and self._goal.key == key:
-            self._goal.cancel_requested = True
+    def request_cancel(self, key: Hashable, wall_ns: int) -> None:
+        """The client asked to cancel goal ``key``: it ends CANCELLED at the next state,
+        or after ``cancel_wait_s`` of wall time if none comes."""
+        g = self._active
+        if g is not None and g.key == key and g.cancel_wall_ns is None:
+            g.cancel_wall_ns = wall_ns
 
     def on_energy(self, stamp_ns: int, energy_j: float, power_w: float,
                   wall_ns: int) -> Actions:
         """A (validated) EnergyReport: the total ``energy_j`` booked up to ``stamp_ns``."""
-        self._energy_by_stamp[stamp_ns] = (energy_j, power_w)
+        self.energy.add(stamp_ns, energy_j, power_w)
+        if self._active is not None:
+            self._active.energy_wall_ns = wall_ns
         out = Actions()
-        self._maybe_finish(wall_ns, out)
+        self._finish_ready(wall_ns, out)
         return out
 
     def on_estimate(self, estimate: AttitudeEstimate, wall_ns: int) -> Actions:
-        """A (validated) external estimate; releases the state of its stamp if it waits."""
-        self._estimate = estimate
+        """A (validated) external estimate; releases a state waiting for it. Raises
+        Refused(stamp_past) for an estimate too old to pair with any state to come."""
+        kept = self.estimates.add(estimate)
+        if kept is None:
+            return Actions()
+        if not kept:
+            raise Refused("stamp_past", f"estimate stamped {estimate.stamp_ns / NS:.9f} s is "
+                          "more than estimate_tolerance_s before the newest state")
         waiting = self._waiting_state
-        if waiting is not None and waiting[0] == estimate.stamp_ns:
+        if waiting is not None and self.estimates.pair(waiting[0]) is not None:
             self._waiting_state = None
             return self.on_state(waiting[0], waiting[1], wall_ns)
         return Actions()
 
     def tick(self, wall_ns: int) -> Actions:
-        """Called on a wall-clock timer: a goal whose plant has gone silent for more than
-        ``state_timeout_s`` ends ABORTED; a result whose energy report is overdue goes out."""
+        """Called on a wall-clock timer: ends a goal whose inputs stopped or whose cancel
+        found no state; sends results whose energy report is in or overdue."""
         out = Actions()
-        g = self._goal
-        if g is not None and g.end_ns is None and g.start_ns is not None \
-                and self._last_state_wall_ns is not None:
-            silent_s = (wall_ns - self._last_state_wall_ns) / NS
-            if silent_s > self.settings.state_timeout_s:
-                message = (f"no sail state for {silent_s:.1f} s of wall time (state_timeout_s"
-                           f" = {self.settings.state_timeout_s} s): the plant or its clock "
-                           f"stalled at {self._processed_ns / NS:.3f} s")
+        g = self._active
+        if g is not None:
+            reason = self._silence(g, wall_ns)
+            if reason is not None:
+                code, message = reason
                 out.errors.append(message)
-                self._abort(message, out)
-        self._maybe_finish(wall_ns, out)
+                self._end_between_states(g, code, message, wall_ns, out)
+        self._finish_ready(wall_ns, out)
         return out
 
     def on_state(self, stamp_ns: int, obs: SailObservation, wall_ns: int) -> Actions:
@@ -237,64 +211,102 @@ class GoalSupervisor:
                        f"{self._processed_ns / NS:.3f} s to {stamp_ns / NS:.3f} s: the plant "
                        "was restarted")
             out.errors.append(message)
-            self._abort(message, out)
+            g = self._active
+            if g is not None and g.start_ns is not None:
+                # The new plant waits for its first command: the uniform film.
+                self._end_between_states(g, ErrorCode.ABORTED, message, wall_ns, out,
+                                         command_ns=stamp_ns)
             self._processed_ns = -1
-        g = self._goal
-        if g is None or g.end_ns is not None:
-            return out
         if stamp_ns <= self._processed_ns:
             # A lockstep plant still waiting for this instant did not get the command
             # (lost before the topics had matched): send it again.
             if stamp_ns == self._processed_ns and self._last_command is not None:
                 out.commands.append(self._last_command)
             return out
+        g = self._active
+        if g is None:
+            return out
         if self.settings.use_estimate:
-            # Topics are not ordered: pairing the state with an older estimate would
-            # misplace the sector by the spin since.
-            if self._estimate is None or self._estimate.stamp_ns != stamp_ns:
-                self._waiting_state = (stamp_ns, obs)
+            estimate = self.estimates.pair(stamp_ns)
+            if estimate is None:
+                if self._waiting_state is None or self._waiting_state[0] != stamp_ns:
+                    self._waiting_state = (stamp_ns, obs, wall_ns)
                 return out
-            obs = observation_with_estimate(obs, self._estimate, self.params)
+            obs = observation_with_estimate(obs, estimate, self.params)
         if g.law is None:
             try:
                 g.law, g.sector_angle_rad = plan(
                     g.goal, obs, self.params, self.settings.control_period_s,
                     self.settings.arrive_tol_rad, self.settings.rate_tol_rad_s)
             except GoalError as exc:
-                self._end(g, stamp_ns, exc.code, str(exc), obs, 0.0, wall_ns, out)
+                g.start_ns = stamp_ns
+                self._end_at_state(g, exc.code, str(exc), obs, stamp_ns, wall_ns, out)
                 return out
             g.start_ns = stamp_ns
             g.last_feedback = (stamp_ns, 0.0)
+            g.energy_wall_ns = wall_ns
         self._processed_ns = stamp_ns
+        g.last_obs = obs
         elapsed_s = (stamp_ns - g.start_ns) / NS
         decision = g.law.decide(obs)
         allowance_s = g.goal.time_allowance_s
-        if g.cancel_requested:
-            self._end(g, stamp_ns, ErrorCode.CANCELLED, "cancelled by the client", obs,
-                      decision.remaining_error_rad, wall_ns, out)
+        if g.cancel_wall_ns is not None:
+            self._end_at_state(g, ErrorCode.CANCELLED, "cancelled by the client", obs,
+                               stamp_ns, wall_ns, out)
         elif decision.done:
-            self._end(g, stamp_ns, ErrorCode.NONE, "", obs, decision.remaining_error_rad,
-                      wall_ns, out)
+            self._end_at_state(g, ErrorCode.NONE, "", obs, stamp_ns, wall_ns, out)
         elif 0.0 < allowance_s <= elapsed_s:
-            self._end(g, stamp_ns, ErrorCode.TIMEOUT,
-                      f"time allowance of {allowance_s} s ran out "
-                      f"{decision.remaining_error_rad:.4g} rad from the target", obs,
-                      decision.remaining_error_rad, wall_ns, out)
+            self._end_at_state(g, ErrorCode.TIMEOUT,
+                               f"time allowance of {allowance_s} s ran out "
+                               f"{decision.remaining_error_rad:.4g} rad from the target", obs,
+                               stamp_ns, wall_ns, out)
         else:
-            self._command(decision.pattern, stamp_ns, out)
+            self._command(Command(decision.pattern, stamp_ns), out)
             g.periods += 1
             if g.periods % self.settings.feedback_every == 0:
                 out.feedback.append((g.key, self._feedback(g, stamp_ns, decision)))
         return out
 
     # -- inside -------------------------------------------------------------------
-    def _command(self, pattern: ReflectivityPattern, stamp_ns: int, out: Actions) -> None:
-        self._last_command = Command(pattern, stamp_ns)
-        out.commands.append(self._last_command)
+    def _silence(self, g: _Goal, wall_ns: int) -> "tuple[ErrorCode, str] | None":
+        """Why goal ``g`` must end now without a state, or None."""
+        s = self.settings
+        since_ns = g.accepted_wall_ns if self._last_state_wall_ns is None else \
+            max(self._last_state_wall_ns, g.accepted_wall_ns)
+        if g.cancel_wall_ns is not None and wall_ns - g.cancel_wall_ns > s.cancel_wait_s * NS:
+            return ErrorCode.CANCELLED, ("cancelled by the client (no sail state came within "
+                                         f"cancel_wait_s = {s.cancel_wait_s} s to end it on)")
+        if wall_ns - since_ns > s.state_timeout_s * NS:
+            return ErrorCode.NO_STATE, (
+                f"no sail state for {(wall_ns - since_ns) / NS:.1f} s of wall time "
+                f"(state_timeout_s = {s.state_timeout_s} s): the plant or its clock stalled "
+                f"at {max(self._processed_ns, 0) / NS:.3f} s")
+        waiting = self._waiting_state
+        if waiting is not None and wall_ns - waiting[2] > s.estimate_timeout_s * NS:
+            return ErrorCode.NO_STATE, (
+                f"no attitude estimate within {s.estimate_tolerance_s} s of the state at "
+                f"{waiting[0] / NS:.3f} s for {(wall_ns - waiting[2]) / NS:.1f} s of wall "
+                f"time (estimate_timeout_s = {s.estimate_timeout_s} s)")
+        if g.start_ns is not None and wall_ns - g.energy_wall_ns > s.energy_timeout_s * NS:
+            return ErrorCode.NO_ENERGY, (
+                f"no energy report from the power monitor for "
+                f"{(wall_ns - g.energy_wall_ns) / NS:.1f} s of wall time (energy_timeout_s = "
+                f"{s.energy_timeout_s} s): the goal's books are unknown")
+        return None
+
+    def _booked_to(self, g: _Goal) -> "int | None":
+        """The end of the goal's periods the books hold, ns (None: none booked)."""
+        if g.start_ns is None:
+            return None
+        return self.energy.booked_end_ns(g.start_ns, self._processed_ns + self.period_ns)
+
+    def _command(self, command: Command, out: Actions) -> None:
+        self._last_command = command
+        out.commands.append(command)
 
     def _feedback(self, g: _Goal, stamp_ns: int, decision: Decision) -> Feedback:
-        latest_ns = max(self._energy_by_stamp, default=g.start_ns)
-        energy_j = self.energy_between_j(g.start_ns, latest_ns) or 0.0
+        latest_ns = self.energy.latest_ns(g.start_ns)
+        energy_j = self.energy.between_j(g.start_ns, latest_ns) or 0.0
         previous_ns, previous_j = g.last_feedback
         power_w = (energy_j - previous_j) / ((latest_ns - previous_ns) / NS) \
             if latest_ns > previous_ns else 0.0
@@ -302,69 +314,78 @@ class GoalSupervisor:
         return Feedback(float(decision.remaining_error_rad), stamp_ns - g.start_ns, energy_j,
                         power_w, decision.phase)
 
-    def _end(self, g: _Goal, stamp_ns: int, code: ErrorCode, message: str,
-             obs: SailObservation, error_rad: float, wall_ns: int, out: Actions) -> None:
-        """Stop commanding; the result goes out once the energy of the last period is in."""
-        self._command(ReflectivityPattern.uniform(self.params.reflectivity_high), stamp_ns, out)
-        g.end_ns = stamp_ns
-        if g.start_ns is None:
-            g.start_ns = stamp_ns
-        final_error_rad = float(error_rad) if g.law is None else \
-            float(attitude.angle_between(obs.spin_axis, g.law.target_axis_inertial))
-        g.result = GoalResult(
-            ErrorCode(code), message, turn_time_s=(stamp_ns - g.start_ns) / NS,
-            final_error_rad=final_error_rad,
-            final_rate_rad_s=float(np.linalg.norm(obs.omega_inertial_rad_s)),
-            sector_angle_rad=float(g.sector_angle_rad))
-        g.energy_deadline_wall_ns = wall_ns + round(self.settings.energy_wait_s * NS)
-        self._maybe_finish(wall_ns, out)
-
-    def _maybe_finish(self, wall_ns: int, out: Actions) -> None:
-        g = self._goal
-        if g is None or g.result is None or g.finished:
+    def _end(self, g: _Goal, code: ErrorCode, message: str, wall_ns: int, out: Actions, *,
+             obs: Optional[SailObservation], turn_end_ns: Optional[int],
+             window_end_ns: Optional[int], command_ns: Optional[int], wait: bool) -> None:
+        """End goal ``g``: command the uniform film with no time limit at ``command_ns``
+        (None: no command), and report what it spent: the turn time to ``turn_end_ns``,
+        the energy of its periods [start, ``window_end_ns``) (``wait``: for the power
+        monitor's report of the last one, else what the books hold now), the error and
+        rate of ``obs``."""
+        if command_ns is not None:
+            self._command(Command(ReflectivityPattern.uniform(self.params.reflectivity_high),
+                                  command_ns, hold=True), out)
+        result = GoalResult(ErrorCode(code), message, sector_angle_rad=float(g.sector_angle_rad))
+        if g.start_ns is not None and turn_end_ns is not None:
+            result.turn_time_s = (turn_end_ns - g.start_ns) / NS
+        if obs is not None and g.law is not None:
+            result.final_error_rad = float(attitude.angle_between(obs.spin_axis,
+                                                                  g.law.target_axis_inertial))
+            result.final_rate_rad_s = float(np.linalg.norm(obs.omega_inertial_rad_s))
+        g.result = result
+        if g is self._active:
+            self._active = None
+            self._waiting_state = None
+        if g.start_ns is None or window_end_ns is None:
+            self._finish(g, out)
             return
-        energy_j = self.energy_between_j(g.start_ns, g.end_ns)
-        if energy_j is None and wall_ns < g.energy_deadline_wall_ns:
-            return
-        if energy_j is not None:
-            g.result.energy_j = energy_j
-        else:
-            g.result.energy_j = NAN
-            g.result.error_msg = _joined(g.result.error_msg, NO_ENERGY_REPORT)
-        self._finish(g, out)
+        g.energy_window = (g.start_ns, window_end_ns)
+        g.energy_deadline_wall_ns = wall_ns + (round(self.settings.energy_wait_s * NS)
+                                               if wait else 0)
+        self._ending.append(g)
+        self._finish_ready(wall_ns, out)
 
-    def _abort(self, message: str, out: Actions) -> None:
-        """End the goal in progress ABORTED at once, with the energy booked so far (NaN
-        if its reports have not come); the attitude at the end is unknown."""
-        g = self._goal
-        if g is None or g.end_ns is not None or g.start_ns is None:
-            return
-        g.end_ns = self._processed_ns
-        energy_j = self.energy_between_j(g.start_ns, g.end_ns)
-        g.result = GoalResult(ErrorCode.ABORTED, message,
-                              turn_time_s=(self._processed_ns - g.start_ns) / NS,
-                              energy_j=NAN if energy_j is None else energy_j,
-                              sector_angle_rad=g.sector_angle_rad)
-        self._finish(g, out)
+    def _end_at_state(self, g: _Goal, code: ErrorCode, message: str, obs: SailObservation,
+                      stamp_ns: int, wall_ns: int, out: Actions) -> None:
+        """End ``g`` on the state of ``stamp_ns``: its periods up to that instant."""
+        self._end(g, code, message, wall_ns, out, obs=obs, turn_end_ns=stamp_ns,
+                  window_end_ns=stamp_ns, command_ns=stamp_ns, wait=True)
 
-    def _supersede(self, old: _Goal, out: Actions) -> None:
-        if old.result is not None:          # ended, its energy report still to come
-            old.result.energy_j = NAN
-            old.result.error_msg = _joined(old.result.error_msg, f"{SUPERSEDED} before "
-                                           f"the power monitor's report of its periods")
-            self._finish(old, out)
-        elif old.start_ns is not None:      # under way
-            self._abort(SUPERSEDED, out)
-        else:                               # never planned
-            old.result = GoalResult(ErrorCode.ABORTED, SUPERSEDED)
-            self._finish(old, out)
+    def _end_between_states(self, g: _Goal, code: ErrorCode, message: str, wall_ns: int,
+                            out: Actions, wait: bool = False, command: bool = True,
+                            command_ns: Optional[int] = None) -> None:
+        """End ``g`` with no state to end on: at the last instant answered, with the
+        periods the books hold (``wait``: for the report of the period that instant's
+        command started); the uniform film is commanded for the instant after it (or
+        ``command_ns``) if the goal commanded anything (``command``)."""
+        started = g.start_ns is not None
+        next_ns = self._processed_ns + self.period_ns
+        self._end(g, code, message, wall_ns, out, obs=g.last_obs,
+                  turn_end_ns=self._processed_ns if started else None,
+                  window_end_ns=(next_ns if wait else self._booked_to(g)) if started else None,
+                  command_ns=(next_ns if command_ns is None else command_ns)
+                  if started and command else None, wait=wait)
+
+    def _finish_ready(self, wall_ns: int, out: Actions) -> None:
+        for g in list(self._ending):
+            energy_j = self.energy.between_j(*g.energy_window)
+            if energy_j is None and wall_ns < g.energy_deadline_wall_ns:
+                continue
+            if g.result.error_code == ErrorCode.NO_ENERGY:
+                # What the books hold stops short of what the goal spent.
+                g.result.error_msg += (f" (booked {energy_j:.6g} J up to "
+                                       f"{g.energy_window[1] / NS:.3f} s)" if energy_j else "")
+            elif energy_j is not None:
+                g.result.energy_j = energy_j
+            else:
+                g.result.error_msg = _joined(g.result.error_msg, NO_ENERGY_REPORT)
+            self._ending.remove(g)
+            self._finish(g, out)
 
     @staticmethod
     def _finish(g: _Goal, out: Actions) -> None:
-        g.finished = True
         out.results.append((g.key, g.result))
 
 
 def _joined(message: str, more: str) -> str:
     return f"{message}; {more}" if message else more
-
