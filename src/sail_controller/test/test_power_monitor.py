@@ -12,6 +12,8 @@ from sail_controller.supervision.power_monitor import Booking, PowerMonitor
 from sail_core.refusals import Refused
 from sail_core.status import Level
 
+S = 1_000_000_000                    # ns per s
+
 MS_100 = 100_000_000                 # one 0.1 s period, ns
 W_S = 7.0                            # the paper's switching power, W/m^2
 AREA = math.pi / 2 * (25.0 ** 2 - 5.0 ** 2)      # a pi sector of the paper's film, m^2
@@ -148,3 +150,18 @@ def test_the_books_are_dirty_until_checkpointed():
     assert not monitor.dirty
     monitor.on_status([(1, b"g")])
     assert monitor.dirty
+
+
+def test_a_gap_is_an_error_while_its_turn_runs_or_while_recent_then_ok():
+    monitor = PowerMonitor(7.0, 10000.0)
+    monitor.warn_ns = 10 * S
+    monitor.on_status([(0, b"goal")])                       # a turn opens
+    monitor.on_applied(0, 0.5, 1.0, "run", wall_ns=0)
+    monitor.on_applied(1 * S, 0.5, 1.0, "run", wall_ns=0)   # [0.5, 1) s never reported
+    assert monitor.status(wall_ns=100 * S) == (Level.ERROR,
+                                               "the turn's books have a gap of 0.500 s")
+    monitor.on_status([])                                   # the turn ends
+    assert monitor.status(wall_ns=5 * S)[0] == Level.ERROR  # a recent gap
+    # Later: OK, the counters keep the history.
+    assert monitor.status(wall_ns=10 * S) == (Level.OK, "ok")
+    assert dict(monitor.key_values())["gap_s"] == "0.5"

@@ -217,3 +217,34 @@ def test_realtime_holds_the_newest_command_and_advances_on_its_own_clock():
 def test_bad_configuration_raises_value_error_naming_it(kw, name):
     with pytest.raises(ValueError, match=name):
         Plant(**kw)
+
+
+def test_idle_after_a_goal_the_plant_waits_its_watchdog_disarmed_and_says_ok():
+    """The controller ends a goal with the uniform film and no time limit: a lockstep
+    plant then waits for the next command without counting late periods, the watchdog
+    does not trip, and the status is OK (before, every goal left the plant WARN,
+    "holding the safe pattern", and stepping by its hold policy)."""
+    plant = Plant()
+    plant.command(TURN, until=plant.now + 5 * S)
+    plant.command(SAFE, until=0)                     # the goal's end
+    assert plant.value("idle") is True
+    assert [plant.late() for _ in range(10)] == [False] * 10
+    assert plant.value("periods_by_hold_policy") == 0
+    assert plant.level() == Level.OK and plant.value("watchdog") == "ok"
+    assert plant.applied[-1] == (PERIOD, SAFE, "")
+    # The next goal's first command ends the idle wait and rearms the watchdog.
+    assert plant.command(TURN, until=plant.now + 5 * S)
+    assert plant.value("idle") is False
+    assert [plant.late() for _ in range(3)] == [True] * 3      # hold policy again
+
+
+def test_a_refusal_warns_while_it_is_recent_then_the_status_is_ok_again():
+    plant = Plant()
+    plant.command(TURN, until=0)
+    plant.arbiter.refuse(Refused("frame", "header.frame_id = 'body'"), wall_ns=3 * S)
+    arbiter = plant.arbiter
+    assert arbiter.diagnostic([PROBE], wall_ns=3 * S).level == Level.WARN
+    assert arbiter.diagnostic([PROBE], wall_ns=3 * S + arbiter.refusal_warn_ns - 1).level \
+        == Level.WARN
+    late = arbiter.diagnostic([PROBE], wall_ns=3 * S + arbiter.refusal_warn_ns)
+    assert late.level == Level.OK and dict(late.values)["refused_total"] == "1"

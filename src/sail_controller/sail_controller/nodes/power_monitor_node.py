@@ -46,7 +46,12 @@ NODE_PARAMETERS = (
     ("checkpoint_every_s", 0.5, "Wall seconds between checkpoints, s.", (0.01, 3600.0)),
     ("max_stamp_skew_s", 2.0, "Applied periods stamped more than this after the monitor's "
      "simulated time are refused (once a clock has come), s.", (0.0, 1e6)),
+    ("refusal_warn_s", 10.0, "/diagnostics says WARN (ERROR for a gap in the books) for this "
+     "many wall seconds after a refusal (the counts keep the history), s.", (0.0, 1e6)),
 )
+
+SETTABLE = ("power_budget_w", "diagnostics_every", "max_stamp_skew_s", "refusal_warn_s")
+"""Thresholds settable while the node runs; w_s and the checkpoint are not."""
 
 ACTIVE_STATUSES = (GoalStatus.STATUS_ACCEPTED, GoalStatus.STATUS_EXECUTING)
 
@@ -54,9 +59,11 @@ ACTIVE_STATUSES = (GoalStatus.STATUS_ACCEPTED, GoalStatus.STATUS_EXECUTING)
 class PowerMonitorNode(Node):
     def __init__(self, **node_options):
         super().__init__("power_monitor", **node_options)
-        self.cfg = declare_node_parameters(self, NODE_PARAMETERS)
+        self.cfg = declare_node_parameters(self, NODE_PARAMETERS, SETTABLE, self._on_set)
         self.monitor = PowerMonitor(self.cfg["switching_power_w_m2"],
                                     self.cfg["power_budget_w"], self.cfg["diagnostics_every"])
+        self.monitor.warn_ns = round(self.cfg["refusal_warn_s"] * NS)
+        self.steady = rclpy.clock.Clock(clock_type=rclpy.clock.ClockType.STEADY_TIME)
         path = self.cfg["checkpoint_path"]
         if path:
             # An unreadable checkpoint, or one that does not fit, raises ValueError: the
@@ -73,10 +80,21 @@ class PowerMonitorNode(Node):
         self.create_subscription(GoalStatusArray, f"{self.cfg['action_name']}/_action/status",
                                  self.on_status, qos.LATCHED)
         if path:
-            steady = rclpy.clock.Clock(clock_type=rclpy.clock.ClockType.STEADY_TIME)
-            self.create_timer(self.cfg["checkpoint_every_s"], self.save, clock=steady)
+            self.create_timer(self.cfg["checkpoint_every_s"], self.save, clock=self.steady)
         resumed = self.monitor.resumed_from
         self.get_logger().info("power monitor up" + (f"; {resumed}" if resumed else ""))
+
+    def _wall_ns(self) -> int:
+        return self.steady.now().nanoseconds
+
+    def _on_set(self, changed: dict) -> None:
+        """Settable parameters changed at run time (already checked)."""
+        self.cfg.update(changed)
+        self.monitor.power_budget_w = self.cfg["power_budget_w"]
+        self.monitor.diagnostics_every = self.cfg["diagnostics_every"]
+        self.monitor.warn_ns = round(self.cfg["refusal_warn_s"] * NS)
+        self.get_logger().info(f"parameters set: {changed}")
+        self.publish_diagnostics()
 
     def save(self) -> None:
         """Write the books to the checkpoint file (atomic), if anything changed."""
@@ -103,10 +121,11 @@ class PowerMonitorNode(Node):
                 validation.stamp_within("header.stamp", start_ns, now_ns,
                                         round(self.cfg["max_stamp_skew_s"] * NS), None)
         except Refused as exc:
-            self.get_logger().warn(self.monitor.refuse(exc))
+            self.get_logger().warn(self.monitor.refuse(exc, wall_ns=self._wall_ns()))
             self.publish_diagnostics()
             return
-        booking = self.monitor.on_applied(start_ns, period_s, area_m2, msg.plant_run_id)
+        booking = self.monitor.on_applied(start_ns, period_s, area_m2, msg.plant_run_id,
+                                          self._wall_ns())
         for line in booking.errors:
             self.get_logger().error(line)
         if booking.warning:
@@ -122,7 +141,7 @@ class PowerMonitorNode(Node):
 
     def publish_diagnostics(self, periodic: bool = False) -> None:
         """The books' status (:meth:`PowerMonitor.status`), when it is due."""
-        level, message = self.monitor.status()
+        level, message = self.monitor.status(self._wall_ns())
         if not self.monitor.diagnostics_due(level, self.diagnostics.level, periodic):
             return
         self.diagnostics.publish(cv.time_msg_ns(self.monitor.ledger.integrated_to_ns),

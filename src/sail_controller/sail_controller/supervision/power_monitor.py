@@ -61,11 +61,16 @@ class PowerMonitor:
         self.refusals = RefusalCounts()
         self.resumed_from = ""
         self.dirty = False                          # changed since the last checkpoint
+        self.warn_ns = 10_000_000_000               # a refusal or gap counts this long
+        self._refused_wall_ns: Optional[int] = None
+        self._gap_wall_ns: Optional[int] = None
+        self._turn_gap_from_s = 0.0                 # the ledger's gap_s when the turn opened
 
     # -- inputs -------------------------------------------------------------------
     def on_applied(self, start_ns: int, period_s: float, switched_area_m2: float,
-                   plant_run_id: str) -> Booking:
-        """Book one (validated) AppliedReflectivity period of the plant run ``plant_run_id``."""
+                   plant_run_id: str, wall_ns: int = 0) -> Booking:
+        """Book one (validated) AppliedReflectivity period of the plant run
+        ``plant_run_id`` (``wall_ns``: when it came, for the status)."""
         booking = Booking("booked")
         if self.ledger.new_plant_run(plant_run_id):
             booking.errors.append(f"a new plant simulation ({plant_run_id}): the plant "
@@ -74,20 +79,22 @@ class PowerMonitor:
             booking.outcome = self.ledger.add_period(start_ns, period_s, switched_area_m2)
         except ValueError as exc:        # straddles the books: cannot be booked exactly
             booking.outcome = "refused"
-            booking.warning = self.refuse(Refused("out_of_range", str(exc)))
+            booking.warning = self.refuse(Refused("out_of_range", str(exc)), APPLIED, wall_ns)
             return booking
         if booking.outcome == "duplicate":
             return booking
         self.dirty = True
         if booking.outcome == "gap":
+            self._gap_wall_ns = wall_ns
             booking.errors.append(
                 f"the books have a gap: no applied-command report before "
                 f"{start_ns * 1e-9:.3f} s; {self.ledger.gap_s:.3f} s of simulated time "
                 "unreported in all")
         return booking
 
-    def refuse(self, exc: Refused, what: str = APPLIED) -> str:
-        """Count a refused input; return the line to log."""
+    def refuse(self, exc: Refused, what: str = APPLIED, wall_ns: int = 0) -> str:
+        """Count a refused input (at wall time ``wall_ns``); return the line to log."""
+        self._refused_wall_ns = wall_ns
         return self.refusals.count(exc, what)
 
     def on_status(self, executing: Iterable) -> None:
@@ -100,6 +107,7 @@ class PowerMonitor:
             if goal_id != self.turn_goal:
                 self.turn_goal = goal_id
                 self.ledger.start_turn(self.ledger.integrated_to_ns)
+                self._turn_gap_from_s = self.ledger.gap_s
                 self.dirty = True
         elif self.ledger.turn_active:
             self.ledger.end_turn()
@@ -135,17 +143,24 @@ class PowerMonitor:
                              f"booked up to {ledger.integrated_to_ns * 1e-9:.3f} s")
 
     # -- status ---------------------------------------------------------------------
-    def status(self) -> "tuple[Level, str]":
-        """ERROR if the power is over budget or the books have a gap, WARN once an input
-        was refused, OK otherwise."""
+    def status(self, wall_ns: int = 0) -> "tuple[Level, str]":
+        """For a present condition only (the counts keep the history): ERROR while the
+        power is over budget, while the turn in progress has a gap in its books, or for
+        ``warn_ns`` after a gap; WARN for ``warn_ns`` after a refusal; OK otherwise."""
         ledger = self.ledger
         if ledger.power_w > self.power_budget_w:
             return Level.ERROR, "power over budget"
-        if ledger.gap_s > 0.0:
+        turn_gap_s = ledger.gap_s - self._turn_gap_from_s
+        if ledger.turn_active and turn_gap_s > 0.0:
+            return Level.ERROR, f"the turn's books have a gap of {turn_gap_s:.3f} s"
+        if self._recent(self._gap_wall_ns, wall_ns):
             return Level.ERROR, f"books have a gap of {ledger.gap_s:.3f} s"
-        if self.refusals.total:
+        if self._recent(self._refused_wall_ns, wall_ns):
             return Level.WARN, self.refusals.last
         return Level.OK, "ok"
+
+    def _recent(self, event_wall_ns: "int | None", wall_ns: int) -> bool:
+        return event_wall_ns is not None and wall_ns - event_wall_ns < self.warn_ns
 
     def diagnostics_due(self, level: Level, published_level: "Level | None",
                         periodic: bool) -> bool:

@@ -70,7 +70,13 @@ NODE_PARAMETERS = (
      "for late-joining or restarted subscribers (the power monitor).",
      (1, qos.MAX_HISTORY_DEPTH)),
     ("diagnostics_every", 10, "Publish /diagnostics every this many periods.", (1, 1000000)),
+    ("refusal_warn_s", 10.0, "/diagnostics says WARN while a command was refused less than "
+     "this many wall seconds ago (the counts keep the history), s.", (0.0, 1e6)),
 )
+
+SETTABLE = ("command_timeout_s", "command_max_age_s", "diagnostics_every", "film_shape_every",
+            "refusal_warn_s")
+"""Thresholds settable while the node runs; the model, its sail and the mode are not."""
 
 
 class PlantNode(Node):
@@ -78,7 +84,7 @@ class PlantNode(Node):
 
     def __init__(self):
         super().__init__("plant")
-        cfg = declare_node_parameters(self, NODE_PARAMETERS)
+        cfg = declare_node_parameters(self, NODE_PARAMETERS, SETTABLE, self._on_set)
         params = declare_sail_parameters(self)
         self.plant = make_plant(cfg["model"], params, cfg["with_flywheel"])
         self.cfg = cfg
@@ -90,6 +96,7 @@ class PlantNode(Node):
             cfg["mode"], self.period_ns, ReflectivityPattern.uniform(params.reflectivity_high),
             round(cfg["command_timeout_s"] * NS_PER_S), cfg["hold_policy"],
             round(cfg["command_max_age_s"] * NS_PER_S), cfg["accept_multiple_sources"])
+        self.arbiter.refusal_warn_ns = round(cfg["refusal_warn_s"] * NS_PER_S)
         self.rng = np.random.default_rng(cfg["imu_seed"])
         self.film = self.plant.film_shape(self.state, self.arbiter.pattern)  # (cause, shape)
 
@@ -105,7 +112,7 @@ class PlantNode(Node):
         self.diagnostics = Diagnostics(self, "sail/plant", f"sail_plant_{self.plant.name}")
         self.sub_cmd = self.create_subscription(ReflectivityCommand, "reflectivity_cmd",
                                                 self.on_command, qos.RELIABLE)
-        steady = RosClock(clock_type=ClockType.STEADY_TIME)
+        self.steady = steady = RosClock(clock_type=ClockType.STEADY_TIME)
         if cfg["mode"] == "lockstep":
             self.timer = self.create_timer(cfg["lockstep_timeout_s"], self.on_late, clock=steady)
         else:
@@ -124,7 +131,8 @@ class PlantNode(Node):
             accepted = self.arbiter.command(pattern, stamp, until, msg.source,
                                             self._command_publishers)
         except Refused as exc:
-            self.get_logger().warn(self.arbiter.refuse(exc), throttle_duration_sec=1.0)
+            self.get_logger().warn(self.arbiter.refuse(exc, self.steady.now().nanoseconds),
+                                   throttle_duration_sec=1.0)
             self.publish_diagnostics()
             return
         self._log(accepted.notices)
@@ -132,6 +140,15 @@ class PlantNode(Node):
             self.publish_diagnostics()
         if accepted.advance:
             self.advance()
+
+    def _on_set(self, changed: dict) -> None:
+        """Settable parameters changed at run time (already checked)."""
+        self.cfg.update(changed)
+        a = self.arbiter
+        a.command_timeout_ns = round(self.cfg["command_timeout_s"] * NS_PER_S)
+        a.command_max_age_ns = round(self.cfg["command_max_age_s"] * NS_PER_S)
+        a.refusal_warn_ns = round(self.cfg["refusal_warn_s"] * NS_PER_S)
+        self.get_logger().info(f"parameters set: {changed}")
 
     def _command_publishers(self) -> list:
         """Fully qualified names of the nodes publishing on the command topic."""
@@ -178,7 +195,7 @@ class PlantNode(Node):
 
     def publish_diagnostics(self, periodic: bool = False):
         """``sail/plant`` with the arbiter's level, message and key-values."""
-        d = self.arbiter.diagnostic(self._command_publishers())
+        d = self.arbiter.diagnostic(self._command_publishers(), self.steady.now().nanoseconds)
         self.diagnostics.publish(
             cv.time_msg_ns(self.time_ns), d.level, d.message, [
                 ("time_s", f"{self.time_ns * 1e-9:.9f}"),

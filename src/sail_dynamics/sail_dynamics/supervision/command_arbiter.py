@@ -29,6 +29,14 @@ Safety
   switches to the new source with a warning.
 - The applied report names the source of the pattern held, or "" for the safe pattern
   (before any command, lapsed, watchdog, or the ``safe`` hold policy).
+
+Idle
+----
+A uniform pattern commanded with no time limit (``valid_until`` 0) is the controller
+saying "nothing to do until the next goal": the plant holds it, its watchdog is not armed
+(there is no torque to guard against), and a lockstep plant waits for the next command
+without counting the wait as late (the hold policy is for a command that should have
+come). So the graph is OK between goals, and its simulated time stands still while idle.
 """
 
 from __future__ import annotations
@@ -156,6 +164,9 @@ class CommandArbiter:
         self.watchdog_tripped = False
         self.source = None                    # the command source followed
         self.publishers: tuple = ()           # the command topic's publishers, last seen
+        self.idle = False                     # the last command: uniform, no time limit
+        self._refused_wall_ns = None          # when a command was last refused
+        self.refusal_warn_ns = 10_000_000_000  # WARN while a refusal is this recent
 
     # -- commands --------------------------------------------------------------------
     def stamp_window_ns(self) -> "tuple[int, int]":
@@ -164,8 +175,9 @@ class CommandArbiter:
             return self.control_period_ns, self.command_max_age_ns
         return 0, 0                           # lockstep: only the current period's command
 
-    def refuse(self, exc: Refused) -> str:
-        """Count a refused command; return the line to log."""
+    def refuse(self, exc: Refused, wall_ns: int = 0) -> str:
+        """Count a refused command (at wall time ``wall_ns``); return the line to log."""
+        self._refused_wall_ns = wall_ns
         return self.refusals.count(exc, "reflectivity command")
 
     def command(self, pattern: ReflectivityPattern, stamp_ns: int, valid_until_ns: int,
@@ -179,6 +191,7 @@ class CommandArbiter:
         """
         notices = self._follow(source, publishers)
         self.last_command_ns = stamp_ns
+        self.idle = pattern.is_uniform and valid_until_ns == 0
         cleared = self.watchdog_tripped
         if cleared:
             self.watchdog_tripped = False
@@ -210,9 +223,10 @@ class CommandArbiter:
 
     def late(self) -> bool:
         """lockstep: the period's command did not come in time. True: advance, the hold
-        policy deciding the pattern (counted); False: no command has come yet, so wait
-        and re-publish the state (a run starts when its controller does)."""
-        if not self.commanded:
+        policy deciding the pattern (counted); False: no command has come yet (a run
+        starts when its controller does), or the last one said idle: wait and re-publish
+        the state."""
+        if not self.commanded or self.idle:
             return False
         self.periods_by_hold_policy += 1
         if self.hold_policy == "safe":
@@ -236,8 +250,8 @@ class CommandArbiter:
         return Period(pattern, source, notices)
 
     def _watchdog(self, now_ns: int) -> tuple:
-        if self.last_command_ns is None:
-            return ()                         # never commanded: the film is uniform anyway
+        if self.last_command_ns is None or self.idle:
+            return ()                         # never commanded, or idle: no torque to guard
         if now_ns - self.last_command_ns <= self.command_timeout_ns:
             return ()
         if self.watchdog_tripped:
@@ -248,10 +262,11 @@ class CommandArbiter:
                                "holding the safe pattern"),)
 
     # -- health ----------------------------------------------------------------------
-    def diagnostic(self, publishers: Sequence[str]) -> Diagnostic:
-        """ERROR with two command publishers (WARN if multiple sources are accepted);
-        WARN while the watchdog holds the safe pattern or after a refusal; OK
-        otherwise. ``publishers``: the command topic's publishers now."""
+    def diagnostic(self, publishers: Sequence[str], wall_ns: int = 0) -> Diagnostic:
+        """ERROR while two command publishers are on the topic (WARN if multiple sources
+        are accepted); WARN while the watchdog holds the safe pattern, or while a refusal
+        is less than :attr:`refusal_warn_ns` old (wall time); OK otherwise, idle included.
+        ``publishers``: the command topic's publishers now. The counts keep the history."""
         self.publishers = tuple(publishers)
         if len(self.publishers) > 1:
             level = Level.WARN if self.accept_multiple_sources else Level.ERROR
@@ -259,7 +274,8 @@ class CommandArbiter:
                        + ", ".join(self.publishers))
         elif self.watchdog_tripped:
             level, message = Level.WARN, "command watchdog: holding the safe pattern"
-        elif self.refusals.total:
+        elif self._refused_wall_ns is not None \
+                and wall_ns - self._refused_wall_ns < self.refusal_warn_ns:
             level, message = Level.WARN, self.refusals.last
         else:
             level, message = Level.OK, "ok"
@@ -269,5 +285,6 @@ class CommandArbiter:
             ("command_source", self.source if self.source is not None else "(none)"),
             ("command_publishers", ", ".join(self.publishers)),
             ("watchdog", "safe pattern" if self.watchdog_tripped else "ok"),
+            ("idle", self.idle),
             ("periods_by_hold_policy", self.periods_by_hold_policy),
             *self.refusals.key_values()))
