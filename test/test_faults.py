@@ -255,8 +255,9 @@ def test_a_stalled_plant_clock_ends_the_goal_and_the_graph_recovers(tmp_path):
             stalled_s = time.monotonic() - t0
         finally:
             os.kill(plant.pid, signal.SIGCONT)
-        assert result.error_code == Reorient.Result.ABORTED
-        assert "stalled" in result.error_msg
+        # NO_STATE: the input it needs stopped (Reorient.action), named in the message.
+        assert result.error_code == Reorient.Result.NO_STATE
+        assert "no sail state" in result.error_msg and "stalled" in result.error_msg
         assert stalled_s < 1.5 + 2.0 + 1.0      # the timeout, the check period, slack
         again = fg.result(fg.send_goal())
     assert again.error_code == Reorient.Result.NONE, again.error_msg

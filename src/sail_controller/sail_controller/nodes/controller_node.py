@@ -100,7 +100,7 @@ class ControllerNode(Node):
         self._energy_timer = None
         self.steady = rclpy.clock.Clock(clock_type=rclpy.clock.ClockType.STEADY_TIME)
         self.diagnostics = Diagnostics(self, "sail/controller", "sail_controller")
-        self.create_timer(TICK_S, self._tick, clock=self.steady)
+        self.create_timer(TICK_S, self._tick_and_report, clock=self.steady)
 
         self.pub_cmd = self.create_publisher(ReflectivityCommand, "reflectivity_cmd",
                                              qos.RELIABLE)
@@ -199,6 +199,11 @@ class ControllerNode(Node):
 
     def _tick(self) -> None:
         self._apply(self.supervisor.tick(self._wall_ns()))
+
+    def _tick_and_report(self) -> None:
+        """Once a wall second: the timeouts, and the status (current when idle too)."""
+        self._tick()
+        self.publish_diagnostics(periodic=True)
 
     async def execute(self, handle):
         req = handle.request

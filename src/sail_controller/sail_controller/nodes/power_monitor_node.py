@@ -54,6 +54,7 @@ SETTABLE = ("power_budget_w", "diagnostics_every", "max_stamp_skew_s", "refusal_
 """Thresholds settable while the node runs; w_s and the checkpoint are not."""
 
 ACTIVE_STATUSES = (GoalStatus.STATUS_ACCEPTED, GoalStatus.STATUS_EXECUTING)
+STATUS_EVERY_S = 1.0         # wall seconds between periodic /diagnostics when idle
 
 
 class PowerMonitorNode(Node):
@@ -81,6 +82,9 @@ class PowerMonitorNode(Node):
                                  self.on_status, qos.LATCHED)
         if path:
             self.create_timer(self.cfg["checkpoint_every_s"], self.save, clock=self.steady)
+        # The status also goes out once a wall second, so an idle graph's is current.
+        self.create_timer(STATUS_EVERY_S, lambda: self.publish_diagnostics(force=True),
+                          clock=self.steady)
         resumed = self.monitor.resumed_from
         self.get_logger().info("power monitor up" + (f"; {resumed}" if resumed else ""))
 
@@ -139,10 +143,12 @@ class PowerMonitorNode(Node):
             ledger.switched_area_m2, self.monitor.power_budget_w))
         self.publish_diagnostics(periodic=True)
 
-    def publish_diagnostics(self, periodic: bool = False) -> None:
-        """The books' status (:meth:`PowerMonitor.status`), when it is due."""
+    def publish_diagnostics(self, periodic: bool = False, force: bool = False) -> None:
+        """The books' status (:meth:`PowerMonitor.status`), when it is due (``force``:
+        the once-a-second report)."""
         level, message = self.monitor.status(self._wall_ns())
-        if not self.monitor.diagnostics_due(level, self.diagnostics.level, periodic):
+        if not force and not self.monitor.diagnostics_due(level, self.diagnostics.level,
+                                                          periodic):
             return
         self.diagnostics.publish(cv.time_msg_ns(self.monitor.ledger.integrated_to_ns),
                                  level, message, self.monitor.key_values(),

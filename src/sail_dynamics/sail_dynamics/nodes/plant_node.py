@@ -113,6 +113,8 @@ class PlantNode(Node):
         self.sub_cmd = self.create_subscription(ReflectivityCommand, "reflectivity_cmd",
                                                 self.on_command, qos.RELIABLE)
         self.steady = steady = RosClock(clock_type=ClockType.STEADY_TIME)
+        # The status also goes out once a wall second, so an idle plant's is current.
+        self.create_timer(1.0, lambda: self.publish_diagnostics(periodic=True), clock=steady)
         if cfg["mode"] == "lockstep":
             self.timer = self.create_timer(cfg["lockstep_timeout_s"], self.on_late, clock=steady)
         else:
