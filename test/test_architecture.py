@@ -73,6 +73,7 @@ def test_no_source_file_is_long_without_a_reason():
 
 SUPERVISOR_TESTS = ("src/sail_dynamics/test/test_command_arbiter.py",
                     "src/sail_controller/test/test_goal_supervisor.py",
+                    "src/sail_controller/test/test_goal_supervisor_inputs.py",
                     "src/sail_controller/test/test_power_monitor.py",
                     "src/sail_controller/test/test_laws.py")
 

@@ -46,6 +46,7 @@ def test_a_state_one_period_ahead_of_the_clock_is_taken_and_more_is_refused(prob
                                             durability=DurabilityPolicy.TRANSIENT_LOCAL))
     launch(NodeSpec("sail_controller", "controller", "controller",
                     parameters={"use_sim_time": True, "control_period_s": PERIOD_S,
+                                "model_source": "parameters",
                                 "max_stamp_skew_s": SKEW_S, "diagnostics_every": 1}),
            probe_node=probe)
 

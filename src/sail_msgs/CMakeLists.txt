@@ -14,6 +14,7 @@ set(interface_files
   "msg/FilmShape.msg"
   "msg/ReflectivityCommand.msg"
   "msg/AppliedReflectivity.msg"
+  "msg/SailDescription.msg"
   "msg/EnergyReport.msg"
   "action/Reorient.action"
 )

@@ -35,7 +35,6 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from sail_controller.core.model import MODEL_PARAMETER_NAMES
 from sail_controller.core.reorient_action import Strategy, Target, scenario_name
 
 TOP_KEYS = {"name", "description", "model", "with_flywheel", "mode", "speed_factor",
@@ -46,8 +45,6 @@ GOAL_KEYS = {"target", "turn_angle_rad", "spin_axis", "sun_angle_rad", "strategy
 # The Reorient constants under their scenario names ("turn_angle", "closed_loop").
 TARGETS = {scenario_name(t): int(t) for t in Target}
 STRATEGIES = {scenario_name(s): int(s) for s in Strategy}
-# The sail parameters of the controller's model (the power monitor's w_s is its own).
-CONTROLLER_MODEL_KEYS = MODEL_PARAMETER_NAMES
 PLANT_RESERVED = {"model", "with_flywheel", "mode", "speed_factor", "control_period_s"}
 
 
@@ -109,10 +106,12 @@ class Scenario:
                 **self.parameters, **self.plant}
 
     def controller_parameters(self) -> dict:
-        model = {k: float(v) for k, v in self.parameters.items() if k in CONTROLLER_MODEL_KEYS}
+        """The controller takes its model of the sail from the plant's sail_description
+        (``model_source: plant``), not from a copy of the parameters; a model given in
+        the scenario's ``controller:`` section is compared with the plant's."""
         return {"use_sim_time": True, "control_period_s": self.control_period_s,
                 "attitude_source": "estimate" if self.estimator else "truth",
-                **model, **self.controller}
+                "model_source": "plant", **self.controller}
 
     def power_monitor_parameters(self) -> dict:
         keep = {k: float(v) for k, v in self.parameters.items() if k == "switching_power_w_m2"}

@@ -25,8 +25,10 @@ def test_pi_expressions_and_node_parameters():
                                 "controller": {"arrive_tol_rad": 0.001}})
     assert sc.parameters["sector_angle_rad"] == math.pi / 4
     assert sc.goal_fields()["sector_angle_rad"] == math.pi / 2
-    # The controller's model takes the sail parameters it shares with the plant.
+    # The controller takes its model of the sail from the plant, not from a copy.
     assert sc.controller_parameters()["arrive_tol_rad"] == 0.001
+    assert sc.controller_parameters()["model_source"] == "plant"
+    assert "sector_angle_rad" not in sc.controller_parameters()
     assert sc.goal_fields()["strategy"] == Strategy.CLOSED_LOOP     # by default
 
 

@@ -15,55 +15,28 @@ import math
 import numpy as np
 import pytest
 
-from sail_controller.core.estimate import AttitudeEstimate, observation_with_estimate
-from sail_controller.core.goals import Goal, plan
-from sail_controller.core.reorient_action import ErrorCode, Phase, Strategy, Target
-from sail_controller.supervision.goal_io import (
-    Actions,
-    Command,
-    Feedback,
-    GoalResult,
-    SupervisorSettings,
+from goal_harness import (
+    AT_SUN,
+    NAN,
+    PARAMS,
+    SETTINGS,
+    TILTED,
+    TO_SUN,
+    UNIFORM,
+    S,
+    decision_of,
+    run_states,
+    same,
+    supervisor,
 )
-from sail_controller.supervision.goal_supervisor import NO_ENERGY_REPORT, GoalSupervisor
+from sail_controller.core.estimate import AttitudeEstimate, observation_with_estimate
+from sail_controller.core.goals import Goal
+from sail_controller.core.reorient_action import ErrorCode, Phase, Strategy, Target
+from sail_controller.supervision.goal_io import Actions, Command, Feedback, GoalResult
+from sail_controller.supervision.goal_supervisor import NO_ENERGY_REPORT
 from sail_core import attitude, frames
-from sail_core.observation import SailObservation, initial_observation
-from sail_core.params import SailParameters
-from sail_core.pattern import ReflectivityPattern
 from sail_core.refusals import Refused
 from sail_core.status import Level
-
-S = 1_000_000_000                    # ns per s
-PARAMS = SailParameters()
-SETTINGS = SupervisorSettings(control_period_s=1.0, feedback_every=2, energy_wait_s=5.0,
-                              state_timeout_s=10.0)
-TILTED = initial_observation(PARAMS, model="paper")
-AT_SUN = SailObservation(0.0, np.array([0.0, 0.0, 0.0, 1.0]), np.zeros(3), np.zeros(3),
-                         model="paper")
-TO_SUN = Goal(Target.SPIN_AXIS, Strategy.CLOSED_LOOP, target_spin_axis=(0.0, 0.0, 1.0),
-              sector_angle_rad=math.pi)
-UNIFORM = ReflectivityPattern.uniform(PARAMS.reflectivity_high)
-NAN = float("nan")
-
-
-def decision_of(goal, obs=TILTED):
-    """The law's decision on ``obs`` (the reference for what is commanded)."""
-    return plan(goal, obs, PARAMS, SETTINGS.control_period_s).law.decide(obs)
-
-
-def same(a: GoalResult, b: GoalResult) -> bool:
-    """Field by field, NaN equal to NaN."""
-    return all(x == y or (isinstance(x, float) and math.isnan(x) and math.isnan(y))
-               for x, y in zip(dataclasses.astuple(a), dataclasses.astuple(b)))
-
-
-def run_states(sup, first_s, last_s, obs=TILTED):
-    """States at first_s .. last_s (whole seconds, wall time = simulated time)."""
-    return [sup.on_state(t * S, obs, t * S) for t in range(first_s, last_s + 1)]
-
-
-def supervisor(settings=SETTINGS):
-    return GoalSupervisor(PARAMS, settings)
 
 
 def test_a_goal_is_planned_on_its_first_state_and_commands_every_period():
@@ -354,62 +327,3 @@ def test_status_warns_while_a_refusal_is_recent_and_says_ok_after():
     assert sup.status(15 * S) == (Level.OK, "ok") and sup.refusals.total == 1
     sup.conditions["model"] = "the plant's sail is not the controller's model"
     assert sup.status(15 * S) == (Level.ERROR, "the plant's sail is not the controller's model")
-
-
-def test_a_state_that_waits_too_long_for_its_estimate_ends_the_goal_no_state():
-    sup = supervisor(dataclasses.replace(SETTINGS, use_estimate=True, estimate_timeout_s=3.0))
-    sup.start_goal("g", TO_SUN, 0)
-    est = AttitudeEstimate(5 * S, frames.DESPUN, TILTED.q_despun_to_inertial, np.zeros(3))
-    sup.on_estimate(est, 5 * S)
-    sup.on_state(5 * S, dataclasses.replace(TILTED, time_s=5.0), 5 * S)
-    assert sup.on_state(6 * S, dataclasses.replace(TILTED, time_s=6.0), 6 * S) == Actions()
-    sup.on_energy(6 * S, 1.0, 1.0, 6 * S)
-    assert sup.tick(9 * S) == Actions()                  # waited 3 s: not more than that
-    got = sup.tick(9 * S + 1)
-    message = ("no attitude estimate within 0.05 s of the state at 6.000 s for 3.0 s of wall "
-               "time (estimate_timeout_s = 3.0 s)")
-    assert got.errors == [message] and got.commands == [Command(UNIFORM, 6 * S, hold=True)]
-    (_, result), = got.results
-    assert (result.error_code, result.turn_time_s, result.energy_j) == (ErrorCode.NO_STATE,
-                                                                         0.0, 1.0)
-
-
-def test_energy_reports_that_stop_end_the_goal_no_energy():
-    sup = supervisor(dataclasses.replace(SETTINGS, energy_timeout_s=4.0))
-    sup.start_goal("g", TO_SUN, 0)
-    run_states(sup, 5, 6)
-    sup.on_energy(6 * S, 2.0, 2.0, 6 * S)
-    run_states(sup, 7, 10)                               # the monitor is gone from here
-    assert sup.tick(10 * S) == Actions()                 # 4 s without a report
-    got = sup.tick(10 * S + 1)
-    (_, result), = got.results
-    # What it spent is unknown (NaN); the message says what the books held.
-    assert result.error_code == ErrorCode.NO_ENERGY and math.isnan(result.energy_j)
-    assert result.error_msg == (
-        "no energy report from the power monitor for 4.0 s of wall time (energy_timeout_s = "
-        "4.0 s): the goal's books are unknown (booked 2 J up to 6.000 s)")
-    assert got.commands == [Command(UNIFORM, 11 * S, hold=True)]
-    assert result.turn_time_s == 5.0
-
-
-def test_a_cancel_ends_the_goal_even_when_no_state_comes():
-    sup = supervisor(dataclasses.replace(SETTINGS, cancel_wait_s=1.0))
-    sup.start_goal("g", TO_SUN, 0)
-    run_states(sup, 5, 6)
-    sup.request_cancel("g", 6 * S)
-    assert sup.tick(7 * S) == Actions()
-    (_, result), = sup.tick(7 * S + 1).results
-    assert result.error_code == ErrorCode.CANCELLED and result.turn_time_s == 1.0
-    assert "no sail state came within cancel_wait_s = 1.0 s" in result.error_msg
-
-
-def test_a_zero_filled_goal_is_refused_and_nothing_moves():
-    """A goal left zero-filled (every field 0) is no goal: INVALID_GOAL, nothing commanded
-    but the uniform film."""
-    sup = supervisor()
-    sup.start_goal("g", Goal(0, 0), 0)
-    got = sup.on_state(5 * S, TILTED, 5 * S)
-    (_, result), = got.results
-    assert result.error_code == ErrorCode.INVALID_GOAL
-    assert "target_type = 0" in result.error_msg
-    assert got.commands == [Command(UNIFORM, 5 * S, hold=True)]

@@ -16,6 +16,7 @@ from sensor_msgs.msg import Imu
 
 from sail_core import attitude, frames
 from sail_core.observation import SailObservation
+from sail_core.params import SailParameters
 from sail_core.pattern import ReflectivityPattern
 from sail_core.units import NS_PER_S, seconds_to_ns
 from sail_msgs.action import Reorient
@@ -24,6 +25,7 @@ from sail_msgs.msg import (
     EnergyReport,
     FilmShape,
     ReflectivityCommand,
+    SailDescription,
     SailState,
 )
 
@@ -212,3 +214,28 @@ def energy_report_msg(booked_to_ns: int, power_w: float, energy_j: float,
     msg.switched_area_m2 = float(switched_area_m2)
     msg.power_budget_w = float(power_budget_w)
     return msg
+
+
+# -- the sail's description -------------------------------------------------------------
+def description_msg(params: SailParameters, model: str, has_flywheel: bool, mode: str,
+                    control_period_s: float, speed_factor: float,
+                    plant_run_id: str) -> SailDescription:
+    """The plant's sail_msgs/SailDescription (``speed_factor`` 0 in lockstep)."""
+    values = params.to_dict()
+    return SailDescription(model=model, has_flywheel=bool(has_flywheel), mode=mode,
+                           control_period_s=float(control_period_s),
+                           speed_factor=float(speed_factor), plant_run_id=plant_run_id,
+                           parameter_names=list(values),
+                           parameter_values=[float(v) for v in values.values()])
+
+
+def description_parameters(msg: SailDescription) -> SailParameters:
+    """The sail of a SailDescription, with the checks of :class:`SailParameters`
+    (ParameterError names a bad or unknown entry). Integer parameters come back as ints."""
+    if len(msg.parameter_names) != len(msg.parameter_values):
+        raise ValueError(f"sail description: {len(msg.parameter_names)} names for "
+                         f"{len(msg.parameter_values)} values")
+    kinds = {spec.name: spec.kind for spec in SailParameters.specs()}
+    return SailParameters.from_mapping({
+        name: (int(value) if kinds.get(name) == "int" and float(value).is_integer() else value)
+        for name, value in zip(msg.parameter_names, msg.parameter_values)})

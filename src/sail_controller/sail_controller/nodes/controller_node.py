@@ -26,7 +26,7 @@ from sensor_msgs.msg import Imu
 from sail_core.refusals import Refused
 from sail_core.units import NS_PER_S as NS
 from sail_msgs.action import Reorient
-from sail_msgs.msg import EnergyReport, ReflectivityCommand, SailState
+from sail_msgs.msg import EnergyReport, ReflectivityCommand, SailDescription, SailState
 from sail_ros_common import conversions as cv
 from sail_ros_common import qos, validation
 from sail_ros_common.diagnostics import Diagnostics
@@ -42,6 +42,10 @@ from ..supervision.goal_supervisor import GoalSupervisor
 
 NODE_PARAMETERS = (
     ("control_period_s", 0.1, "Control period, s: must equal the plant's.", (1e-3, 1000.0)),
+    ("model_source", "plant", "The controller's model of the sail: 'plant' takes the "
+     "plant's sail_description (its parameters of the model that were set here must agree "
+     "with it); 'parameters' uses its own parameters and says loudly where the plant's "
+     "differ.", ("plant", "parameters")),
     ("attitude_source", "truth", "truth: attitude from sail_state; estimate: from the "
      "sensor_msgs/Imu on attitude_estimate (frame_id 'despun' for N, or one of "
      "body_frame_ids for B, which then needs sail_state's spin phase).",
@@ -105,6 +109,10 @@ class ControllerNode(Node):
         self.pub_cmd = self.create_publisher(ReflectivityCommand, "reflectivity_cmd",
                                              qos.RELIABLE)
         self.create_subscription(SailState, "sail_state", self.on_state, qos.LATCHED)
+        self.description = None              # the plant's SailDescription, once it came
+        self._configured = params
+        self.create_subscription(SailDescription, "sail_description", self.on_description,
+                                 qos.LATCHED)
         # The monitor keeps its recent reports for late joiners: a report published before
         # this reader matched (discovery can lag seconds behind the node names) still comes.
         self.create_subscription(EnergyReport, "energy", self.on_energy, qos.BOOKS_READER)
@@ -161,7 +169,44 @@ class ControllerNode(Node):
         self.supervisor.request_cancel(_goal_id(handle), self._wall_ns())
         return CancelResponse.ACCEPT
 
+    def on_description(self, msg: SailDescription) -> None:
+        """The plant's sail: the model to use, or the one to compare with."""
+        try:
+            plant_params = cv.description_parameters(msg)
+        except ValueError as exc:
+            self._refuse(Refused("out_of_range", str(exc)), "sail description")
+            return
+        self.description = msg
+        conditions = self.supervisor.conditions
+        conditions.pop("control_period", None)
+        if msg.control_period_s != self.cfg["control_period_s"]:
+            conditions["control_period"] = (
+                f"the plant's control period is {msg.control_period_s!r} s, the controller's "
+                f"control_period_s {self.cfg['control_period_s']!r} s")
+        if self.cfg["model_source"] == "plant":
+            compared = [n for n in MODEL_PARAMETER_NAMES if n in _overridden(self)]
+            self.supervisor.params = plant_params
+        else:
+            compared = list(MODEL_PARAMETER_NAMES)
+        differ = [f"{n} = {getattr(self._configured, n)!r} here, {getattr(plant_params, n)!r} "
+                  "at the plant" for n in compared
+                  if getattr(self._configured, n) != getattr(plant_params, n)]
+        conditions.pop("model", None)
+        if differ:
+            conditions["model"] = ("the controller's model of the sail differs from the "
+                                   "plant's: " + "; ".join(differ)
+                                   + (" (the plant's is used)"
+                                      if self.cfg["model_source"] == "plant" else ""))
+        for message in (conditions.get("control_period"), conditions.get("model")):
+            if message:
+                self.get_logger().error(message)
+        self.publish_diagnostics()
+
     def on_state(self, state: SailState) -> None:
+        if self.cfg["model_source"] == "plant" and self.description is None:
+            self.get_logger().info("waiting for the plant's sail_description",
+                                   throttle_duration_sec=5.0)
+            return
         try:
             stamp_ns = validation.sail_state(state, *self._skew())
         except Refused as exc:
@@ -285,6 +330,11 @@ class ControllerNode(Node):
             ("last_command_s", f"{max(self.supervisor.processed_ns, 0) / NS:.9f}"),
             ("attitude_source", self.cfg["attitude_source"]),
             *self.supervisor.refusals.key_values()], periodic)
+
+
+def _overridden(node: Node) -> set:
+    """Names of the parameters given to ``node`` from outside (a parameter file, -p)."""
+    return set(getattr(node, "_parameter_overrides", {}))
 
 
 def _goal_id(handle) -> bytes:

@@ -32,7 +32,13 @@ from sensor_msgs.msg import Imu
 from sail_core.pattern import ReflectivityPattern
 from sail_core.refusals import Refused
 from sail_core.units import NS_PER_S
-from sail_msgs.msg import AppliedReflectivity, FilmShape, ReflectivityCommand, SailState
+from sail_msgs.msg import (
+    AppliedReflectivity,
+    FilmShape,
+    ReflectivityCommand,
+    SailDescription,
+    SailState,
+)
 from sail_ros_common import conversions as cv
 from sail_ros_common import qos, validation
 from sail_ros_common.diagnostics import Diagnostics
@@ -110,6 +116,13 @@ class PlantNode(Node):
             AppliedReflectivity, "reflectivity_applied",
             qos.books_writer(cfg["applied_history_depth"]))
         self.diagnostics = Diagnostics(self, "sail/plant", f"sail_plant_{self.plant.name}")
+        # The one description of the sail, for the controller and any other node.
+        self.pub_description = self.create_publisher(SailDescription, "sail_description",
+                                                     qos.LATCHED)
+        self.pub_description.publish(cv.description_msg(
+            params, self.plant.name, self.plant.has_flywheel, cfg["mode"],
+            cfg["control_period_s"], cfg["speed_factor"] if cfg["mode"] == "realtime" else 0.0,
+            self.run_id))
         self.sub_cmd = self.create_subscription(ReflectivityCommand, "reflectivity_cmd",
                                                 self.on_command, qos.RELIABLE)
         self.steady = steady = RosClock(clock_type=ClockType.STEADY_TIME)
