@@ -38,7 +38,7 @@ SCENARIO = {
 FEEDBACK_EVERY = 10        # controller parameter feedback_every (default)
 FILM_SHAPE_EVERY = 10      # plant parameter film_shape_every (default)
 # Every topic the graph publishes (README diagram) plus the nodes' own standard ones.
-GRAPH_TOPICS = {"/sail_state", "/imu", "/film_shape", "/reflectivity_cmd",
+GRAPH_TOPICS = {"/sail_state", "/sail_description", "/imu", "/film_shape", "/reflectivity_cmd",
                 "/reflectivity_applied", "/energy", "/clock", "/diagnostics",
                 "/reorient/_action/feedback", "/reorient/_action/status", "/rosout",
                 "/parameter_events"}
