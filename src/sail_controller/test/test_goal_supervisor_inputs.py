@@ -73,3 +73,15 @@ def test_a_zero_filled_goal_is_refused_and_nothing_moves():
     assert result.error_code == ErrorCode.INVALID_GOAL
     assert "target_type = 0" in result.error_msg
     assert got.commands == [Command(UNIFORM, 5 * S, hold=True)]
+
+
+def test_the_estimate_wait_is_timed_from_the_first_unpaired_state():
+    """A lockstep plant's hold policy brings a new state every lockstep_timeout_s: the
+    wait for an estimate must not start again with each (it never ended, before)."""
+    sup = supervisor(dataclasses.replace(SETTINGS, use_estimate=True, estimate_timeout_s=3.0))
+    sup.start_goal("g", TO_SUN, 0)
+    for t in range(5, 9):                                # states at 5..8 s, no estimate
+        sup.on_state(t * S, dataclasses.replace(TILTED, time_s=float(t)), t * S)
+    (_, result), = sup.tick(8 * S + 1).results
+    assert result.error_code == ErrorCode.NO_STATE
+    assert "the state at 8.000 s for 3.0 s" in result.error_msg

@@ -18,6 +18,13 @@ def seconds_to_ns(time_s: float) -> int:
     return round(time_s * 1e9)
 
 
+def wall_to_sim_ns(wall_s: float, speed_factor: float) -> int:
+    """Simulated ns that pass in ``wall_s`` wall seconds at ``speed_factor`` (simulated
+    seconds per wall second; 0 for a lockstep plant, whose time waits): how far a
+    message's stamp may lag or lead a clock by a wall-time latency."""
+    return round(wall_s * speed_factor * 1e9)
+
+
 def ns_to_seconds(time_ns: int) -> float:
     """Integer nanoseconds -> seconds."""
     return time_ns / NS_PER_S

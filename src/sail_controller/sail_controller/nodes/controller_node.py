@@ -25,6 +25,7 @@ from sensor_msgs.msg import Imu
 
 from sail_core.refusals import Refused
 from sail_core.units import NS_PER_S as NS
+from sail_core.units import wall_to_sim_ns
 from sail_msgs.action import Reorient
 from sail_msgs.msg import EnergyReport, ReflectivityCommand, SailDescription, SailState
 from sail_ros_common import conversions as cv
@@ -72,8 +73,11 @@ NODE_PARAMETERS = (
     ("energy_wait_s", 30.0, "Wall seconds to wait for the power monitor's report of the "
      "goal's last period before reporting the result, s.", (0.0, 600.0)),
     ("max_stamp_skew_s", 2.0, "Inputs stamped more than this before the controller's "
-     "simulated time, or more than this plus one control period after it, are refused, s.",
-     (0.0, 1e6)),
+     "simulated time, or more than this plus one control period after it, are refused "
+     "(widened by max_latency_s in realtime), s.", (0.0, 1e6)),
+    ("max_latency_s", 0.5, "A realtime plant's messages may lag its /clock by this much "
+     "wall time: the stamp windows widen by the simulated time that passes in it (the "
+     "plant's speed factor times this), s.", (0.0, 60.0)),
     ("diagnostics_every", 10, "Publish /diagnostics every this many states.", (1, 1000000)),
     ("state_timeout_s", 10.0, "A goal ends NO_STATE when no sail state has come for this "
      "many wall seconds (a stalled plant or clock), s.", (0.1, 3600.0)),
@@ -82,7 +86,7 @@ NODE_PARAMETERS = (
 SETTABLE = ("arrive_tol_rad", "rate_tol_rad_s", "command_valid_for_s", "feedback_every",
             "energy_wait_s", "max_stamp_skew_s", "diagnostics_every", "state_timeout_s",
             "estimate_tolerance_periods", "estimate_timeout_s", "energy_timeout_s",
-            "cancel_wait_s", "refusal_warn_s")
+            "cancel_wait_s", "refusal_warn_s", "max_latency_s")
 """Thresholds, tolerances and timeouts: settable while the node runs. The others (the
 control period, the attitude source, the model of the sail) are read-only."""
 
@@ -150,7 +154,9 @@ class ControllerNode(Node):
         publishes the state of t_k+1 and the /clock of t_k+1 on separate topics, and the
         state can arrive first (with a period longer than the skew it was refused, and a
         lockstep plant then waited out its timeout: results depended on timing)."""
-        skew_ns = round(self.cfg["max_stamp_skew_s"] * NS)
+        speed = self.description.speed_factor if self.description is not None else 0.0
+        skew_ns = round(self.cfg["max_stamp_skew_s"] * NS) \
+            + wall_to_sim_ns(self.cfg["max_latency_s"], speed)
         return (self.get_clock().now().nanoseconds, skew_ns + self.supervisor.period_ns,
                 skew_ns)
 

@@ -17,6 +17,7 @@ validates, converts and publishes.
 
 from __future__ import annotations
 
+import math
 import sys
 
 import rclpy
@@ -25,7 +26,8 @@ from rclpy.node import Node
 
 from sail_core.refusals import Refused
 from sail_core.units import NS_PER_S as NS
-from sail_msgs.msg import AppliedReflectivity, EnergyReport
+from sail_core.units import wall_to_sim_ns
+from sail_msgs.msg import AppliedReflectivity, EnergyReport, SailDescription
 from sail_ros_common import checkpoint, qos, validation
 from sail_ros_common import conversions as cv
 from sail_ros_common.diagnostics import Diagnostics
@@ -46,11 +48,15 @@ NODE_PARAMETERS = (
     ("checkpoint_every_s", 0.5, "Wall seconds between checkpoints, s.", (0.01, 3600.0)),
     ("max_stamp_skew_s", 2.0, "Applied periods stamped more than this after the monitor's "
      "simulated time are refused (once a clock has come), s.", (0.0, 1e6)),
+    ("max_latency_s", 0.5, "A realtime plant's reports may lead this monitor's /clock by "
+     "this much wall time: the stamp window widens by the simulated time that passes in "
+     "it (the plant's speed factor, from sail_description, times this), s.", (0.0, 60.0)),
     ("refusal_warn_s", 10.0, "/diagnostics says WARN (ERROR for a gap in the books) for this "
      "many wall seconds after a refusal (the counts keep the history), s.", (0.0, 1e6)),
 )
 
-SETTABLE = ("power_budget_w", "diagnostics_every", "max_stamp_skew_s", "refusal_warn_s")
+SETTABLE = ("power_budget_w", "diagnostics_every", "max_stamp_skew_s", "refusal_warn_s",
+            "max_latency_s")
 """Thresholds settable while the node runs; w_s and the checkpoint are not."""
 
 ACTIVE_STATUSES = (GoalStatus.STATUS_ACCEPTED, GoalStatus.STATUS_EXECUTING)
@@ -80,6 +86,9 @@ class PowerMonitorNode(Node):
                                  qos.BOOKS_READER)
         self.create_subscription(GoalStatusArray, f"{self.cfg['action_name']}/_action/status",
                                  self.on_status, qos.LATCHED)
+        self.speed_factor = 0.0               # the plant's, from its sail_description
+        self.create_subscription(SailDescription, "sail_description", self.on_description,
+                                 qos.LATCHED)
         if path:
             self.create_timer(self.cfg["checkpoint_every_s"], self.save, clock=self.steady)
         # The status also goes out once a wall second, so an idle graph's is current.
@@ -112,6 +121,9 @@ class PowerMonitorNode(Node):
         self.save()
         return super().destroy_node()
 
+    def on_description(self, msg: SailDescription) -> None:
+        self.speed_factor = msg.speed_factor if math.isfinite(msg.speed_factor) else 0.0
+
     def on_status(self, msg: GoalStatusArray) -> None:
         self.monitor.on_status(
             (cv.stamp_ns(s.goal_info.stamp), bytes(s.goal_info.goal_id.uuid))
@@ -122,8 +134,9 @@ class PowerMonitorNode(Node):
             start_ns, period_s, area_m2 = validation.applied_period(msg)
             now_ns = self.get_clock().now().nanoseconds
             if now_ns > 0:   # the history may arrive before the first /clock: not judged then
-                validation.stamp_within("header.stamp", start_ns, now_ns,
-                                        round(self.cfg["max_stamp_skew_s"] * NS), None)
+                ahead_ns = round(self.cfg["max_stamp_skew_s"] * NS) \
+                    + wall_to_sim_ns(self.cfg["max_latency_s"], self.speed_factor)
+                validation.stamp_within("header.stamp", start_ns, now_ns, ahead_ns, None)
         except Refused as exc:
             self.get_logger().warn(self.monitor.refuse(exc, wall_ns=self._wall_ns()))
             self.publish_diagnostics()

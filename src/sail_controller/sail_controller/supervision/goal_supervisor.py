@@ -229,8 +229,10 @@ class GoalSupervisor:
         if self.settings.use_estimate:
             estimate = self.estimates.pair(stamp_ns)
             if estimate is None:
-                if self._waiting_state is None or self._waiting_state[0] != stamp_ns:
-                    self._waiting_state = (stamp_ns, obs, wall_ns)
+                # The newest state waits; the wait is timed from the first one unpaired
+                # (a lockstep plant's hold policy brings new states all the same).
+                since_ns = wall_ns if self._waiting_state is None else self._waiting_state[2]
+                self._waiting_state = (stamp_ns, obs, since_ns)
                 return out
             obs = observation_with_estimate(obs, estimate, self.params)
         if g.law is None:

@@ -31,7 +31,7 @@ from sensor_msgs.msg import Imu
 
 from sail_core.pattern import ReflectivityPattern
 from sail_core.refusals import Refused
-from sail_core.units import NS_PER_S
+from sail_core.units import NS_PER_S, wall_to_sim_ns
 from sail_msgs.msg import (
     AppliedReflectivity,
     FilmShape,
@@ -76,12 +76,15 @@ NODE_PARAMETERS = (
      "for late-joining or restarted subscribers (the power monitor).",
      (1, qos.MAX_HISTORY_DEPTH)),
     ("diagnostics_every", 10, "Publish /diagnostics every this many periods.", (1, 1000000)),
+    ("max_latency_s", 0.5, "realtime mode: the wall-time latency a command may have; the "
+     "stamp window widens by the simulated time that passes in it (speed_factor times "
+     "this), s.", (0.0, 60.0)),
     ("refusal_warn_s", 10.0, "/diagnostics says WARN while a command was refused less than "
      "this many wall seconds ago (the counts keep the history), s.", (0.0, 1e6)),
 )
 
 SETTABLE = ("command_timeout_s", "command_max_age_s", "diagnostics_every", "film_shape_every",
-            "refusal_warn_s")
+            "refusal_warn_s", "max_latency_s")
 """Thresholds settable while the node runs; the model, its sail and the mode are not."""
 
 
@@ -102,7 +105,7 @@ class PlantNode(Node):
             cfg["mode"], self.period_ns, ReflectivityPattern.uniform(params.reflectivity_high),
             round(cfg["command_timeout_s"] * NS_PER_S), cfg["hold_policy"],
             round(cfg["command_max_age_s"] * NS_PER_S), cfg["accept_multiple_sources"])
-        self.arbiter.refusal_warn_ns = round(cfg["refusal_warn_s"] * NS_PER_S)
+        self._set_arbiter_timing()
         self.rng = np.random.default_rng(cfg["imu_seed"])
         self.film = self.plant.film_shape(self.state, self.arbiter.pattern)  # (cause, shape)
 
@@ -159,11 +162,16 @@ class PlantNode(Node):
     def _on_set(self, changed: dict) -> None:
         """Settable parameters changed at run time (already checked)."""
         self.cfg.update(changed)
-        a = self.arbiter
-        a.command_timeout_ns = round(self.cfg["command_timeout_s"] * NS_PER_S)
-        a.command_max_age_ns = round(self.cfg["command_max_age_s"] * NS_PER_S)
-        a.refusal_warn_ns = round(self.cfg["refusal_warn_s"] * NS_PER_S)
+        self._set_arbiter_timing()
         self.get_logger().info(f"parameters set: {changed}")
+
+    def _set_arbiter_timing(self) -> None:
+        a, cfg = self.arbiter, self.cfg
+        a.command_timeout_ns = round(cfg["command_timeout_s"] * NS_PER_S)
+        a.command_max_age_ns = round(cfg["command_max_age_s"] * NS_PER_S)
+        a.refusal_warn_ns = round(cfg["refusal_warn_s"] * NS_PER_S)
+        a.latency_ns = wall_to_sim_ns(cfg["max_latency_s"], cfg["speed_factor"]) \
+            if cfg["mode"] == "realtime" else 0
 
     def _command_publishers(self) -> list:
         """Fully qualified names of the nodes publishing on the command topic."""

@@ -15,7 +15,9 @@ Modes
 
 Each mode has its stamp window (:meth:`CommandArbiter.stamp_window_ns`): lockstep
 accepts only the current period's stamp, realtime up to one period ahead and
-``command_max_age_ns`` behind.
+``command_max_age_ns`` behind, both widened by ``latency_ns``: the simulated time that
+passes during the wall-time latency a command may have (it grows with the speed factor:
+at 100x, 10 ms of latency is 1 s of simulated time).
 
 Safety
 ------
@@ -167,12 +169,14 @@ class CommandArbiter:
         self.idle = False                     # the last command: uniform, no time limit
         self._refused_wall_ns = None          # when a command was last refused
         self.refusal_warn_ns = 10_000_000_000  # WARN while a refusal is this recent
+        self.latency_ns = 0                   # realtime: a command's latency, simulated ns
 
     # -- commands --------------------------------------------------------------------
     def stamp_window_ns(self) -> "tuple[int, int]":
         """``(ahead_ns, behind_ns)``: how far from now a command's stamp may lie."""
         if self.mode == "realtime":
-            return self.control_period_ns, self.command_max_age_ns
+            return (self.control_period_ns + self.latency_ns,
+                    self.command_max_age_ns + self.latency_ns)
         return 0, 0                           # lockstep: only the current period's command
 
     def refuse(self, exc: Refused, wall_ns: int = 0) -> str:
