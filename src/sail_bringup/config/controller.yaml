@@ -1,6 +1,6 @@
 # Parameters of the controller node (ROS parameter-file format). The sail-model
 # parameters use the plant's names and units (docs/parameters.md).
-controller:
+/**:   # any namespace, any node name: a node loads only its own file
   ros__parameters:
     use_sim_time: true
     control_period_s: 0.1          # must equal the plant's

@@ -1,7 +1,7 @@
 # Parameters of the plant node, in the ROS parameter-file format:
 #   ./sail node sail_dynamics plant --ros-args --params-file src/sail_bringup/config/plant.yaml
 # Every sail parameter may appear here; names, units and ranges: docs/parameters.md.
-plant:
+/**:   # any namespace, any node name: a node loads only its own file
   ros__parameters:
     use_sim_time: true
     model: multibody          # paper | multibody

@@ -43,7 +43,9 @@ def write_parameter_files(sc: Scenario, run_dir: Path) -> dict:
                          ("controller", sc.controller_parameters()),
                          ("power_monitor", sc.power_monitor_parameters())):
         path = run_dir / f"{node}.yaml"
-        path.write_text(yaml.safe_dump({node: {"ros__parameters": values}}, sort_keys=True))
+        # "/**": the file applies whatever the node's namespace and name (a node keyed by
+        # its bare name is not found in a namespace, and its parameters silently missed).
+        path.write_text(yaml.safe_dump({"/**": {"ros__parameters": values}}, sort_keys=True))
         files[node] = path
     return files
 

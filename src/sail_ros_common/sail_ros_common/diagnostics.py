@@ -17,12 +17,23 @@ from rclpy.clock import Clock, ClockType
 from sail_core.status import Level
 
 
-class Diagnostics:
-    """Publishes one node's status on ``/diagnostics`` (``node.create_publisher``)."""
+def status_name(namespace: str, task: str) -> str:
+    """The status name of ``task`` ("plant", "controller", ...) of the vehicle in ROS
+    namespace ``namespace``: ``sail/TASK`` in the root namespace, ``NS/TASK`` in a
+    namespace (``/fleet/sail_a`` -> ``fleet/sail_a/plant``), so that the statuses of
+    several sails on one ``/diagnostics`` tell the vehicles apart."""
+    return f"{namespace.strip('/') or 'sail'}/{task}"
 
-    def __init__(self, node, name: str, hardware_id: str, min_interval_s: float = 0.2):
+
+class Diagnostics:
+    """Publishes one node's status on ``/diagnostics`` (``node.create_publisher``), named
+    by :func:`status_name` from ``namespace`` (default: the node's own)."""
+
+    def __init__(self, node, task: str, hardware_id: str, min_interval_s: float = 0.2,
+                 namespace: "str | None" = None):
         self.pub = node.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self.name, self.hardware_id = name, hardware_id
+        self.name = status_name(node.get_namespace() if namespace is None else namespace, task)
+        self.hardware_id = hardware_id
         self.min_interval_s = min_interval_s
         self.level = None
         self._last_wall = -float("inf")

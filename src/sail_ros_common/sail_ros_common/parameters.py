@@ -35,24 +35,35 @@ def _descriptor(spec) -> ParameterDescriptor:
     return desc
 
 
-def declare_sail_parameters(node: Node, names=None) -> SailParameters:
-    """Declare the sail parameters on ``node`` (all of them, or only ``names``); keep the
-    validated set in ``node.sail_parameters`` and return it.
+def declare_sail_parameters(node: Node, names=None, prefix: str = "",
+                            base: "SailParameters | None" = None) -> SailParameters:
+    """Declare the sail parameters on ``node`` (all of them, or only ``names``), each
+    named ``prefix + name``; keep the validated set in ``node.sail_parameters`` (when
+    there is no prefix) and return it.
 
-    Values come from the node's parameter overrides (``--params-file``) over the
-    paper's defaults; parameters not declared keep their defaults. Every value gets the
-    checks of :class:`SailParameters` (ranges and cross-checks): an invalid one raises
-    :class:`ParameterError` naming the parameter, the value and the allowed range.
+    Values come from the node's parameter overrides (``--params-file``) over ``base``'s
+    (default: the paper's); parameters not declared keep their defaults. Every value gets
+    the checks of :class:`SailParameters` (ranges and cross-checks): an invalid one
+    raises :class:`ParameterError` naming the parameter, the value and the allowed range.
     """
     values = {}
+    defaults = base.to_dict() if base is not None else {}
     for spec in SailParameters.specs():
         if names is not None and spec.name not in names:
             continue
-        default = int(spec.default) if spec.kind == "int" else float(spec.default)
+        default = defaults.get(spec.name, spec.default)
+        default = int(default) if spec.kind == "int" else float(default)
         values[spec.name] = node.declare_parameter(
-            spec.name, default, _descriptor(spec)).value
-    node.sail_parameters = SailParameters.from_mapping(values)
-    return node.sail_parameters
+            prefix + spec.name, default, _descriptor(spec)).value
+    try:
+        params = SailParameters.from_mapping(values)
+    except ParameterError as exc:
+        if not prefix:
+            raise
+        raise ParameterError(prefix + exc.key, exc.value, exc.allowed) from None
+    if not prefix:
+        node.sail_parameters = params
+    return params
 
 
 def declare_node_parameters(node: Node, specs, settable=(), on_set=None) -> dict:

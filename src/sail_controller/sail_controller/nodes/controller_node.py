@@ -107,7 +107,7 @@ class ControllerNode(Node):
         self.states = 0
         self._energy_timer = None
         self.steady = rclpy.clock.Clock(clock_type=rclpy.clock.ClockType.STEADY_TIME)
-        self.diagnostics = Diagnostics(self, "sail/controller", "sail_controller")
+        self.diagnostics = Diagnostics(self, "controller", "sail_controller")
         self.create_timer(TICK_S, self._tick_and_report, clock=self.steady)
 
         self.pub_cmd = self.create_publisher(ReflectivityCommand, "reflectivity_cmd",

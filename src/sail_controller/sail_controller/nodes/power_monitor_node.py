@@ -81,7 +81,7 @@ class PowerMonitorNode(Node):
         # The books: every applied period and every report must arrive; the plant and
         # this monitor keep their recent history for late joiners (sail_ros_common.qos).
         self.pub_energy = self.create_publisher(EnergyReport, "energy", qos.books_writer())
-        self.diagnostics = Diagnostics(self, "sail/power_monitor", "sail_film_switching")
+        self.diagnostics = Diagnostics(self, "power_monitor", "sail_film_switching")
         self.create_subscription(AppliedReflectivity, "reflectivity_applied", self.on_applied,
                                  qos.BOOKS_READER)
         self.create_subscription(GoalStatusArray, f"{self.cfg['action_name']}/_action/status",

@@ -1,0 +1,185 @@
+"""One sail hosted by the plant node: its model, state, command arbiter and topics.
+
+The plant node owns simulated time (``/clock``) and hosts one sail, or several (its
+``sails`` parameter): each in a namespace of its own under the node's (``sail_a`` ->
+``sail_a/sail_state``, ``sail_a/reflectivity_cmd``, ..., its status ``sail_a/plant`` on
+``/diagnostics``), with its own model, parameters, IMU noise and arbiter. One sail with
+no name has the node's own topics: the single-sail graph.
+"""
+
+from __future__ import annotations
+
+import uuid
+
+import numpy as np
+from rclpy.node import Node
+from sensor_msgs.msg import Imu
+
+from sail_core.pattern import ReflectivityPattern
+from sail_core.refusals import Refused
+from sail_core.status import Level
+from sail_core.units import NS_PER_S, wall_to_sim_ns
+from sail_msgs.msg import (
+    AppliedReflectivity,
+    FilmShape,
+    ReflectivityCommand,
+    SailDescription,
+    SailState,
+)
+from sail_ros_common import conversions as cv
+from sail_ros_common import qos, validation
+from sail_ros_common.diagnostics import Diagnostics
+
+from ..core.models import make_plant
+from ..supervision.command_arbiter import CommandArbiter
+
+
+class HostedSail:
+    """A sail of the plant node: ``name`` is its namespace relative to the node's ("" for
+    the node's own topics); ``cfg`` the node's settings with this sail's overrides;
+    ``advance()`` is the node's step (lockstep: it steps when every sail is ready)."""
+
+    def __init__(self, node: Node, name: str, cfg: dict, params, advance):
+        self.node, self.name, self.cfg, self._advance = node, name, cfg, advance
+        self.plant = make_plant(cfg["model"], params, cfg["with_flywheel"])
+        self.period_ns = round(cfg["control_period_s"] * NS_PER_S)
+        self.run_id = uuid.uuid4().hex       # this simulation; time restarts with a new one
+        self.state = self.plant.initial_state()
+        self.arbiter = CommandArbiter(
+            cfg["mode"], self.period_ns, ReflectivityPattern.uniform(params.reflectivity_high),
+            round(cfg["command_timeout_s"] * NS_PER_S), cfg["hold_policy"],
+            round(cfg["command_max_age_s"] * NS_PER_S), cfg["accept_multiple_sources"])
+        self.set_timing(cfg)
+        self.rng = np.random.default_rng(cfg["imu_seed"])
+        self.film = self.plant.film_shape(self.state, self.arbiter.pattern)  # (cause, shape)
+        self.ready = False                   # lockstep: this period's command has come
+
+        topic = self.topic
+        self.pub_state = node.create_publisher(SailState, topic("sail_state"), qos.LATCHED)
+        self.pub_imu = node.create_publisher(Imu, topic("imu"), qos.RELIABLE)
+        self.pub_film = node.create_publisher(FilmShape, topic("film_shape"), qos.LATCHED)
+        # The energy books are fed from reflectivity_applied; its recent history is kept
+        # for a power monitor that joins or restarts late.
+        self.pub_applied = node.create_publisher(
+            AppliedReflectivity, topic("reflectivity_applied"),
+            qos.books_writer(cfg["applied_history_depth"]))
+        namespace = node.get_namespace().rstrip("/") + ("/" + name if name else "")
+        self.diagnostics = Diagnostics(node, "plant", f"sail_plant_{self.plant.name}",
+                                       namespace=namespace or "/")
+        # The one description of the sail, for the controller and any other node.
+        self.pub_description = node.create_publisher(SailDescription, topic("sail_description"),
+                                                     qos.LATCHED)
+        self.pub_description.publish(cv.description_msg(
+            params, self.plant.name, self.plant.has_flywheel, cfg["mode"],
+            cfg["control_period_s"], cfg["speed_factor"] if cfg["mode"] == "realtime" else 0.0,
+            self.run_id))
+        self.sub_cmd = node.create_subscription(ReflectivityCommand, topic("reflectivity_cmd"),
+                                                self.on_command, qos.RELIABLE)
+
+    def topic(self, base: str) -> str:
+        """This sail's topic ``base``, relative to the node's namespace."""
+        return f"{self.name}/{base}" if self.name else base
+
+    def set_timing(self, cfg: dict) -> None:
+        """The arbiter's thresholds from ``cfg`` (at start and when they are set)."""
+        a = self.arbiter
+        a.command_timeout_ns = round(cfg["command_timeout_s"] * NS_PER_S)
+        a.command_max_age_ns = round(cfg["command_max_age_s"] * NS_PER_S)
+        a.refusal_warn_ns = round(cfg["refusal_warn_s"] * NS_PER_S)
+        a.latency_ns = wall_to_sim_ns(cfg["max_latency_s"], cfg["speed_factor"]) \
+            if cfg["mode"] == "realtime" else 0
+
+    # -- inputs --------------------------------------------------------------------
+    def on_command(self, msg: ReflectivityCommand):
+        node = self.node
+        try:
+            pattern, stamp, until = validation.reflectivity_command(
+                msg, node.time_ns, *self.arbiter.stamp_window_ns())
+            accepted = self.arbiter.command(pattern, stamp, until, msg.source,
+                                            self._command_publishers)
+        except Refused as exc:
+            node.get_logger().warn(self.arbiter.refuse(exc, node.steady.now().nanoseconds),
+                                   throttle_duration_sec=1.0)
+            self.publish_diagnostics()
+            return
+        self._log(accepted.notices)
+        if accepted.status_changed:
+            self.publish_diagnostics()
+        if accepted.advance:
+            self.ready = True
+            self._advance()
+
+    def blocks(self) -> bool:
+        """lockstep: this sail holds the step back (its period's command is due: it was
+        commanded, not idle, or has never been commanded: a run starts when every
+        sail's controller has spoken)."""
+        return not self.ready and not self.arbiter.idle
+
+    def late(self) -> bool:
+        """lockstep, the wait is over: True if this sail steps (commanded, or the hold
+        policy decides)."""
+        self.ready = self.ready or self.arbiter.late()
+        return self.ready
+
+    def _command_publishers(self) -> list:
+        """Fully qualified names of the nodes publishing on the command topic."""
+        infos = self.node.get_publishers_info_by_topic(self.sub_cmd.topic_name)
+        return sorted((i.node_namespace.rstrip("/") + "/" + i.node_name) for i in infos)
+
+    def _log(self, notices):
+        # One call site per severity: rclpy refuses a call site that changes severity.
+        prefix = f"[{self.name}] " if self.name else ""
+        for notice in notices:
+            if notice.level == "warn":
+                self.node.get_logger().warn(prefix + notice.text)
+            else:
+                self.node.get_logger().info(prefix + notice.text)
+
+    # -- the step ------------------------------------------------------------------
+    def step(self, start_ns: int) -> "tuple[ReflectivityPattern, float, str]":
+        """Integrate the period from ``start_ns``: (pattern held, start, area, source)."""
+        self.ready = False
+        period = self.arbiter.period(start_ns)
+        if period.notices:
+            self._log(period.notices)
+            self.publish_diagnostics()
+        self.state, area = self.plant.step(self.state, period.pattern, self.period_ns * 1e-9)
+        return period.pattern, area, period.source
+
+    def publish_applied(self, pattern, start_ns: int, area: float, source: str) -> None:
+        self.pub_applied.publish(cv.applied_msg(
+            pattern, start_ns, self.period_ns * 1e-9, area, source, self.run_id))
+
+    def publish_diagnostics(self, periodic: bool = False, clock_publishers=()):
+        """``NS/plant`` with the arbiter's level, message and key-values; ERROR while more
+        than one node publishes ``/clock`` (``clock_publishers``)."""
+        node = self.node
+        d = self.arbiter.diagnostic(self._command_publishers(), node.steady.now().nanoseconds)
+        level, message = d.level, d.message
+        if len(clock_publishers) > 1:
+            level = Level.ERROR
+            message = (f"{len(clock_publishers)} publishers on /clock: "
+                       f"{', '.join(clock_publishers)}; one plant must host every sail of "
+                       "a domain (its sails parameter)")
+        self.diagnostics.publish(
+            cv.time_msg_ns(node.time_ns), level, message, [
+                ("time_s", f"{node.time_ns * 1e-9:.9f}"),
+                ("plant_run_id", self.run_id), *d.values], periodic)
+
+    def publish_state(self, time_ns: int, pattern: "ReflectivityPattern | None" = None):
+        pattern = pattern or self.arbiter.pattern
+        time_s = time_ns * 1e-9
+        if self.arbiter.periods % self.cfg["film_shape_every"] == 0:
+            self.film = self.plant.film_shape(self.state, pattern)
+            self.pub_film.publish(cv.film_shape_msg(*self.film, time_s,
+                                                    self.plant.params.film_radius_m))
+        obs = self.plant.observe(self.state, time_s, self.film[1])
+        # The IMU costs a message per period: only when someone listens. Its noise is
+        # drawn every period all the same, so a run's noise does not depend on who listens.
+        imu = cv.imu_msg(obs, self.cfg["imu_orientation_stddev_rad"],
+                         self.cfg["imu_rate_stddev_rad_s"], self.rng)
+        if self.pub_imu.get_subscription_count() > 0:
+            self.pub_imu.publish(imu)
+        msg = cv.sail_state_msg(obs)
+        msg.header.stamp = cv.time_msg_ns(time_ns)
+        self.pub_state.publish(msg)
