@@ -181,6 +181,20 @@ ensure_build() {
   say "build done in $((SECONDS - t0)) s"
 }
 
+# ----------------------------------------------------------------------------------
+# Node.js packages (package.json, pinned in package-lock.json): Foxglove's own libraries,
+# with which the suite decodes recordings as the Foxglove app does. `npm ci` again only
+# when the lock file is newer than what it installed.
+ensure_node_modules() {
+  local installed="$ROOT/node_modules/.package-lock.json"
+  if [[ -f "$installed" && ! "$ROOT/package-lock.json" -nt "$installed" ]]; then return 0; fi
+  command -v npm >/dev/null 2>&1 || die \
+    "npm not found; the suite decodes recordings with Foxglove's Node.js libraries. Install it: apt-get install nodejs npm"
+  say "installing the pinned Node.js packages (npm ci)"
+  (cd "$ROOT" && npm ci --no-audit --no-fund --loglevel=error >&2) \
+    || die "npm ci failed (above)"
+}
+
 prepare() {
   ensure_venv
   activate
@@ -216,9 +230,10 @@ cmd="${1:---help}"
 shift || true
 case "$cmd" in
   -h|--help|help) usage; exit 0 ;;
-  setup) prepare; say "ready ($MODE mode)" ;;
+  setup) prepare; ensure_node_modules; say "ready ($MODE mode)" ;;
   test)
     prepare
+    ensure_node_modules
     cd "$ROOT"
     exec python -m pytest "$@"
     ;;

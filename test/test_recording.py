@@ -1,14 +1,25 @@
-"""Graph tier: `./sail run` records every topic to MCAP and draws its plots from it.
+"""Graph tier: `./sail run` writes a bag directory that the ecosystem's own readers open,
+and draws its plots from it.
 
 One short closed-loop turn (the 3-D model with the flywheel, 0.1 rad, 2 s periods: 358
 periods, about 6 s of wall time) runs through ``run_scenario.main`` exactly as
-``./sail run`` does. The recording is then read back with mcap-ros2-support's reader,
-which decodes from the schemas in the file and knows nothing of sail_msgs, and checked
-against the run's result (the controller's Reorient result over DDS, in summary.json).
+``./sail run`` does. Its recording is then decoded, every message of it, by readers that
+know nothing of our packages and decode from the schemas in the file alone:
+
+- Foxglove's TypeScript libraries (``@mcap/core``, ``@foxglove/rosmsg`` with
+  ``ros2: true``, ``@foxglove/rosmsg2-serialization``), as the Foxglove app does
+  (``test/foxglove_decode.mjs``, run by Node.js);
+- ``rosbags``, from the bag directory (``metadata.yaml``) and from the bare MCAP file;
+
+and what each decodes is checked against the run's result (the controller's Reorient
+result over DDS, in summary.json) and the eq (21) books.
 """
 
+import dataclasses
 import json
 import math
+import re
+import subprocess
 import warnings
 from pathlib import Path
 
@@ -18,15 +29,16 @@ import yaml
 from mcap.reader import make_reader
 
 with warnings.catch_warnings():
-    # mcap-ros2-support 0.6 marks its reader module deprecated (with ROS 1's text);
-    # read_ros2_messages is still the reader the issue names.
+    # mcap-ros2-support 0.6 marks its reader module deprecated (with ROS 1's text).
     warnings.simplefilter("ignore", DeprecationWarning)
     from mcap_ros2.reader import read_ros2_messages
 
 from sail_bringup import run_scenario
 from sail_core.params import SailParameters
+from sail_ros_common import qos
 from sail_tools import plots, replay
 
+ROOT = Path(__file__).resolve().parents[1]
 NS = 1_000_000_000
 PERIOD_S = 2.0
 SCENARIO = {
@@ -44,10 +56,14 @@ GRAPH_TOPICS = {"/sail_state", "/imu", "/film_shape", "/reflectivity_cmd",
                 "/parameter_events"}
 EXACT_REL = 1e-12          # sums of the same float64 values, in the same order
 AREA_SUM_REL = 1e-9        # our plain sum against the monitor's compensated sum
+QOS_POLICIES = {"history": {"keep_last", "keep_all", "system_default", "unknown"},
+                "reliability": {"reliable", "best_effort", "system_default", "unknown"},
+                "durability": {"volatile", "transient_local", "system_default", "unknown"},
+                "liveliness": {"automatic", "manual_by_topic", "system_default", "unknown"}}
 
 
 def t_ns(stamp) -> int:
-    return stamp.sec * NS + stamp.nanosec
+    return stamp["sec"] * NS + stamp["nanosec"]
 
 
 @pytest.fixture(scope="module")
@@ -63,47 +79,151 @@ def recorded(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def messages(recorded):
-    """{topic: [(log_time_ns, decoded)]}, by mcap-ros2-support's reader alone. The action
-    feedback is left out: its type name has an '_' (Reorient_FeedbackMessage), which the
-    reader's vendored rosidl parser refuses (checked in test_feedback_...)."""
-    out = {}
-    topics = sorted(GRAPH_TOPICS - {"/reorient/_action/feedback"})
-    for m in read_ros2_messages(recorded["recording"], topics=topics):
-        out.setdefault(m.channel.topic, []).append((m.log_time_ns, m.ros_msg))
-    return out
+def mcap_summary(recorded):
+    with open(recorded["recording"], "rb") as f:
+        reader = make_reader(f)
+        return reader.get_header(), reader.get_summary()
+
+
+@pytest.fixture(scope="module")
+def foxglove(recorded, tmp_path_factory):
+    """What Foxglove's libraries decode: {"channels": {...}, "messages": {topic: [...]}}."""
+    out = tmp_path_factory.mktemp("foxglove") / "decoded.json"
+    done = subprocess.run(["node", str(ROOT / "test" / "foxglove_decode.mjs"),
+                           recorded["recording"], str(out)], cwd=ROOT,
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    return json.loads(out.read_text())
+
+
+def _plain(value):
+    """A rosbags message as the dicts and lists Foxglove's reader gives."""
+    if dataclasses.is_dataclass(value):
+        return {f.name: _plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return [_plain(v) for v in value]
+    return value.item() if isinstance(value, np.generic) else value
+
+
+def _rosbags_decode(path):
+    from rosbags.highlevel import AnyReader
+
+    out, counts = {}, {}
+    with AnyReader([Path(path)]) as reader:
+        for connection in reader.connections:
+            counts[connection.topic] = connection.msgcount
+        for connection, log_time, raw in reader.messages():
+            decoded = _plain(reader.deserialize(raw, connection.msgtype))
+            out.setdefault(connection.topic, []).append((log_time, decoded))
+    return out, counts
+
+
+@pytest.fixture(scope="module", params=["foxglove", "rosbags_bag_dir", "rosbags_file"])
+def decoded(request, recorded, foxglove):
+    """``{topic: [(log_time_ns, message as dicts)]}`` as each reader decodes the run."""
+    if request.param == "foxglove":
+        return {topic: [(int(t), m) for t, m in msgs]
+                for topic, msgs in foxglove["messages"].items()}
+    path = recorded["run_dir"] if request.param == "rosbags_bag_dir" else recorded["recording"]
+    return _rosbags_decode(path)[0]
 
 
 def turn_window(recorded):
     return 0, round(recorded["turn_time_s"] * NS)
 
 
-def test_the_file_follows_the_ros2_profile_with_embedded_schemas(recorded):
-    path = Path(recorded["recording"])
-    assert path.parent == Path(recorded["run_dir"]) and path.name == "recording.mcap"
-    with open(path, "rb") as f:
-        reader = make_reader(f)
-        header, summary = reader.get_header(), reader.get_summary()
+def test_the_run_folder_is_a_bag_directory_in_rosbag2s_layout(recorded, mcap_summary):
+    header, summary = mcap_summary
     assert header.profile == "ros2"
     topics = {c.topic: c for c in summary.channels.values()}
     assert set(topics) == GRAPH_TOPICS
-    for channel in topics.values():
-        schema = summary.schemas[channel.schema_id]
-        assert channel.message_encoding == "cdr"
+    meta = yaml.safe_load((Path(recorded["run_dir"]) / "metadata.yaml").read_text())
+    info = meta["rosbag2_bagfile_information"]
+    assert (info["version"], info["storage_identifier"], info["ros_distro"]) == \
+        (9, "mcap", "jazzy")
+    assert info["relative_file_paths"] == ["recording.mcap"]
+    # metadata.yaml says what the MCAP holds: its channels, types and counts.
+    counts = summary.statistics.channel_message_counts
+    listed = {t["topic_metadata"]["name"]: t for t in info["topics_with_message_count"]}
+    assert set(listed) == GRAPH_TOPICS
+    for topic, channel in topics.items():
+        entry = listed[topic]
+        assert entry["message_count"] == counts.get(channel.id, 0), topic
+        assert entry["topic_metadata"]["type"] == summary.schemas[channel.schema_id].name
+        assert entry["topic_metadata"]["serialization_format"] == channel.message_encoding \
+            == "cdr"
+        assert entry["topic_metadata"]["offered_qos_profiles"] == \
+            channel.metadata["offered_qos_profiles"]
+        assert re.fullmatch(r"RIHS01_[0-9a-f]{64}",
+                            entry["topic_metadata"]["type_description_hash"]), topic
+    assert info["message_count"] == sum(counts.values()) == summary.statistics.message_count
+    assert info["files"][0]["message_count"] == info["message_count"]
+    assert info["duration"]["nanoseconds"] == (summary.statistics.message_end_time
+                                               - summary.statistics.message_start_time)
+    assert [m.name for m in summary.metadata_indexes] == ["rosbag2"]
+
+
+def test_offered_qos_is_in_jazzys_form_and_names_the_publishers_profiles(mcap_summary):
+    _header, summary = mcap_summary
+    topics = {c.topic: c for c in summary.channels.values()}
+    for topic, channel in topics.items():
+        profiles = yaml.safe_load(channel.metadata["offered_qos_profiles"])
+        assert profiles, topic
+        for p in profiles:
+            for key, allowed in QOS_POLICIES.items():
+                assert p[key] in allowed, (topic, key, p[key])
+            for key in ("deadline", "lifespan", "liveliness_lease_duration"):
+                assert set(p[key]) == {"sec", "nsec"} and 0 <= p[key]["nsec"] < NS
+    # The plant's latched state: sail_ros_common.qos.LATCHED, as its one publisher offers.
+    (state,) = yaml.safe_load(topics["/sail_state"].metadata["offered_qos_profiles"])
+    assert state["reliability"] == qos.LATCHED.reliability.name.lower() == "reliable"
+    assert state["durability"] == qos.LATCHED.durability.name.lower() == "transient_local"
+    # Unset durations are RMW_DURATION_INFINITE (2^63 - 1 ns) as rosbag2 writes it.
+    assert state["deadline"]["sec"] * NS + state["deadline"]["nsec"] == 2**63 - 1
+
+
+def test_schemas_name_their_nested_types_as_the_fields_do(mcap_summary):
+    """rosbag2 Jazzy writes ``MSG: std_msgs/Header`` for a field ``std_msgs/Header
+    header``; ``MSG: std_msgs/msg/Header`` is what made Foxglove fail on 9 topics."""
+    _header, summary = mcap_summary
+    separator = "\n" + "=" * 80 + "\nMSG: "
+    for schema in summary.schemas.values():
         assert schema.encoding == "ros2msg"
-        assert yaml.safe_load(channel.metadata["offered_qos_profiles"])   # rosbag2 needs it
-    state = summary.schemas[topics["/sail_state"].schema_id]
-    assert state.name == "sail_msgs/msg/SailState"
-    text = state.data.decode()
-    # Every nested type is embedded, in rosbag2's layout.
-    for dep in ("std_msgs/msg/Header", "builtin_interfaces/msg/Time",
-                "geometry_msgs/msg/Quaternion", "geometry_msgs/msg/Vector3"):
-        assert f"{'=' * 80}\nMSG: {dep}\n" in text
-    assert text.startswith((Path(__file__).parents[1] / "src/sail_msgs/msg/SailState.msg")
-                           .read_text().rstrip("\n"))
+        blocks = schema.data.decode().split(separator)
+        names = [b.split("\n", 1)[0] for b in blocks[1:]]
+        assert len(names) == len(set(names)), schema.name
+        for name in names:
+            assert re.fullmatch(r"[a-z0-9_]+/(action/)?[A-Za-z0-9_]+", name), (schema.name, name)
+    state = next(s for s in summary.schemas.values() if s.name == "sail_msgs/msg/SailState")
+    own = (ROOT / "src/sail_msgs/msg/SailState.msg").read_text()
+    assert state.data.decode().startswith(own + separator)
 
 
-def test_counts_and_values_match_the_runs_result(recorded, messages):
+def test_foxglove_decodes_every_message(recorded, foxglove, mcap_summary):
+    _header, summary = mcap_summary
+    counts = summary.statistics.channel_message_counts
+    by_topic = {c.topic: counts.get(c.id, 0) for c in summary.channels.values()}
+    assert foxglove["profile"] == "ros2"
+    assert set(foxglove["channels"]) == GRAPH_TOPICS
+    for topic, channel in foxglove["channels"].items():
+        assert channel["errors"] == [], (topic, channel["schema"], channel["errors"])
+        assert channel["count"] == by_topic[topic], topic
+    assert sum(c["count"] for c in foxglove["channels"].values()) == \
+        summary.statistics.message_count
+
+
+def test_rosbags_decodes_every_message_from_the_bag_and_the_file(recorded, mcap_summary):
+    _header, summary = mcap_summary
+    counts = summary.statistics.channel_message_counts
+    by_topic = {c.topic: counts.get(c.id, 0) for c in summary.channels.values()}
+    for path in (recorded["run_dir"], recorded["recording"]):
+        messages, listed = _rosbags_decode(path)
+        assert listed == by_topic, path
+        assert {t: len(m) for t, m in messages.items()} == \
+            {t: n for t, n in by_topic.items() if n}, path
+
+
+def test_counts_and_values_match_the_runs_result(recorded, decoded):
     start, end = turn_window(recorded)
     period = round(PERIOD_S * NS)
     periods = (end - start) // period
@@ -111,59 +231,67 @@ def test_counts_and_values_match_the_runs_result(recorded, messages):
 
     # The plant's echo: one report per period of the turn, whose area x time books the
     # energy the controller reported (eq 21: w_s x area x period).
-    applied = [m for _, m in messages["/reflectivity_applied"] if t_ns(m.header.stamp) < end]
-    assert [t_ns(m.header.stamp) for m in applied] == list(range(start, end, period))
+    applied = [m for _, m in decoded["/reflectivity_applied"] if t_ns(m["header"]["stamp"]) < end]
+    assert [t_ns(m["header"]["stamp"]) for m in applied] == list(range(start, end, period))
     w_s = SailParameters().switching_power_w_m2
-    energy = w_s * sum(m.switched_area_m2 * m.period_s for m in applied)
+    energy = w_s * sum(m["switched_area_m2"] * m["period_s"] for m in applied)
     assert energy == pytest.approx(recorded["energy_j"], rel=AREA_SUM_REL)
     assert energy > 1e6          # the sector was on: a real turn, not an empty file
 
     # The power monitor's books at the end instant are the result's energy.
-    books = {t_ns(m.header.stamp): m.turn_energy_j for _, m in messages["/energy"]}
+    books = {t_ns(m["header"]["stamp"]): m["turn_energy_j"] for _, m in decoded["/energy"]}
     assert books[end] == pytest.approx(recorded["energy_j"], rel=EXACT_REL)
 
     # One command per period, plus the uniform film commanded at the end.
-    cmds = [t_ns(m.header.stamp) for _, m in messages["/reflectivity_cmd"]
-            if t_ns(m.header.stamp) <= end]
+    cmds = [t_ns(m["header"]["stamp"]) for _, m in decoded["/reflectivity_cmd"]
+            if t_ns(m["header"]["stamp"]) <= end]
     assert cmds == list(range(start, end + period, period))
 
     # Every state of the turn, once each (a state re-published before the first command
     # has the stamp 0); the final rate is the result's.
-    states = {t_ns(m.header.stamp): m for _, m in messages["/sail_state"]}
+    states = {t_ns(m["header"]["stamp"]): m for _, m in decoded["/sail_state"]}
     assert set(range(start, end + period, period)) <= set(states)
     final = states[end]
-    rate = math.hypot(final.omega_despun_rad_s.x, final.omega_despun_rad_s.y)
+    rate = math.hypot(final["omega_despun_rad_s"]["x"], final["omega_despun_rad_s"]["y"])
     assert rate == pytest.approx(recorded["final_rate_rad_s"], rel=1e-9)
-    assert final.turned_angle_rad == pytest.approx(SCENARIO["goal"]["turn_angle_rad"],
-                                                 abs=0.01)    # closed-loop arrival tolerance, rad
-    assert final.model == "multibody" and final.has_flywheel
+    assert final["turned_angle_rad"] == pytest.approx(SCENARIO["goal"]["turn_angle_rad"],
+                                                      abs=0.01)   # closed-loop arrival, rad
+    assert final["model"] == "multibody" and final["has_flywheel"]
 
     # The film shape (latched) every FILM_SHAPE_EVERY periods; the clock every period
     # from the first step on (its t = 0 tick is volatile and may precede the recorder).
-    film = {t_ns(m.header.stamp) for _, m in messages["/film_shape"]}
+    film = {t_ns(m["header"]["stamp"]) for _, m in decoded["/film_shape"]}
     assert set(range(start, end, FILM_SHAPE_EVERY * period)) <= film
-    clock = {t_ns(m.clock) for _, m in messages["/clock"]}
+    clock = {t_ns(m["clock"]) for _, m in decoded["/clock"]}
     assert set(range(start + period, end + period, period)) <= clock
 
+    # The action's feedback after every FEEDBACK_EVERY-th command, and its status: the
+    # goal succeeded (action_msgs/GoalStatus STATUS_SUCCEEDED = 4).
+    fb = [m["feedback"] for _, m in decoded["/reorient/_action/feedback"]]
+    n = (end - start) // period // FEEDBACK_EVERY
+    assert [t_ns(f["time_elapsed"]) for f in fb] == \
+        [(FEEDBACK_EVERY * k - 1) * period for k in range(1, n + 1)]
+    assert fb[-1]["energy_j"] <= recorded["energy_j"] and fb[-1]["remaining_error_rad"] >= 0
+    last_status = decoded["/reorient/_action/status"][-1][1]["status_list"]
+    assert [s["status"] for s in last_status] == [4]
 
-def test_log_time_is_the_simulated_stamp(recorded, messages):
+
+def test_log_time_is_the_simulated_stamp(recorded, decoded):
     for topic in ("/sail_state", "/energy", "/reflectivity_applied", "/imu"):
-        assert all(log == t_ns(m.header.stamp) for log, m in messages[topic]), topic
-    assert all(log == t_ns(m.clock) for log, m in messages["/clock"])
+        assert all(log == t_ns(m["header"]["stamp"]) for log, m in decoded[topic]), topic
+    assert all(log == t_ns(m["clock"]) for log, m in decoded["/clock"])
 
 
-def test_feedback_decodes_with_the_underscore_fallback(recorded):
-    start, end = turn_window(recorded)
-    period = round(PERIOD_S * NS)
+def test_mcap_ros2_support_reads_the_feedback_with_the_underscore_fallback(recorded):
+    """mcap-ros2-support 0.6's parser refuses ``_`` in a type name, which rosidl gives
+    every action type; ``./sail replay`` and the plots read it with the fallback of
+    :func:`sail_tools.recording.decoder_factory`."""
     with pytest.raises(Exception, match="Reorient_FeedbackMessage"):
         next(iter(read_ros2_messages(recorded["recording"],
                                      topics=["/reorient/_action/feedback"])))
     fb = [m.feedback for _, _, m in replay.read_messages(
         recorded["recording"], ["/reorient/_action/feedback"])]
-    # The controller sends feedback after every FEEDBACK_EVERY-th command.
-    n = (end - start) // period // FEEDBACK_EVERY
-    assert [t_ns(f.time_elapsed) for f in fb] == \
-        [(FEEDBACK_EVERY * k - 1) * period for k in range(1, n + 1)]
+    assert len(fb) == (round(recorded["turn_time_s"] / PERIOD_S)) // FEEDBACK_EVERY
     assert all(f.remaining_error_rad >= 0 and f.energy_j >= 0 for f in fb)
 
 

@@ -1,31 +1,39 @@
-"""Recorder node: every topic of the graph into one MCAP file, readable without our packages.
+"""Recorder node: every topic of the graph into a rosbag2 bag directory (``metadata.yaml``
+beside one MCAP file) readable without our packages, and/or served live over the Foxglove
+WebSocket protocol.
 
-Our replacement for `ros2 bag record -a -s mcap`, which the PyPI wheels do not ship.
+Our replacement for ``ros2 bag record -a -s mcap``, which the PyPI wheels do not ship.
 
 - Discovers topics every ``discovery_period_s`` and subscribes to each with ``raw=True``:
-  the serialized CDR bytes go to the file untouched, nothing is deserialized.
-- QoS follows the publishers, as rosbag2 does: reliable unless a publisher offers best
-  effort only, transient local if every publisher offers it (so a latched
+  the serialized CDR bytes go to the file (and the live view) untouched, nothing is
+  deserialized.
+- QoS follows the publishers as rosbag2 does (``Rosbag2QoS::adapt_request_to_offers`` in
+  ``rosbag2_storage/src/rosbag2_storage/qos.cpp``): reliable if every publisher offers
+  it, else best effort; transient local if every publisher offers it (so a latched
   ``sail_state`` or ``film_shape`` sent before the recorder joined is still recorded);
   the reader keeps all samples (KEEP_ALL), so a burst is queued, not dropped.
-- The file follows the MCAP ``ros2`` profile: message encoding ``cdr``, schema encoding
-  ``ros2msg`` holding the full message definition with every dependency (the rosbag2
-  layout: the type's own .msg text first, then for each nested type a line of 80 ``=``
-  and ``MSG: pkg/msg/Type``), and the offered QoS in each channel's
-  ``offered_qos_profiles``. The definitions are read from the ``.msg`` and ``.action``
-  files in each package's share folder (the ament index).
+- The file is what rosbag2 Jazzy's MCAP storage plugin writes (:mod:`.bag` names the
+  sources): profile ``ros2``, message encoding ``cdr``, one schema per type named
+  ``pkg/msg/Type`` in ``ros2msg`` encoding with the complete definition in rosbag2's
+  concatenated layout (:mod:`.ros2msg`), the offered QoS and the type hash in each
+  channel's metadata, and the ``rosbag2`` metadata record. On close, ``metadata.yaml``
+  is written beside it from the file's own summary (:func:`.bag.write_metadata`).
 - **log_time and publish_time are simulated time, in ns**: a message that begins with a
   ``std_msgs/Header`` (``sail_state``, ``film_shape``, ``energy``, ``reflectivity_*``,
-  ``imu``, ``/diagnostics``) is logged at its own ``header.stamp``; ``/clock`` at its
-  ``clock``; any other message (action feedback and status, ``/rosout``,
-  ``/parameter_events``) at the newest simulated time seen so far on the stamped topics.
-  A tool's time axis is then the simulation's, as in a ``use_sim_time`` graph.
+  ``imu``, ``/diagnostics``, ``sail_markers``) is logged at its own ``header.stamp``;
+  ``/clock`` at its ``clock``; any other message (action feedback and status, ``/tf``,
+  ``/rosout``, ``/parameter_events``) at the newest simulated time seen so far on the
+  stamped topics. A tool's time axis is then the simulation's, as in a ``use_sim_time``
+  graph.
+- ``--live-port``: the same channels and messages go to a Foxglove WebSocket server
+  (the ``foxglove-sdk`` package) on 127.0.0.1, which also broadcasts the simulated time,
+  so the Foxglove app connects to the running graph (``ws://127.0.0.1:PORT``).
 - On SIGINT or SIGTERM it takes what is still queued, closes the file (summary and index
-  written) and exits 0.
+  written, then ``metadata.yaml``) and exits 0.
 
 Command line (a console script of sail_tools)::
 
-    recorder --output FILE.mcap [--exclude REGEX] [--ros-args ...]
+    recorder [--output FILE.mcap] [--live-port PORT] [--exclude REGEX] [--ros-args ...]
 """
 
 from __future__ import annotations
@@ -39,112 +47,14 @@ import sys
 import time
 from pathlib import Path
 
+from . import bag
+from .ros2msg import DefinitionError, full_definition, own_definition, split_type
+
 NS = 1_000_000_000
-SEPARATOR = "=" * 80
-PRIMITIVES = {"bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16",
-              "uint16", "int32", "uint32", "int64", "uint64", "string", "wstring"}
-ACTION_SECTIONS = ("Goal", "Result", "Feedback")
-ACTION_WRAPPERS = {
-    # Types rosidl derives from an .action file, beyond its three sections.
-    "FeedbackMessage": "unique_identifier_msgs/UUID goal_id\n{name}_Feedback feedback\n",
-}
-
-
-class DefinitionError(LookupError):
-    """A message definition (or one it depends on) could not be found."""
-
-
-# -- message definitions (ros2msg) -----------------------------------------------------
-def _split_type(type_name: str) -> "tuple[str, str, str]":
-    parts = type_name.split("/")
-    if len(parts) == 3:
-        return parts[0], parts[1], parts[2]
-    if len(parts) == 2:
-        return parts[0], "msg", parts[1]
-    raise DefinitionError(f"'{type_name}' is not a ROS type name like pkg/msg/Type")
-
-
-def _share_dir(package: str) -> Path:
-    from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
-
-    try:
-        return Path(get_package_share_directory(package))
-    except PackageNotFoundError:
-        raise DefinitionError(f"package '{package}' is not in the ament index") from None
-
-
-def own_definition(type_name: str) -> str:
-    """The .msg text of one type (no dependencies), from its package's share folder.
-
-    ``pkg/msg/T`` reads ``share/pkg/msg/T.msg``. ``pkg/action/A_Goal`` (``_Result``,
-    ``_Feedback``) is that section of ``share/pkg/action/A.action``;
-    ``pkg/action/A_FeedbackMessage`` is the goal id plus the feedback, as rosidl makes it.
-    """
-    package, kind, name = _split_type(type_name)
-    share = _share_dir(package)
-    if kind == "msg":
-        path = share / "msg" / f"{name}.msg"
-        if not path.is_file():
-            raise DefinitionError(f"no definition of {type_name}: {path} does not exist")
-        return path.read_text(encoding="utf-8")
-    if kind == "action":
-        base, _, suffix = name.partition("_")
-        path = share / "action" / f"{base}.action"
-        if not path.is_file():
-            raise DefinitionError(f"no definition of {type_name}: {path} does not exist")
-        if suffix in ACTION_WRAPPERS:
-            return ACTION_WRAPPERS[suffix].format(name=base)
-        if suffix in ACTION_SECTIONS:
-            sections = re.split(r"^---\s*$", path.read_text(encoding="utf-8"),
-                                flags=re.MULTILINE)
-            return sections[ACTION_SECTIONS.index(suffix)].strip("\n") + "\n"
-    raise DefinitionError(f"no definition of {type_name}: only msg types and action "
-                          "goal/result/feedback types are recorded")
-
-
-def _dependencies(package: str, text: str) -> list:
-    """The complex field types of a .msg text, as ``pkg/msg/Type``, in order."""
-    out = []
-    for line in text.splitlines():
-        line = line.split("#", 1)[0].strip()
-        if not line:
-            continue
-        field_type = line.split()[0]
-        base = re.sub(r"\[.*\]$", "", field_type)       # arrays: T[], T[3], T[<=3]
-        base = re.sub(r"<=\d+$", "", base)               # bounded strings
-        if base in PRIMITIVES:
-            continue                                     # (constants are primitive too)
-        pkg, _, name = base.rpartition("/")
-        dep = f"{pkg or package}/msg/{name}"
-        if name.endswith(("_Goal", "_Result", "_Feedback")) and not pkg:
-            dep = f"{package}/action/{name}"             # a section of this package's action
-        if dep not in out:
-            out.append(dep)
-    return out
-
-
-def full_definition(type_name: str) -> str:
-    """The complete ``ros2msg`` definition of ``type_name`` (rosbag2's layout): its own
-    text, then each nested type once, breadth first, under ``=`` * 80 and ``MSG: T``."""
-    package = _split_type(type_name)[0]
-    root = own_definition(type_name)
-    parts = [root.rstrip("\n")]
-    seen = {type_name}
-    pending = _dependencies(package, root)
-    while pending:
-        dep = pending.pop(0)
-        if dep in seen:
-            continue
-        seen.add(dep)
-        text = own_definition(dep)
-        parts.append(f"{SEPARATOR}\nMSG: {dep}\n" + text.rstrip("\n"))
-        pending += _dependencies(_split_type(dep)[0], text)
-    return "\n".join(parts) + "\n"
-
 
 def message_class(type_name: str):
     """The generated Python class of ``pkg/msg/T`` or ``pkg/action/A_Suffix``."""
-    package, kind, name = _split_type(type_name)
+    package, kind, name = split_type(type_name)
     module = importlib.import_module(f"{package}.{kind}")
     if hasattr(module, name):
         return getattr(module, name)
@@ -195,45 +105,75 @@ def qos_for(publishers) -> "object":
                       else DurabilityPolicy.VOLATILE)
 
 
-def offered_qos_yaml(publishers) -> str:
-    """The channel's ``offered_qos_profiles``: a YAML list in rosbag2's layout."""
-    import yaml
+# -- where the messages go ------------------------------------------------------------
+class McapSink:
+    """The MCAP file of a bag directory, as rosbag2's MCAP storage plugin writes it."""
 
-    def duration(d):
-        ns = d.nanoseconds
-        if ns <= 0 or ns >= 2**63 - 1:     # "infinite", as rosbag2 writes it
-            return {"sec": 2147483647, "nsec": 4294967295}
-        return {"sec": ns // NS, "nsec": ns % NS}
-
-    profiles = []
-    for p in publishers:
-        q = p.qos_profile
-        profiles.append({
-            "history": int(q.history), "depth": int(q.depth),
-            "reliability": int(q.reliability), "durability": int(q.durability),
-            "deadline": duration(q.deadline), "lifespan": duration(q.lifespan),
-            "liveliness": int(q.liveliness),
-            "liveliness_lease_duration": duration(q.liveliness_lease_duration),
-            "avoid_ros_namespace_conventions": bool(q.avoid_ros_namespace_conventions)})
-    return yaml.safe_dump(profiles, sort_keys=False)
-
-
-# -- the node -------------------------------------------------------------------------
-class Recorder:
-    """Owns an rclpy node and an MCAP writer; :meth:`discover` subscribes to new topics."""
-
-    def __init__(self, node, output: Path, exclude: "str | None" = None):
+    def __init__(self, output: Path):
         from mcap.writer import CompressionType, Writer
 
-        self.node = node
         self.output = Path(output)
         self.output.parent.mkdir(parents=True, exist_ok=True)
         self._file = open(self.output, "wb")
         self.writer = Writer(self._file, compression=CompressionType.ZSTD)
         self.writer.start(profile="ros2", library="sail_tools recorder")
-        self.exclude = re.compile(exclude) if exclude else None
         self.schemas: dict = {}        # type name -> schema id
-        self.channels: dict = {}       # topic -> channel id
+
+    def add_channel(self, topic: str, type_name: str, definition: str, metadata: dict):
+        if type_name not in self.schemas:
+            self.schemas[type_name] = self.writer.register_schema(
+                name=type_name, encoding="ros2msg", data=definition.encode("utf-8"))
+        return self.writer.register_channel(topic=topic, message_encoding="cdr",
+                                            schema_id=self.schemas[type_name],
+                                            metadata=metadata)
+
+    def write(self, channel, t_ns: int, data: bytes, sequence: int) -> None:
+        self.writer.add_message(channel, log_time=t_ns, data=data, publish_time=t_ns,
+                                sequence=sequence)
+
+    def close(self) -> None:
+        self.writer.add_metadata("rosbag2", {"ROS_DISTRO": bag.ROS_DISTRO})
+        self.writer.finish()
+        self._file.close()
+        bag.write_metadata(self.output)
+
+
+class LiveSink:
+    """A Foxglove WebSocket server on 127.0.0.1 that serves the same channels live."""
+
+    def __init__(self, port: int):
+        import foxglove
+
+        self._foxglove = foxglove
+        self.server = foxglove.start_server(name="sail", host="127.0.0.1", port=port,
+                                            capabilities=[foxglove.Capability.Time])
+        self.last_time_ns = -1
+
+    def add_channel(self, topic: str, type_name: str, definition: str, metadata: dict):
+        schema = self._foxglove.Schema(name=type_name, encoding="ros2msg",
+                                       data=definition.encode("utf-8"))
+        return self._foxglove.Channel(topic, schema=schema, message_encoding="cdr",
+                                      metadata=metadata)
+
+    def write(self, channel, t_ns: int, data: bytes, sequence: int) -> None:
+        channel.log(data, log_time=t_ns)
+        if t_ns > self.last_time_ns:
+            self.last_time_ns = t_ns
+            self.server.broadcast_time(t_ns)
+
+    def close(self) -> None:
+        self.server.stop()
+
+
+# -- the node -------------------------------------------------------------------------
+class Recorder:
+    """Owns an rclpy node and the sinks; :meth:`discover` subscribes to new topics."""
+
+    def __init__(self, node, sinks, exclude: "str | None" = None):
+        self.node = node
+        self.sinks = list(sinks)
+        self.exclude = re.compile(exclude) if exclude else None
+        self.channels: dict = {}       # topic -> one channel handle per sink
         self.counts: dict = {}         # topic -> messages written
         self.skipped: dict = {}        # topic -> why it is not recorded
         self.subscriptions = []
@@ -264,34 +204,32 @@ class Recorder:
 
     def _subscribe(self, topic: str, type_name: str, pubs) -> None:
         cls = message_class(type_name)
-        if type_name not in self.schemas:
-            self.schemas[type_name] = self.writer.register_schema(
-                name=type_name, encoding="ros2msg",
-                data=full_definition(type_name).encode("utf-8"))
-        channel = self.writer.register_channel(
-            topic=topic, message_encoding="cdr", schema_id=self.schemas[type_name],
-            metadata={"offered_qos_profiles": offered_qos_yaml(pubs)})
-        self.channels[topic] = channel
+        definition = full_definition(type_name)
+        metadata = {"offered_qos_profiles": bag.offered_qos_yaml(pubs),
+                    "topic_type_hash": str(pubs[0].topic_type_hash)}
+        channels = [sink.add_channel(topic, type_name, definition, metadata)
+                    for sink in self.sinks]
+        self.channels[topic] = channels
         self.counts[topic] = 0
         stamped = starts_with_stamp(type_name)
 
-        def on_message(data: bytes, topic=topic, channel=channel, stamped=stamped):
+        def on_message(data: bytes, topic=topic, channels=channels, stamped=stamped):
             t_ns = cdr_stamp_ns(data) if stamped else None
             if t_ns is None:
                 t_ns = self.sim_time_ns
             else:
                 self.sim_time_ns = max(self.sim_time_ns, t_ns)
             self.counts[topic] += 1
-            self.writer.add_message(channel, log_time=t_ns, data=data, publish_time=t_ns,
-                                    sequence=self.counts[topic])
+            for sink, channel in zip(self.sinks, channels):
+                sink.write(channel, t_ns, data, self.counts[topic])
             self.last_message_wall = time.monotonic()
 
         self.subscriptions.append(self.node.create_subscription(
             cls, topic, on_message, qos_for(pubs), raw=True))
 
     def close(self) -> None:
-        self.writer.finish()
-        self._file.close()
+        for sink in self.sinks:
+            sink.close()
 
 
 def main(argv=None) -> int:
@@ -302,7 +240,11 @@ def main(argv=None) -> int:
 
     argv = sys.argv if argv is None else argv
     parser = argparse.ArgumentParser(prog="recorder", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--output", required=True, help="the MCAP file to write")
+    parser.add_argument("--output", default=None, help="the MCAP file to write; "
+                        "metadata.yaml goes beside it")
+    parser.add_argument("--live-port", type=int, default=None,
+                        help="serve the topics live over the Foxglove WebSocket protocol "
+                        "on 127.0.0.1:PORT")
     parser.add_argument("--exclude", default=None, help="regular expression: topics not "
                         "to record")
     parser.add_argument("--discovery-period-s", type=float, default=0.1,
@@ -311,16 +253,26 @@ def main(argv=None) -> int:
                         help="rclpy executor: the EventsExecutor (about 3x less overhead "
                         "per message) or the SingleThreadedExecutor")
     args = parser.parse_args(remove_ros_args(argv)[1:])
+    if args.output is None and args.live_port is None:
+        parser.error("give --output FILE.mcap, --live-port PORT or both")
     stop = []
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda signum, frame: stop.append(signum))
-    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
-    node = rclpy.create_node("recorder")
+    sinks = []
     try:
-        rec = Recorder(node, Path(args.output), args.exclude)
+        if args.output is not None:
+            sinks.append(McapSink(Path(args.output)))
+        if args.live_port is not None:
+            sinks.append(LiveSink(args.live_port))
     except OSError as exc:
         print(f"recorder: cannot write {args.output}: {exc.strerror}", file=sys.stderr)
         return 2
+    except RuntimeError as exc:        # foxglove: the port is taken
+        print(f"recorder: cannot serve on port {args.live_port}: {exc}", file=sys.stderr)
+        return 2
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    node = rclpy.create_node("recorder")
+    rec = Recorder(node, sinks, args.exclude)
     if args.executor == "events":
         from rclpy.experimental import EventsExecutor
         executor = EventsExecutor()
@@ -345,7 +297,9 @@ def main(argv=None) -> int:
         node.destroy_node()
         rclpy.try_shutdown()
     total = sum(rec.counts.values())
-    print(f"recorder: wrote {total} messages on {len(rec.channels)} topics to {rec.output} "
+    where = " and ".join(([args.output] if args.output else [])
+                         + ([f"ws://127.0.0.1:{args.live_port}"] if args.live_port else []))
+    print(f"recorder: wrote {total} messages on {len(rec.channels)} topics to {where} "
           f"(CPU {time.process_time():.2f} s)", file=sys.stderr)
     return 0
 
