@@ -153,11 +153,16 @@ activate() {
 
 # ----------------------------------------------------------------------------------
 # The build: colcon, only when something it builds from is newer than the last build.
+# What colcon builds: src/, and in wheel mode vendor/ (interface packages the wheels lack;
+# a native install has its own).
+BASE_PATHS=(src)
+if [[ $MODE == wheels ]]; then BASE_PATHS+=(vendor); fi
+
 needs_build() {
   local stamp="$ROOT/install/.sail-built"
   [[ -f "$stamp" ]] || return 0
   # Any file colcon builds from: sources, package.xml, setup.py, interfaces, config.
-  [[ -n "$(find "$ROOT/src" "$ROOT/colcon.meta" -newer "$stamp" -type f \
+  [[ -n "$(cd "$ROOT" && find "${BASE_PATHS[@]}" colcon.meta -newer "$stamp" -type f \
             -not -name '*.pyc' -not -path '*/.hypothesis/*' -print -quit)" ]]
 }
 
@@ -169,11 +174,14 @@ ensure_build() {
   if command -v flock >/dev/null 2>&1; then flock 9; fi
   if ! needs_build; then exec 9>&-; return 0; fi
   local t0=$SECONDS started="$ROOT/build/.sail-build-started.$$"
-  say "building the workspace with colcon (the packages in src/)"
+  say "building the workspace with colcon (the packages in ${BASE_PATHS[*]})"
   # The stamp takes the time the build started, so an edit made during it is seen next time.
   touch "$started"
+  # --symlink-install leaves a link in build/ to every source file; one whose file was
+  # deleted (or renamed) would be globbed by setup.py and fail the build.
+  find "$ROOT/build" -xtype l -delete 2>/dev/null || true
   (cd "$ROOT" && colcon --log-base build/log build \
-      --base-paths src --build-base build --install-base install \
+      --base-paths "${BASE_PATHS[@]}" --build-base build --install-base install \
       --metas colcon.meta --symlink-install --event-handlers console_cohesion- console_stderr+ >&2) \
     || { rm -f "$started"; die "colcon build failed (above; logs in build/log)"; }
   mv "$started" "$ROOT/install/.sail-built"

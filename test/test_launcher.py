@@ -1,4 +1,5 @@
-"""Graph tier: the launcher starts processes, reports a node that dies, and stops them."""
+"""Graph tier: the launcher starts the processes of a launch file, reports a node that
+dies, and stops them."""
 
 import json
 import signal
@@ -14,12 +15,12 @@ LAUNCH = str(Path(get_package_prefix("sail_bringup")) / "lib" / "sail_bringup" /
 
 
 def test_launcher_exits_non_zero_when_a_node_dies(tmp_path):
-    graph = tmp_path / "graph.yaml"
+    graph = tmp_path / "graph.launch.yaml"
     graph.write_text(
-        "nodes:\n"
-        "  - {package: sail_controller, executable: power_monitor, name: power_monitor}\n"
-        "  - {package: sail_dynamics, executable: plant, name: plant,\n"
-        "     parameters: {mode: realtime}}\n")
+        "launch:\n"
+        "  - node: {pkg: sail_controller, exec: power_monitor, name: power_monitor}\n"
+        "  - node: {pkg: sail_dynamics, exec: plant, name: plant,\n"
+        "           param: [{name: mode, value: realtime}]}\n")
     proc = subprocess.Popen([LAUNCH, str(graph),
                              "--log-dir", str(tmp_path / "logs")],
                             stderr=subprocess.PIPE, text=True)
@@ -40,9 +41,9 @@ def test_launcher_exits_non_zero_when_a_node_dies(tmp_path):
 
 
 def test_launcher_passes_sigterm_on_and_exits_zero(tmp_path):
-    graph = tmp_path / "graph.yaml"
-    graph.write_text("nodes:\n"
-                     "  - {package: sail_dynamics, executable: plant, name: plant}\n")
+    graph = tmp_path / "graph.launch.yaml"
+    graph.write_text("launch:\n"
+                     "  - node: {pkg: sail_dynamics, exec: plant, name: plant}\n")
     proc = subprocess.Popen([LAUNCH, str(graph)],
                             stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 30
@@ -79,24 +80,24 @@ def _isolated_install(tmp_path):
 
 
 def test_installed_graph_and_scenarios_work_in_an_isolated_install(tmp_path):
-    """The graph and parameter files and the scenarios are found through the ament index
-    and refer only to files of their own install (a path into another package's share
-    folder resolves only in a merged or symlinked install). Then the installed launcher
-    starts the installed graph."""
+    """The launch file, its parameter files and the scenarios are found through the
+    ament index and refer only to files of their own install (a path into another
+    package's share folder resolves only in a merged or symlinked install). Then the
+    installed launcher starts the installed launch file."""
     prefix, env = _isolated_install(tmp_path)
     probe = subprocess.run([sys.executable, "-c", (
         "import json; from sail_bringup import paths; "
-        "from sail_bringup.launch import load_graph_file; "
-        "specs = load_graph_file(paths.config_file('graph.yaml')); "
-        "print(json.dumps({'graph': str(paths.config_file('graph.yaml')), "
+        "from sail_bringup.launch_file import load_launch_file; "
+        "specs = load_launch_file(paths.launch_file()); "
+        "print(json.dumps({'graph': str(paths.launch_file()), "
         "'params': [p for s in specs for p in s.params_files], "
         "'scenarios': sorted(str(p) for p in paths.scenarios_dir().glob('*.yaml'))}))")],
         env=env, capture_output=True, text=True)
     assert probe.returncode == 0, probe.stderr
     found = json.loads(probe.stdout)
     share = prefix / "share" / "sail_bringup"
-    assert Path(found["graph"]) == share / "config" / "graph.yaml"
-    assert len(found["params"]) == 3
+    assert Path(found["graph"]) == share / "launch" / "sail.launch.yaml"
+    assert len(found["params"]) == 4
     for path in [found["graph"], *found["params"], *found["scenarios"]]:
         assert Path(path).is_file() and not Path(path).is_symlink(), path
         assert Path(path).is_relative_to(share), path
@@ -110,7 +111,8 @@ def test_installed_graph_and_scenarios_work_in_an_isolated_install(tmp_path):
         lines.append(proc.stderr.readline())
     proc.send_signal(signal.SIGTERM)
     assert proc.wait(timeout=30) == 0, "".join(lines) + proc.stderr.read()
-    assert any("graph up: plant, power_monitor, controller" in ln for ln in lines), lines
+    assert any("graph up: plant, power_monitor, controller, sail_markers" in ln
+               for ln in lines), lines
 
 
 def _processes_naming(text: str) -> list:

@@ -34,6 +34,7 @@ with warnings.catch_warnings():
     from mcap_ros2.reader import read_ros2_messages
 
 from sail_bringup import run_scenario
+from sail_core import attitude
 from sail_core.params import SailParameters
 from sail_ros_common import qos
 from sail_tools import plots, replay
@@ -53,7 +54,8 @@ FILM_SHAPE_EVERY = 10      # plant parameter film_shape_every (default)
 GRAPH_TOPICS = {"/sail_state", "/imu", "/film_shape", "/reflectivity_cmd",
                 "/reflectivity_applied", "/energy", "/clock", "/diagnostics",
                 "/reorient/_action/feedback", "/reorient/_action/status", "/rosout",
-                "/parameter_events"}
+                "/parameter_events", "/sail_markers", "/tf"}
+MARKERS_PERIOD_S = 10.0    # markers node parameter markers_period_s (config/markers.yaml)
 EXACT_REL = 1e-12          # sums of the same float64 values, in the same order
 AREA_SUM_REL = 1e-9        # our plain sum against the monitor's compensated sum
 QOS_POLICIES = {"history": {"keep_last", "keep_all", "system_default", "unknown"},
@@ -319,3 +321,111 @@ def test_the_run_draws_every_plot_from_its_recording(recorded):
     data = plots.load_series(recorded["recording"])
     assert data["state"]["t_s"][0] == 0.0
     assert data["energy"]["turn_energy_j"][-1] >= recorded["energy_j"]
+
+
+def _vec(p) -> np.ndarray:
+    return np.array([p["x"], p["y"], p["z"]])
+
+
+def _quat(q) -> np.ndarray:
+    return np.array([q["x"], q["y"], q["z"], q["w"]])
+
+
+def test_the_markers_show_the_film_and_the_axes_of_each_state(recorded, decoded):
+    """Each marker array against the state and the held pattern of its stamp: the
+    low-reflectivity panels are the sector's (floor(lambda/Delta) or one more, centred on
+    the commanded azimuth within a panel: the quantisation rule of
+    sail_dynamics.core.switching), the spin axis is z_B of the state's attitude, the /tf
+    carries the attitude and the spin phase, and the target axis is where the closed
+    loop arrived."""
+    params = SailParameters()
+    delta = 2 * math.pi / params.panel_count
+    states = {t_ns(m["header"]["stamp"]): m for _, m in decoded["/sail_state"]}
+    applied = {t_ns(m["header"]["stamp"]): m for _, m in decoded["/reflectivity_applied"]}
+    arrays = [m["markers"] for _, m in decoded["/sail_markers"]]
+    stamps = [t_ns(a[0]["header"]["stamp"]) for a in arrays]
+    period = round(MARKERS_PERIOD_S * NS)
+    assert stamps == list(range(0, stamps[-1] + 1, period))
+    assert stamps[-1] >= round(recorded["turn_time_s"] * NS) - period
+    sector_seen = 0
+    for stamp, markers in zip(stamps, arrays):
+        by_ns = {m["ns"]: m for m in markers}
+        assert {m["header"]["frame_id"] for m in markers} == {"inertial", "despun", "body"}
+        state, held = states[stamp], applied[stamp]
+        film = by_ns["film"]
+        assert film["header"]["frame_id"] == "despun" and film["type"] == 11  # TRIANGLE_LIST
+        points = np.array([[q["x"], q["y"], q["z"]] for q in film["points"]])
+        colours = np.array([[c["r"], c["g"], c["b"]] for c in film["colors"]])
+        assert len(points) == 6 * params.panel_count
+        radii = np.hypot(points[:, 0], points[:, 1])
+        assert np.allclose(radii.min(), params.hub_radius_m) and \
+            np.allclose(radii.max(), params.film_radius_m)
+        # A panel is low when its colour is the darker of the two drawn.
+        panel_colour = colours[::6].sum(axis=1)
+        low = panel_colour < panel_colour.max() - 1e-9
+        if held["width_rad"] > 0 and held["reflectivity_inside"] < held["reflectivity_outside"]:
+            sector_seen += 1
+            n = int(low.sum())
+            assert math.floor(held["width_rad"] / delta) <= n <= \
+                math.floor(held["width_rad"] / delta) + 1
+            centre = points.reshape(-1, 6, 3)[low].mean(axis=(0, 1))
+            off = math.remainder(math.atan2(centre[1], centre[0])
+                                 - held["center_azimuth_rad"], 2 * math.pi)
+            assert abs(off) <= delta, (stamp, off)
+        else:
+            assert not low.any()
+        z_b = attitude.rotate(_quat(state["q_despun_to_inertial"]), [0.0, 0.0, 1.0])
+        arrow = by_ns["spin_axis"]["points"]
+        direction = _vec(arrow[1]) - _vec(arrow[0])
+        assert np.allclose(direction / np.linalg.norm(direction), z_b, atol=1e-12)
+    assert sector_seen > 3
+    # /tf at every state: inertial -> despun is the attitude, despun -> body the spin phase.
+    for _, tf in decoded["/tf"]:
+        first, second = tf["transforms"]
+        stamp = t_ns(first["header"]["stamp"])
+        state = states[stamp]
+        assert (first["header"]["frame_id"], first["child_frame_id"]) == ("inertial", "despun")
+        assert (second["header"]["frame_id"], second["child_frame_id"]) == ("despun", "body")
+        assert np.allclose(_quat(first["transform"]["rotation"]),
+                           attitude.normalize(_quat(state["q_despun_to_inertial"])), atol=1e-15)
+        q = _quat(second["transform"]["rotation"])
+        assert abs(math.remainder(2 * math.atan2(q[2], q[3]) - state["spin_phase_rad"],
+                                  2 * math.pi)) < 1e-12
+    # The target axis drawn is where the closed loop took z_B (its arrival tolerance).
+    end = states[round(recorded["turn_time_s"] * NS)]
+    target = by_ns["target_axis"]["points"]
+    target = _vec(target[1]) / np.linalg.norm(_vec(target[1]))
+    z_end = attitude.rotate(_quat(end["q_despun_to_inertial"]), [0.0, 0.0, 1.0])
+    assert math.acos(min(1.0, float(np.dot(target, z_end)))) < 0.01
+
+
+def _field(message, path):
+    for name in path:
+        message = message[name]
+    return message
+
+
+def test_the_foxglove_layout_plots_fields_the_recording_holds(foxglove):
+    """Every topic and message path of docs/foxglove/sail.json is in the recording and
+    resolves to numbers (as Foxglove's Plot panel reads them), and the 3D panel shows
+    the markers in the inertial frame."""
+    layout = json.loads((ROOT / "docs" / "foxglove" / "sail.json").read_text())
+    panels = layout["configById"]
+    kinds = {key.split("!")[0] for key in panels}
+    assert {"3D", "Plot", "DiagnosticSummary"} <= kinds
+    three_d = next(v for k, v in panels.items() if k.startswith("3D!"))
+    assert set(three_d["topics"]) <= set(foxglove["channels"])
+    assert three_d["followTf"] == "inertial"
+    plotted = [p["value"] for k, v in panels.items() if k.startswith("Plot!") for p in v["paths"]]
+    assert len(plotted) >= 8
+    for value in plotted:
+        topic, *path = value.split(".")
+        assert foxglove["channels"][topic]["count"] > 0, value
+        numbers = [_field(m, path) for _, m in foxglove["messages"][topic]]
+        assert all(isinstance(x, (int, float)) for x in numbers), value
+    diagnostics = next(v for k, v in panels.items() if k.startswith("DiagnosticSummary!"))
+    assert diagnostics["topicToRender"] in foxglove["channels"]
+    # Every panel named in the layout tree is configured, and every configured one shown.
+    def leaves(node):
+        return [node] if isinstance(node, str) else leaves(node["first"]) + leaves(node["second"])
+    assert sorted(leaves(layout["layout"])) == sorted(panels)

@@ -19,6 +19,7 @@ setup(
     entry_points={
         "console_scripts": [
             "recorder = sail_tools.recorder:main",
+            "markers = sail_tools.nodes.markers_node:main",
             "replay = sail_tools.replay:main",
             "paper = sail_tools.paper_cli:main",
             "trade = sail_tools.trade:main",

@@ -10,10 +10,12 @@ wheels do not ship.
 
 Command line::
 
-    launch GRAPH.yaml        (console script of sail_bringup; ./sail launch)
+    launch [FILE.launch.yaml] [NAME:=VALUE ...]   (console script of sail_bringup; ./sail launch)
 
-where GRAPH.yaml lists ``nodes:`` entries with ``package``, ``executable``, ``name``
-and optional ``params_files``, ``remap`` (a mapping) and ``args``.
+FILE.launch.yaml is a launch file in ``ros2 launch``'s YAML frontend (the subset that
+:mod:`.launch_file` reads); the default is the installed
+``share/sail_bringup/launch/sail.launch.yaml``, and ``NAME:=VALUE`` sets its arguments,
+as with ``ros2 launch sail_bringup sail.launch.yaml NAME:=VALUE``.
 
 From Python, a :class:`NodeSpec` may also carry a command ``prefix`` (e.g.
 ``["ip", "netns", "exec", "NS"]`` to start the node in a network namespace; the prefix
@@ -53,6 +55,8 @@ class NodeSpec:
     args: list = field(default_factory=list)
     prefix: list = field(default_factory=list)   # argv put before the executable
     env: dict = field(default_factory=dict)      # added to the graph's environment
+    namespace: str = ""
+    ros_args: list = field(default_factory=list)  # more arguments after --ros-args
 
     def command(self) -> list:
         """The argv that starts the node, like `ros2 run PACKAGE EXECUTABLE --ros-args ...`."""
@@ -63,13 +67,15 @@ class NodeSpec:
             raise FileNotFoundError(f"package '{self.package}' has no executable "
                                     f"'{self.executable}' ({exe})")
         argv = [*self.prefix, str(exe), *self.args, "--ros-args", "-r", f"__node:={self.name}"]
+        if self.namespace:
+            argv += ["-r", f"__ns:={'/' + self.namespace.lstrip('/')}"]
         for path in self.params_files:
             argv += ["--params-file", str(path)]
         for key, value in self.parameters.items():
             argv += ["-p", f"{key}:={_ros_literal(value)}"]
         for src, dst in self.remap.items():
             argv += ["-r", f"{src}:={dst}"]
-        return argv
+        return argv + list(self.ros_args)
 
 
 def _ros_literal(value) -> str:
@@ -195,34 +201,6 @@ class Graph:
         return False
 
 
-def load_graph_file(path: "str | Path") -> list:
-    """Read a GRAPH.yaml file into NodeSpecs; paths in it are relative to the file."""
-    import yaml
-
-    path = Path(path)
-    data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
-    nodes = data.get("nodes")
-    if not isinstance(nodes, list) or not nodes:
-        raise ValueError(f"{path}: 'nodes' must be a non-empty list")
-    allowed = {"package", "executable", "name", "params_files", "remap", "parameters", "args"}
-    specs = []
-    for i, entry in enumerate(nodes):
-        if not isinstance(entry, dict):
-            raise ValueError(f"{path}: nodes[{i}] must be a mapping")
-        unknown = set(entry) - allowed
-        if unknown:
-            raise ValueError(f"{path}: nodes[{i}] has unknown keys {sorted(unknown)}; "
-                             f"allowed: {sorted(allowed)}")
-        missing = {"package", "executable", "name"} - set(entry)
-        if missing:
-            raise ValueError(f"{path}: nodes[{i}] lacks {sorted(missing)}")
-        files = [str((path.parent / p).resolve()) for p in entry.get("params_files", [])]
-        specs.append(NodeSpec(entry["package"], entry["executable"], entry["name"], files,
-                              dict(entry.get("remap", {})), dict(entry.get("parameters", {})),
-                              list(entry.get("args", []))))
-    return specs
-
-
 def _catch_stop_signals() -> list:
     """SIGINT and SIGTERM append to the returned list instead of killing this process."""
     stop = []
@@ -253,19 +231,29 @@ def main(argv=None) -> int:
     import argparse
 
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("graph", nargs="?", default=None,
-                        help="GRAPH.yaml listing the nodes to start (default: the installed "
-                        "share/sail_bringup/config/graph.yaml)")
+    parser.add_argument("launch_file", nargs="?", default=None,
+                        help="FILE.launch.yaml in ros2 launch's YAML frontend (default: the "
+                        "installed share/sail_bringup/launch/sail.launch.yaml)")
+    parser.add_argument("arguments", nargs="*", metavar="NAME:=VALUE",
+                        help="launch arguments of the file")
     parser.add_argument("--log-dir", default=None, help="write each node's output here")
     parser.add_argument("--timeout", type=float, default=20.0,
                         help="seconds to wait for the graph to come up")
     args = parser.parse_args(argv)
-    from .paths import config_file
+    from .launch_file import LaunchFileError, load_launch_file, parse_launch_arguments
+    from .paths import launch_file
 
+    if args.launch_file and ":=" in args.launch_file:
+        args.arguments.insert(0, args.launch_file)
+        args.launch_file = None
     try:
-        specs = load_graph_file(args.graph or config_file("graph.yaml"))
-    except (OSError, ValueError) as exc:
+        specs = load_launch_file(args.launch_file or launch_file(),
+                                 parse_launch_arguments(args.arguments))
+    except LaunchFileError as exc:
         print(f"launch: {exc}", file=sys.stderr)
+        return 2
+    if not specs:
+        print("launch: the launch file starts no node with these arguments", file=sys.stderr)
         return 2
     stop = _catch_stop_signals()  # before any child exists, so no signal is missed
     graph = Graph(specs, log_dir=args.log_dir).start()

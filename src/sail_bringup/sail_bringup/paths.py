@@ -18,8 +18,13 @@ def share_dir() -> Path:
 
 
 def config_file(name: str) -> Path:
-    """An installed graph or parameter file, e.g. ``config_file("graph.yaml")``."""
+    """An installed parameter file, e.g. ``config_file("plant.yaml")``."""
     return share_dir() / "config" / name
+
+
+def launch_file(name: str = "sail.launch.yaml") -> Path:
+    """An installed launch file: ``share/sail_bringup/launch/NAME``."""
+    return share_dir() / "launch" / name
 
 
 def scenarios_dir() -> Path:

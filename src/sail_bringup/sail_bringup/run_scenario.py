@@ -25,8 +25,9 @@ from rclpy.signals import SignalHandlerOptions
 from sail_msgs.action import Reorient
 from sail_ros_common.conversions import PHASE_NAMES
 
-from .launch import Graph, GraphTimeout, NodeDied, NodeSpec
-from .paths import find_scenario, scenarios_dir
+from .launch import Graph, GraphTimeout, NodeDied
+from .launch_file import load_launch_file
+from .paths import find_scenario, launch_file, scenarios_dir
 from .reorient_client import ResultTimeout, wait_for_result
 from .scenario import Scenario, ScenarioError, load_scenario
 
@@ -41,38 +42,42 @@ def write_parameter_files(sc: Scenario, run_dir: Path) -> dict:
     files = {}
     for node, values in (("plant", sc.plant_parameters()),
                          ("controller", sc.controller_parameters()),
-                         ("power_monitor", sc.power_monitor_parameters())):
+                         ("power_monitor", sc.power_monitor_parameters()),
+                         (MARKERS, sc.markers_parameters())):
         path = run_dir / f"{node}.yaml"
         path.write_text(yaml.safe_dump({node: {"ros__parameters": values}}, sort_keys=True))
         files[node] = path
     return files
 
 
-def graph_specs(sc: Scenario, files: dict) -> list:
-    controller_remap = {"attitude_estimate": "imu"} if sc.estimator else {}
-    return [
-        NodeSpec("sail_dynamics", "plant", "plant", [files["plant"]]),
-        NodeSpec("sail_controller", "power_monitor", "power_monitor", [files["power_monitor"]]),
-        NodeSpec("sail_controller", "controller", "controller", [files["controller"]],
-                 remap=controller_remap),
-    ]
-
-
 RECORDER = "recorder"
+MARKERS = "sail_markers"
 RECORDING_FILE = "recording.mcap"
-"""Wall time given to DDS, once every endpoint is seen here, to match the nodes with each
-other (each pair of participants discovers the other on its own; under load it lags
-what this process sees by some 0.1 s). Not a guarantee: see wait_until_wired."""
+LIVE_PORT = 8765
+"""The Foxglove app's default port for a WebSocket connection."""
 
 
-def recorder_spec(run_dir: Path) -> NodeSpec:
-    return NodeSpec("sail_tools", "recorder", RECORDER,
-                    args=["--output", str(run_dir / RECORDING_FILE)])
+def graph_specs(sc: Scenario, files: dict, recorder_args: "list | None" = None) -> list:
+    """The nodes of ``sail_bringup/launch/sail.launch.yaml`` with the run's parameter
+    files: plant, power monitor and controller; with ``recorder_args`` also the recorder
+    (first, so that it stops last) and the markers node."""
+    import shlex
+
+    extra = recorder_args is not None
+    return load_launch_file(launch_file(), {
+        "plant_params": str(files["plant"]),
+        "power_monitor_params": str(files["power_monitor"]),
+        "controller_params": str(files["controller"]),
+        "attitude_estimate": "imu" if sc.estimator else "attitude_estimate",
+        "markers": str(extra).lower(), "markers_params": str(files[MARKERS]),
+        "record": str(extra).lower(),
+        "recorder_args": shlex.join(recorder_args or [])})
 
 
-def graph_edges(sc: Scenario) -> list:
+def graph_edges(sc: Scenario, with_markers: bool = False) -> list:
     """``(topic, publisher node, subscriber node)`` of the README's diagram."""
-    edges = [("/reflectivity_cmd", "controller", "plant"),
+    markers = [("/sail_state", "plant", MARKERS), ("/reflectivity_applied", "plant", MARKERS)]
+    edges = (markers if with_markers else []) + [("/reflectivity_cmd", "controller", "plant"),
              ("/sail_state", "plant", "controller"),
              ("/reflectivity_applied", "plant", "power_monitor"),
              ("/energy", "power_monitor", "controller"),
@@ -198,11 +203,15 @@ def expected_turn_time_s(sc: Scenario) -> "float | None":
         return None
 
 
-def run(sc: Scenario, run_dir: Path, progress: Progress, record: bool = False) -> dict:
+def run(sc: Scenario, run_dir: Path, progress: Progress, record: bool = False,
+        live_port: "int | None" = None) -> dict:
     """Run ``sc`` through a fresh graph; return the summary (see README).
 
-    ``record``: a recorder process writes every topic to ``run_dir/recording.mcap``
-    (see :mod:`.recorder`); the goal is sent once it listens on every topic.
+    ``record``: a recorder process writes every topic to ``run_dir/recording.mcap`` and
+    ``run_dir/metadata.yaml`` (a bag directory, see :mod:`sail_tools.recorder`);
+    ``live_port``: it serves them over the Foxglove WebSocket protocol on that port. With
+    either, the markers node draws the sail in 3-D, and the goal is sent once the
+    recorder listens on every topic.
     """
     files = write_parameter_files(sc, run_dir)
     wall0 = time.monotonic()
@@ -214,16 +223,17 @@ def run(sc: Scenario, run_dir: Path, progress: Progress, record: bool = False) -
     executor = rclpy.executors.SingleThreadedExecutor(context=context)
     executor.add_node(node)
     client = ActionClient(node, Reorient, "reorient")
-    # The recorder starts first, so it is the last to be told to stop.
-    specs = ([recorder_spec(run_dir)] if record else []) + graph_specs(sc, files)
+    recorder_args = (["--output", str(run_dir / RECORDING_FILE)] if record else []) + \
+        (["--live-port", str(live_port)] if live_port is not None else [])
+    specs = graph_specs(sc, files, recorder_args or None)
     graph = Graph(specs, log_dir=run_dir / "logs").start()
     start_error = {}
     try:
         graph.wait_until_up(30.0, probe_node=node)
         if not client.wait_for_server(timeout_sec=30.0):
             raise GraphTimeout("the controller's reorient action server did not appear")
-        wait_until_wired(node, graph, graph_edges(sc))
-        if record:
+        wait_until_wired(node, graph, graph_edges(sc, with_markers=bool(recorder_args)))
+        if recorder_args:
             wait_for_recorder(node, graph)
 
         def on_feedback(msg):
@@ -331,7 +341,13 @@ def main(argv=None) -> int:
     parser.add_argument("--output", default=None, help="run folder (default: runs/NAME-TIME)")
     parser.add_argument("--no-record", action="store_true",
                         help=f"no {RECORDING_FILE} (and so no plots)")
-    parser.add_argument("--no-plots", action="store_true", help="record, but draw no plots")
+    parser.add_argument("--no-plots", action="store_true", help="record, but draw no plots "
+                        "and no report")
+    parser.add_argument("--live", action="store_true", help="serve the running graph over "
+                        "the Foxglove WebSocket protocol (open ws://127.0.0.1:PORT in "
+                        "Foxglove; layout docs/foxglove/sail.json)")
+    parser.add_argument("--live-port", type=int, default=LIVE_PORT,
+                        help=f"the port of --live (default {LIVE_PORT})")
     args = parser.parse_args(argv)
     if args.demo:
         path = scenarios_dir() / DEMO_SCENARIO
@@ -352,7 +368,11 @@ def main(argv=None) -> int:
     if not args.json:
         print(f"running {sc.name}: {sc.description}".rstrip(": "), file=sys.stderr)
     try:
-        summary = run(sc, run_dir.resolve(), progress, record=not args.no_record)
+        if args.live and not args.json:
+            print(f"live: Foxglove WebSocket on ws://127.0.0.1:{args.live_port}",
+                  file=sys.stderr)
+        summary = run(sc, run_dir.resolve(), progress, record=not args.no_record,
+                      live_port=args.live_port if args.live else None)
     except (GraphTimeout, NodeDied, RuntimeError) as exc:
         print(f"run: {exc}", file=sys.stderr)
         return 1

@@ -118,6 +118,28 @@ class Scenario:
         keep = {k: float(v) for k, v in self.parameters.items() if k == "switching_power_w_m2"}
         return {"use_sim_time": True, **keep, **self.power_monitor}
 
+    def markers_parameters(self) -> dict:
+        """The markers node: the film's geometry, and the goal's target for z_B in I as
+        the controller resolves it from the sail's initial state (none drawn for a goal
+        the controller will refuse)."""
+        import numpy as np
+
+        from sail_controller.core.goals import TARGETS, Goal
+        from sail_controller.core.reorient_action import GoalError
+        from sail_core.observation import initial_observation
+        from sail_core.params import SailParameters
+
+        params = SailParameters.from_mapping(self.parameters)
+        goal = Goal(**self.goal_fields())
+        start = initial_observation(params, self.model, self.with_flywheel)
+        try:
+            target = TARGETS[Target(goal.target_type)](goal, start, params).axis_inertial
+        except GoalError:
+            target = np.zeros(3)
+        return {"use_sim_time": True, "film_radius_m": params.film_radius_m,
+                "hub_radius_m": params.hub_radius_m, "panel_count": params.panel_count,
+                "target_axis": [float(v) for v in np.asarray(target)]}
+
 
 def _choice(data, key, allowed, where, default):
     value = data.get(key, default)

@@ -1,39 +1,99 @@
-"""The launcher's graph files and command lines (no processes started here)."""
+"""The launch files (ros2 launch's YAML frontend, the subset sail_bringup.launch_file
+reads) and the launcher's command lines; no processes started here."""
+
+import re
 
 import pytest
+from ament_index_python.packages import get_package_share_directory
 
-from sail_bringup.launch import NodeSpec, load_graph_file
+from sail_bringup import paths
+from sail_bringup.launch import NodeSpec
+from sail_bringup.launch_file import LaunchFileError, load_launch_file, parse_launch_arguments
 
 
-def test_graph_file_paths_are_relative_to_the_file(tmp_path):
-    (tmp_path / "cfg").mkdir()
-    graph = tmp_path / "cfg" / "graph.yaml"
-    graph.write_text(
-        "nodes:\n"
-        "  - {package: sail_dynamics, executable: plant, name: plant,\n"
-        "     params_files: [plant.yaml], remap: {imu: /sensors/imu},\n"
-        "     parameters: {publish_period_s: 0.5, model: paper, lockstep: true}}\n")
-    (spec,) = load_graph_file(graph)
-    assert spec.params_files == [str((tmp_path / "cfg" / "plant.yaml").resolve())]
+def _write(tmp_path, text):
+    path = tmp_path / "x.launch.yaml"
+    path.write_text(text)
+    return path
+
+
+def test_a_node_with_its_params_remaps_namespace_and_args(tmp_path):
+    path = _write(tmp_path, """
+launch:
+  - arg: {name: where, default: /sensors}
+  - node:
+      pkg: sail_dynamics
+      exec: plant
+      name: plant
+      namespace: sail
+      args: "--flag 'two words'"
+      param:
+        - from: $(find-pkg-share sail_bringup)/config/plant.yaml
+        - {name: model, value: paper}
+        - {name: control_period_s, value: 0.5}
+      remap:
+        - {from: imu, to: $(var where)/imu}
+""")
+    (spec,) = load_launch_file(path)
+    share = get_package_share_directory("sail_bringup")
+    assert spec.params_files == [f"{share}/config/plant.yaml"]
     argv = spec.command()
-    assert argv[1:] == [
-        "--ros-args", "-r", "__node:=plant",
-        "--params-file", str((tmp_path / "cfg" / "plant.yaml").resolve()),
-        "-p", "publish_period_s:=0.5", "-p", "model:=paper", "-p", "lockstep:=true",
-        "-r", "imu:=/sensors/imu"]
     assert argv[0].endswith("/lib/sail_dynamics/plant")
+    assert argv[1:] == [
+        "--flag", "two words", "--ros-args", "-r", "__node:=plant", "-r", "__ns:=/sail",
+        "--params-file", f"{share}/config/plant.yaml",
+        "-p", "model:=paper", "-p", "control_period_s:=0.5", "-r", "imu:=/sensors/imu"]
+
+
+def test_arguments_given_win_and_conditions_drop_nodes(tmp_path):
+    path = _write(tmp_path, """
+launch:
+  - arg: {name: extra, default: "false"}
+  - node: {pkg: sail_dynamics, exec: plant, name: plant}
+  - node: {pkg: sail_controller, exec: controller, name: controller, if: $(var extra)}
+  - node: {pkg: sail_controller, exec: power_monitor, unless: $(var extra)}
+""")
+    assert [s.name for s in load_launch_file(path)] == ["plant", "power_monitor"]
+    assert [s.name for s in load_launch_file(path, {"extra": "True"})] == ["plant", "controller"]
+
+
+def test_the_installed_launch_file_is_the_graph(tmp_path):
+    specs = load_launch_file(paths.launch_file())
+    assert [s.name for s in specs] == ["plant", "power_monitor", "controller", "sail_markers"]
+    share = paths.share_dir()
+    for spec, name in zip(specs, ("plant", "power_monitor", "controller", "markers")):
+        assert spec.params_files == [str(share / "config" / f"{name}.yaml")]
+    with_recorder = load_launch_file(paths.launch_file(), {
+        "record": "true", "markers": "false", "recorder_args": "--output /tmp/r.mcap"})
+    assert [s.name for s in with_recorder] == ["recorder", "plant", "power_monitor",
+                                               "controller"]
+    assert with_recorder[0].args == ["--output", "/tmp/r.mcap"]
 
 
 @pytest.mark.parametrize("text, complaint", [
-    ("nodes: []\n", "non-empty list"),
-    ("nodes:\n  - {package: a, executable: b}\n", "lacks ['name']"),
-    ("nodes:\n  - {package: a, executable: b, name: c, colour: red}\n", "unknown keys ['colour']"),
+    ("nodes: []\n", "one key, 'launch'"),
+    ("launch:\n  - node: {exec: b}\n", "lacks ['pkg']"),
+    ("launch:\n  - node: {pkg: a, exec: b, colour: red}\n", "unknown keys ['colour']"),
+    ("launch:\n  - include: {file: x.launch.yaml}\n", "action 'include'"),
+    ("launch:\n  - arg: {name: a}\n", "launch argument 'a' is required"),
+    ("launch:\n  - node: {pkg: a, exec: $(var nope)}\n", "$(var nope): no such launch argument"),
+    ("launch:\n  - node: {pkg: a, exec: $(command ls)}\n", "not a substitution"),
+    ("launch:\n  - node: {pkg: $(find-pkg-share no_such_pkg), exec: b}\n",
+     "package 'no_such_pkg' is not in the ament index"),
+    ("launch:\n  - node: {pkg: a, exec: b, if: maybe}\n", "condition 'maybe'"),
+    ("launch:\n  - node: {pkg: a, exec: b, remap: [{from: x}]}\n", "give 'from' and 'to'"),
 ])
-def test_graph_file_errors_name_the_problem(tmp_path, text, complaint):
-    graph = tmp_path / "graph.yaml"
-    graph.write_text(text)
-    with pytest.raises(ValueError, match=__import__("re").escape(complaint)):
-        load_graph_file(graph)
+def test_launch_file_errors_name_the_problem(tmp_path, text, complaint):
+    with pytest.raises(LaunchFileError, match=re.escape(complaint)):
+        load_launch_file(_write(tmp_path, text))
+
+
+def test_arguments_the_file_does_not_declare_are_refused(tmp_path):
+    path = _write(tmp_path, "launch:\n  - node: {pkg: sail_dynamics, exec: plant}\n")
+    with pytest.raises(LaunchFileError, match=re.escape("no launch argument ['typo']")):
+        load_launch_file(path, parse_launch_arguments(["typo:=1"]))
+    with pytest.raises(LaunchFileError, match="must be NAME:=VALUE"):
+        parse_launch_arguments(["typo=1"])
 
 
 def test_unknown_executable_is_named():
