@@ -40,15 +40,45 @@ def _exec_depends(package: str) -> set:
     return {e.text.strip() for tag in ("depend", "exec_depend") for e in root.iter(tag)}
 
 
-def _imported_workspace_packages(package: str) -> set:
+ROSDEP_KEYS = {
+    # Python modules that are not ROS packages, and their rosdep keys: Debian's packages
+    # where Debian has them, else the pip keys of rosdep.yaml at the repository root.
+    "numpy": "python3-numpy", "yaml": "python3-yaml", "matplotlib": "python3-matplotlib",
+    "mcap": "python3-mcap-pip", "mcap_ros2": "python3-mcap-ros2-support-pip",
+    "foxglove": "python3-foxglove-sdk-pip",
+}
+NOT_IMPORTED = {"sail_msgs": {"rosidl_default_runtime", "builtin_interfaces", "std_msgs",
+                              "geometry_msgs", "action_msgs"}}   # CMake, not Python
+
+
+def _imports(package: str) -> set:
+    """Top-level modules the package's own code imports, the standard library left out."""
     found = set()
     for path in (SRC / package / package).rglob("*.py"):
         for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
             names = ([a.name for a in node.names] if isinstance(node, ast.Import) else
                      [node.module] if isinstance(node, ast.ImportFrom) and node.level == 0
                      else [])
-            found |= {n.split(".")[0] for n in names if n and n.split(".")[0] in PACKAGES}
-    return found - {package}
+            found |= {n.split(".")[0] for n in names if n}
+    return found - set(sys.stdlib_module_names) - {"__future__", package}
+
+
+def _dependency_keys(package: str) -> set:
+    """The rosdep keys (or ROS package names) the imports of ``package`` need."""
+    from ament_index_python.packages import PackageNotFoundError, get_package_prefix
+
+    keys = set()
+    for module in _imports(package):
+        if module in ROSDEP_KEYS:
+            keys.add(ROSDEP_KEYS[module])
+            continue
+        try:
+            get_package_prefix(module)      # a ROS package: its name is its key
+        except PackageNotFoundError:
+            pytest.fail(f"{package} imports '{module}', which is neither a ROS package nor "
+                        "in ROSDEP_KEYS: add its rosdep key")
+        keys.add(module)
+    return keys
 
 
 def test_the_flight_software_does_not_depend_on_the_simulation():
@@ -56,10 +86,41 @@ def test_the_flight_software_does_not_depend_on_the_simulation():
     assert not depends & {"sail_dynamics", "sail_tools", "sail_bringup"}, depends
 
 
-@pytest.mark.parametrize("package", [p for p in PACKAGES if p != "sail_msgs"])
-def test_every_workspace_package_imported_is_declared(package):
-    missing = _imported_workspace_packages(package) - _exec_depends(package)
-    assert not missing, f"{package} imports {sorted(missing)} without declaring them"
+@pytest.mark.parametrize("package", PACKAGES)
+def test_package_xml_declares_exactly_what_the_package_imports(package):
+    """Every import is an exec_depend of package.xml (a native install gets it from
+    rosdep), and every exec_depend is imported (or, for an interface package, used by
+    its CMake)."""
+    declared = _exec_depends(package)
+    needed = _dependency_keys(package) | NOT_IMPORTED.get(package, set())
+    assert not needed - declared, f"{package} imports, undeclared: {sorted(needed - declared)}"
+    assert not declared - needed, f"{package} declares, unused: {sorted(declared - needed)}"
+
+
+def test_the_pip_only_dependencies_have_rosdep_keys():
+    """The keys of ROSDEP_KEYS that no distribution's rosdep database has are defined in
+    rosdep.yaml, to pip packages pinned in requirements/python.lock."""
+    import yaml
+
+    local = yaml.safe_load((ROOT / "rosdep.yaml").read_text())
+    lock = {line.split("==")[0].lower() for line in
+            (ROOT / "requirements" / "python.lock").read_text().splitlines()
+            if "==" in line}
+    for key in (k for k in ROSDEP_KEYS.values() if k.endswith("-pip")):
+        (pip_name,) = local[key]["ubuntu"]["pip"]["packages"]
+        assert pip_name.lower() in lock, key
+
+
+@pytest.mark.parametrize("package", PACKAGES)
+def test_every_package_ships_its_license_readme_and_changelog(package):
+    folder = SRC / package
+    assert (folder / "LICENSE").read_text() == (ROOT / "LICENSE").read_text()
+    root = ElementTree.parse(folder / "package.xml").getroot()
+    assert root.findtext("license") == "Apache-2.0"
+    assert (folder / "README.md").read_text().startswith(f"# {package}\n")
+    changelog = (folder / "CHANGELOG.rst").read_text()
+    assert f"Changelog for package {package}" in changelog
+    assert root.findtext("version") in changelog
 
 
 def test_no_source_file_is_long_without_a_reason():

@@ -7,16 +7,17 @@
   <maintainer email="sail-dev@example.org">Solar sail GNC developers</maintainer>
   <license>Apache-2.0</license>
 
-  <exec_depend>sail_core</exec_depend>
-  <exec_depend>sail_ros_common</exec_depend>
-  <exec_depend>sail_msgs</exec_depend>
-  <exec_depend>sail_dynamics</exec_depend>
   <exec_depend>sail_controller</exec_depend>
+  <exec_depend>sail_core</exec_depend>
+  <exec_depend>sail_dynamics</exec_depend>
+  <exec_depend>sail_msgs</exec_depend>
+  <exec_depend>sail_ros_common</exec_depend>
   <exec_depend>sail_tools</exec_depend>
-  <exec_depend>rclpy</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>rclpy</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

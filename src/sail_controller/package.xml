@@ -8,12 +8,11 @@
   <license>Apache-2.0</license>
 
   <exec_depend>sail_core</exec_depend>
-  <exec_depend>sail_ros_common</exec_depend>
   <exec_depend>sail_msgs</exec_depend>
-  <exec_depend>rclpy</exec_depend>
-  <exec_depend>builtin_interfaces</exec_depend>
-  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>sail_ros_common</exec_depend>
   <exec_depend>action_msgs</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

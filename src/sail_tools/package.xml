@@ -7,15 +7,24 @@
   <maintainer email="sail-dev@example.org">Solar sail GNC developers</maintainer>
   <license>Apache-2.0</license>
 
-  <exec_depend>sail_core</exec_depend>
-  <exec_depend>sail_ros_common</exec_depend>
-  <exec_depend>sail_msgs</exec_depend>
-  <exec_depend>sail_dynamics</exec_depend>
   <exec_depend>sail_controller</exec_depend>
-  <exec_depend>rclpy</exec_depend>
+  <exec_depend>sail_core</exec_depend>
+  <exec_depend>sail_dynamics</exec_depend>
+  <exec_depend>sail_msgs</exec_depend>
+  <exec_depend>sail_ros_common</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
-  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>tf2_msgs</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
+  <exec_depend>python3-foxglove-sdk-pip</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-mcap-pip</exec_depend>
+  <exec_depend>python3-mcap-ros2-support-pip</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -30,8 +30,9 @@ import signal
 import subprocess
 import sys
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
+
+from .launch_file import NodeSpec  # noqa: F401  (the launcher's node, re-exported)
 
 
 class NodeDied(RuntimeError):
@@ -40,48 +41,6 @@ class NodeDied(RuntimeError):
 
 class GraphTimeout(RuntimeError):
     """The graph did not come up in time."""
-
-
-@dataclass
-class NodeSpec:
-    """One node process to start."""
-
-    package: str
-    executable: str
-    name: str
-    params_files: list = field(default_factory=list)
-    remap: dict = field(default_factory=dict)
-    parameters: dict = field(default_factory=dict)
-    args: list = field(default_factory=list)
-    prefix: list = field(default_factory=list)   # argv put before the executable
-    env: dict = field(default_factory=dict)      # added to the graph's environment
-    namespace: str = ""
-    ros_args: list = field(default_factory=list)  # more arguments after --ros-args
-
-    def command(self) -> list:
-        """The argv that starts the node, like `ros2 run PACKAGE EXECUTABLE --ros-args ...`."""
-        from ament_index_python.packages import get_package_prefix
-
-        exe = Path(get_package_prefix(self.package)) / "lib" / self.package / self.executable
-        if not os.access(exe, os.X_OK):
-            raise FileNotFoundError(f"package '{self.package}' has no executable "
-                                    f"'{self.executable}' ({exe})")
-        argv = [*self.prefix, str(exe), *self.args, "--ros-args", "-r", f"__node:={self.name}"]
-        if self.namespace:
-            argv += ["-r", f"__ns:={'/' + self.namespace.lstrip('/')}"]
-        for path in self.params_files:
-            argv += ["--params-file", str(path)]
-        for key, value in self.parameters.items():
-            argv += ["-p", f"{key}:={_ros_literal(value)}"]
-        for src, dst in self.remap.items():
-            argv += ["-r", f"{src}:={dst}"]
-        return argv + list(self.ros_args)
-
-
-def _ros_literal(value) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    return repr(value) if isinstance(value, float) else str(value)
 
 
 class Graph:
@@ -199,6 +158,49 @@ class Graph:
     def __exit__(self, *exc):
         self.stop()
         return False
+
+
+def wait_until_wired(node, graph: Graph, edges, timeout_s: float = 15.0) -> None:
+    """Block until every publisher and subscriber of ``edges`` is seen in the graph.
+
+    A node's name shows before its endpoints are discovered by the others. The books no
+    longer depend on it (``reflectivity_applied`` and ``energy`` are transient-local, and
+    the controller re-sends a command a waiting plant did not get), but a turn that
+    starts wired starts on time, and its recording is whole.
+    """
+    deadline = time.monotonic() + timeout_s
+    while True:
+        graph.check()
+        missing = [(t, p, s) for t, p, s in edges
+                   if p not in {e.node_name for e in node.get_publishers_info_by_topic(t)}
+                   or s not in {e.node_name for e in node.get_subscriptions_info_by_topic(t)}]
+        if not missing:
+            return
+        if time.monotonic() > deadline:
+            raise GraphTimeout(f"not wired within {timeout_s} s: " + ", ".join(
+                f"{t} ({p} -> {s})" for t, p, s in missing))
+        time.sleep(0.05)
+
+
+def wait_for_subscriber(node, graph: Graph, subscriber: str, timeout_s: float = 15.0) -> None:
+    """Block until node ``subscriber`` (the recorder) subscribes to every topic that has
+    a publisher, so that it hears the turn's first message."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        graph.check()
+        missing = []
+        for topic, _types in node.get_topic_names_and_types():
+            if not [p for p in node.get_publishers_info_by_topic(topic)
+                    if p.node_name != subscriber]:
+                continue
+            if subscriber not in {s.node_name for s in node.get_subscriptions_info_by_topic(topic)}:
+                missing.append(topic)
+        if not missing:
+            return
+        if time.monotonic() > deadline:
+            raise GraphTimeout(f"{subscriber} did not subscribe within {timeout_s} s to: "
+                               + ", ".join(sorted(missing)))
+        time.sleep(0.05)
 
 
 def _catch_stop_signals() -> list:

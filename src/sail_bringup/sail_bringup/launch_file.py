@@ -26,14 +26,55 @@ from __future__ import annotations
 import os
 import re
 import shlex
+from dataclasses import dataclass, field
 from pathlib import Path
-
-from .launch import NodeSpec
 
 SUBSTITUTION = re.compile(r"\$\(([a-z-]+)((?:\s+[^\s()]+)*)\s*\)")
 NODE_KEYS = {"pkg", "exec", "name", "namespace", "args", "param", "remap", "ros_args",
              "if", "unless"}
 ARG_KEYS = {"name", "default", "description"}
+
+
+@dataclass
+class NodeSpec:
+    """One node process to start."""
+
+    package: str
+    executable: str
+    name: str
+    params_files: list = field(default_factory=list)
+    remap: dict = field(default_factory=dict)
+    parameters: dict = field(default_factory=dict)
+    args: list = field(default_factory=list)
+    prefix: list = field(default_factory=list)   # argv put before the executable
+    env: dict = field(default_factory=dict)      # added to the graph's environment
+    namespace: str = ""
+    ros_args: list = field(default_factory=list)  # more arguments after --ros-args
+
+    def command(self) -> list:
+        """The argv that starts the node, like `ros2 run PACKAGE EXECUTABLE --ros-args ...`."""
+        from ament_index_python.packages import get_package_prefix
+
+        exe = Path(get_package_prefix(self.package)) / "lib" / self.package / self.executable
+        if not os.access(exe, os.X_OK):
+            raise FileNotFoundError(f"package '{self.package}' has no executable "
+                                    f"'{self.executable}' ({exe})")
+        argv = [*self.prefix, str(exe), *self.args, "--ros-args", "-r", f"__node:={self.name}"]
+        if self.namespace:
+            argv += ["-r", f"__ns:={'/' + self.namespace.lstrip('/')}"]
+        for path in self.params_files:
+            argv += ["--params-file", str(path)]
+        for key, value in self.parameters.items():
+            argv += ["-p", f"{key}:={_ros_literal(value)}"]
+        for src, dst in self.remap.items():
+            argv += ["-r", f"{src}:={dst}"]
+        return argv + list(self.ros_args)
+
+
+def _ros_literal(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return repr(value) if isinstance(value, float) else str(value)
 
 
 class LaunchFileError(ValueError):

@@ -25,7 +25,7 @@ from rclpy.signals import SignalHandlerOptions
 from sail_msgs.action import Reorient
 from sail_ros_common.conversions import PHASE_NAMES
 
-from .launch import Graph, GraphTimeout, NodeDied
+from .launch import Graph, GraphTimeout, NodeDied, wait_for_subscriber, wait_until_wired
 from .launch_file import load_launch_file
 from .paths import find_scenario, launch_file, scenarios_dir
 from .reorient_client import ResultTimeout, wait_for_result
@@ -85,49 +85,6 @@ def graph_edges(sc: Scenario, with_markers: bool = False) -> list:
     if sc.estimator:
         edges.append(("/imu", "plant", "controller"))
     return edges
-
-
-def wait_until_wired(node, graph: Graph, edges, timeout_s: float = 15.0) -> None:
-    """Block until every publisher and subscriber of ``edges`` is seen in the graph.
-
-    A node's name shows before its endpoints are discovered by the others. The books no
-    longer depend on it (``reflectivity_applied`` and ``energy`` are transient-local, and
-    the controller re-sends a command a waiting plant did not get), but a turn that
-    starts wired starts on time, and its recording is whole.
-    """
-    deadline = time.monotonic() + timeout_s
-    while True:
-        graph.check()
-        missing = [(t, p, s) for t, p, s in edges
-                   if p not in {e.node_name for e in node.get_publishers_info_by_topic(t)}
-                   or s not in {e.node_name for e in node.get_subscriptions_info_by_topic(t)}]
-        if not missing:
-            return
-        if time.monotonic() > deadline:
-            raise GraphTimeout(f"not wired within {timeout_s} s: " + ", ".join(
-                f"{t} ({p} -> {s})" for t, p, s in missing))
-        time.sleep(0.05)
-
-
-def wait_for_recorder(node, graph: Graph, timeout_s: float = 15.0) -> None:
-    """Block until the recorder subscribes to every topic that has a publisher, so the
-    turn's first message is recorded (the goal goes out after this)."""
-    deadline = time.monotonic() + timeout_s
-    while True:
-        graph.check()
-        missing = []
-        for topic, _types in node.get_topic_names_and_types():
-            if not [p for p in node.get_publishers_info_by_topic(topic)
-                    if p.node_name != RECORDER]:
-                continue
-            if RECORDER not in {s.node_name for s in node.get_subscriptions_info_by_topic(topic)}:
-                missing.append(topic)
-        if not missing:
-            return
-        if time.monotonic() > deadline:
-            raise GraphTimeout(f"the recorder did not subscribe within {timeout_s} s to: "
-                               + ", ".join(sorted(missing)))
-        time.sleep(0.05)
 
 
 def make_goal(sc: Scenario) -> Reorient.Goal:
@@ -234,7 +191,7 @@ def run(sc: Scenario, run_dir: Path, progress: Progress, record: bool = False,
             raise GraphTimeout("the controller's reorient action server did not appear")
         wait_until_wired(node, graph, graph_edges(sc, with_markers=bool(recorder_args)))
         if recorder_args:
-            wait_for_recorder(node, graph)
+            wait_for_subscriber(node, graph, RECORDER)
 
         def on_feedback(msg):
             start_error.setdefault("rad", msg.feedback.remaining_error_rad)
@@ -307,6 +264,8 @@ def print_summary(summary: dict, stream=sys.stdout):
     ]
     if summary.get("recording"):
         rows.append(("recording", f"{summary['recording']}  (./sail replay FILE)"))
+    if summary.get("report"):
+        rows.append(("report", f"{summary['report']}  (opens in any browser, offline)"))
     if summary.get("plots"):
         folder = Path(summary["plots"][0]).parent
         rows.append(("plots", f"{folder}/: " + ", ".join(Path(p).name
@@ -391,6 +350,9 @@ def main(argv=None) -> int:
         summary["plots"] = [str(p) for p in make_plots(
             summary["recording"], run_dir.resolve() / "plots", title=sc.name,
             end_s=summary["turn_time_s"])]
+        from sail_tools.report import write_report
+
+        summary["report"] = str(write_report(summary["recording"], run_dir.resolve(), summary))
         summary["plots_wall_time_s"] = time.monotonic() - plots_wall0
     (run_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     if args.json:

@@ -8,6 +8,7 @@ fails here.
 
 import io
 import math
+from pathlib import Path
 
 import pytest
 from builtin_interfaces.msg import Duration
@@ -17,7 +18,7 @@ from rclpy.serialization import serialize_message
 from sail_bringup.run_scenario import Progress
 from sail_msgs.action import Reorient
 from sail_msgs.msg import EnergyReport, FilmShape, SailState
-from sail_tools import recorder, recording, replay
+from sail_tools import recorder, recording, replay, ros2msg
 
 NS = 1_000_000_000
 
@@ -28,19 +29,23 @@ def decode(type_name: str, msg):
 
 
 def test_full_definition_embeds_each_nested_type_once_in_rosbag2_layout():
+    """rosbag2 Jazzy's LocalMessageDefinitionSource: the file's text, then each nested
+    type once, depth first, each type's dependencies sorted, named as its field names it,
+    after "\\n" and the two-line delimiter."""
     text = recorder.full_definition("sail_msgs/msg/SailState")
-    blocks = text.split("=" * 80 + "\n")
+    blocks = text.split("\n" + "=" * 80 + "\n")
     names = [b.splitlines()[0] for b in blocks[1:]]
-    assert names == ["MSG: std_msgs/msg/Header", "MSG: geometry_msgs/msg/Quaternion",
-                     "MSG: geometry_msgs/msg/Vector3", "MSG: builtin_interfaces/msg/Time"]
-    assert blocks[0].startswith("# State of the spinning solar sail")
+    assert names == ["MSG: geometry_msgs/Quaternion", "MSG: geometry_msgs/Vector3",
+                     "MSG: std_msgs/Header", "MSG: builtin_interfaces/Time"]
+    own = Path(__file__).resolve().parents[2] / "sail_msgs" / "msg" / "SailState.msg"
+    assert blocks[0] == own.read_text()      # the file as it is, its last newline kept
 
 
 def test_dependencies_skip_primitives_constants_arrays_and_bounds():
     text = ("uint8 CAUSE_NONE = 0\nfloat64[] radius_m  # m\nstring<=8 name\n"
             "geometry_msgs/Vector3[3] axes\nHeaderless[<=2] local\n# comment only\n")
-    assert recorder._dependencies("pkg", text) == ["geometry_msgs/msg/Vector3",
-                                                   "pkg/msg/Headerless"]
+    assert ros2msg.dependencies("pkg/msg/X", text) == ["geometry_msgs/Vector3", "pkg/Headerless"]
+    assert ros2msg.dependencies("pkg/action/A_Feedback", "Local x\n") == ["pkg/action/Local"]
 
 
 def test_sail_state_round_trips_through_the_embedded_definition():
