@@ -25,12 +25,15 @@ commands:
   paper [ARGS...]    the paper's Tables 1 and 2 and the film-shape claim, ours beside theirs
                      (--figure [film|tables|all]: Fig. 2 and the tables chart as PNG)
   run SCENARIO       one scenario (a file, or an installed name such as table1_pi) through
-                     the node graph: progress, summary, recording.mcap
-                     and plots in runs/NAME-TIME/ (--json, --quiet, --no-record, --no-plots)
+                     the node graph: progress, summary, a bag directory (metadata.yaml,
+                     recording.mcap), report.html and plots in runs/NAME-TIME/ (--json,
+                     --quiet, --no-record, --no-plots, --live: serve it to Foxglove)
   replay FILE.mcap   what a recording holds: topics, counts, the turn (--json, --plots DIR)
   trade [ARGS...]    time-energy trade-off over the sector angle, both configurations (PNG)
   bench [--json]     benchmarks: core steps/s, batch sail-steps/s, graph real-time factor
-  launch [GRAPH]     start the graph's nodes (default: sail_bringup's config/graph.yaml)
+  launch [FILE] [NAME:=VALUE...]
+                     start the graph of a launch file (default: sail_bringup's
+                     launch/sail.launch.yaml, as `ros2 launch sail_bringup sail.launch.yaml`)
   node PKG EXE [...] run one executable of the workspace (like `ros2 run`)
   exec CMD [...]     run any command in the sourced environment
   setup              only create the environment and build (what every command does first)
