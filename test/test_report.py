@@ -67,6 +67,7 @@ class DevTools:
         return result["result"].get("value")
 
     def problems(self) -> list:
+        self.call("Runtime.evaluate", {"expression": "0"})   # reads the events queued so far
         out = []
         for e in self.events:
             method, params = e.get("method"), e.get("params", {})
