@@ -52,6 +52,8 @@ from .ros2msg import DefinitionError, full_definition, own_definition, split_typ
 
 NS = 1_000_000_000
 
+
+# -- message types --------------------------------------------------------------------
 def message_class(type_name: str):
     """The generated Python class of ``pkg/msg/T`` or ``pkg/action/A_Suffix``."""
     package, kind, name = split_type(type_name)
