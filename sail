@@ -25,12 +25,15 @@ commands:
   paper [ARGS...]    the paper's Tables 1 and 2 and the film-shape claim, ours beside theirs
                      (--figure [film|tables|all]: Fig. 2 and the tables chart as PNG)
   run SCENARIO       one scenario (a file, or an installed name such as table1_pi) through
-                     the node graph: progress, summary, recording.mcap
-                     and plots in runs/NAME-TIME/ (--json, --quiet, --no-record, --no-plots)
+                     the node graph: progress, summary, a bag directory (metadata.yaml,
+                     recording.mcap), report.html and plots in runs/NAME-TIME/ (--json,
+                     --quiet, --no-record, --no-plots, --live: serve it to Foxglove)
   replay FILE.mcap   what a recording holds: topics, counts, the turn (--json, --plots DIR)
   trade [ARGS...]    time-energy trade-off over the sector angle, both configurations (PNG)
   bench [--json]     benchmarks: core steps/s, batch sail-steps/s, graph real-time factor
-  launch [GRAPH]     start the graph's nodes (default: sail_bringup's config/graph.yaml)
+  launch [FILE] [NAME:=VALUE...]
+                     start the graph of a launch file (default: sail_bringup's
+                     launch/sail.launch.yaml, as `ros2 launch sail_bringup sail.launch.yaml`)
   node PKG EXE [...] run one executable of the workspace (like `ros2 run`)
   exec CMD [...]     run any command in the sourced environment
   setup              only create the environment and build (what every command does first)
@@ -153,11 +156,16 @@ activate() {
 
 # ----------------------------------------------------------------------------------
 # The build: colcon, only when something it builds from is newer than the last build.
+# What colcon builds: src/, and in wheel mode vendor/ (interface packages the wheels lack;
+# a native install has its own).
+BASE_PATHS=(src)
+if [[ $MODE == wheels ]]; then BASE_PATHS+=(vendor); fi
+
 needs_build() {
   local stamp="$ROOT/install/.sail-built"
   [[ -f "$stamp" ]] || return 0
   # Any file colcon builds from: sources, package.xml, setup.py, interfaces, config.
-  [[ -n "$(find "$ROOT/src" "$ROOT/colcon.meta" -newer "$stamp" -type f \
+  [[ -n "$(cd "$ROOT" && find "${BASE_PATHS[@]}" colcon.meta -newer "$stamp" -type f \
             -not -name '*.pyc' -not -path '*/.hypothesis/*' -print -quit)" ]]
 }
 
@@ -169,16 +177,33 @@ ensure_build() {
   if command -v flock >/dev/null 2>&1; then flock 9; fi
   if ! needs_build; then exec 9>&-; return 0; fi
   local t0=$SECONDS started="$ROOT/build/.sail-build-started.$$"
-  say "building the workspace with colcon (the packages in src/)"
+  say "building the workspace with colcon (the packages in ${BASE_PATHS[*]})"
   # The stamp takes the time the build started, so an edit made during it is seen next time.
   touch "$started"
+  # --symlink-install leaves a link in build/ to every source file; one whose file was
+  # deleted (or renamed) would be globbed by setup.py and fail the build.
+  find "$ROOT/build" -xtype l -delete 2>/dev/null || true
   (cd "$ROOT" && colcon --log-base build/log build \
-      --base-paths src --build-base build --install-base install \
+      --base-paths "${BASE_PATHS[@]}" --build-base build --install-base install \
       --metas colcon.meta --symlink-install --event-handlers console_cohesion- console_stderr+ >&2) \
     || { rm -f "$started"; die "colcon build failed (above; logs in build/log)"; }
   mv "$started" "$ROOT/install/.sail-built"
   exec 9>&-
   say "build done in $((SECONDS - t0)) s"
+}
+
+# ----------------------------------------------------------------------------------
+# Node.js packages (package.json, pinned in package-lock.json): Foxglove's own libraries,
+# with which the suite decodes recordings as the Foxglove app does. `npm ci` again only
+# when the lock file is newer than what it installed.
+ensure_node_modules() {
+  local installed="$ROOT/node_modules/.package-lock.json"
+  if [[ -f "$installed" && ! "$ROOT/package-lock.json" -nt "$installed" ]]; then return 0; fi
+  command -v npm >/dev/null 2>&1 || die \
+    "npm not found; the suite decodes recordings with Foxglove's Node.js libraries. Install it: apt-get install nodejs npm"
+  say "installing the pinned Node.js packages (npm ci)"
+  (cd "$ROOT" && npm ci --no-audit --no-fund --loglevel=error >&2) \
+    || die "npm ci failed (above)"
 }
 
 prepare() {
@@ -216,9 +241,10 @@ cmd="${1:---help}"
 shift || true
 case "$cmd" in
   -h|--help|help) usage; exit 0 ;;
-  setup) prepare; say "ready ($MODE mode)" ;;
+  setup) prepare; ensure_node_modules; say "ready ($MODE mode)" ;;
   test)
     prepare
+    ensure_node_modules
     cd "$ROOT"
     exec python -m pytest "$@"
     ;;

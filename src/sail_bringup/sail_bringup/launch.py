@@ -10,10 +10,12 @@ wheels do not ship.
 
 Command line::
 
-    launch GRAPH.yaml        (console script of sail_bringup; ./sail launch)
+    launch [FILE.launch.yaml] [NAME:=VALUE ...]   (console script of sail_bringup; ./sail launch)
 
-where GRAPH.yaml lists ``nodes:`` entries with ``package``, ``executable``, ``name``
-and optional ``params_files``, ``remap`` (a mapping) and ``args``.
+FILE.launch.yaml is a launch file in ``ros2 launch``'s YAML frontend (the subset that
+:mod:`.launch_file` reads); the default is the installed
+``share/sail_bringup/launch/sail.launch.yaml``, and ``NAME:=VALUE`` sets its arguments,
+as with ``ros2 launch sail_bringup sail.launch.yaml NAME:=VALUE``.
 
 From Python, a :class:`NodeSpec` may also carry a command ``prefix`` (e.g.
 ``["ip", "netns", "exec", "NS"]`` to start the node in a network namespace; the prefix
@@ -28,8 +30,9 @@ import signal
 import subprocess
 import sys
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
+
+from .launch_file import NodeSpec  # noqa: F401  (the launcher's node, re-exported)
 
 
 class NodeDied(RuntimeError):
@@ -38,44 +41,6 @@ class NodeDied(RuntimeError):
 
 class GraphTimeout(RuntimeError):
     """The graph did not come up in time."""
-
-
-@dataclass
-class NodeSpec:
-    """One node process to start."""
-
-    package: str
-    executable: str
-    name: str
-    params_files: list = field(default_factory=list)
-    remap: dict = field(default_factory=dict)
-    parameters: dict = field(default_factory=dict)
-    args: list = field(default_factory=list)
-    prefix: list = field(default_factory=list)   # argv put before the executable
-    env: dict = field(default_factory=dict)      # added to the graph's environment
-
-    def command(self) -> list:
-        """The argv that starts the node, like `ros2 run PACKAGE EXECUTABLE --ros-args ...`."""
-        from ament_index_python.packages import get_package_prefix
-
-        exe = Path(get_package_prefix(self.package)) / "lib" / self.package / self.executable
-        if not os.access(exe, os.X_OK):
-            raise FileNotFoundError(f"package '{self.package}' has no executable "
-                                    f"'{self.executable}' ({exe})")
-        argv = [*self.prefix, str(exe), *self.args, "--ros-args", "-r", f"__node:={self.name}"]
-        for path in self.params_files:
-            argv += ["--params-file", str(path)]
-        for key, value in self.parameters.items():
-            argv += ["-p", f"{key}:={_ros_literal(value)}"]
-        for src, dst in self.remap.items():
-            argv += ["-r", f"{src}:={dst}"]
-        return argv
-
-
-def _ros_literal(value) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    return repr(value) if isinstance(value, float) else str(value)
 
 
 class Graph:
@@ -195,32 +160,47 @@ class Graph:
         return False
 
 
-def load_graph_file(path: "str | Path") -> list:
-    """Read a GRAPH.yaml file into NodeSpecs; paths in it are relative to the file."""
-    import yaml
+def wait_until_wired(node, graph: Graph, edges, timeout_s: float = 15.0) -> None:
+    """Block until every publisher and subscriber of ``edges`` is seen in the graph.
 
-    path = Path(path)
-    data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
-    nodes = data.get("nodes")
-    if not isinstance(nodes, list) or not nodes:
-        raise ValueError(f"{path}: 'nodes' must be a non-empty list")
-    allowed = {"package", "executable", "name", "params_files", "remap", "parameters", "args"}
-    specs = []
-    for i, entry in enumerate(nodes):
-        if not isinstance(entry, dict):
-            raise ValueError(f"{path}: nodes[{i}] must be a mapping")
-        unknown = set(entry) - allowed
-        if unknown:
-            raise ValueError(f"{path}: nodes[{i}] has unknown keys {sorted(unknown)}; "
-                             f"allowed: {sorted(allowed)}")
-        missing = {"package", "executable", "name"} - set(entry)
-        if missing:
-            raise ValueError(f"{path}: nodes[{i}] lacks {sorted(missing)}")
-        files = [str((path.parent / p).resolve()) for p in entry.get("params_files", [])]
-        specs.append(NodeSpec(entry["package"], entry["executable"], entry["name"], files,
-                              dict(entry.get("remap", {})), dict(entry.get("parameters", {})),
-                              list(entry.get("args", []))))
-    return specs
+    A node's name shows before its endpoints are discovered by the others. The books no
+    longer depend on it (``reflectivity_applied`` and ``energy`` are transient-local, and
+    the controller re-sends a command a waiting plant did not get), but a turn that
+    starts wired starts on time, and its recording is whole.
+    """
+    deadline = time.monotonic() + timeout_s
+    while True:
+        graph.check()
+        missing = [(t, p, s) for t, p, s in edges
+                   if p not in {e.node_name for e in node.get_publishers_info_by_topic(t)}
+                   or s not in {e.node_name for e in node.get_subscriptions_info_by_topic(t)}]
+        if not missing:
+            return
+        if time.monotonic() > deadline:
+            raise GraphTimeout(f"not wired within {timeout_s} s: " + ", ".join(
+                f"{t} ({p} -> {s})" for t, p, s in missing))
+        time.sleep(0.05)
+
+
+def wait_for_subscriber(node, graph: Graph, subscriber: str, timeout_s: float = 15.0) -> None:
+    """Block until node ``subscriber`` (the recorder) subscribes to every topic that has
+    a publisher, so that it hears the turn's first message."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        graph.check()
+        missing = []
+        for topic, _types in node.get_topic_names_and_types():
+            if not [p for p in node.get_publishers_info_by_topic(topic)
+                    if p.node_name != subscriber]:
+                continue
+            if subscriber not in {s.node_name for s in node.get_subscriptions_info_by_topic(topic)}:
+                missing.append(topic)
+        if not missing:
+            return
+        if time.monotonic() > deadline:
+            raise GraphTimeout(f"{subscriber} did not subscribe within {timeout_s} s to: "
+                               + ", ".join(sorted(missing)))
+        time.sleep(0.05)
 
 
 def _catch_stop_signals() -> list:
@@ -253,19 +233,29 @@ def main(argv=None) -> int:
     import argparse
 
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("graph", nargs="?", default=None,
-                        help="GRAPH.yaml listing the nodes to start (default: the installed "
-                        "share/sail_bringup/config/graph.yaml)")
+    parser.add_argument("launch_file", nargs="?", default=None,
+                        help="FILE.launch.yaml in ros2 launch's YAML frontend (default: the "
+                        "installed share/sail_bringup/launch/sail.launch.yaml)")
+    parser.add_argument("arguments", nargs="*", metavar="NAME:=VALUE",
+                        help="launch arguments of the file")
     parser.add_argument("--log-dir", default=None, help="write each node's output here")
     parser.add_argument("--timeout", type=float, default=20.0,
                         help="seconds to wait for the graph to come up")
     args = parser.parse_args(argv)
-    from .paths import config_file
+    from .launch_file import LaunchFileError, load_launch_file, parse_launch_arguments
+    from .paths import launch_file
 
+    if args.launch_file and ":=" in args.launch_file:
+        args.arguments.insert(0, args.launch_file)
+        args.launch_file = None
     try:
-        specs = load_graph_file(args.graph or config_file("graph.yaml"))
-    except (OSError, ValueError) as exc:
+        specs = load_launch_file(args.launch_file or launch_file(),
+                                 parse_launch_arguments(args.arguments))
+    except LaunchFileError as exc:
         print(f"launch: {exc}", file=sys.stderr)
+        return 2
+    if not specs:
+        print("launch: the launch file starts no node with these arguments", file=sys.stderr)
         return 2
     stop = _catch_stop_signals()  # before any child exists, so no signal is missed
     graph = Graph(specs, log_dir=args.log_dir).start()
