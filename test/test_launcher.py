@@ -141,3 +141,25 @@ def test_a_stopped_run_stops_its_node_processes(tmp_path, sig):
     finally:
         proc.kill()
         subprocess.run(["pkill", "-KILL", "-f", f"{run_dir}/"], check=False)
+
+
+def test_the_shipped_launch_file_runs_a_vehicle_in_a_namespace(probe):
+    """Finding 2 of issue 11: the launcher takes a namespace and says "graph up" only when
+    every node is seen by its fully qualified name (before: no namespace key, and bare
+    names: one vehicle's controller stood in for another's)."""
+    proc = subprocess.Popen([LAUNCH, "namespace:=sail_x", "markers:=false"],
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60
+        lines = []
+        while time.monotonic() < deadline and not any("graph up" in x for x in lines):
+            lines.append(proc.stderr.readline())
+        assert any("graph up" in x for x in lines), "".join(lines)
+        seen = {ns.rstrip("/") + "/" + n for n, ns in probe.get_node_names_and_namespaces()}
+        assert {"/sail_x/plant", "/sail_x/power_monitor", "/sail_x/controller"} <= seen, seen
+        topics = dict(probe.get_topic_names_and_types())
+        assert "/sail_x/sail_state" in topics and "/clock" in topics
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        rc = proc.wait(timeout=30)
+    assert rc == 0, proc.stderr.read()

@@ -27,6 +27,8 @@ def run_turn(launch, probe, plant_mode: dict):
             values = {kv.key: kv.value for kv in s.values}
             if "refused_total" in values:
                 refused[s.name] = int(values["refused_total"])
+                if refused[s.name]:
+                    refused[s.name + " (the last)"] = s.message
 
     probe.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics, 100)
     estimator = Estimator(probe)
@@ -55,7 +57,7 @@ def test_a_realtime_turn_at_100x_refuses_nothing_and_ends_as_in_lockstep(probe, 
                                                        "speed_factor": 100.0})
     assert sent > 100
     assert set(refused) >= {"sail/plant", "sail/controller", "sail/power_monitor"}, refused
-    assert all(n == 0 for n in refused.values()), refused
+    assert all(n == 0 for n in refused.values() if isinstance(n, int)), refused
     # The lockstep run's band: arrived within the controller's tolerance; realtime
     # sampling of a 1 s period at 100x (10 ms of wall time) may end a period either side.
     assert realtime.final_error_rad < ARRIVE_TOL_RAD

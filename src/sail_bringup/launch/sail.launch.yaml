@@ -7,6 +7,10 @@
 # the parameter files of the run. The subset of the launch YAML schema that ./sail
 # reads is described in sail_bringup/launch_file.py.
 launch:
+  - arg: {name: namespace, default: "",
+          description: "the vehicle's ROS namespace (its topics, nodes and /diagnostics names
+            under it; /clock stays global). Several vehicles in one domain: one plant hosting
+            them all (its sails parameter), see README"}
   - arg: {name: plant_params, default: "$(find-pkg-share sail_bringup)/config/plant.yaml",
           description: "the plant's parameter file"}
   - arg: {name: power_monitor_params,
@@ -38,18 +42,21 @@ launch:
       pkg: sail_dynamics
       exec: plant
       name: plant
+      namespace: $(var namespace)
       param:
         - from: $(var plant_params)
   - node:
       pkg: sail_controller
       exec: power_monitor
       name: power_monitor
+      namespace: $(var namespace)
       param:
         - from: $(var power_monitor_params)
   - node:
       pkg: sail_controller
       exec: controller
       name: controller
+      namespace: $(var namespace)
       param:
         - from: $(var controller_params)
       remap:
@@ -59,6 +66,7 @@ launch:
       pkg: sail_tools
       exec: markers
       name: sail_markers
+      namespace: $(var namespace)
       if: $(var markers)
       param:
         - from: $(var markers_params)

@@ -59,15 +59,16 @@ class Graph:
             out = subprocess.DEVNULL
             if self.log_dir is not None:
                 self.log_dir.mkdir(parents=True, exist_ok=True)
-                out = open(self.log_dir / f"{spec.name}.log", "wb")
+                out = open(self._log_path(spec.key), "wb")
                 self._logs.append(out)
-            self.procs[spec.name] = subprocess.Popen(
+            self.procs[spec.key] = subprocess.Popen(
                 spec.command(), env={**self.env, **spec.env}, stdout=out,
                 stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
         return self
 
     def wait_until_up(self, timeout_s: float = 20.0, probe_node=None, stop=None) -> None:
-        """Block until every node is visible in the ROS graph, or raise GraphTimeout.
+        """Block until every node is visible in the ROS graph by its fully qualified name
+        (two controllers in two namespaces are two nodes), or raise GraphTimeout.
 
         ``probe_node``: an rclpy node to look with; if None, a temporary one is made in a
         context of its own that installs no signal handlers and is shut down afterwards
@@ -83,11 +84,12 @@ class Graph:
             rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
             probe_node = rclpy.create_node("_sail_launch_probe", context=context)
         try:
-            wanted = {s.name for s in self.specs}
+            wanted = {"/" + s.key for s in self.specs}
             deadline = time.monotonic() + timeout_s
             while not (stop and stop()):
                 self.check()
-                seen = set(probe_node.get_node_names())
+                seen = {fqn(ns, name)
+                        for name, ns in probe_node.get_node_names_and_namespaces()}
                 if wanted <= seen:
                     return
                 if time.monotonic() > deadline:
@@ -127,7 +129,7 @@ class Graph:
         return codes
 
     def kill(self, name: str) -> None:
-        """SIGKILL one node (fault injection)."""
+        """SIGKILL one node (fault injection); ``name``: its :attr:`NodeSpec.key`."""
         self.procs[name].kill()
         self.procs[name].wait()
 
@@ -136,10 +138,10 @@ class Graph:
         as a supervisor would; its log file is appended to."""
         if self.procs[name].poll() is None:
             raise RuntimeError(f"node '{name}' is still running")
-        spec = next(s for s in self.specs if s.name == name)
+        spec = next(s for s in self.specs if s.key == name)
         out = subprocess.DEVNULL
         if self.log_dir is not None:
-            out = open(self.log_dir / f"{name}.log", "ab")
+            out = open(self._log_path(name), "ab")
             self._logs.append(out)
         self.procs[name] = subprocess.Popen(spec.command(), env={**self.env, **spec.env},
                                             stdout=out, stderr=subprocess.STDOUT,
@@ -148,9 +150,12 @@ class Graph:
     def _tail(self, name: str, lines: int = 15) -> str:
         if self.log_dir is None:
             return ""
-        path = self.log_dir / f"{name}.log"
+        path = self._log_path(name)
         text = path.read_text(errors="replace").splitlines()[-lines:] if path.exists() else []
         return ("; last lines of its log:\n  " + "\n  ".join(text)) if text else ""
+
+    def _log_path(self, key: str) -> Path:
+        return self.log_dir / (key.replace("/", ".") + ".log")
 
     def __enter__(self):
         return self.start()
@@ -160,8 +165,19 @@ class Graph:
         return False
 
 
+def fqn(namespace: str, name: str) -> str:
+    """A node's fully qualified name from its namespace and name."""
+    return namespace.rstrip("/") + "/" + name
+
+
+def _fqns(infos) -> set:
+    return {fqn(i.node_namespace, i.node_name) for i in infos}
+
+
 def wait_until_wired(node, graph: Graph, edges, timeout_s: float = 15.0) -> None:
-    """Block until every publisher and subscriber of ``edges`` is seen in the graph.
+    """Block until every publisher and subscriber of ``edges`` (``(topic, publisher,
+    subscriber)``, nodes by fully qualified name; a bare name is in the root namespace)
+    is seen in the graph.
 
     A node's name shows before its endpoints are discovered by the others. The books no
     longer depend on it (``reflectivity_applied`` and ``energy`` are transient-local, and
@@ -172,8 +188,8 @@ def wait_until_wired(node, graph: Graph, edges, timeout_s: float = 15.0) -> None
     while True:
         graph.check()
         missing = [(t, p, s) for t, p, s in edges
-                   if p not in {e.node_name for e in node.get_publishers_info_by_topic(t)}
-                   or s not in {e.node_name for e in node.get_subscriptions_info_by_topic(t)}]
+                   if "/" + p.lstrip("/") not in _fqns(node.get_publishers_info_by_topic(t))
+                   or "/" + s.lstrip("/") not in _fqns(node.get_subscriptions_info_by_topic(t))]
         if not missing:
             return
         if time.monotonic() > deadline:
@@ -266,7 +282,7 @@ def main(argv=None) -> int:
         graph.stop()
         return 1
     if not stop:
-        print(f"launch: graph up: {', '.join(s.name for s in specs)}", file=sys.stderr)
+        print(f"launch: graph up: {', '.join(s.key for s in specs)}", file=sys.stderr)
     return run_until_signal(graph, stop)
 
 

@@ -51,6 +51,13 @@ class NodeSpec:
     namespace: str = ""
     ros_args: list = field(default_factory=list)  # more arguments after --ros-args
 
+    @property
+    def key(self) -> str:
+        """The node's fully qualified name without the leading "/" (``plant``,
+        ``sail_a/controller``): how a graph names its processes and their logs."""
+        namespace = self.namespace.strip("/")
+        return f"{namespace}/{self.name}" if namespace else self.name
+
     def command(self) -> list:
         """The argv that starts the node, like `ros2 run PACKAGE EXECUTABLE --ros-args ...`."""
         from ament_index_python.packages import get_package_prefix

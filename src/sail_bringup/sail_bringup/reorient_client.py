@@ -19,13 +19,16 @@ class ResultTimeout(RuntimeError):
 
 
 def wait_for_result(executor, client, handle, *, timeout_s: float, server_lost_s: float = 1.0,
-                    during=None) -> Reorient.Result:
+                    during=None, got=None) -> Reorient.Result:
     """Spin ``executor`` until ``handle``'s result; ``during()`` is called between spins.
 
-    Returns the controller's result, or an ``ABORTED`` result if the action server left
-    the graph; raises :class:`ResultTimeout` after ``timeout_s`` of wall time.
+    ``got``: the future of ``handle.get_result_async()`` if it was asked for already (ask
+    at once for goals that may end before the one waited for: a server keeps a result for
+    a limited time only). Returns the controller's result, or an ``ABORTED`` result if
+    the action server left the graph; raises :class:`ResultTimeout` after ``timeout_s``
+    of wall time.
     """
-    got = handle.get_result_async()
+    got = got if got is not None else handle.get_result_async()
     end = time.monotonic() + timeout_s
     gone_since = None
     while not got.done():

@@ -17,7 +17,6 @@ import time
 from pathlib import Path
 
 import rclpy
-import yaml
 from builtin_interfaces.msg import Duration
 from rclpy.action import ActionClient
 from rclpy.signals import SignalHandlerOptions
@@ -26,9 +25,15 @@ from sail_msgs.action import Reorient
 from sail_ros_common.conversions import PHASE_NAMES
 
 from .launch import Graph, GraphTimeout, NodeDied, wait_for_subscriber, wait_until_wired
-from .launch_file import load_launch_file
-from .paths import find_scenario, launch_file, scenarios_dir
+from .paths import find_scenario, scenarios_dir
 from .reorient_client import ResultTimeout, wait_for_result
+from .run_graph import (  # noqa: F401  (re-exported: the graph tests build runs with them)
+    RECORDER,
+    RECORDING_FILE,
+    graph_edges,
+    graph_specs,
+    write_parameter_files,
+)
 from .scenario import Scenario, ScenarioError, load_scenario
 
 DEMO_SCENARIO = "closed_loop_flywheel.yaml"
@@ -36,57 +41,8 @@ ERROR_NAMES = {v: k for k, v in vars(Reorient.Result).items()
                if k.isupper() and isinstance(v, int)}
 
 
-def write_parameter_files(sc: Scenario, run_dir: Path) -> dict:
-    """One ROS parameter file per node; returns ``{node name: path}``."""
-    run_dir.mkdir(parents=True, exist_ok=True)
-    files = {}
-    for node, values in (("plant", sc.plant_parameters()),
-                         ("controller", sc.controller_parameters()),
-                         ("power_monitor", sc.power_monitor_parameters()),
-                         (MARKERS, sc.markers_parameters())):
-        path = run_dir / f"{node}.yaml"
-        # "/**": the file applies whatever the node's namespace and name (a node keyed by
-        # its bare name is not found in a namespace, and its parameters silently missed).
-        path.write_text(yaml.safe_dump({"/**": {"ros__parameters": values}}, sort_keys=True))
-        files[node] = path
-    return files
-
-
-RECORDER = "recorder"
-MARKERS = "sail_markers"
-RECORDING_FILE = "recording.mcap"
 LIVE_PORT = 8765
 """The Foxglove app's default port for a WebSocket connection."""
-
-
-def graph_specs(sc: Scenario, files: dict, recorder_args: "list | None" = None) -> list:
-    """The nodes of ``sail_bringup/launch/sail.launch.yaml`` with the run's parameter
-    files: plant, power monitor and controller; with ``recorder_args`` also the recorder
-    (first, so that it stops last) and the markers node."""
-    import shlex
-
-    extra = recorder_args is not None
-    return load_launch_file(launch_file(), {
-        "plant_params": str(files["plant"]),
-        "power_monitor_params": str(files["power_monitor"]),
-        "controller_params": str(files["controller"]),
-        "attitude_estimate": "imu" if sc.estimator else "attitude_estimate",
-        "markers": str(extra).lower(), "markers_params": str(files[MARKERS]),
-        "record": str(extra).lower(),
-        "recorder_args": shlex.join(recorder_args or [])})
-
-
-def graph_edges(sc: Scenario, with_markers: bool = False) -> list:
-    """``(topic, publisher node, subscriber node)`` of the README's diagram."""
-    markers = [("/sail_state", "plant", MARKERS), ("/reflectivity_applied", "plant", MARKERS)]
-    edges = (markers if with_markers else []) + [("/reflectivity_cmd", "controller", "plant"),
-             ("/sail_state", "plant", "controller"),
-             ("/reflectivity_applied", "plant", "power_monitor"),
-             ("/energy", "power_monitor", "controller"),
-             ("/reorient/_action/status", "controller", "power_monitor")]
-    if sc.estimator:
-        edges.append(("/imu", "plant", "controller"))
-    return edges
 
 
 def make_goal(sc: Scenario) -> Reorient.Goal:
@@ -169,8 +125,10 @@ def run(sc: Scenario, run_dir: Path, progress: Progress, record: bool = False,
     ``record``: a recorder process writes every topic to ``run_dir/recording.mcap`` and
     ``run_dir/metadata.yaml`` (a bag directory, see :mod:`sail_tools.recorder`);
     ``live_port``: it serves them over the Foxglove WebSocket protocol on that port. With
-    either, the markers node draws the sail in 3-D, and the goal is sent once the
-    recorder listens on every topic.
+    either, the markers node draws the sail in 3-D, and the goals are sent once the
+    recorder listens on every topic. Several sails: every sail's goal goes out at once
+    (a lockstep plant starts when every controller has spoken), and the summary has one
+    entry per sail under ``sails``.
     """
     files = write_parameter_files(sc, run_dir)
     wall0 = time.monotonic()
@@ -181,16 +139,20 @@ def run(sc: Scenario, run_dir: Path, progress: Progress, record: bool = False,
     node = rclpy.create_node("sail_run", context=context)
     executor = rclpy.executors.SingleThreadedExecutor(context=context)
     executor.add_node(node)
-    client = ActionClient(node, Reorient, "reorient")
+    vehicles = sc.vehicles()
+    clients = {ns: ActionClient(node, Reorient, f"/{ns}/reorient" if ns else "reorient")
+               for ns in vehicles}
     recorder_args = (["--output", str(run_dir / RECORDING_FILE)] if record else []) + \
         (["--live-port", str(live_port)] if live_port is not None else [])
     specs = graph_specs(sc, files, recorder_args or None)
     graph = Graph(specs, log_dir=run_dir / "logs").start()
-    start_error = {}
+    start_error, results, turn_wall_s = {}, {}, {}
     try:
         graph.wait_until_up(30.0, probe_node=node)
-        if not client.wait_for_server(timeout_sec=30.0):
-            raise GraphTimeout("the controller's reorient action server did not appear")
+        for ns, client in clients.items():
+            if not client.wait_for_server(timeout_sec=30.0):
+                raise GraphTimeout(f"the {ns + '/' if ns else ''}reorient action server did "
+                                   "not appear")
         wait_until_wired(node, graph, graph_edges(sc, with_markers=bool(recorder_args)))
         if recorder_args:
             wait_for_subscriber(node, graph, RECORDER)
@@ -200,33 +162,56 @@ def run(sc: Scenario, run_dir: Path, progress: Progress, record: bool = False,
             progress.update(msg.feedback, start_error.get("rad"))
 
         turn_wall0 = time.monotonic()
-        sent = client.send_goal_async(make_goal(sc), feedback_callback=on_feedback)
+        sent = {ns: clients[ns].send_goal_async(
+            make_goal(sail), feedback_callback=on_feedback if not sc.sails else None)
+            for ns, sail in vehicles.items()}
         deadline = wall0 + sc.max_wall_time_s
-        while not sent.done():
+        while not all(f.done() for f in sent.values()):
             executor.spin_once(timeout_sec=0.1)
             graph.check()
-        handle = sent.result()
-        if not handle.accepted:
-            raise RuntimeError("the controller rejected the goal")
-        try:
-            # A node that dies raises NodeDied (graph.check); a controller that leaves
-            # the graph otherwise ends the goal ABORTED (reorient_client).
-            result = wait_for_result(executor, client, handle,
-                                     timeout_s=max(deadline - time.monotonic(), 0.0),
-                                     during=graph.check)
-        except ResultTimeout:
-            handle.cancel_goal_async()
-            raise GraphTimeout(
-                f"no result after max_wall_time_s = {sc.max_wall_time_s} s") from None
-        turn_wall_s = time.monotonic() - turn_wall0
+        handles = {ns: future.result() for ns, future in sent.items()}
+        for ns, handle in handles.items():
+            if not handle.accepted:
+                raise RuntimeError(f"the {ns + '/' if ns else ''}controller rejected the goal")
+        # Every result asked for at once: one that ends first is not waited for first.
+        asked = {ns: handle.get_result_async() for ns, handle in handles.items()}
+        done_at = {}
+        for ns, future in asked.items():
+            future.add_done_callback(lambda _f, ns=ns: done_at.setdefault(ns, time.monotonic()))
+        for ns, handle in handles.items():
+            try:
+                # A node that dies raises NodeDied (graph.check); a controller that leaves
+                # the graph otherwise ends the goal ABORTED (reorient_client).
+                results[ns] = wait_for_result(
+                    executor, clients[ns], handle, got=asked[ns],
+                    timeout_s=max(deadline - time.monotonic(), 0.0), during=graph.check)
+            except ResultTimeout:
+                handle.cancel_goal_async()
+                raise GraphTimeout(
+                    f"no result after max_wall_time_s = {sc.max_wall_time_s} s") from None
+            turn_wall_s[ns] = done_at.get(ns, time.monotonic()) - turn_wall0
     finally:
         progress.close()
         codes = graph.stop()
         executor.shutdown()
         node.destroy_node()
         rclpy.shutdown(context=context)
+    turns = {ns: _turn_summary(vehicles[ns], results[ns], turn_wall_s[ns]) for ns in vehicles}
+    summary = {"scenario": sc.name, **(turns[""] if not sc.sails else {
+        "sails": turns, "error_code": max(t["error_code"] for t in turns.values()),
+        "error": ", ".join(f"{ns}: {t['error']}" for ns, t in turns.items()),
+        "turn_time_s": max(t["turn_time_s"] for t in turns.values())})}
+    return {**summary,
+            "wall_time_s": time.monotonic() - wall0,
+            "node_exit_codes": codes,
+            "run_dir": str(run_dir),
+            "recording": str(run_dir / RECORDING_FILE) if record and codes.get(RECORDER) == 0
+            else None}
+
+
+def _turn_summary(sc: Scenario, result: Reorient.Result, turn_wall_s: float) -> dict:
+    """One sail's turn: the Reorient result, with its wall time."""
     return {
-        "scenario": sc.name,
         "model": sc.model,
         "with_flywheel": sc.with_flywheel,
         "error_code": result.error_code,
@@ -237,31 +222,35 @@ def run(sc: Scenario, run_dir: Path, progress: Progress, record: bool = False,
         "final_error_rad": result.final_error_rad,
         "final_rate_rad_s": result.final_rate_rad_s,
         "sector_angle_rad": result.sector_angle_rad,
-        "wall_time_s": time.monotonic() - wall0,
         "turn_wall_time_s": turn_wall_s,
         "real_time_factor": result.turn_time_s / max(turn_wall_s, 1e-9),
-        "node_exit_codes": codes,
-        "run_dir": str(run_dir),
-        "recording": str(run_dir / RECORDING_FILE) if record and codes.get(RECORDER) == 0
-        else None,
     }
 
 
+def _turn_rows(turn: dict, prefix: str = "") -> list:
+    return [
+        (prefix + "model", f"{turn['model']}{' + flywheel' if turn['with_flywheel'] else ''}"),
+        (prefix + "result", turn["error"] + (f" ({turn['error_msg']})" if turn["error_msg"]
+                                             else "")),
+        (prefix + "turn time", f"{turn['turn_time_s']:.2f} s"),
+        (prefix + "energy", f"{turn['energy_j'] / 1e3:.3f} kJ"),
+        (prefix + "final error", f"{turn['final_error_rad']:.3e} rad"),
+        (prefix + "final rate", f"{turn['final_rate_rad_s']:.3e} rad/s"),
+        (prefix + "sector angle", f"{turn['sector_angle_rad']:.4f} rad"
+                                  f" ({turn['sector_angle_rad'] / math.pi:.3f} pi)"),
+        (prefix + "real-time factor",
+         f"{turn['real_time_factor']:.0f} (simulated / wall, the turn)")]
+
+
 def print_summary(summary: dict, stream=sys.stdout):
+    if "sails" in summary:
+        turns = [row for ns, t in summary["sails"].items() for row in _turn_rows(t, ns + ": ")]
+    else:
+        turns = _turn_rows(summary) + [
+            ("turn wall time", f"{summary['turn_wall_time_s']:.2f} s")]
     rows = [
-        ("scenario", summary["scenario"]),
-        ("model", f"{summary['model']}{' + flywheel' if summary['with_flywheel'] else ''}"),
-        ("result", summary["error"] + (f" ({summary['error_msg']})" if summary["error_msg"]
-                                       else "")),
-        ("turn time", f"{summary['turn_time_s']:.2f} s"),
-        ("energy", f"{summary['energy_j'] / 1e3:.3f} kJ"),
-        ("final error", f"{summary['final_error_rad']:.3e} rad"),
-        ("final rate", f"{summary['final_rate_rad_s']:.3e} rad/s"),
-        ("sector angle", f"{summary['sector_angle_rad']:.4f} rad"
-                         f" ({summary['sector_angle_rad'] / math.pi:.3f} pi)"),
-        ("wall time", f"{summary['wall_time_s']:.2f} s (the turn: "
-                      f"{summary['turn_wall_time_s']:.2f} s)"),
-        ("real-time factor", f"{summary['real_time_factor']:.0f} (simulated / wall, the turn)"),
+        ("scenario", summary["scenario"]), *turns,
+        ("wall time", f"{summary['wall_time_s']:.2f} s"),
         ("run folder", summary["run_dir"]),
     ]
     if summary.get("recording"):
@@ -345,7 +334,7 @@ def main(argv=None) -> int:
     if not args.no_record and summary["recording"] is None:
         print(f"run: the recorder failed (exit code {summary['node_exit_codes'].get(RECORDER)}"
               f"; see {run_dir / 'logs' / (RECORDER + '.log')})", file=sys.stderr)
-    elif summary["recording"] and not args.no_plots:
+    elif summary["recording"] and not args.no_plots and not sc.sails:
         from sail_tools.plots import make_plots
 
         plots_wall0 = time.monotonic()

@@ -27,19 +27,36 @@ Schema (YAML; every key optional except ``goal``; unknown keys are errors naming
     max_wall_time_s: 600            # give up after this much wall time
 
 Numbers may be written as expressions of pi (``pi/4``, ``2*pi``).
+
+Several sails in one domain (one plant hosting them all, one /clock; each sail's
+controller and power monitor in its namespace)::
+
+    sails:                          # namespace: what this sail has of its own
+      sail_a: {goal: {...}}
+      sail_b: {model: multibody, with_flywheel: true, goal: {...}}
+
+Each sail takes the top level's model, with_flywheel, parameters, goal, controller,
+plant, power_monitor and estimator, and overrides what it gives (mappings key by key);
+mode, speed_factor, control_period_s and max_wall_time_s are the graph's. Each sail is
+then a whole scenario: :meth:`Scenario.sails` holds them, and each is the single-sail
+run that sail must equal.
 """
 
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from sail_controller.core.reorient_action import Strategy, Target, scenario_name
 
-TOP_KEYS = {"name", "description", "model", "with_flywheel", "mode", "speed_factor",
-            "control_period_s", "parameters", "goal", "controller", "plant", "power_monitor",
-            "estimator", "max_wall_time_s"}
+SAIL_KEYS = {"model", "with_flywheel", "parameters", "goal", "controller", "plant",
+             "power_monitor", "estimator"}
+"""What each of several sails may give of its own."""
+TOP_KEYS = SAIL_KEYS | {"name", "description", "mode", "speed_factor", "control_period_s",
+                        "max_wall_time_s", "sails"}
+SAIL_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
 GOAL_KEYS = {"target", "turn_angle_rad", "spin_axis", "sun_angle_rad", "strategy",
              "sector_angle_rad", "time_allowance_s"}
 # The Reorient constants under their scenario names ("turn_angle", "closed_loop").
@@ -85,6 +102,11 @@ class Scenario:
     power_monitor: dict = field(default_factory=dict)
     estimator: bool = False
     max_wall_time_s: float = 600.0
+    sails: dict = field(default_factory=dict)   # several sails: {namespace: Scenario}
+
+    def vehicles(self) -> dict:
+        """``{namespace: Scenario}``: the sails, or ``{"": self}`` for one sail."""
+        return self.sails or {"": self}
 
     # -- the goal as Reorient fields ------------------------------------------------
     def goal_fields(self) -> dict:
@@ -100,6 +122,10 @@ class Scenario:
 
     # -- the three nodes' parameters ------------------------------------------------
     def plant_parameters(self) -> dict:
+        """The plant's parameters; for several sails, the graph's values and each sail's
+        own under its name (``sails``, ``sail_a: {model: ..., film_radius_m: ...}``)."""
+        if self.sails:
+            return _hosting_plant_parameters(self.sails)
         return {"use_sim_time": True,
                 "model": self.model, "with_flywheel": self.with_flywheel, "mode": self.mode,
                 "speed_factor": self.speed_factor, "control_period_s": self.control_period_s,
@@ -169,18 +195,21 @@ def load_scenario(path: "str | Path") -> Scenario:
     return scenario_from_mapping(data, path)
 
 
-def scenario_from_mapping(data, path: "Path | None" = None) -> Scenario:
-    where = str(path) if path else "<scenario>"
+def scenario_from_mapping(data, path: "Path | None" = None, where: "str | None" = None
+                          ) -> Scenario:
+    where = where or (str(path) if path else "<scenario>")
     if not isinstance(data, dict):
         raise ScenarioError(f"{where}: must be a mapping with at least a 'goal'")
     unknown = set(data) - TOP_KEYS
     if unknown:
         raise ScenarioError(f"{where}: unknown key(s) {sorted(unknown)}; allowed: "
                             f"{sorted(TOP_KEYS)}")
+    name = str(data.get("name", path.stem if path else "scenario"))
+    if "sails" in data:
+        return _several_sails(data, path, where, name)
     if "goal" not in data:
         raise ScenarioError(f"{where}: 'goal' is missing")
-    sc = Scenario(name=str(data.get("name", path.stem if path else "scenario")), path=path,
-                  description=str(data.get("description", "")))
+    sc = Scenario(name=name, path=path, description=str(data.get("description", "")))
     sc.model = _choice(data, "model", ("paper", "multibody"), where, "paper")
     sc.mode = _choice(data, "mode", ("lockstep", "realtime"), where, "lockstep")
     for key in ("with_flywheel", "estimator"):
@@ -233,6 +262,63 @@ def scenario_from_mapping(data, path: "Path | None" = None) -> Scenario:
         parse_number(sector, f"{where}: goal.sector_angle_rad")
     sc.goal = g
     return sc
+
+
+def _several_sails(data: dict, path, where: str, name: str) -> Scenario:
+    """A scenario of several sails: each a whole scenario of its own (module docstring)."""
+    sails = data["sails"]
+    if not isinstance(sails, dict) or not sails:
+        raise ScenarioError(f"{where}: 'sails' must be a mapping of namespace: settings")
+    graph = {k: v for k, v in data.items() if k != "sails"}
+    vehicles = {}
+    for ns, own in sails.items():
+        at = f"{where}: sails.{ns}"
+        if not isinstance(ns, str) or not SAIL_NAME.fullmatch(ns):
+            raise ScenarioError(f"{where}: sails: {ns!r} is not a namespace (letters, digits "
+                                "and _, starting with a letter)")
+        own = own or {}
+        if not isinstance(own, dict):
+            raise ScenarioError(f"{at}: must be a mapping")
+        unknown = set(own) - SAIL_KEYS
+        if unknown:
+            raise ScenarioError(f"{at}: unknown key(s) {sorted(unknown)}; a sail may give "
+                                f"{sorted(SAIL_KEYS)} (the others are the graph's)")
+        merged = {**graph, "name": f"{name}/{ns}"}
+        for key, value in own.items():
+            both = isinstance(value, dict) and isinstance(graph.get(key), dict)
+            merged[key] = {**graph[key], **value} if both else value
+        vehicles[ns] = scenario_from_mapping(merged, path, where=at)
+    first = next(iter(vehicles.values()))
+    sc = Scenario(name=name, path=path, description=str(data.get("description", "")),
+                  mode=first.mode, speed_factor=first.speed_factor,
+                  control_period_s=first.control_period_s,
+                  max_wall_time_s=first.max_wall_time_s, sails=vehicles)
+    try:
+        sc.plant_parameters()
+    except ScenarioError as exc:
+        raise ScenarioError(f"{where}: {exc}") from None
+    return sc
+
+
+def _hosting_plant_parameters(sails: dict) -> dict:
+    """One plant for ``sails``: a sail's model, flywheel, IMU and sail parameters are its
+    own; every other plant parameter is the plant's, and must be the same for all."""
+    from sail_core.params import SailParameters
+    from sail_dynamics.nodes.plant_node import PER_SAIL
+
+    own_keys = set(PER_SAIL) | {spec.name for spec in SailParameters.specs()}
+    values = {"sails": list(sails)}
+    for ns, sail in sails.items():
+        own = {}
+        for key, value in sail.plant_parameters().items():
+            if key in own_keys:
+                own[key] = value
+            elif values.setdefault(key, value) != value:
+                raise ScenarioError(f"sails.{ns}: plant parameter {key} = {value!r} differs "
+                                    f"from another sail's ({values[key]!r}): one plant hosts "
+                                    "every sail, and it is the plant's")
+        values[ns] = own
+    return values
 
 
 def _check_sail_parameters(values: dict, where: str) -> None:

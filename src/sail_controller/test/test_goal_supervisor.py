@@ -296,9 +296,9 @@ def test_a_state_waits_for_the_estimate_of_its_stamp_and_the_law_sees_the_estima
                                                                (t - 5) + lead_s))
         return AttitudeEstimate(round((t + lead_s) * S), frames.BODY, q, np.zeros(3))
     assert sup.on_state(5 * S, spun(5), 5 * S) == Actions()         # no estimate yet
-    with pytest.raises(Refused) as stale:                            # 1 s off: no state's
-        sup.on_estimate(estimate(4), 5 * S)
-    assert stale.value.reason == "stamp_past"
+    # 1 s off: no state's to come; dropped as late, not refused (not a bad input).
+    assert sup.on_estimate(estimate(4), 5 * S) == Actions()
+    assert sup.estimates_late == 1 and sup.refusals.total == 0
     got = sup.on_estimate(estimate(5), 5 * S)
     seen = observation_with_estimate(spun(5), estimate(5), PARAMS)
     ref = decision_of(TO_SUN, seen).pattern

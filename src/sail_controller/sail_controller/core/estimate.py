@@ -86,7 +86,7 @@ class EstimateBuffer:
     Rule: a state stamped t takes the newest estimate (by arrival) stamped within
     ``tolerance_ns`` of t; if none has come, the state waits for one. An estimate stamped
     more than the tolerance before the newest state seen can pair with no state still to
-    come: it is stale (the node counts it as refused, ``stamp_past``).
+    come: it is stale, dropped and counted as late (``estimates_late``).
 
     Parameters
     ----------

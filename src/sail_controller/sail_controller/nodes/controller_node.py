@@ -79,6 +79,10 @@ NODE_PARAMETERS = (
      "wall time: the stamp windows widen by the simulated time that passes in it (the "
      "plant's speed factor times this), s.", (0.0, 60.0)),
     ("diagnostics_every", 10, "Publish /diagnostics every this many states.", (1, 1000000)),
+    ("result_keep_s", 86400.0, "An ended goal's result is kept this long for a client to "
+     "ask for it, in the node's clock (simulated time: rclpy's default of 900 s is 9 wall "
+     "seconds at 100x, and a client that asked later got an empty result), s.",
+     (1.0, 1e9)),
     ("state_timeout_s", 10.0, "A goal ends NO_STATE when no sail state has come for this "
      "many wall seconds (a stalled plant or clock), s.", (0.1, 3600.0)),
 )
@@ -105,6 +109,7 @@ class ControllerNode(Node):
         self.goals: dict = {}                # goal id -> (goal handle, Future of its result)
         self.last_state = None
         self.states = 0
+        self.states_late = 0                 # stale states dropped between goals
         self._energy_timer = None
         self.steady = rclpy.clock.Clock(clock_type=rclpy.clock.ClockType.STEADY_TIME)
         self.diagnostics = Diagnostics(self, "controller", "sail_controller")
@@ -127,7 +132,8 @@ class ControllerNode(Node):
                 self.create_subscription(Imu, "attitude_estimate", self.on_estimate, profile)
         self.server = ActionServer(
             self, Reorient, "reorient", execute_callback=self.execute,
-            goal_callback=self.on_goal, cancel_callback=self.on_cancel)
+            goal_callback=self.on_goal, cancel_callback=self.on_cancel,
+            result_timeout=round(self.cfg["result_keep_s"]))
         self.get_logger().info(f"controller up: attitude from {self.cfg['attitude_source']}")
 
     def _wall_ns(self) -> int:
@@ -216,6 +222,12 @@ class ControllerNode(Node):
         try:
             stamp_ns = validation.sail_state(state, *self._skew())
         except Refused as exc:
+            if exc.reason == "stamp_past" and self.supervisor.goal_status != "active":
+                # Between goals a lockstep plant does not wait for this controller (it
+                # steps for the other sails it hosts): the states it fell behind on are
+                # late, not bad, and are dropped.
+                self.states_late += 1
+                return
             self._refuse(exc, "sail state")
             return
         self.states += 1
@@ -335,6 +347,8 @@ class ControllerNode(Node):
             ("goal", self.supervisor.goal_status), ("states", self.states),
             ("last_command_s", f"{max(self.supervisor.processed_ns, 0) / NS:.9f}"),
             ("attitude_source", self.cfg["attitude_source"]),
+            ("states_late", self.states_late),
+            ("estimates_late", self.supervisor.estimates_late),
             *self.supervisor.refusals.key_values()], periodic)
 
 

@@ -87,6 +87,7 @@ class GoalSupervisor:
         self.params, self.settings = params, settings
         self.period_ns = round(settings.control_period_s * NS)
         self.refusals = RefusalCounts()
+        self.estimates_late = 0               # estimates too old for any state to come
         self.energy = ReportedEnergy(self.period_ns)
         self.estimates = EstimateBuffer(round(settings.estimate_tolerance_s * NS))
         self.conditions: dict = {}           # name -> message of a present ERROR condition
@@ -174,14 +175,16 @@ class GoalSupervisor:
         return out
 
     def on_estimate(self, estimate: AttitudeEstimate, wall_ns: int) -> Actions:
-        """A (validated) external estimate; releases a state waiting for it. Raises
-        Refused(stamp_past) for an estimate too old to pair with any state to come."""
+        """A (validated) external estimate; releases a state waiting for it. One too old
+        to pair with any state to come is dropped and counted in :attr:`estimates_late`:
+        not a bad input but a late one (at speed, an estimator's latency makes it miss
+        its state, which then pairs with the next estimate)."""
         kept = self.estimates.add(estimate)
         if kept is None:
             return Actions()
         if not kept:
-            raise Refused("stamp_past", f"estimate stamped {estimate.stamp_ns / NS:.9f} s is "
-                          "more than estimate_tolerance_s before the newest state")
+            self.estimates_late += 1
+            return Actions()
         waiting = self._waiting_state
         if waiting is not None and self.estimates.pair(waiting[0]) is not None:
             self._waiting_state = None

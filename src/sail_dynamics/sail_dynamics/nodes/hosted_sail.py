@@ -110,9 +110,8 @@ class HostedSail:
             self._advance()
 
     def blocks(self) -> bool:
-        """lockstep: this sail holds the step back (its period's command is due: it was
-        commanded, not idle, or has never been commanded: a run starts when every
-        sail's controller has spoken)."""
+        """lockstep: this sail holds the step back (its period's command is due: it is
+        not idle, or has never been commanded)."""
         return not self.ready and not self.arbiter.idle
 
     def late(self) -> bool:

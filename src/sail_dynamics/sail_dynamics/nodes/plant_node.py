@@ -163,10 +163,11 @@ class PlantNode(Node):
 
     def on_late(self):
         """lockstep: some sail's command did not come in time. Each such sail's hold
-        policy decides; if no sail steps (none commanded yet, or all idle), the same
+        policy decides; if no sail steps (all idle), or a sail has never been commanded (a
+        run starts when every sail's controller has spoken, whenever that is), the same
         instant is published again for nodes that joined late."""
-        stepping = [sail.late() for sail in self.sails]
-        if any(stepping):
+        if all(sail.arbiter.commanded for sail in self.sails) \
+                and any([sail.late() for sail in self.sails]):
             self.step_all()
         else:
             self.publish_state()
