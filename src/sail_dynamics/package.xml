@@ -10,6 +10,7 @@
   <exec_depend>sail_core</exec_depend>
   <exec_depend>sail_msgs</exec_depend>
   <exec_depend>sail_ros_common</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>

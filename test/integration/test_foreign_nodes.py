@@ -203,8 +203,8 @@ def test_thresholds_are_settable_at_run_time_and_the_sail_is_not(probe, launch, 
 def test_default_and_best_effort_listeners_hear_every_topic(probe, launch):
     """Every topic a user may listen to is heard with rclpy's default QoS and with
     best-effort (sensor-data) QoS alike; the one published once (sail_description, as
-    robot_description is) needs transient local durability, which ``ros2 topic echo``
-    picks by itself from the publisher's offer."""
+    robot_description is) needs a reliable, transient local reader, which ``ros2 topic
+    echo`` picks by itself from the publisher's offer."""
     from action_msgs.msg import GoalStatusArray
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import Imu
@@ -220,11 +220,15 @@ def test_default_and_best_effort_listeners_hear_every_topic(probe, launch):
               "/imu": Imu, "/film_shape": FilmShape, "/reflectivity_cmd": ReflectivityCommand,
               "/reflectivity_applied": AppliedReflectivity, "/energy": EnergyReport,
               "/diagnostics": DiagnosticArray, "/reorient/_action/status": GoalStatusArray}
-    once = {"/sail_description"}   # published once, latched: heard with transient local
+    # Published once, latched: heard with transient local, and reliably (a best-effort
+    # reader may miss the one sample, by its contract).
+    once = {"/sail_description"}
     heard = {}
     for reliability, tag in ((ReliabilityPolicy.RELIABLE, "default"),
                              (ReliabilityPolicy.BEST_EFFORT, "best_effort")):
         for name, kind in topics.items():
+            if name in once and reliability == ReliabilityPolicy.BEST_EFFORT:
+                continue
             durability = DurabilityPolicy.TRANSIENT_LOCAL if name in once \
                 else DurabilityPolicy.VOLATILE
             heard[(name, tag)] = []

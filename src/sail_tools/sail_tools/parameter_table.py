@@ -53,7 +53,12 @@ def table() -> str:
               "reflectivity_high`, `inertia_transverse_kg_m2 <= sail_inertia_kg_m2`, "
               "`inertia_spin_kg_m2 <= 2 * inertia_transverse_kg_m2`.", ""]
     for title, module, note in (
-            ("plant (`sail_dynamics plant`)", plant_node, "Also every sail parameter above."),
+            ("plant (`sail_dynamics plant`)", plant_node,
+             "Also every sail parameter above, and `sails` (string array, read-only): the "
+             "sails it hosts, each in its namespace under the node's (empty: one sail on the "
+             "node's own topics); each hosted sail NAME may override "
+             + ", ".join(f"`{n}`" for n in plant_node.PER_SAIL)
+             + " and every sail parameter as `NAME.<parameter>` (default: the node's)."),
             ("controller (`sail_controller controller`)", controller_node,
              "Also its model of the sail, the sail parameters of the same names: "
              + ", ".join(f"`{name}`" for name in MODEL_PARAMETER_NAMES) + "."),

@@ -53,6 +53,7 @@ class HostedSail:
         self.rng = np.random.default_rng(cfg["imu_seed"])
         self.film = self.plant.film_shape(self.state, self.arbiter.pattern)  # (cause, shape)
         self.ready = False                   # lockstep: this period's command has come
+        self.commands_repeated = 0           # lockstep: re-sent commands of stepped periods
 
         topic = self.topic
         self.pub_state = node.create_publisher(SailState, topic("sail_state"), qos.LATCHED)
@@ -92,6 +93,13 @@ class HostedSail:
     # -- inputs --------------------------------------------------------------------
     def on_command(self, msg: ReflectivityCommand):
         node = self.node
+        if self.cfg["mode"] == "lockstep" \
+                and cv.stamp_ns(msg.header.stamp) == self.arbiter.last_command_ns \
+                and self.arbiter.last_command_ns < node.time_ns:
+            # The controller sent again the command of a period already stepped (it saw
+            # the instant published again while the plant waited for another sail's).
+            self.commands_repeated += 1
+            return
         try:
             pattern, stamp, until = validation.reflectivity_command(
                 msg, node.time_ns, *self.arbiter.stamp_window_ns())
@@ -163,7 +171,8 @@ class HostedSail:
         self.diagnostics.publish(
             cv.time_msg_ns(node.time_ns), level, message, [
                 ("time_s", f"{node.time_ns * 1e-9:.9f}"),
-                ("plant_run_id", self.run_id), *d.values], periodic)
+                ("plant_run_id", self.run_id), ("commands_repeated", self.commands_repeated),
+                *d.values], periodic)
 
     def publish_state(self, time_ns: int, pattern: "ReflectivityPattern | None" = None):
         pattern = pattern or self.arbiter.pattern
