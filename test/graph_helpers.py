@@ -12,3 +12,12 @@ def spin_until(node, predicate, timeout_s=10.0):
         node.executor_for_test.spin_once(timeout_sec=0.05)
     return predicate()
 
+
+
+def assert_every_status_ok(summary):
+    """Issue 11, "Done when": after a scenario's goals every node's /diagnostics status is
+    OK (the runner collects one heard after the goals ended from each node)."""
+    statuses = summary["diagnostics"]
+    assert statuses, "no /diagnostics heard"
+    bad = {name: s for name, s in statuses.items() if s["level"] != "OK"}
+    assert not bad, bad

@@ -5,6 +5,7 @@ states give the same numbers (determinism, not a tolerance)."""
 
 import pytest
 
+from graph_helpers import assert_every_status_ok
 from sail_bringup.paths import find_scenario
 from sail_bringup.run_scenario import Progress, run
 from sail_bringup.scenario import load_scenario
@@ -20,6 +21,8 @@ def test_each_sail_of_the_constellation_turns_as_it_does_alone(tmp_path):
     assert list(sc.sails) == ["sail_a", "sail_b", "sail_c"]
     together = run(sc, tmp_path / "constellation", Progress(False))
     assert together["error_code"] == 0, together["error"]
+    assert_every_status_ok(together)               # nine statuses, all OK after the goals
+    assert len(together["diagnostics"]) >= 9
     turns = together["sails"]
     assert len({turns[ns]["turn_time_s"] for ns in turns}) == 3          # three turns
     for ns, sail in sc.sails.items():

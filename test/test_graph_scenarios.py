@@ -8,6 +8,7 @@ import math
 
 import pytest
 
+from graph_helpers import assert_every_status_ok
 from sail_bringup.paths import scenarios_dir
 from sail_bringup.run_scenario import Progress, run
 from sail_bringup.scenario import load_scenario
@@ -19,7 +20,9 @@ ARRIVE_TOL_RAD = 0.01         # a closed-loop turn ends within 0.01 rad of its t
 
 def run_file(name, tmp_path):
     sc = load_scenario(SCENARIOS / f"{name}.yaml")
-    return sc, run(sc, tmp_path / sc.name, Progress(enabled=False))
+    got = run(sc, tmp_path / sc.name, Progress(enabled=False))
+    assert_every_status_ok(got)
+    return sc, got
 
 
 @pytest.mark.slow

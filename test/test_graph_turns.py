@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 
+from graph_helpers import assert_every_status_ok
 from sail_bringup.paths import scenarios_dir
 from sail_bringup.run_scenario import Progress, run
 from sail_bringup.scenario import load_scenario, scenario_from_mapping
@@ -26,7 +27,10 @@ RATE_TOL_RAD_S = 2e-5         # the controller's rate_tol_rad_s: "stopped"
 
 
 def run_graph(scenario, tmp_path):
-    return run(scenario, tmp_path / scenario.name, Progress(enabled=False))
+    got = run(scenario, tmp_path / scenario.name, Progress(enabled=False))
+    if got["error"] == "NONE":
+        assert_every_status_ok(got)
+    return got
 
 
 def offline(scenario) -> dict:

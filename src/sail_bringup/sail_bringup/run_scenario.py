@@ -18,11 +18,13 @@ from pathlib import Path
 
 import rclpy
 from builtin_interfaces.msg import Duration
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.action import ActionClient
 from rclpy.signals import SignalHandlerOptions
 
 from sail_msgs.action import Reorient
 from sail_ros_common.conversions import PHASE_NAMES
+from sail_ros_common.diagnostics import status_name
 
 from .launch import Graph, GraphTimeout, NodeDied, wait_for_subscriber, wait_until_wired
 from .paths import find_scenario, scenarios_dir
@@ -37,6 +39,8 @@ from .run_graph import (  # noqa: F401  (re-exported: the graph tests build runs
 from .scenario import Scenario, ScenarioError, load_scenario
 
 DEMO_SCENARIO = "closed_loop_flywheel.yaml"
+LEVEL_NAMES = {int.from_bytes(v, "little"): k for k, v in vars(DiagnosticStatus).items()
+               if k in ("OK", "WARN", "ERROR", "STALE")}
 ERROR_NAMES = {v: k for k, v in vars(Reorient.Result).items()
                if k.isupper() and isinstance(v, int)}
 
@@ -140,6 +144,9 @@ def run(sc: Scenario, run_dir: Path, progress: Progress, record: bool = False,
     executor = rclpy.executors.SingleThreadedExecutor(context=context)
     executor.add_node(node)
     vehicles = sc.vehicles()
+    statuses = {}                        # /diagnostics: name -> (wall time heard, status)
+    node.create_subscription(DiagnosticArray, "/diagnostics", lambda m: statuses.update(
+        {st.name: (time.monotonic(), st) for st in m.status}), 100)
     clients = {ns: ActionClient(node, Reorient, f"/{ns}/reorient" if ns else "reorient")
                for ns in vehicles}
     recorder_args = (["--output", str(run_dir / RECORDING_FILE)] if record else []) + \
@@ -190,6 +197,7 @@ def run(sc: Scenario, run_dir: Path, progress: Progress, record: bool = False,
                 raise GraphTimeout(
                     f"no result after max_wall_time_s = {sc.max_wall_time_s} s") from None
             turn_wall_s[ns] = done_at.get(ns, time.monotonic()) - turn_wall0
+        diagnostics = _statuses_after(executor, statuses, vehicles, time.monotonic(), graph)
     finally:
         progress.close()
         codes = graph.stop()
@@ -202,11 +210,27 @@ def run(sc: Scenario, run_dir: Path, progress: Progress, record: bool = False,
         "error": ", ".join(f"{ns}: {t['error']}" for ns, t in turns.items()),
         "turn_time_s": max(t["turn_time_s"] for t in turns.values())})}
     return {**summary,
+            "diagnostics": diagnostics,
             "wall_time_s": time.monotonic() - wall0,
             "node_exit_codes": codes,
             "run_dir": str(run_dir),
             "recording": str(run_dir / RECORDING_FILE) if record and codes.get(RECORDER) == 0
             else None}
+
+
+def _statuses_after(executor, statuses: dict, vehicles, since: float, graph,
+                    timeout_s: float = 3.0) -> dict:
+    """Every node's /diagnostics status heard after ``since`` (wall, the goals' end; each
+    node reports at least once a wall second): ``{name: {"level", "message"}}``."""
+    names = [status_name(ns, task) for ns in vehicles
+             for task in ("plant", "controller", "power_monitor")]
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline and not all(
+            statuses.get(n, (0.0,))[0] > since for n in names):
+        executor.spin_once(timeout_sec=0.05)
+        graph.check()
+    return {n: {"level": LEVEL_NAMES.get(st.level[0], str(st.level[0])), "message": st.message}
+            for n, (_heard, st) in sorted(statuses.items())}
 
 
 def _turn_summary(sc: Scenario, result: Reorient.Result, turn_wall_s: float) -> dict:
