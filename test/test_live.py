@@ -17,6 +17,7 @@ from pathlib import Path
 
 import yaml
 from ament_index_python.packages import get_package_prefix
+from websockets.exceptions import ConnectionClosed
 from websockets.sync.client import connect
 
 RUN = Path(get_package_prefix("sail_bringup")) / "lib" / "sail_bringup" / "run_scenario"
@@ -66,7 +67,10 @@ def test_a_live_run_serves_its_topics_to_a_websocket_client(tmp_path):
             deadline = time.monotonic() + 60
             while (len(states) < WANTED or not OFFERED <= set(channels)) \
                     and time.monotonic() < deadline:
-                frame = ws.recv(timeout=10)
+                try:
+                    frame = ws.recv(timeout=10)
+                except ConnectionClosed:
+                    break           # the run ended: the asserts below say what was missing
                 if isinstance(frame, str):
                     op = json.loads(frame)
                     if op["op"] == "advertise":
@@ -82,11 +86,10 @@ def test_a_live_run_serves_its_topics_to_a_websocket_client(tmp_path):
     finally:
         proc.terminate()
         err = proc.communicate(timeout=30)[1]
-    assert len(states) >= WANTED, err
+    assert len(states) >= WANTED and OFFERED <= set(channels), (len(states), sorted(channels), err)
     channel = channels["/sail_state"]
     assert (channel["encoding"], channel["schemaEncoding"], channel["schemaName"]) == \
         ("cdr", "ros2msg", "sail_msgs/msg/SailState")
-    assert OFFERED <= set(channels)
     store = get_typestore(Stores.EMPTY)
     store.register(get_types_from_msg(channel["schema"], channel["schemaName"]))
     stamps = []

@@ -21,9 +21,12 @@ import yaml
 from builtin_interfaces.msg import Duration
 from rclpy.action import ActionClient
 from rclpy.signals import SignalHandlerOptions
+from visualization_msgs.msg import MarkerArray
 
+from sail_core.units import seconds_to_ns
 from sail_msgs.action import Reorient
-from sail_ros_common.conversions import PHASE_NAMES
+from sail_ros_common import qos
+from sail_ros_common.conversions import PHASE_NAMES, stamp_ns
 
 from .launch import Graph, GraphTimeout, NodeDied, wait_for_subscriber, wait_until_wired
 from .launch_file import load_launch_file
@@ -85,6 +88,25 @@ def graph_edges(sc: Scenario, with_markers: bool = False) -> list:
     if sc.estimator:
         edges.append(("/imu", "plant", "controller"))
     return edges
+
+
+def wait_for_last_markers(executor, graph: Graph, drawn_ns: list, end_ns: int,
+                          period_ns: int, timeout_s: float = 30.0) -> bool:
+    """Spin until the markers node has drawn the last array of a turn that ended at
+    ``end_ns`` (``drawn_ns``: the stamps heard so far); False after ``timeout_s``.
+
+    Nothing in the lockstep loop waits for that node, so under load it lags the plant,
+    and stopping the graph at the result would cut the recording's last arrays. It draws
+    on the first pattern at or after its last array + ``period_ns``, and the plant reports
+    the pattern held at the end instant too: the last stamp s has s >= end or s + period
+    > end."""
+    deadline = time.monotonic() + timeout_s
+    while not drawn_ns or (drawn_ns[-1] < end_ns and drawn_ns[-1] + period_ns <= end_ns):
+        if time.monotonic() > deadline:
+            return False
+        executor.spin_once(timeout_sec=0.05)
+        graph.check()
+    return True
 
 
 def make_goal(sc: Scenario) -> Reorient.Goal:
@@ -192,6 +214,9 @@ def run(sc: Scenario, run_dir: Path, progress: Progress, record: bool = False,
         wait_until_wired(node, graph, graph_edges(sc, with_markers=bool(recorder_args)))
         if recorder_args:
             wait_for_subscriber(node, graph, RECORDER)
+            drawn_ns = []
+            node.create_subscription(MarkerArray, "sail_markers", lambda m: drawn_ns.append(
+                stamp_ns(m.markers[0].header.stamp)), qos.BOOKS_READER)
 
         def on_feedback(msg):
             start_error.setdefault("rad", msg.feedback.remaining_error_rad)
@@ -217,6 +242,14 @@ def run(sc: Scenario, run_dir: Path, progress: Progress, record: bool = False,
             raise GraphTimeout(
                 f"no result after max_wall_time_s = {sc.max_wall_time_s} s") from None
         turn_wall_s = time.monotonic() - turn_wall0
+        if recorder_args:
+            markers_period_s = yaml.safe_load(files[MARKERS].read_text())[MARKERS][
+                "ros__parameters"]["markers_period_s"]
+            if not wait_for_last_markers(executor, graph, drawn_ns,
+                                         seconds_to_ns(result.turn_time_s),
+                                         seconds_to_ns(markers_period_s)):
+                print("run: the markers node had not drawn the end of the turn within 30 s;"
+                      " the recording's 3-D view stops early", file=sys.stderr)
     finally:
         progress.close()
         codes = graph.stop()

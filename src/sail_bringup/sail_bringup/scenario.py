@@ -128,6 +128,7 @@ class Scenario:
         from sail_controller.core.reorient_action import GoalError
         from sail_core.observation import initial_observation
         from sail_core.params import SailParameters
+        from sail_tools.view import MARKERS_PERIOD_S
 
         params = SailParameters.from_mapping(self.parameters)
         goal = Goal(**self.goal_fields())
@@ -136,7 +137,8 @@ class Scenario:
             target = TARGETS[Target(goal.target_type)](goal, start, params).axis_inertial
         except GoalError:
             target = np.zeros(3)
-        return {"use_sim_time": True, "film_radius_m": params.film_radius_m,
+        return {"use_sim_time": True, "markers_period_s": MARKERS_PERIOD_S,
+                "film_radius_m": params.film_radius_m,
                 "hub_radius_m": params.hub_radius_m, "panel_count": params.panel_count,
                 "target_axis": [float(v) for v in np.asarray(target)]}
 

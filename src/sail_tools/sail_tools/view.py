@@ -25,6 +25,8 @@ from sail_core.pattern import ReflectivityPattern
 from sail_core.units import TWO_PI
 from sail_dynamics.core.switching import panel_reflectivities
 
+MARKERS_PERIOD_S = 10.0
+"""Simulated seconds between two marker arrays of the markers node (its default)."""
 AXIS_LENGTH_FILM_RADII = 1.6
 """Length of the unit axes (spin axis, sun line, target axis), in film radii."""
 

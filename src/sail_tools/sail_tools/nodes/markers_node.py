@@ -13,8 +13,10 @@ Subscribes to the plant's ``sail_state`` and ``reflectivity_applied`` and publis
 
 The view is :mod:`sail_tools.view`; this node converts and publishes. It only listens to
 the plant: nothing in the graph waits for it, so a lockstep run's results do not change
-with it. Where the wheels lack ``tf2_msgs``, ``./sail`` builds its TFMessage from
-``vendor/tf2_msgs`` (same definition, same type on the wire).
+with it; under load it lags, and ``./sail run`` waits for its last array before it
+stops the graph (:func:`sail_bringup.run_scenario.wait_for_last_markers`). Where the
+wheels lack ``tf2_msgs``, ``./sail`` builds its TFMessage from ``vendor/tf2_msgs`` (same
+definition, same type on the wire).
 """
 
 from __future__ import annotations
@@ -37,10 +39,16 @@ from sail_ros_common import qos
 from sail_ros_common.node import run
 from sail_ros_common.parameters import declare_node_parameters, declare_sail_parameters
 
-from ..view import FilmGeometry, momentum_scale_m_per_n_m_s, reflectivity_rgb, view_frame
+from ..view import (
+    MARKERS_PERIOD_S,
+    FilmGeometry,
+    momentum_scale_m_per_n_m_s,
+    reflectivity_rgb,
+    view_frame,
+)
 
 NODE_PARAMETERS = (
-    ("markers_period_s", 10.0, "Simulated seconds between two marker arrays (the /tf "
+    ("markers_period_s", MARKERS_PERIOD_S, "Simulated seconds between two marker arrays (the /tf "
      "goes out at every state), s.", (0.0, 1e9)),
     ("target_axis", [0.0, 0.0, 0.0], "The goal's target for z_B, in the inertial frame "
      "(0, 0, 0 = none drawn).", None),
@@ -144,9 +152,12 @@ class MarkersNode(Node):
         self.next_markers_ns = 0
         self.pub_tf = self.create_publisher(TFMessage, "/tf", TF_QOS)
         self.pub_markers = self.create_publisher(MarkerArray, "sail_markers", qos.LATCHED)
-        self.create_subscription(SailState, "sail_state", self.on_state, qos.LATCHED)
+        # Keep all: a node that falls behind the lockstep plant (nothing waits for it)
+        # queues the states and patterns and draws every one, instead of losing those a
+        # keep-last reader would overwrite.
+        self.create_subscription(SailState, "sail_state", self.on_state, qos.BOOKS_READER)
         self.create_subscription(AppliedReflectivity, "reflectivity_applied",
-                                 self.on_applied, qos.LATCHED)
+                                 self.on_applied, qos.BOOKS_READER)
 
     def on_state(self, msg: SailState) -> None:
         obs = cv.observation(msg)
