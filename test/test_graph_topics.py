@@ -20,6 +20,7 @@ from sail_msgs.msg import (
     ReflectivityCommand,
     SailState,
 )
+from sail_ros_common.conversions import stamp_ns
 
 TOPICS = {
     "/clock": Clock, "/sail_state": SailState, "/imu": Imu, "/film_shape": FilmShape,
@@ -70,8 +71,12 @@ def test_plain_subscriber_receives_every_topic(probe, launch):
     assert all(a.period_s == 1.0 for a in applied)
     energy = heard["/energy"][-1]
     # Conservation of the books: the report's total is the sum of w_s * area * period
-    # over every applied period (eq 21), to rounding.
-    booked = sum(7.0 * a.switched_area_m2 * a.period_s for a in applied)
+    # over every applied period it closes (eq 21), to rounding. It is stamped at the end
+    # of its last period; an applied period heard after it is not in it yet (the monitor
+    # may lag the plant).
+    end_ns = stamp_ns(energy.header.stamp)
+    booked = sum(7.0 * a.switched_area_m2 * a.period_s for a in applied
+                 if stamp_ns(a.header.stamp) + round(a.period_s * 1e9) <= end_ns)
     assert math.isclose(energy.energy_j, booked, rel_tol=1e-9)
     diag = heard["/diagnostics"][-1].status[0]
     assert diag.name == "sail/power_monitor" and diag.level == DiagnosticStatus.OK
