@@ -63,7 +63,7 @@ def test_a_live_run_serves_its_topics_to_a_websocket_client(tmp_path):
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     try:
         with _connect(port, proc) as ws:
-            channels, states, subscribed = {}, [], False
+            channels, states = {}, []
             deadline = time.monotonic() + 60
             while (len(states) < WANTED or not OFFERED <= set(channels)) \
                     and time.monotonic() < deadline:
@@ -75,18 +75,22 @@ def test_a_live_run_serves_its_topics_to_a_websocket_client(tmp_path):
                     op = json.loads(frame)
                     if op["op"] == "advertise":
                         channels.update({c["topic"]: c for c in op["channels"]})
-                    if "/sail_state" in channels and not subscribed:
-                        ws.send(json.dumps({"op": "subscribe", "subscriptions": [
-                            {"id": 7, "channelId": channels["/sail_state"]["id"]}]}))
-                        subscribed = True
                 elif frame[0] == MESSAGE_DATA:
                     sub_id, log_time_ns = struct.unpack_from("<IQ", frame, 1)
                     assert sub_id == 7
                     states.append((log_time_ns, frame[13:]))
+                # foxglove-sdk can advertise a channel a moment before it takes
+                # subscriptions to it ("attempted to subscribe to unknown channel" in its
+                # log, nothing to the client): until data comes, ask again at each frame
+                # the server sends (advertisements, time); a repeat is ignored.
+                if "/sail_state" in channels and not states:
+                    ws.send(json.dumps({"op": "subscribe", "subscriptions": [
+                        {"id": 7, "channelId": channels["/sail_state"]["id"]}]}))
     finally:
         proc.terminate()
         err = proc.communicate(timeout=30)[1]
-    assert len(states) >= WANTED and OFFERED <= set(channels), (len(states), sorted(channels), err)
+    assert len(states) >= WANTED and OFFERED <= set(channels), \
+        (len(states), sorted(channels), err)
     channel = channels["/sail_state"]
     assert (channel["encoding"], channel["schemaEncoding"], channel["schemaName"]) == \
         ("cdr", "ros2msg", "sail_msgs/msg/SailState")
