@@ -78,5 +78,7 @@ def test_plain_subscriber_receives_every_topic(probe, launch):
     booked = sum(7.0 * a.switched_area_m2 * a.period_s for a in applied
                  if stamp_ns(a.header.stamp) + round(a.period_s * 1e9) <= end_ns)
     assert math.isclose(energy.energy_j, booked, rel_tol=1e-9)
-    diag = heard["/diagnostics"][-1].status[0]
-    assert diag.name == "sail/power_monitor" and diag.level == DiagnosticStatus.OK
+    # The monitor's last status, by name (the last array heard may be another node's).
+    diag = [st for array in heard["/diagnostics"] for st in array.status
+            if st.name == "sail/power_monitor"][-1]
+    assert diag.level == DiagnosticStatus.OK

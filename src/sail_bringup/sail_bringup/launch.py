@@ -219,6 +219,40 @@ def wait_for_subscriber(node, graph: Graph, subscriber: str, timeout_s: float = 
         time.sleep(0.05)
 
 
+def wait_for_last_markers(executor, graph: Graph, drawn_ns: list, end_ns: int,
+                          period_ns: int, timeout_s: float = 30.0) -> bool:
+    """Spin until the markers node has drawn the last array of a turn that ended at
+    ``end_ns`` (``drawn_ns``: the stamps heard so far); False after ``timeout_s``.
+
+    Nothing in the lockstep loop waits for that node, so under load it lags the plant,
+    and stopping the graph at the result would cut the recording's last arrays. It draws
+    on the first pattern at or after its last array + ``period_ns``, and the plant reports
+    the pattern held at the end instant too: the last stamp s has s >= end or s + period
+    > end."""
+    deadline = time.monotonic() + timeout_s
+    while not drawn_ns or (drawn_ns[-1] < end_ns and drawn_ns[-1] + period_ns <= end_ns):
+        if time.monotonic() > deadline:
+            return False
+        executor.spin_once(timeout_sec=0.05)
+        graph.check()
+    return True
+
+
+def wait_for_statuses(executor, graph: Graph, statuses: dict, names, timeout_s: float = 3.0
+                      ) -> dict:
+    """Spin until each of ``names`` has a /diagnostics status heard from now on (each node
+    reports at least once a wall second); ``statuses``: ``{name: (wall time heard,
+    DiagnosticStatus)}``, kept by the caller's subscription. Returns ``{name: status}``
+    of every status heard."""
+    since = time.monotonic()
+    deadline = since + timeout_s
+    while time.monotonic() < deadline and not all(
+            statuses.get(n, (0.0,))[0] > since for n in names):
+        executor.spin_once(timeout_sec=0.05)
+        graph.check()
+    return {n: st for n, (_heard, st) in sorted(statuses.items())}
+
+
 def _catch_stop_signals() -> list:
     """SIGINT and SIGTERM append to the returned list instead of killing this process."""
     stop = []

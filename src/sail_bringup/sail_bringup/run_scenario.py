@@ -30,7 +30,15 @@ from sail_ros_common import qos
 from sail_ros_common.conversions import PHASE_NAMES, stamp_ns
 from sail_ros_common.diagnostics import status_name
 
-from .launch import Graph, GraphTimeout, NodeDied, wait_for_subscriber, wait_until_wired
+from .launch import (
+    Graph,
+    GraphTimeout,
+    NodeDied,
+    wait_for_last_markers,
+    wait_for_statuses,
+    wait_for_subscriber,
+    wait_until_wired,
+)
 from .paths import find_scenario, scenarios_dir
 from .reorient_client import ResultTimeout, wait_for_result
 from .run_graph import (  # noqa: F401  (re-exported: the graph tests build runs with them)
@@ -52,25 +60,6 @@ ERROR_NAMES = {v: k for k, v in vars(Reorient.Result).items()
 
 LIVE_PORT = 8765
 """The Foxglove app's default port for a WebSocket connection."""
-
-
-def wait_for_last_markers(executor, graph: Graph, drawn_ns: list, end_ns: int,
-                          period_ns: int, timeout_s: float = 30.0) -> bool:
-    """Spin until the markers node has drawn the last array of a turn that ended at
-    ``end_ns`` (``drawn_ns``: the stamps heard so far); False after ``timeout_s``.
-
-    Nothing in the lockstep loop waits for that node, so under load it lags the plant,
-    and stopping the graph at the result would cut the recording's last arrays. It draws
-    on the first pattern at or after its last array + ``period_ns``, and the plant reports
-    the pattern held at the end instant too: the last stamp s has s >= end or s + period
-    > end."""
-    deadline = time.monotonic() + timeout_s
-    while not drawn_ns or (drawn_ns[-1] < end_ns and drawn_ns[-1] + period_ns <= end_ns):
-        if time.monotonic() > deadline:
-            return False
-        executor.spin_once(timeout_sec=0.05)
-        graph.check()
-    return True
 
 
 def make_goal(sc: Scenario) -> Reorient.Goal:
@@ -232,7 +221,11 @@ def run(sc: Scenario, run_dir: Path, progress: Progress, record: bool = False,
                                          seconds_to_ns(markers_period_s)):
                 print("run: the markers node had not drawn the end of the turn within 30 s;"
                       " the recording's 3-D view stops early", file=sys.stderr)
-        diagnostics = _statuses_after(executor, statuses, vehicles, time.monotonic(), graph)
+        diagnostics = {n: {"level": LEVEL_NAMES.get(st.level[0], str(st.level[0])),
+                           "message": st.message}
+                       for n, st in wait_for_statuses(executor, graph, statuses, [
+                           status_name(ns, task) for ns in vehicles
+                           for task in ("plant", "controller", "power_monitor")]).items()}
     finally:
         progress.close()
         codes = graph.stop()
@@ -251,21 +244,6 @@ def run(sc: Scenario, run_dir: Path, progress: Progress, record: bool = False,
             "run_dir": str(run_dir),
             "recording": str(run_dir / RECORDING_FILE) if record and codes.get(RECORDER) == 0
             else None}
-
-
-def _statuses_after(executor, statuses: dict, vehicles, since: float, graph,
-                    timeout_s: float = 3.0) -> dict:
-    """Every node's /diagnostics status heard after ``since`` (wall, the goals' end; each
-    node reports at least once a wall second): ``{name: {"level", "message"}}``."""
-    names = [status_name(ns, task) for ns in vehicles
-             for task in ("plant", "controller", "power_monitor")]
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline and not all(
-            statuses.get(n, (0.0,))[0] > since for n in names):
-        executor.spin_once(timeout_sec=0.05)
-        graph.check()
-    return {n: {"level": LEVEL_NAMES.get(st.level[0], str(st.level[0])), "message": st.message}
-            for n, (_heard, st) in sorted(statuses.items())}
 
 
 def _turn_summary(sc: Scenario, result: Reorient.Result, turn_wall_s: float) -> dict:

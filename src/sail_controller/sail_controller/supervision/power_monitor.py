@@ -174,8 +174,10 @@ class PowerMonitor:
         ledger = self.ledger
         return [("power_w", f"{ledger.power_w:.6g}"),
                 ("power_budget_w", f"{self.power_budget_w:.6g}"),
-                ("energy_j", f"{ledger.energy_j:.9g}"),
-                ("turn_energy_j", f"{ledger.turn_energy_j:.9g}"),
+                # The books in full (repr: the shortest text that reads back the same
+                # float; 9 digits of 3.3 MJ are 0.01 J, coarser than the books).
+                ("energy_j", repr(ledger.energy_j)),
+                ("turn_energy_j", repr(ledger.turn_energy_j)),
                 ("booked_to_s", f"{ledger.integrated_to_ns * 1e-9:.9f}"),
                 ("periods_booked", ledger.periods),
                 ("periods_replayed", ledger.duplicates),
