@@ -309,17 +309,19 @@ def _hosting_plant_parameters(sails: dict) -> dict:
     from sail_dynamics.nodes.plant_node import PER_SAIL
 
     own_keys = set(PER_SAIL) | {spec.name for spec in SailParameters.specs()}
-    values = {"sails": list(sails)}
+    shared = {ns: {k: v for k, v in sail.plant_parameters().items() if k not in own_keys}
+              for ns, sail in sails.items()}
+    first, *others = shared
+    for ns in others:
+        for key in sorted(set(shared[ns]) | set(shared[first])):
+            if shared[ns].get(key, "(unset)") != shared[first].get(key, "(unset)"):
+                raise ScenarioError(
+                    f"sails.{ns}: plant parameter {key} = {shared[ns].get(key, '(unset)')!r} "
+                    f"differs from sails.{first}'s ({shared[first].get(key, '(unset)')!r}): "
+                    "one plant hosts every sail, and it is the plant's")
+    values = {"sails": list(sails), **shared[first]}
     for ns, sail in sails.items():
-        own = {}
-        for key, value in sail.plant_parameters().items():
-            if key in own_keys:
-                own[key] = value
-            elif values.setdefault(key, value) != value:
-                raise ScenarioError(f"sails.{ns}: plant parameter {key} = {value!r} differs "
-                                    f"from another sail's ({values[key]!r}): one plant hosts "
-                                    "every sail, and it is the plant's")
-        values[ns] = own
+        values[ns] = {k: v for k, v in sail.plant_parameters().items() if k in own_keys}
     return values
 
 

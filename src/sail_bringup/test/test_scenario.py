@@ -43,7 +43,34 @@ def test_pi_expressions_and_node_parameters():
     ({"goal": GOAL, "plant": {"mode": "realtime"}}, "plant.mode"),
     ({"goal": {**GOAL, "spin_axis": [1, 2]}}, "goal.spin_axis"),
     ({}, "'goal' is missing"),
+    ({"sails": {"sail_a": {"goal": GOAL, "speed_factor": 2}}}, "sails.sail_a: unknown key"),
+    ({"sails": {"sail a": {"goal": GOAL}}}, "'sail a' is not a namespace"),
+    ({"sails": {"sail_a": {"goal": {**GOAL, "turn_angle_rad": "lots"}}}},
+     "sails.sail_a: goal.turn_angle_rad"),
+    ({"sails": {"sail_a": {"goal": GOAL, "plant": {"hold_policy": "safe"}},
+                "sail_b": {"goal": GOAL}}}, "plant parameter hold_policy"),
+    ({"sails": []}, "'sails' must be a mapping"),
 ])
 def test_errors_name_the_key(data, named):
     with pytest.raises(ScenarioError, match=__import__("re").escape(named)):
         scenario_from_mapping(data)
+
+
+def test_several_sails_each_a_whole_scenario_over_the_top_level():
+    """A sail takes the top level's keys and overrides what it gives (mappings key by
+    key); the plant hosts all, each sail's own values under its name."""
+    sc = scenario_from_mapping({
+        "name": "pair", "control_period_s": 1.0, "goal": GOAL,
+        "parameters": {"film_radius_m": 20.0},
+        "sails": {"sail_a": {}, "sail_b": {"model": "multibody",
+                                           "parameters": {"spin_rate_rad_s": 0.5},
+                                           "goal": {**GOAL, "turn_angle_rad": 0.5}}}})
+    a, b = sc.sails["sail_a"], sc.sails["sail_b"]
+    assert (a.name, a.model, a.goal["turn_angle_rad"]) == ("pair/sail_a", "paper", 1.0)
+    assert (b.model, b.goal["turn_angle_rad"]) == ("multibody", 0.5)
+    assert b.parameters == {"film_radius_m": 20.0, "spin_rate_rad_s": 0.5}
+    plant = sc.plant_parameters()
+    assert plant["sails"] == ["sail_a", "sail_b"] and plant["control_period_s"] == 1.0
+    assert plant["sail_b"]["model"] == "multibody"
+    assert plant["sail_b"]["spin_rate_rad_s"] == 0.5 and "spin_rate_rad_s" not in plant
+    assert list(sc.vehicles()) == ["sail_a", "sail_b"]
