@@ -26,6 +26,19 @@ def normal_torque_n_m(params, sector_angle_rad: float, reflectivity_difference: 
             / (3.0 * SPEED_OF_LIGHT_M_S) * sector_angle_rad)
 
 
+def flat_sector_torque_n_m(params, sector_angle_rad: float, reflectivity_difference: float
+                           ) -> float:
+    """The moment of a switched sector of a flat specular film at normal incidence,
+    ``S (N1 - N2)(R_f^3 - R_h^3) / (3c) * 2 sin(lambda / 2)``, N*m: the lever arm of
+    each element is its distance from the moment axis (r sin psi), where eq (1) takes
+    its full radius (the sum of a sector's unit vectors is ``2 sin(lambda / 2)``, not
+    lambda). At a sun angle theta it scales as cos^2(theta) (McInnes, *Solar Sailing*,
+    sec. 2.6; the 3-D model's panelled film, ``sail_dynamics.core.srp``, gives this for
+    a whole number of panels)."""
+    return normal_torque_n_m(params, 2.0 * math.sin(0.5 * sector_angle_rad),
+                             reflectivity_difference)
+
+
 def switching_power_w(switching_power_w_m2: float, switched_area_m2: float) -> float:
     """Eq (21): the power that holds ``switched_area_m2`` of film switched,
     ``w_s * A``, W (``switching_power_w_m2`` is w_s, W/m^2)."""

@@ -22,7 +22,7 @@ from sail_core.units import TWO_PI
 from .geometry import paper_turn_axis
 from .laws import LAWS, ControlLaw, LawRequest
 from .reorient_action import ErrorCode, GoalError, Strategy, Target, choices_text
-from .sectors import choose_sector_angle
+from .sectors import choose_sector_angle, planned_turn
 
 SIDE_MIN_NORM = 1e-12
 """The spin axis counts as on the sun line when its part across it is below this."""
@@ -43,6 +43,7 @@ class Goal:
     target_turn_angle_rad: float = 0.0
     sector_angle_rad: float = 0.0
     time_allowance_s: float = 0.0
+    energy_budget_j: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -118,7 +119,7 @@ def sun_angle_target(goal: Goal, start: SailObservation,
 
 def _check_fields(goal: Goal) -> "tuple[Target, Strategy]":
     for name in ("target_sun_angle_rad", "target_spin_axis", "target_turn_angle_rad",
-                 "sector_angle_rad", "time_allowance_s"):
+                 "sector_angle_rad", "time_allowance_s", "energy_budget_j"):
         value = getattr(goal, name)
         if not np.all(np.isfinite(np.atleast_1d(np.asarray(value, dtype=float)))):
             raise _invalid(f"{name} = {value!r}: must be finite")
@@ -130,37 +131,70 @@ def _check_fields(goal: Goal) -> "tuple[Target, Strategy]":
     if goal.time_allowance_s < 0.0:
         raise _invalid(f"time_allowance = {goal.time_allowance_s!r} s: must be >= 0 "
                        "(0 = no limit)")
+    if goal.energy_budget_j < 0.0:
+        raise _invalid(f"energy_budget_j = {goal.energy_budget_j!r} J: must be >= 0 "
+                       "(0 = no limit)")
+    if goal.strategy == Strategy.MINIMUM_ENERGY and goal.time_allowance_s <= 0.0:
+        raise _invalid("time_allowance = 0: STRATEGY_MINIMUM_ENERGY needs the time "
+                       "allowance it spends the least energy within (> 0 s)")
+    if goal.strategy == Strategy.LEAST_TIME_IN_BUDGET and goal.energy_budget_j <= 0.0:
+        raise _invalid("energy_budget_j = 0: STRATEGY_LEAST_TIME_IN_BUDGET needs the "
+                       "energy budget it turns within (> 0 J)")
     if goal.target_type not in TARGETS:
         raise _invalid(f"target_type = {goal.target_type!r}: must be {choices_text(Target)}")
     return Target(goal.target_type), Strategy(goal.strategy)
 
 
+def aim_of(goal: Goal) -> Strategy:
+    """What the closed loop serves: the goal's strategy, or for CLOSED_LOOP the limit it
+    names (an energy budget, else a time allowance, else none: minimum time). The
+    paper's open loop picks an automatic sector as the least energy within the
+    allowance (the smallest sector without one)."""
+    if goal.strategy == Strategy.PAPER_OPEN_LOOP:
+        return Strategy.MINIMUM_ENERGY
+    if goal.strategy != Strategy.CLOSED_LOOP:
+        return Strategy(goal.strategy)
+    if goal.energy_budget_j > 0.0:
+        return Strategy.LEAST_TIME_IN_BUDGET
+    return Strategy.MINIMUM_ENERGY if goal.time_allowance_s > 0.0 else Strategy.MINIMUM_TIME
+
+
 def plan(goal: Goal, start: SailObservation, params: SailParameters, control_period_s: float,
-         arrive_tol_rad: float = 2e-3, rate_tol_rad_s: float = 2e-5) -> Plan:
+         arrive_tol_rad: float = 1e-3, rate_tol_rad_s: float = 1e-5) -> Plan:
     """The law that serves ``goal`` from ``start``, and its sector angle.
+
+    The closed loop's aim (:func:`aim_of`) picks the sector (``sector_angle_rad`` 0)
+    and the cruise rate (:func:`.sectors.planned_turn`).
 
     Raises
     ------
     GoalError
         INVALID_GOAL (a field out of range, named with its value) or INFEASIBLE (no
-        sector angle meets the time allowance).
+        sector angle meets the time allowance or the energy budget).
     """
     target_type, strategy = _check_fields(goal)
     target = TARGETS[target_type](goal, start, params)
     turn_angle_rad = attitude.angle_between(start.spin_axis, target.axis_inertial)
+    aim = aim_of(goal)
+    allowance_s, budget_j = goal.time_allowance_s, goal.energy_budget_j
     if goal.sector_angle_rad > 0.0:
-        sector_rad = goal.sector_angle_rad
+        choice = planned_turn(params, start, target.axis_inertial, goal.sector_angle_rad,
+                              aim, allowance_s, budget_j)
     else:
-        cos_sun = min(start.cos_sun_angle,
-                      float(np.dot(target.axis_inertial, start.sun_direction_inertial)))
-        choice = choose_sector_angle(params, max(turn_angle_rad, MIN_TURN_RAD),
-                                     goal.time_allowance_s, start.has_flywheel, cos_sun)
-        if choice is None:
+        choice = None if turn_angle_rad < MIN_TURN_RAD else choose_sector_angle(
+            params, start, target.axis_inertial, aim, allowance_s, budget_j)
+        if choice is None and turn_angle_rad >= MIN_TURN_RAD:
+            limits = " and ".join(
+                [f"within the allowance of {allowance_s} s"] * (allowance_s > 0.0)
+                + [f"within the energy budget of {budget_j} J"] * (budget_j > 0.0))
             raise GoalError(ErrorCode.INFEASIBLE, f"no sector angle up to 2*pi turns "
-                            f"{turn_angle_rad:.4f} rad within the allowance of "
-                            f"{goal.time_allowance_s} s")
-        sector_rad = choice.sector_angle_rad
+                            f"{turn_angle_rad:.4f} rad {limits}")
+    sector_rad = goal.sector_angle_rad if choice is None else choice.sector_angle_rad
+    if sector_rad <= 0.0:
+        sector_rad = math.pi
+    cruise = math.inf if choice is None or choice.gyroscopic else choice.cruise_rate_rad_s
     law = LAWS[strategy](LawRequest(
         params, start, target.axis_inertial, turn_angle_rad, target.turn_axis_inertial,
-        sector_rad, control_period_s, arrive_tol_rad, rate_tol_rad_s))
+        sector_rad, control_period_s, arrive_tol_rad, rate_tol_rad_s, aim, allowance_s,
+        budget_j, cruise))
     return Plan(law, sector_rad)

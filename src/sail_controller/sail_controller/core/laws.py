@@ -17,10 +17,12 @@ The laws
   (eq 25 and the limit of eq 29), then let it turn freely until the attitude has turned
   by the commanded angle.
 - :class:`ClosedLoopTurn`: a momentum-error law that arrives at the target and stops
-  there (the paper never stops).
+  there (the paper never stops), flying a minimum-time (bang-bang) or minimum-energy
+  (bang-coast-bang) profile onto a braking curve that knows the sun angle's fall-off.
 
 ``Strategy.PAPER_OPEN_LOOP`` takes the first or the second by whether the flywheel is on
-board; ``Strategy.CLOSED_LOOP`` the third.
+board; ``CLOSED_LOOP``, ``MINIMUM_TIME``, ``MINIMUM_ENERGY`` and
+``LEAST_TIME_IN_BUDGET`` the third, with the plan of their aim.
 """
 
 from __future__ import annotations
@@ -38,11 +40,17 @@ from sail_core.pattern import ReflectivityPattern
 from sail_core.registry import Registry
 
 from .geometry import paper_turn_axis, pattern_for_torque
-from .model import sector_torque_n_m, transverse_inertia_kg_m2
+from .model import SUN_EXPONENT, torque_at_normal_n_m, transverse_inertia_kg_m2
+from .profile import COS_FLOOR, Arc, braking_speed_rad_s
 from .reorient_action import ErrorCode, GoalError, Phase, Strategy
+from .sectors import spin_momentum_n_m_s
 
 AXIS_MIN_NORM = 1e-12
 """|z x z_target| below this: the target is the present axis or its opposite."""
+
+BRAKING_MARGIN = 0.97
+"""The closed loop brakes as if the sector gave this fraction of the model's torque: the
+3-D film's torque ripples with the panels, and a real sail is not its model."""
 
 
 @dataclass(frozen=True)
@@ -90,6 +98,10 @@ class LawRequest:
     control_period_s : the control period, s.
     arrive_tol_rad, rate_tol_rad_s : the closed loop's "arrived" (rad) and "stopped"
         (rad/s) tolerances.
+    aim : MINIMUM_TIME, MINIMUM_ENERGY or LEAST_TIME_IN_BUDGET: what the closed loop's
+        plan serves (:func:`.sectors.planned_turn`).
+    time_allowance_s, energy_budget_j : the goal's limits, s and J (0 = none).
+    cruise_rate_rad_s : the planned cruise rate of the closed loop, rad/s.
     """
 
     params: SailParameters
@@ -99,8 +111,12 @@ class LawRequest:
     turn_axis_inertial: Optional[np.ndarray]
     sector_angle_rad: float
     control_period_s: float
-    arrive_tol_rad: float = 2e-3
-    rate_tol_rad_s: float = 2e-5
+    arrive_tol_rad: float = 1e-3
+    rate_tol_rad_s: float = 1e-5
+    aim: Strategy = Strategy.MINIMUM_TIME
+    time_allowance_s: float = 0.0
+    energy_budget_j: float = 0.0
+    cruise_rate_rad_s: float = math.inf
 
 
 LawFactory = Callable[[LawRequest], ControlLaw]
@@ -182,7 +198,7 @@ class OpenLoopFlywheelTurn(OpenLoopTurn):
 
 class ClosedLoopTurn:
     """A momentum-error law that brings the spin axis onto ``target_axis_inertial`` and
-    stops.
+    stops there, flying the profile of :mod:`.profile` that serves its aim.
 
     Let z be the spin axis, omega_t the rate of N (the axis' angular velocity) and I_t
     the transverse inertia the torque turns. The part of the momentum the law steers is
@@ -190,46 +206,55 @@ class ClosedLoopTurn:
         H = h z + I_t omega_t,   h = H_total . z  (0 for the paper model, whose eq (7)
                                                    ignores the spin's gyroscopic stiffness)
 
-    and it asks for  H_d = h z_T + I_t v(e) e_hat,  where e is the angle to the target,
-    e_hat the axis that turns z onto z_T, and v(e) = min(v_max, sqrt(2 k a e)) the rate
-    that can still be braked at the least acceleration a the sector gives between here
-    and the target (eq 1 with cos^3 theta), with margin k < 1. The torque, which can only
-    lie in the film plane, is commanded along the film-plane part of H_d - H, at full
-    sector, while that part exceeds a dead band of two periods' impulse; else the film
-    is left uniform. For a free body (with the flywheel cancelling the momentum, or the
-    paper's eq (7)) this is a bang-bang law on a braking curve; for the spinning body
-    without flywheel (h >> I_t omega_t) it steers the momentum, and the axis precesses
-    after it. Done when e <= ``arrive_tol_rad`` and |omega_t| <= ``rate_tol_rad_s``.
+    and it asks for  H_d = h z_T + I_t v e_hat,  where e is the angle to the target,
+    e_hat the axis that turns z onto z_T, and v the rate it wants now:
+
+        v = min(cruise rate, braking speed of the arc still to go a period from now)
+
+    The braking speed is the energy integral of the torque along the arc to the target
+    (:func:`.profile.braking_speed_rad_s`: its cos^n fall-off with the sun angle
+    included), at ``braking_margin`` of the model's torque. The cruise rate is the
+    plan's (:func:`.sectors.planned_turn`): the peak rate (unlimited but for
+    ``max_sail_rate_rad_s``) for MINIMUM_TIME, the slowest that meets the allowance for
+    MINIMUM_ENERGY, the fastest the budget pays for for LEAST_TIME_IN_BUDGET. The
+    torque, which can only lie in the film plane, is commanded along the film-plane part
+    of H_d - H at full sector while that part exceeds one period's impulse at the
+    present sun angle; else the film is left uniform (coast, no power). For a free body
+    this flies bang-coast-bang onto the braking curve; for the spinning body without
+    flywheel (h >> I_t omega_t) it steers the momentum and the axis precesses after it.
+    Done when e <= ``arrive_tol_rad`` and |omega_t| <= ``rate_tol_rad_s``.
     """
 
     def __init__(self, params: SailParameters, target_axis_inertial, sector_angle_rad: float,
-                 control_period_s: float, arrive_tol_rad: float = 2e-3,
-                 rate_tol_rad_s: float = 2e-5, margin: float = 0.5,
-                 max_rate_rad_s: "float | None" = None):
+                 control_period_s: float, arrive_tol_rad: float = 1e-3,
+                 rate_tol_rad_s: float = 1e-5, cruise_rate_rad_s: float = math.inf,
+                 model: str = "multibody", has_flywheel: bool = False,
+                 braking_margin: float = BRAKING_MARGIN):
         t = np.asarray(target_axis_inertial, dtype=float)
         n = float(np.linalg.norm(t))
         if not (math.isfinite(n) and n > 0.0):
             raise ValueError(f"target_axis_inertial = {list(t)!r}: must be a finite non-zero "
                              "vector")
-        if not 0.0 < margin < 1.0:
-            raise ValueError(f"margin = {margin!r}: must lie in (0, 1)")
+        if not 0.0 < braking_margin <= 1.0:
+            raise ValueError(f"braking_margin = {braking_margin!r}: must lie in (0, 1]")
         self.params, self.sector_angle_rad = params, sector_angle_rad
         self.control_period_s = control_period_s
         self.target_axis_inertial = t / n
-        self.arrive_tol_rad, self.rate_tol_rad_s, self.margin = \
-            arrive_tol_rad, rate_tol_rad_s, margin
-        self.max_rate_rad_s = max_rate_rad_s if max_rate_rad_s is not None \
-            else params.max_sail_rate_rad_s
-        self.torque_n_m = sector_torque_n_m(params, sector_angle_rad)
+        self.arrive_tol_rad, self.rate_tol_rad_s = arrive_tol_rad, rate_tol_rad_s
+        self.cruise_rate_rad_s = min(cruise_rate_rad_s, params.max_sail_rate_rad_s)
+        self.inertia_kg_m2 = transverse_inertia_kg_m2(params, has_flywheel)
+        self.torque_n_m = torque_at_normal_n_m(params, sector_angle_rad, model)
+        self.exponent = SUN_EXPONENT[model]
+        self.braking_gain_rad_s2 = braking_margin * self.torque_n_m / self.inertia_kg_m2
         self.uniform = ReflectivityPattern.uniform(params.reflectivity_high)
 
     def decide(self, obs: SailObservation) -> Decision:
         z, target = obs.spin_axis, self.target_axis_inertial
         error_rad = attitude.angle_between(z, target)
         omega_t_rad_s = obs.omega_inertial_rad_s
-        inertia_kg_m2 = transverse_inertia_kg_m2(self.params, obs.has_flywheel)
-        h_n_m_s = 0.0 if obs.model == "paper" else float(np.dot(obs.momentum_total_n_m_s, z))
-        torque_n_m, uniform = self.torque_n_m, self.uniform
+        inertia_kg_m2 = self.inertia_kg_m2
+        h_n_m_s = spin_momentum_n_m_s(obs)
+        uniform = self.uniform
 
         if error_rad <= self.arrive_tol_rad \
                 and np.linalg.norm(omega_t_rad_s) <= self.rate_tol_rad_s:
@@ -238,21 +263,19 @@ class ClosedLoopTurn:
         axis = np.cross(z, target)
         axis_norm = float(np.linalg.norm(axis))
         e_hat = axis / axis_norm if axis_norm > AXIS_MIN_NORM else np.zeros(3)
-        # The least braking acceleration between here and the target: cos^3 of the worse
-        # of the two sun angles (eq 1).
-        cos_now = max(obs.cos_sun_angle, 0.0)
-        cos_target = max(float(np.dot(target, obs.sun_direction_inertial)), 0.0)
-        accel_rad_s2 = torque_n_m * min(cos_now, cos_target) ** 3 / inertia_kg_m2
-        speed_rad_s = min(self.max_rate_rad_s,
-                          math.sqrt(2.0 * self.margin * accel_rad_s2 * error_rad))
+        closing_rad_s = float(np.dot(omega_t_rad_s, e_hat))
+        to_go = Arc.from_end(target, z, obs.sun_direction_inertial, self.exponent)
+        ahead_rad = max(error_rad - max(closing_rad_s, 0.0) * self.control_period_s, 0.0)
+        speed_rad_s = min(self.cruise_rate_rad_s, float(braking_speed_rad_s(
+            to_go, self.braking_gain_rad_s2, ahead_rad)))
 
         momentum_n_m_s = h_n_m_s * z + inertia_kg_m2 * omega_t_rad_s
         wanted_n_m_s = h_n_m_s * target + inertia_kg_m2 * speed_rad_s * e_hat
         error_n_m_s = wanted_n_m_s - momentum_n_m_s
         in_plane_n_m_s = error_n_m_s - np.dot(error_n_m_s, z) * z
-        # cos^3 floored at 1e-3: the dead band must not vanish with the sun edge-on.
-        dead_band_n_m_s = 2.0 * torque_n_m * max(cos_now, 1e-3) ** 3 * self.control_period_s
-        if np.linalg.norm(in_plane_n_m_s) <= dead_band_n_m_s:
+        cos_now = max(obs.cos_sun_angle, COS_FLOOR)
+        impulse_n_m_s = self.torque_n_m * cos_now ** self.exponent * self.control_period_s
+        if np.linalg.norm(in_plane_n_m_s) <= impulse_n_m_s:
             return Decision(uniform, Phase.COAST, error_rad)
         phase = Phase.ACCELERATE if np.dot(in_plane_n_m_s, e_hat) >= 0.0 else Phase.BRAKE
         return Decision(pattern_for_torque(in_plane_n_m_s, obs, self.sector_angle_rad,
@@ -276,8 +299,13 @@ def paper_open_loop(request: LawRequest) -> ControlLaw:
 
 
 @register_law(Strategy.CLOSED_LOOP)
+@register_law(Strategy.MINIMUM_TIME)
+@register_law(Strategy.MINIMUM_ENERGY)
+@register_law(Strategy.LEAST_TIME_IN_BUDGET)
 def closed_loop(request: LawRequest) -> ControlLaw:
-    """:class:`ClosedLoopTurn` onto the target, at the planned sector."""
+    """:class:`ClosedLoopTurn` onto the target, at the planned sector and cruise rate."""
     return ClosedLoopTurn(request.params, request.target_axis_inertial,
                           request.sector_angle_rad, request.control_period_s,
-                          request.arrive_tol_rad, request.rate_tol_rad_s)
+                          request.arrive_tol_rad, request.rate_tol_rad_s,
+                          request.cruise_rate_rad_s, request.start.model,
+                          request.start.has_flywheel)

@@ -35,7 +35,10 @@ class Strategy(IntEnum):
     """Which control law serves the goal (``Reorient.Goal.STRATEGY_*``)."""
 
     PAPER_OPEN_LOOP = 0    # the paper's profiles of Tables 1 and 2
-    CLOSED_LOOP = 1        # arrives at the target and stops there
+    CLOSED_LOOP = 1        # arrives and stops: the aim below that the goal's limits name
+    MINIMUM_TIME = 2       # arrives and stops as fast as the sector can
+    MINIMUM_ENERGY = 3     # arrives and stops with the least energy within the allowance
+    LEAST_TIME_IN_BUDGET = 4   # arrives and stops as fast as the energy budget allows
 
 
 class Phase(IntEnum):

@@ -1,56 +1,105 @@
-"""The automatic choice of the sector angle: the least energy that meets a time allowance.
+"""The turn a sector can make, and the automatic choice of the sector angle.
 
-From the controller's model of the torque (eq 1) and the power (eq 21), for a
-rest-to-rest bang-bang turn of a free body (eq 7).
+:func:`planned_turn` models a goal's turn for one sector angle from the controller's
+model of the sail (:mod:`.model`: the torque at normal incidence and its fall-off with
+the sun angle, the inertia, eq (21)'s power) and the profile of :mod:`.profile`: for a
+free body (the paper's eq (7), or the 3-D sail with its flywheel) a rest-to-rest turn
+that accelerates, coasts and brakes; for a spinning sail without flywheel, whose axis
+precesses at M / h, a turn at full torque all the way. :func:`choose_sector_angle` picks
+the sector that serves the goal's aim best.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
+import numpy as np
+
+from sail_core.observation import SailObservation
 from sail_core.optics import sector_switching_power_w
 from sail_core.params import SailParameters
 from sail_core.units import TWO_PI
 
-from .model import sector_torque_n_m, transverse_inertia_kg_m2
+from .model import SUN_EXPONENT, torque_at_normal_n_m, transverse_inertia_kg_m2
+from .profile import TurnModel, precession_time_s
+from .reorient_action import Strategy
 
 SECTOR_CANDIDATES_RAD = tuple(TWO_PI * k / 16.0 for k in range(1, 17))
 """Sector angles the automatic choice considers: multiples of pi/8 up to 2 pi, rad."""
 
-COS_SUN_FLOOR = 1e-6
-"""cos(theta) is floored at this in the estimate, so that a turn through the sun's edge
-is slow rather than impossible."""
+GYROSCOPIC_RATIO = 100.0
+"""The sail counts as a gyroscope when its spin momentum along z exceeds this many times
+the transverse momentum of the free-body turn's peak rate."""
 
 
 @dataclass(frozen=True)
 class SectorChoice:
-    """One candidate sector angle and the turn it gives (s, J)."""
+    """One sector angle and the turn it plans for an aim (s, J; W)."""
 
     sector_angle_rad: float
     estimated_time_s: float
     estimated_energy_j: float
+    power_w: float
+    cruise_rate_rad_s: float
+    gyroscopic: bool
 
 
-def estimate_turn(params: SailParameters, sector_angle_rad: float, angle_rad: float,
-                  has_flywheel: bool, cos_sun: float = 1.0) -> SectorChoice:
-    """Time and energy of a rest-to-rest bang-bang turn by ``angle_rad`` of a free body
-    (eq 7 with cos^3 theta frozen at ``cos_sun``): t = 2 sqrt(angle / a), the sector on
-    all the time, energy = eq (21) power * t."""
-    accel_rad_s2 = sector_torque_n_m(params, sector_angle_rad) \
-        * max(cos_sun, COS_SUN_FLOOR) ** 3 / transverse_inertia_kg_m2(params, has_flywheel)
-    time_s = 2.0 * math.sqrt(angle_rad / accel_rad_s2)
-    return SectorChoice(sector_angle_rad, time_s,
-                        sector_switching_power_w(params, sector_angle_rad) * time_s)
+def turn_model(params: SailParameters, start: SailObservation, target_axis_inertial,
+               sector_angle_rad: float) -> TurnModel:
+    """The free-body turn model of a sector from ``start`` to the target (rad/s^2 gain =
+    torque at normal incidence over the transverse inertia, rate limit
+    ``max_sail_rate_rad_s``)."""
+    gain = torque_at_normal_n_m(params, sector_angle_rad, start.model) \
+        / transverse_inertia_kg_m2(params, start.has_flywheel)
+    return TurnModel.between(start.spin_axis, target_axis_inertial,
+                             start.sun_direction_inertial, gain, SUN_EXPONENT[start.model],
+                             params.max_sail_rate_rad_s)
 
 
-def choose_sector_angle(params: SailParameters, angle_rad: float, allowance_s: float,
-                        has_flywheel: bool, cos_sun: float = 1.0,
+def spin_momentum_n_m_s(obs: SailObservation) -> float:
+    """h = H . z_B, N*m*s: 0 for the paper's model (eq (7) ignores the spin's stiffness)."""
+    return 0.0 if obs.model == "paper" else float(np.dot(obs.momentum_total_n_m_s,
+                                                         obs.spin_axis))
+
+
+def planned_turn(params: SailParameters, start: SailObservation, target_axis_inertial,
+                 sector_angle_rad: float, aim: Strategy, allowance_s: float = 0.0,
+                 budget_j: float = 0.0) -> SectorChoice:
+    """The turn the sector ``sector_angle_rad`` makes for ``aim`` (MINIMUM_TIME,
+    MINIMUM_ENERGY within ``allowance_s``, LEAST_TIME_IN_BUDGET within ``budget_j``)."""
+    model = turn_model(params, start, target_axis_inertial, sector_angle_rad)
+    power_w = sector_switching_power_w(params, sector_angle_rad)
+    inertia = transverse_inertia_kg_m2(params, start.has_flywheel)
+    h = spin_momentum_n_m_s(start)
+    fastest = model.minimum_time()
+    if abs(h) > GYROSCOPIC_RATIO * inertia * float(fastest.cruise_rate_rad_s):
+        speed = float(model.gain_rad_s2) * inertia / abs(h)
+        time_s = float(precession_time_s(model.start, speed, model.angle_rad))
+        return SectorChoice(sector_angle_rad, time_s, power_w * time_s, power_w, speed, True)
+    if aim == Strategy.MINIMUM_ENERGY and allowance_s > 0.0:
+        plan = model.within_time(allowance_s)
+    elif aim == Strategy.LEAST_TIME_IN_BUDGET and budget_j > 0.0:
+        plan = model.within_torque_time(budget_j / power_w)
+    else:
+        plan = fastest
+    return SectorChoice(sector_angle_rad, float(plan.time_s), power_w * float(plan.torque_time_s),
+                        power_w, float(plan.cruise_rate_rad_s), False)
+
+
+def choose_sector_angle(params: SailParameters, start: SailObservation, target_axis_inertial,
+                        aim: Strategy, allowance_s: float = 0.0, budget_j: float = 0.0,
                         candidates=SECTOR_CANDIDATES_RAD) -> "SectorChoice | None":
-    """The least-energy sector angle whose estimated time meets ``allowance_s`` (0 = no
-    limit); None if none does. Energy grows as sqrt(lambda) and time falls as
-    1/sqrt(lambda), so this is the smallest sector that is fast enough."""
-    options = [estimate_turn(params, lam, angle_rad, has_flywheel, cos_sun)
-               for lam in candidates]
-    feasible = [o for o in options if allowance_s <= 0.0 or o.estimated_time_s <= allowance_s]
-    return min(feasible, key=lambda o: o.estimated_energy_j) if feasible else None
+    """The sector that serves ``aim`` best: the fastest for MINIMUM_TIME, the least
+    energy within ``allowance_s`` for MINIMUM_ENERGY, the fastest within ``budget_j``
+    for LEAST_TIME_IN_BUDGET (0 = no limit); None if no candidate meets the limit."""
+    options = [planned_turn(params, start, target_axis_inertial, lam, aim, allowance_s,
+                            budget_j) for lam in candidates]
+    feasible = [o for o in options
+                if (allowance_s <= 0.0 or o.estimated_time_s <= allowance_s)
+                and (budget_j <= 0.0 or o.estimated_energy_j <= budget_j)]
+    if not feasible:
+        return None
+    if aim == Strategy.MINIMUM_ENERGY:
+        return min(feasible, key=lambda o: (o.estimated_energy_j, o.estimated_time_s))
+    return min(feasible, key=lambda o: (o.estimated_time_s, o.estimated_energy_j))
+

@@ -50,9 +50,9 @@ NODE_PARAMETERS = (
     ("attitude_source", "truth", "truth: attitude from sail_state; estimate: from the "
      "sensor_msgs/Imu on attitude_estimate (frame_id 'despun' for N, or 'body' for B, "
      "which then needs sail_state's spin phase).", ("truth", "estimate")),
-    ("arrive_tol_rad", 2e-3, "Closed loop: arrived when the error is below this, rad.",
+    ("arrive_tol_rad", 1e-3, "Closed loop: arrived when the error is below this, rad.",
      (1e-9, 1.0)),
-    ("rate_tol_rad_s", 2e-5, "Closed loop: and the spin axis' rate is below this, rad/s.",
+    ("rate_tol_rad_s", 1e-5, "Closed loop: and the spin axis' rate is below this, rad/s.",
      (1e-12, 1.0)),
     ("command_valid_for_s", 5.0, "valid_until = stamp + this, s (0: no limit).",
      (0.0, 1e6)),
@@ -178,7 +178,8 @@ class ControllerNode(Node):
                               req.target_spin_axis.z),
             target_turn_angle_rad=req.target_turn_angle_rad,
             sector_angle_rad=req.sector_angle_rad,
-            time_allowance_s=req.time_allowance.sec + req.time_allowance.nanosec * 1e-9)
+            time_allowance_s=req.time_allowance.sec + req.time_allowance.nanosec * 1e-9,
+            energy_budget_j=req.energy_budget_j)
         goal_id, future = _goal_id(handle), Future()
         self.goals[goal_id] = (handle, future)
         self._apply(self.supervisor.start_goal(goal_id, goal, self._wall_ns()))
