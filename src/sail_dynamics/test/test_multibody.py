@@ -209,3 +209,27 @@ def test_bad_input_raises_value_error_naming_the_argument(call, name):
     plant = MultibodyModel(SailParameters())
     with pytest.raises(ValueError, match=name):
         call(plant, plant.initial_state())
+
+
+def test_a_batch_spread_over_the_cores_is_bit_identical_to_single_sails():
+    """Above PARALLEL_MIN_SAILS the batch loop runs on threads; every sail runs the one
+    compiled kernel, so each sail's step is the single-sail step to the last bit."""
+    from sail_dynamics.core.multibody_integrator import PARALLEL_MIN_SAILS
+    plant = MultibodyModel(SailParameters(), with_flywheel=False)
+    n = PARALLEL_MIN_SAILS + 3
+    rng = np.random.default_rng(5)
+    batch = plant.initial_state(batch_size=n)
+    batch = MultibodyState(batch.q_despun_to_inertial, rng.normal(size=(n, 2)) * 1e-3,
+                           batch.spin_rate_rad_s, rng.uniform(0, 6, n), batch.flywheel_rate_rad_s)
+    patterns = PatternBatch(rng.uniform(-3, 3, n), rng.uniform(0, 6, n), np.full(n, 0.1),
+                            np.full(n, 0.8))
+    stepped = plant.step_batch(batch, patterns, 1.0)
+    for i in rng.choice(n, 8, replace=False):
+        one = MultibodyState(batch.q_despun_to_inertial[i], batch.omega_despun_xy_rad_s[i],
+                             batch.spin_rate_rad_s[i], batch.spin_phase_rad[i],
+                             batch.flywheel_rate_rad_s[i])
+        single = plant.step(one, ReflectivityPattern(patterns.center_azimuth_rad[i],
+                                                     patterns.width_rad[i], 0.1, 0.8), 1.0)
+        assert np.array_equal(stepped.state.q_despun_to_inertial[i],
+                              single.state.q_despun_to_inertial)
+        assert stepped.switched_area_m2[i] == single.switched_area_m2

@@ -121,7 +121,7 @@ def test_physical_moment_is_eq1_times_2sin_half_lambda_over_lambda_cos_theta(lam
     theta = 0.1
     sun = _sun(theta, 0.0)
     mx, my = switching.reflectivity_moment(0.4, lam, N2, N1, 0.0, geometry.panel_count,
-                                           geometry.radial_moment_m3, math)
+                                           geometry.radial_moment_m3)
     torque = np.array(srp_torque(optics, *sun, mx, my))
     physical = (optics.pressure_pa * (N1 - N2) * math.cos(theta) ** 2
                 * geometry.radial_moment_m3 * 2 * math.sin(lam / 2))

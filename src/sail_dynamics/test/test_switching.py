@@ -53,7 +53,7 @@ def test_closed_form_moment_equals_the_explicit_panel_sum():
         expected_n = [c * moment_b[0] - s * moment_b[1], s * moment_b[0] + c * moment_b[1]]
         got = switching.reflectivity_moment(
             pattern.center_azimuth_rad, pattern.width_rad, pattern.reflectivity_inside,
-            pattern.reflectivity_outside, phase, K, geometry.radial_moment_m3, math)
+            pattern.reflectivity_outside, phase, K, geometry.radial_moment_m3)
         assert_allclose(got, expected_n, atol=1e-9 * geometry.radial_moment_m3)
 
 
@@ -65,7 +65,7 @@ def test_average_torque_over_a_spin_period_points_along_the_commanded_axis():
     center = sector_center_for_torque_azimuth(torque_azimuth)
     phases = np.linspace(0.0, 2 * math.pi, 7200, endpoint=False)
     mx, my = switching.reflectivity_moment(center, width, 0.1, 0.8, phases, K,
-                                           geometry.radial_moment_m3, np)
+                                           geometry.radial_moment_m3)
     tx, ty, _ = srp_torque(optics, 0.0, 0.0, 1.0, mx, my)
     direction = np.arctan2(ty, tx)
     # Instantaneous: the quantised sector's bisector is within Delta/2 of the command.
@@ -87,9 +87,9 @@ def test_average_torque_over_a_spin_period_points_along_the_commanded_axis():
 
 def test_switched_panel_count_counts_panels_away_from_the_unpowered_level():
     args = (0.3, math.pi, 0.1, 0.8, 0.0, K)
-    assert switching.switched_panel_count(*args, 0.8, math) == 36
-    assert switching.switched_panel_count(0.3, math.pi, 0.1, 0.5, 0.0, K, 0.8, math) == K
-    assert switching.switched_panel_count(0.3, 0.0, 0.1, 0.8, 0.0, K, 0.8, math) == 0
+    assert switching.switched_panel_count(*args, 0.8) == 36
+    assert switching.switched_panel_count(0.3, math.pi, 0.1, 0.5, 0.0, K, 0.8) == K
+    assert switching.switched_panel_count(0.3, 0.0, 0.1, 0.8, 0.0, K, 0.8) == 0
 
 
 # --- One mapping for the torque and the books ------------------------------------------
@@ -117,7 +117,7 @@ def _books_and_torque_mean(phase_of_substep):
             phase = phase_of_substep(float(sub.spin_phase_rad), float(sub.spin_rate_rad_s), h)
             count = switching.switched_panel_count(
                 pattern.center_azimuth_rad, pattern.width_rad, pattern.reflectivity_inside,
-                pattern.reflectivity_outside, phase, K, params.reflectivity_high, math)
+                pattern.reflectivity_outside, phase, K, params.reflectivity_high)
             recomputed += count * model.geometry.panel_area_m2 * h
             sub = model.step(sub, pattern, h).state
     # Stepping substep by substep is the same trajectory, bit for bit.
@@ -139,3 +139,23 @@ def test_books_at_the_start_of_step_phase_would_differ_from_the_torque():
     _, used = _books_and_torque_mean(switching.mapping_phase_rad)
     _, start_phase = _books_and_torque_mean(lambda phase, rate, h: phase)
     assert abs(start_phase - used) > 1e-4 * used
+
+
+def test_the_kernels_prepared_mapping_is_map_pattern_to_round_off():
+    """The compiled kernel maps a held pattern by map_prepared (no libm call per
+    mapping); the definition is map_pattern. Same run of panels, the same moment to a
+    few ulps of its magnitude, over widths that flip the count and any phase."""
+    geometry = PanelGeometry.from_params(SailParameters())
+    rng = np.random.default_rng(7)
+    for width in (0.0, 0.3, 1.0, math.pi, 5.0, 2 * math.pi):
+        center = float(rng.uniform(-10.0, 10.0))
+        prepared = switching.prepare_mapping(center, width, 0.1, 0.8, K,
+                                             geometry.radial_moment_m3)
+        for phase in rng.uniform(-1e4, 1e4, 200):
+            want = switching.map_pattern(center, width, 0.1, 0.8, float(phase), K,
+                                         geometry.radial_moment_m3)
+            got = switching.map_prepared(prepared, center, width, float(phase), K)
+            assert got[2] == want[2]
+            scale = 0.7 * geometry.radial_moment_m3 * 2
+            # Reference: the definition; the phase of 1e4 rad carries ~1e-12 rad itself.
+            assert_allclose(got[:2], want[:2], rtol=0, atol=scale * 1e-11)

@@ -37,8 +37,7 @@ torque kick, Yoshida composition); :mod:`.switching` maps the pattern onto the p
 once per substep for the film's mid-substep phase and owns the substep schedule. The
 switched area a step books is the time-mean of the areas the integrator mapped.
 
-Single-sail and batch steps run the same functions: on floats (``math``) for one
-sail, on numpy arrays of shape (N,) for N sails.
+Single-sail and batch steps run the same compiled kernel: one sail, or a loop over N.
 """
 
 from __future__ import annotations
@@ -107,6 +106,7 @@ class MultibodyModel:
             optics=Optics.from_params(params) if srp_enabled else None,
             panel_count=self.geometry.panel_count,
             radial_moment_m3=self.geometry.radial_moment_m3)
+        self._kernel = self._model.kernel_constants()
         self._initial_axis = self.spin_axis_inertial(self.initial_state())
 
     @property
@@ -175,7 +175,7 @@ class MultibodyModel:
                               (pattern.center_azimuth_rad, pattern.width_rad,
                                pattern.reflectivity_inside, pattern.reflectivity_outside),
                               self._torque(external_torque_inertial_n_m, None), n, h,
-                              self._model, math)
+                              self._model, constants=self._kernel)
         # tuple.__new__: Step's own __new__ is Python code, this is the stepping path.
         return _new_step(Step, (MultibodyState._from_components(x), switching.mean_switched_area_m2(
             inside, n, pattern.reflectivity_inside, pattern.reflectivity_outside,
@@ -206,7 +206,7 @@ class MultibodyModel:
         n, h = switching.substep_schedule(dt_s, self.params.integration_step_s)
         x, inside = integrate(states._components(), pat,
                               self._torque(external_torque_inertial_n_m, nb), n, h,
-                              self._model, np)
+                              self._model, batch=True, constants=self._kernel)
         return Step(MultibodyState._from_components(x), switching.mean_switched_area_m2(
             inside, n, pat[2], pat[3], self._model.panel_count, self.geometry.panel_area_m2,
             self.params.reflectivity_high))
@@ -284,7 +284,7 @@ class MultibodyModel:
                              "model needs a positive spin rate")
         _, count = switching.inside_panel_run(
             pattern.center_azimuth_rad, pattern.width_rad, float(state.spin_phase_rad),
-            self.geometry.panel_count, math)
+            self.geometry.panel_count)
         return film.quasi_static_shape(
             self.params, count * self.geometry.panel_width_rad, pattern.reflectivity_inside,
             pattern.reflectivity_outside, float(self.sun_angle_rad(state)),

@@ -56,7 +56,10 @@ import numpy as np
 from sail_core.params import SailParameters
 from sail_core.units import SPEED_OF_LIGHT_M_S, TWO_PI
 
-__all__ = ["Optics", "PanelGeometry", "srp_torque", "panel_forces_body"]
+from .jit import jitable
+
+__all__ = ["Optics", "PanelGeometry", "srp_torque", "srp_moment", "reflectivity_coefficient",
+           "panel_forces_body"]
 
 
 @dataclass(frozen=True)
@@ -92,9 +95,24 @@ class Optics:
 
     def reflectivity_coefficient(self, cos_theta):
         """``a1`` of :meth:`normal_coefficients`: the part of f_n / P that grows with r."""
-        s, b_f, e = (self.specular_fraction, self.front_lambertian_coefficient,
-                     self.emission_coefficient)
-        return s * cos_theta * cos_theta + b_f * (1.0 - s) * cos_theta - e * cos_theta
+        return reflectivity_coefficient(cos_theta, self.specular_fraction,
+                                        self.front_lambertian_coefficient,
+                                        self.emission_coefficient)
+
+    def constants(self) -> tuple:
+        """``(P, s, B_f, emission)``: the arguments of :func:`srp_moment`."""
+        return (self.pressure_pa, self.specular_fraction, self.front_lambertian_coefficient,
+                self.emission_coefficient)
+
+
+@jitable
+def reflectivity_coefficient(cos_theta, specular_fraction, front_lambertian_coefficient,
+                             emission_coefficient):
+    """The part of f_n / P per unit area that grows with r: ``s cos^2 + B_f (1 - s) cos
+    - emission cos`` (floats or arrays)."""
+    return (specular_fraction * cos_theta * cos_theta
+            + front_lambertian_coefficient * (1.0 - specular_fraction) * cos_theta
+            - emission_coefficient * cos_theta)
 
 
 @dataclass(frozen=True)
@@ -167,11 +185,20 @@ def srp_torque(optics: Optics, sun_x, sun_y, sun_z, moment_x_m3, moment_y_m3):
     -------
     (torque_x, torque_y, torque_z) : N*m. Zero when the sun is behind the film.
     """
+    return srp_moment(*optics.constants(), sun_x, sun_y, sun_z, moment_x_m3, moment_y_m3)
+
+
+@jitable
+def srp_moment(pressure_pa, specular_fraction, front_lambertian_coefficient,
+               emission_coefficient, sun_x, sun_y, sun_z, moment_x_m3, moment_y_m3):
+    """:func:`srp_torque` with the optics as its four numbers (:meth:`Optics.constants`),
+    for the integrator's compiled kernel."""
     cos_theta = sun_z * (sun_z > 0.0)
-    normal = optics.pressure_pa * optics.reflectivity_coefficient(cos_theta)
+    normal = pressure_pa * reflectivity_coefficient(
+        cos_theta, specular_fraction, front_lambertian_coefficient, emission_coefficient)
     # rho x (-f_n z) for the normal part; rho x (-f_t_dir) for the tangential part,
     # whose r-dependent coefficient is -s P cos(theta) times the sun's in-plane part.
-    tangential = optics.pressure_pa * optics.specular_fraction * cos_theta
+    tangential = pressure_pa * specular_fraction * cos_theta
     return (-normal * moment_y_m3,
             normal * moment_x_m3,
             tangential * (moment_x_m3 * sun_y - moment_y_m3 * sun_x))

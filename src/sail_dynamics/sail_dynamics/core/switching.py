@@ -27,8 +27,9 @@ described in docs/model-comparison.md. The integrator counts the inside panels a
 maps them, and the books take the step's switched area from those counts
 (:func:`mean_switched_area_m2`): the area booked is the area the torque used.
 
-All functions work on floats (pass ``xp=math``) or on numpy arrays (``xp=numpy``, the
-batch path), so single and batch plants share this code.
+All functions work on floats or on numpy arrays alike (they use numpy's functions,
+which take both), and :mod:`.multibody_integrator` compiles them with numba for its
+kernel, so single and batch plants share this code.
 """
 
 from __future__ import annotations
@@ -39,6 +40,8 @@ import numpy as np
 
 from sail_core.pattern import ReflectivityPattern
 from sail_core.units import TWO_PI
+
+from .jit import jitable, sin_cos
 
 __all__ = ["substep_schedule", "mapping_phase_rad", "inside_panel_run", "map_pattern",
            "reflectivity_moment", "panel_reflectivities", "switched_panels",
@@ -65,13 +68,15 @@ def substep_schedule(dt_s: float, integration_step_s: float) -> "tuple[int, floa
     return n, dt_s / n
 
 
+@jitable
 def mapping_phase_rad(spin_phase_rad, spin_rate_rad_s, substep_s: float):
     """The spin phase the pattern is mapped for at the start of a substep of
     ``substep_s`` s: the film's phase at mid-substep, ``phase + rate h / 2``, rad."""
     return spin_phase_rad + 0.5 * substep_s * spin_rate_rad_s
 
 
-def inside_panel_run(center_azimuth_rad, width_rad, spin_phase_rad, panel_count: int, xp=np):
+@jitable
+def inside_panel_run(center_azimuth_rad, width_rad, spin_phase_rad, panel_count: int):
     """``(first, count)``: the run of panels whose centres lie inside the sector.
 
     Parameters
@@ -79,7 +84,6 @@ def inside_panel_run(center_azimuth_rad, width_rad, spin_phase_rad, panel_count:
     center_azimuth_rad, width_rad : the pattern's sector in N, rad (float or array).
     spin_phase_rad : angle of x_B from x_N, rad (float or array).
     panel_count : K.
-    xp : ``math`` for floats, ``numpy`` for arrays.
 
     Returns
     -------
@@ -87,12 +91,13 @@ def inside_panel_run(center_azimuth_rad, width_rad, spin_phase_rad, panel_count:
     """
     delta = TWO_PI / panel_count
     a = (center_azimuth_rad - spin_phase_rad - 0.5 * width_rad) / delta - 0.5
-    first = xp.ceil(a)
-    return first, xp.ceil(a + width_rad / delta) - first
+    first = np.ceil(a)
+    return first, np.ceil(a + width_rad / delta) - first
 
 
+@jitable
 def map_pattern(center_azimuth_rad, width_rad, reflectivity_inside, reflectivity_outside,
-                spin_phase_rad, panel_count: int, radial_moment_m3: float, xp=np):
+                spin_phase_rad, panel_count: int, radial_moment_m3: float):
     """Map the pattern at ``spin_phase_rad``: the reflectivity-weighted first moment
     S1 = sum A r rho of the film, in N, m^3, and the number of inside panels.
 
@@ -107,27 +112,64 @@ def map_pattern(center_azimuth_rad, width_rad, reflectivity_inside, reflectivity
     """
     delta = TWO_PI / panel_count
     first, count = inside_panel_run(center_azimuth_rad, width_rad, spin_phase_rad,
-                                    panel_count, xp)
+                                    panel_count)
     mid_azimuth_n = (first + 0.5 * count) * delta + spin_phase_rad
     magnitude = ((reflectivity_inside - reflectivity_outside) * radial_moment_m3
-                 * 2.0 * xp.sin(0.5 * delta * count))
-    return magnitude * xp.cos(mid_azimuth_n), magnitude * xp.sin(mid_azimuth_n), count
+                 * 2.0 * np.sin(0.5 * delta * count))
+    return magnitude * np.cos(mid_azimuth_n), magnitude * np.sin(mid_azimuth_n), count
+
+
+@jitable
+def prepare_mapping(center_azimuth_rad: float, width_rad: float, reflectivity_inside: float,
+                    reflectivity_outside: float, panel_count: int, radial_moment_m3: float):
+    """What :func:`map_prepared` needs of a pattern held over many mappings (floats):
+    the command's direction and the moments of runs of n = floor(lambda / Delta) and
+    n + 1 panels, the only counts a sector maps to."""
+    delta = TWO_PI / panel_count
+    n = math.floor(width_rad / delta)
+    scale = (reflectivity_inside - reflectivity_outside) * radial_moment_m3 * 2.0
+    return (math.cos(center_azimuth_rad), math.sin(center_azimuth_rad), float(n),
+            scale * math.sin(0.5 * delta * n), scale * math.sin(0.5 * delta * (n + 1)), scale)
+
+
+@jitable
+def map_prepared(prepared, center_azimuth_rad: float, width_rad: float,
+                 spin_phase_rad: float, panel_count: int):
+    """:func:`map_pattern` of one sail (floats), factored for a pattern held over many
+    mappings: the same run of panels (:func:`inside_panel_run`), its moment from
+    :func:`prepare_mapping`, and its mid azimuth as the command's turned by the run's
+    small offset from it, so that one mapping costs no libm call. Equal to
+    :func:`map_pattern` to round-off (tested)."""
+    delta = TWO_PI / panel_count
+    first, count = inside_panel_run(center_azimuth_rad, width_rad, spin_phase_rad,
+                                    panel_count)
+    cos_c, sin_c, n, moment_n, moment_n1, scale = prepared
+    if count == n:
+        magnitude = moment_n
+    elif count == n + 1.0:
+        magnitude = moment_n1
+    else:  # pragma: no cover - a run of another length: the definition
+        magnitude = scale * math.sin(0.5 * delta * count)
+    sin_o, cos_o = sin_cos((first + 0.5 * count) * delta + spin_phase_rad
+                           - center_azimuth_rad)
+    return (magnitude * (cos_c * cos_o - sin_c * sin_o),
+            magnitude * (sin_c * cos_o + cos_c * sin_o), count)
 
 
 def reflectivity_moment(center_azimuth_rad, width_rad, reflectivity_inside,
                         reflectivity_outside, spin_phase_rad, panel_count: int,
-                        radial_moment_m3: float, xp=np):
+                        radial_moment_m3: float):
     """``(moment_x_m3, moment_y_m3)`` of :func:`map_pattern`, in N, m^3."""
     return map_pattern(center_azimuth_rad, width_rad, reflectivity_inside,
                        reflectivity_outside, spin_phase_rad, panel_count,
-                       radial_moment_m3, xp)[:2]
+                       radial_moment_m3)[:2]
 
 
 def panel_reflectivities(pattern: ReflectivityPattern, spin_phase_rad: float,
                          panel_count: int) -> np.ndarray:
     """Reflectivity of each panel, shape (K,), for the pattern mapped at this spin phase."""
     first, count = inside_panel_run(pattern.center_azimuth_rad, pattern.width_rad,
-                                    spin_phase_rad, panel_count, math)
+                                    spin_phase_rad, panel_count)
     inside = (np.arange(panel_count) - first) % panel_count < count
     return np.where(inside, pattern.reflectivity_inside, pattern.reflectivity_outside)
 
@@ -143,11 +185,11 @@ def switched_panels(inside_count, reflectivity_inside, reflectivity_outside,
 
 def switched_panel_count(center_azimuth_rad, width_rad, reflectivity_inside,
                          reflectivity_outside, spin_phase_rad, panel_count: int,
-                         unpowered_reflectivity: float, xp=np):
+                         unpowered_reflectivity: float):
     """Number of panels held away from ``unpowered_reflectivity`` for the pattern mapped
     at ``spin_phase_rad``."""
     _, count = inside_panel_run(center_azimuth_rad, width_rad, spin_phase_rad,
-                                panel_count, xp)
+                                panel_count)
     return switched_panels(count, reflectivity_inside, reflectivity_outside, panel_count,
                            unpowered_reflectivity)
 
