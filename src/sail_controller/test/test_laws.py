@@ -59,17 +59,39 @@ def test_pattern_for_torque_follows_the_sign_convention():
 
 
 def test_sector_choice_is_the_least_energy_that_meets_the_allowance():
-    options = [sectors.estimate_turn(PARAMS, lam, 1.0, False)
+    # A 1 rad turn of the paper's model from the sun line (AT_REST: z on the sun).
+    start = SailObservation(0.0, AT_REST.q_despun_to_inertial, np.zeros(3), np.zeros(3),
+                            model="paper", has_flywheel=False)
+    target = np.array([math.sin(1.0), 0.0, math.cos(1.0)])
+    options = [sectors.planned_turn(PARAMS, start, target, lam, Strategy.MINIMUM_TIME)
                for lam in sectors.SECTOR_CANDIDATES_RAD]
-    # Reference: t = 2 sqrt(theta/a) falls as 1/sqrt(lambda), E = P t rises as sqrt(lambda).
-    assert all(a.estimated_time_s > b.estimated_time_s for a, b in zip(options, options[1:]))
-    assert all(a.estimated_energy_j < b.estimated_energy_j for a, b in zip(options, options[1:]))
-    allowance = options[7].estimated_time_s * 1.0001
-    choice = sectors.choose_sector_angle(PARAMS, 1.0, allowance, False)
-    assert choice.sector_angle_rad == options[7].sector_angle_rad
-    assert sectors.choose_sector_angle(PARAMS, 1.0, 1.0, False) is None
-    assert sectors.choose_sector_angle(PARAMS, 1.0, 0.0, False).sector_angle_rad == \
-        sectors.SECTOR_CANDIDATES_RAD[0]
+    # Reference: the bang-bang time scales as 1/sqrt(torque), torque ~ lambda (eq 1), and
+    # E = P t with P ~ lambda (eq 21): t falls as 1/sqrt(lambda), E rises as sqrt(lambda).
+    times = np.array([o.estimated_time_s for o in options])
+    energies = np.array([o.estimated_energy_j for o in options])
+    lams = np.array(sectors.SECTOR_CANDIDATES_RAD)
+    assert_allclose(times * np.sqrt(lams), times[0] * math.sqrt(lams[0]), rtol=1e-9)
+    assert_allclose(energies / np.sqrt(lams), energies[0] / math.sqrt(lams[0]), rtol=1e-9)
+    aim = Strategy.MINIMUM_ENERGY
+    assert sectors.choose_sector_angle(PARAMS, start, target, aim, 1.0) is None
+    # Without a limit the least energy is the smallest sector's bang-bang turn.
+    assert sectors.choose_sector_angle(PARAMS, start, target, aim).sector_angle_rad == lams[0]
+    # Within an allowance T every sector whose bang-bang time meets it can coast; at
+    # constant torque a the torque time is T - sqrt(T^2 - 4 theta / a), so E = P (T -
+    # sqrt(T^2 - 4 theta / a)) falls with lambda (P ~ a ~ lambda): the largest wins.
+    allowance = times[7] * 1.0001
+    choice = sectors.choose_sector_angle(PARAMS, start, target, aim, allowance)
+    within = [sectors.planned_turn(PARAMS, start, target, lam, aim, allowance)
+              for lam in lams[7:]]
+    assert all(o.estimated_time_s <= allowance for o in within)
+    assert all(a.estimated_energy_j > b.estimated_energy_j for a, b in zip(within, within[1:]))
+    assert choice == within[-1]
+    # An energy budget: the fastest sector whose turn fits it.
+    budget = energies[4] * 1.0001
+    fastest = sectors.choose_sector_angle(PARAMS, start, target,
+                                          Strategy.LEAST_TIME_IN_BUDGET, budget_j=budget)
+    assert fastest.estimated_energy_j <= budget
+    assert fastest.estimated_time_s <= times[4]
 
 
 @pytest.mark.parametrize("gyroscopic", [False, True], ids=["free body", "gyroscope"])
@@ -128,8 +150,8 @@ def test_goal_validation_names_the_field():
         goals.plan(goals.Goal(Target.TURN_ANGLE, Strategy.CLOSED_LOOP,
                               target_turn_angle_rad=4.0), AT_REST, PARAMS, 1.0)
     assert info.value.code == ErrorCode.INVALID_GOAL
-    with pytest.raises(GoalError, match=r"strategy = 7: must be STRATEGY_PAPER_OPEN_LOOP \(0\) "
-                                        r"or STRATEGY_CLOSED_LOOP \(1\)"):
+    with pytest.raises(GoalError, match=r"strategy = 7: must be STRATEGY_PAPER_OPEN_LOOP \(0\), "
+                                        r"STRATEGY_CLOSED_LOOP \(1\), STRATEGY_MINIMUM_TIME \(3\)"):
         goals.plan(goals.Goal(Target.TURN_ANGLE, 7, target_turn_angle_rad=1.0), AT_REST,
                    PARAMS, 1.0)
     with pytest.raises(GoalError, match=r"target_type = 9: must be TARGET_SUN_ANGLE \(0\), "

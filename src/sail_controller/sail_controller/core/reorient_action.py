@@ -36,9 +36,9 @@ class Strategy(IntEnum):
 
     PAPER_OPEN_LOOP = 0    # the paper's profiles of Tables 1 and 2
     CLOSED_LOOP = 1        # arrives and stops: the aim below that the goal's limits name
-    MINIMUM_TIME = 2       # arrives and stops as fast as the sector can
-    MINIMUM_ENERGY = 3     # arrives and stops with the least energy within the allowance
-    LEAST_TIME_IN_BUDGET = 4   # arrives and stops as fast as the energy budget allows
+    MINIMUM_TIME = 3       # arrives and stops as fast as the sector can
+    MINIMUM_ENERGY = 4     # arrives and stops with the least energy within the allowance
+    LEAST_TIME_IN_BUDGET = 5   # arrives and stops as fast as the energy budget allows
 
 
 class Phase(IntEnum):

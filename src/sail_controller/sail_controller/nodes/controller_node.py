@@ -50,9 +50,9 @@ NODE_PARAMETERS = (
     ("attitude_source", "truth", "truth: attitude from sail_state; estimate: from the "
      "sensor_msgs/Imu on attitude_estimate (frame_id 'despun' for N, or 'body' for B, "
      "which then needs sail_state's spin phase).", ("truth", "estimate")),
-    ("arrive_tol_rad", 1e-3, "Closed loop: arrived when the error is below this, rad.",
+    ("arrive_tol_rad", 2e-3, "Closed loop: arrived when the error is below this, rad.",
      (1e-9, 1.0)),
-    ("rate_tol_rad_s", 1e-5, "Closed loop: and the spin axis' rate is below this, rad/s.",
+    ("rate_tol_rad_s", 2e-5, "Closed loop: and the spin axis' rate is below this, rad/s.",
      (1e-12, 1.0)),
     ("command_valid_for_s", 5.0, "valid_until = stamp + this, s (0: no limit).",
      (0.0, 1e6)),

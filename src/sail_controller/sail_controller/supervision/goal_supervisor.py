@@ -58,8 +58,8 @@ class SupervisorSettings:
 
     control_period_s: float = 0.1
     use_estimate: bool = False
-    arrive_tol_rad: float = 1e-3
-    rate_tol_rad_s: float = 1e-5
+    arrive_tol_rad: float = 2e-3
+    rate_tol_rad_s: float = 2e-5
     feedback_every: int = 10
     energy_wait_s: float = 30.0
     state_timeout_s: float = 10.0
