@@ -3,6 +3,9 @@ description: "Closed loop, paper model without flywheel: turn 1 rad about OM and
 model: paper
 with_flywheel: false
 control_period_s: 1.0
+controller:                  # the issue's tolerances: within 1e-3 rad, below 1e-5 rad/s
+  arrive_tol_rad: 1.0e-3
+  rate_tol_rad_s: 1.0e-5
 goal:
   target: turn_angle
   turn_angle_rad: 1.0

@@ -15,6 +15,9 @@ parameters:
   inertia_spin_kg_m2: 700.0
   inertia_transverse_kg_m2: 400.0
   sail_inertia_kg_m2: 400.0
+controller:                  # the issue's tolerances: within 1e-3 rad, below 1e-5 rad/s
+  arrive_tol_rad: 1.0e-3
+  rate_tol_rad_s: 1.0e-5
 goal:
   target: turn_angle
   turn_angle_rad: 0.1

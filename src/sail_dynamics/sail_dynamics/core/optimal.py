@@ -1,0 +1,297 @@
+"""Optimal references: the best turns a sector can make, found on the model itself.
+ROS-free; any :class:`.plant.Plant` (the paper's model or the 3-D one).
+
+A reference flies a fixed profile on the plant, period by period as the plant node
+would (the pattern re-aimed each ``period_s`` from the attitude, held in N between),
+with the switch instants found by shooting, not quantised to the period:
+
+- :func:`minimum_time_turn`: bang-bang about the fixed axis of the turn, the torque
+  along +axis until the switch, then along -axis until the rate about the axis is
+  zero; the switch is shot so that the sail stops on the target. This is the
+  minimum-time turn of a free body (the paper's eq (7), or the 3-D sail with its
+  flywheel) for one sector angle, with the fall-off of the torque with the sun angle.
+- :func:`coast_turn`: bang-coast-bang: accelerate for ``accelerate_s``, coast with the
+  film uniform (no power), brake from the instant shot so that it stops on the target:
+  the least-energy turn of the free body for its time (energy = eq (21) power times
+  the time the sector is held).
+- :func:`least_energy_within`, :func:`least_time_within`: the coast turn whose time,
+  or whose energy, is given (the accelerate time shot in turn).
+- :func:`precession_turn`: a spinning sail without flywheel precesses at M/h; its
+  reference is the full sector steered along the great circle to the target all the
+  way (no coast can help: the axis stops when the torque does).
+- :func:`front`: the Pareto front of time against energy over sector angles and coasts.
+
+Energy is what the plant books: eq (21) ``w_s`` times the switched area it reports
+(:attr:`.plant.Step.switched_area_m2`) times the time.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from sail_core import attitude, optics
+from sail_core.params import SailParameters
+from sail_core.pattern import ReflectivityPattern, sector_center_for_torque_azimuth
+
+SHOOT_ITERATIONS = 30
+"""Bisection steps of a shot switch instant: 2^-30 of its bracket (~1e-6 s)."""
+PERIOD_S = 10.0
+"""How often a reference re-aims its sector, s. The pattern is held in N between; the
+switch instants are exact, not on this grid. Against the closed-form profile of the
+same turn (sail_tools' test_optimal_references) the time errs by ~1e-4 at 10 s and
+~2e-6 at 2 s."""
+MAX_TURN_S = 5.0e6
+"""A profile that has not stopped after this long counts as an overshoot, s."""
+
+
+@dataclass(frozen=True)
+class ReferenceTurn:
+    """One reference turn, s and J.
+
+    Attributes
+    ----------
+    sector_angle_rad : lambda.
+    accelerate_s, coast_s, brake_s : the phases' durations (coast 0: bang-bang).
+    time_s : from rest to rest on the target.
+    energy_j : eq (21) energy booked over the turn.
+    final_error_rad : angle from the target where the profile stops (the shooting's
+        residual; ~0).
+    """
+
+    sector_angle_rad: float
+    accelerate_s: float
+    coast_s: float
+    brake_s: float
+    energy_j: float
+    final_error_rad: float
+
+    @property
+    def time_s(self) -> float:
+        return self.accelerate_s + self.coast_s + self.brake_s
+
+
+class _Flight:
+    """Flies profiles of one sector on one plant from its initial state."""
+
+    def __init__(self, plant, target_axis_inertial, sector_angle_rad: float, period_s: float):
+        self.plant, self.params = plant, plant.params
+        self.sector, self.period = sector_angle_rad, period_s
+        self.state0 = plant.initial_state()
+        self.film = plant.film_shape(self.state0, self._uniform())[1]
+        obs0 = plant.observe(self.state0, 0.0, self.film)
+        self.target = np.asarray(target_axis_inertial, float)
+        self.target = self.target / np.linalg.norm(self.target)
+        axis = np.cross(obs0.spin_axis, self.target)
+        if np.linalg.norm(axis) < 1e-12:
+            raise ValueError("target_axis_inertial: the target is the present axis (or its "
+                             "opposite): no axis to turn about")
+        self.axis = axis / np.linalg.norm(axis)
+
+    def _uniform(self) -> ReflectivityPattern:
+        return ReflectivityPattern.uniform(self.params.reflectivity_high)
+
+    def _pattern(self, obs, torque_inertial) -> ReflectivityPattern:
+        t = obs.rotation.T @ torque_inertial
+        return ReflectivityPattern(sector_center_for_torque_azimuth(math.atan2(t[1], t[0])),
+                                   self.sector, self.params.reflectivity_low,
+                                   self.params.reflectivity_high)
+
+    def _signed_error(self, obs) -> float:
+        z = obs.spin_axis
+        e = attitude.angle_between(z, self.target)
+        return e if np.dot(np.cross(z, self.target), self.axis) >= 0.0 else -e
+
+    def fly(self, accelerate_s: float, brake_from_s: float) -> "tuple[float, float, float]":
+        """+axis torque until ``accelerate_s``, uniform until ``brake_from_s``, -axis
+        until the rate about the axis is zero: ``(stop time s, energy J, signed error
+        rad at the stop; > 0 short of the target)``; the error is -inf for a flight
+        that passes the target still moving (an overshoot: it is not flown further)."""
+        plant, state, t, energy = self.plant, self.state0, 0.0, 0.0
+        w_s = self.params.switching_power_w_m2
+        edges = (accelerate_s, brake_from_s)
+        obs = plant.observe(state, t, self.film)
+        while t < MAX_TURN_S:
+            end = t + self.period
+            cuts = [t] + sorted({c for c in edges if t < c < end}) + [end]
+            rate0, error0 = float(obs.omega_inertial_rad_s @ self.axis), self._signed_error(obs)
+            for a, b in zip(cuts, cuts[1:]):
+                mid = 0.5 * (a + b)
+                if mid < accelerate_s:
+                    pattern = self._pattern(obs, self.axis)
+                elif mid < brake_from_s:
+                    pattern = self._uniform()
+                else:
+                    pattern = self._pattern(obs, -self.axis)
+                state, area = plant.step(state, pattern, b - a)
+                energy += w_s * area * (b - a)
+            t = end
+            obs = plant.observe(state, t, self.film)
+            rate1 = float(obs.omega_inertial_rad_s @ self.axis)
+            if t > brake_from_s and rate1 <= 0.0 < rate0:
+                # The stop inside this period: the rate falls linearly under the brake.
+                f = rate0 / (rate0 - rate1)
+                error1 = self._signed_error(obs)
+                stop = t - self.period + f * self.period
+                return stop, energy - (1.0 - f) * self.period * w_s * area, \
+                    error0 + f * (error1 - error0)
+            if t > brake_from_s and rate1 <= 0.0:
+                return t, energy, self._signed_error(obs)
+            if rate1 > 0.0 and self._signed_error(obs) < 0.0:
+                return t, energy, -math.inf      # past the target, still moving on
+        return t, energy, -math.inf
+
+
+def _shoot(residual, lo: float, hi: float) -> float:
+    """The last instant in [lo, hi] before ``residual`` (> 0 early, <= 0 late) changes
+    sign (within the bracket over 2^SHOOT_ITERATIONS): the latest that still stops."""
+    for _ in range(SHOOT_ITERATIONS):
+        mid = 0.5 * (lo + hi)
+        if residual(mid) > 0.0:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+def _late_bound(residual, guess: float) -> float:
+    """An instant at or after the sign change of ``residual``, from ``guess`` up."""
+    hi = guess
+    while residual(hi) > 0.0:
+        hi *= 1.5
+        if hi > MAX_TURN_S:
+            raise RuntimeError("no switch instant stops the turn on its target")
+    return hi
+
+
+def _accelerate_guess_s(plant, sector_angle_rad: float, angle_rad: float) -> float:
+    """sqrt(angle / a) at normal incidence: the scale of an accelerate phase, s."""
+    p: SailParameters = plant.params
+    torque = optics.normal_torque_n_m(p, sector_angle_rad, p.reflectivity_high
+                                      - p.reflectivity_low)
+    inertia = p.sail_inertia_kg_m2 if plant.has_flywheel else p.inertia_transverse_kg_m2
+    return math.sqrt(angle_rad * inertia / torque)
+
+
+def _turn(flight: _Flight, accelerate_s: float, brake_from_s: float) -> ReferenceTurn:
+    stop, energy, error = flight.fly(accelerate_s, brake_from_s)
+    return ReferenceTurn(flight.sector, accelerate_s, brake_from_s - accelerate_s,
+                         stop - brake_from_s, energy, abs(error))
+
+
+def minimum_time_turn(plant, target_axis_inertial, sector_angle_rad: float,
+                      period_s: float = PERIOD_S) -> ReferenceTurn:
+    """The bang-bang turn from the plant's initial state onto ``target_axis_inertial``
+    (unit, I): the switch shot so that the sail stops on the target."""
+    flight = _Flight(plant, target_axis_inertial, sector_angle_rad, period_s)
+    angle = attitude.angle_between(flight.plant.observe(flight.state0, 0.0, flight.film)
+                                   .spin_axis, flight.target)
+
+    def residual(switch_s: float) -> float:
+        return flight.fly(switch_s, switch_s)[2]
+
+    hi = _late_bound(residual, _accelerate_guess_s(plant, sector_angle_rad, angle))
+    switch = _shoot(residual, 0.0, hi)
+    return _turn(flight, switch, switch)
+
+
+def coast_turn(plant, target_axis_inertial, sector_angle_rad: float, accelerate_s: float,
+               period_s: float = PERIOD_S) -> ReferenceTurn:
+    """The bang-coast-bang turn that accelerates for ``accelerate_s`` (at most the
+    minimum-time switch), coasts and brakes onto the target (brake instant shot)."""
+    flight = _Flight(plant, target_axis_inertial, sector_angle_rad, period_s)
+
+    def residual(brake_s: float) -> float:
+        return flight.fly(accelerate_s, brake_s)[2]
+
+    if residual(accelerate_s) <= 0.0:
+        raise ValueError(f"accelerate_s = {accelerate_s!r}: beyond the minimum-time switch "
+                         "(the turn overshoots without a coast)")
+    hi = _late_bound(residual, 2.0 * accelerate_s + period_s)
+    return _turn(flight, accelerate_s, _shoot(residual, accelerate_s, hi))
+
+
+def least_energy_within(plant, target_axis_inertial, sector_angle_rad: float,
+                        time_s: float, period_s: float = PERIOD_S) -> ReferenceTurn:
+    """The coast turn that takes ``time_s`` (at least the minimum time): the least energy
+    of the sector for that time."""
+    fastest = minimum_time_turn(plant, target_axis_inertial, sector_angle_rad, period_s)
+    if time_s <= fastest.time_s:
+        return fastest
+    lo, hi = 0.0, fastest.accelerate_s
+    for _ in range(SHOOT_ITERATIONS // 2):
+        mid = 0.5 * (lo + hi)
+        if coast_turn(plant, target_axis_inertial, sector_angle_rad, mid,
+                      period_s).time_s > time_s:
+            lo = mid
+        else:
+            hi = mid
+    return coast_turn(plant, target_axis_inertial, sector_angle_rad, hi, period_s)
+
+
+def least_time_within(plant, target_axis_inertial, sector_angle_rad: float,
+                      energy_j: float, period_s: float = PERIOD_S) -> ReferenceTurn:
+    """The coast turn that spends ``energy_j``: the least time of the sector for it."""
+    fastest = minimum_time_turn(plant, target_axis_inertial, sector_angle_rad, period_s)
+    if energy_j >= fastest.energy_j:
+        return fastest
+    lo, hi = 0.0, fastest.accelerate_s
+    for _ in range(SHOOT_ITERATIONS // 2):
+        mid = 0.5 * (lo + hi)
+        if coast_turn(plant, target_axis_inertial, sector_angle_rad, mid,
+                      period_s).energy_j < energy_j:
+            lo = mid
+        else:
+            hi = mid
+    return coast_turn(plant, target_axis_inertial, sector_angle_rad, lo, period_s)
+
+
+def precession_turn(plant, target_axis_inertial, sector_angle_rad: float,
+                    period_s: float = PERIOD_S) -> ReferenceTurn:
+    """A spinning sail's turn at full sector, the torque along the great circle's
+    tangent towards the target each period (dH/dt = M moves the axis along M / h), until
+    the axis is no nearer the target after a period than before."""
+    flight = _Flight(plant, target_axis_inertial, sector_angle_rad, period_s)
+    state, t, energy = flight.state0, 0.0, 0.0
+    w_s = flight.params.switching_power_w_m2
+    obs = plant.observe(state, t, flight.film)
+    error = attitude.angle_between(obs.spin_axis, flight.target)
+    h = float(np.dot(obs.momentum_total_n_m_s, obs.spin_axis))
+    while t < MAX_TURN_S:
+        z = obs.spin_axis
+        toward = flight.target - np.dot(flight.target, z) * z
+        pattern = flight._pattern(obs, math.copysign(1.0, h) * toward)
+        step_s = period_s
+        state_new, area = plant.step(state, pattern, step_s)
+        obs_new = plant.observe(state_new, t + step_s, flight.film)
+        error_new = attitude.angle_between(obs_new.spin_axis, flight.target)
+        if error_new >= error:
+            break
+        state, obs, error, t = state_new, obs_new, error_new, t + step_s
+        energy += w_s * area * step_s
+    return ReferenceTurn(sector_angle_rad, t, 0.0, 0.0, energy, error)
+
+
+def front(plant, target_axis_inertial, sector_angles_rad, coast_fractions=(0.25, 0.5, 0.75),
+          period_s: float = PERIOD_S) -> list:
+    """Reference turns over ``sector_angles_rad`` and, for each, the minimum-time turn and
+    the coast turns accelerating for ``coast_fractions`` of its switch; the points that
+    no other beats in both time and energy are marked ``pareto``. Returns a list of
+    ``(ReferenceTurn, pareto)``."""
+    turns = []
+    for lam in sector_angles_rad:
+        fastest = minimum_time_turn(plant, target_axis_inertial, lam, period_s)
+        turns.append(fastest)
+        turns += [coast_turn(plant, target_axis_inertial, lam, f * fastest.accelerate_s,
+                             period_s) for f in coast_fractions]
+    return list(zip(turns, pareto_marks(turns)))
+
+
+def pareto_marks(turns) -> "list[bool]":
+    """For each turn, whether no other is at least as fast and as cheap, and better in
+    one of the two."""
+    return [not any(b.time_s <= a.time_s and b.energy_j < a.energy_j
+                    or b.time_s < a.time_s and b.energy_j <= a.energy_j for b in turns)
+            for a in turns]

@@ -1,0 +1,54 @@
+"""A goal's control law flown on a plant core in a plain loop, no ROS: lockstep, one
+decision per control period, the energy booked by eq (21) as the power monitor does.
+What the graph does with the same cores (test/test_graph_turns.py checks it), for the
+optimal-reference table and the campaigns."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sail_controller.core.goals import Goal, plan
+from sail_core import attitude
+from sail_core.pattern import ReflectivityPattern
+
+MAX_TURN_S = 1.0e6
+"""A law that has not finished after this long is stopped (done False), s."""
+
+
+@dataclass(frozen=True)
+class Flown:
+    """The end of one flown goal, s, J, rad, rad/s."""
+
+    done: bool
+    time_s: float
+    energy_j: float
+    final_error_rad: float
+    final_rate_rad_s: float
+    sector_angle_rad: float
+
+
+def fly_goal(plant, goal: Goal, control_period_s: float, arrive_tol_rad: float = 1e-3,
+             rate_tol_rad_s: float = 1e-5, max_turn_s: float = MAX_TURN_S) -> Flown:
+    """Fly ``goal`` on ``plant`` from its initial state until the law is done."""
+    params = plant.params
+    state, t, energy = plant.initial_state(), 0.0, 0.0
+    safe = ReflectivityPattern.uniform(params.reflectivity_high)
+    law, sector = None, 0.0
+    while True:
+        film = plant.film_shape(state, safe)[1]
+        obs = plant.observe(state, t, film)
+        if law is None:
+            chosen = plan(goal, obs, params, control_period_s, arrive_tol_rad, rate_tol_rad_s)
+            law, sector = chosen.law, chosen.sector_angle_rad
+        decision = law.decide(obs)
+        if decision.done or t >= max_turn_s:
+            target = getattr(law, "target_axis_inertial", None)
+            error = decision.remaining_error_rad if target is None else \
+                attitude.angle_between(obs.spin_axis, target)
+            return Flown(bool(decision.done), t, energy, error,
+                         float(np.linalg.norm(obs.omega_inertial_rad_s)), sector)
+        state, area = plant.step(state, decision.pattern, control_period_s)
+        energy += params.switching_power_w_m2 * area * control_period_s
+        t = round((t + control_period_s) * 1e9) * 1e-9

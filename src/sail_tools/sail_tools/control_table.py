@@ -1,0 +1,110 @@
+"""The table of docs/control.md: each closed-loop strategy flown on a plant core
+(:mod:`.closed_loop`) beside the optimal reference shot on the same plant
+(:mod:`sail_dynamics.core.optimal`).
+
+Run as ``python -m sail_tools.control_table [--quick]``; prints a Markdown table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+from sail_controller.core import goals
+from sail_controller.core.reorient_action import Strategy, Target
+from sail_core.params import SailParameters
+from sail_core.pattern import ReflectivityPattern
+from sail_dynamics.core import optimal
+from sail_dynamics.core.models import make_plant
+
+from .closed_loop import fly_goal
+
+CASES = (
+    ("paper", False, (0.1, 0.5, 1.0, 1.2)),
+    ("paper", True, (0.1, 0.5, 1.0, 1.2)),
+    ("multibody", True, (0.1, 0.5, 1.0, 1.2)),
+    ("multibody", False, (0.1,)),
+)
+"""(model, flywheel, turns in rad); the demo is the 3-D model with flywheel, 1 rad."""
+ALLOWANCE_FACTOR = 1.5
+"""MINIMUM_ENERGY rows: the allowance is this times the minimum time."""
+CONTROL_PERIOD_S = 1.0
+
+
+def _target(plant, turn_rad):
+    state = plant.initial_state()
+    film = plant.film_shape(state, ReflectivityPattern.uniform(plant.params.reflectivity_high))
+    obs = plant.observe(state, 0.0, film[1])
+    goal = goals.Goal(Target.TURN_ANGLE, Strategy.MINIMUM_TIME, target_turn_angle_rad=turn_rad,
+                      sector_angle_rad=math.pi)
+    return goals.TARGETS[Target.TURN_ANGLE](goal, obs, plant.params).axis_inertial
+
+
+def rows(cases=CASES, with_energy: bool = True):
+    """One dict per (case, strategy): the reference's and the law's time and energy."""
+    params = SailParameters()
+    for model, flywheel, turns in cases:
+        plant = make_plant(model, params, flywheel)
+        for turn in turns:
+            target = _target(plant, turn)
+            sector = math.pi
+            gyroscopic = model == "multibody" and not flywheel
+            if gyroscopic:
+                ref, kind = optimal.precession_turn(plant, target, sector), "precession"
+            else:
+                ref, kind = optimal.minimum_time_turn(plant, target, sector), "bang-bang"
+            goal = goals.Goal(Target.TURN_ANGLE, Strategy.MINIMUM_TIME,
+                              target_turn_angle_rad=turn, sector_angle_rad=sector)
+            yield _row(model, flywheel, turn, "MINIMUM_TIME", kind, ref,
+                       fly_goal(plant, goal, CONTROL_PERIOD_S))
+            if with_energy and not gyroscopic:
+                allowance = ALLOWANCE_FACTOR * ref.time_s
+                eref = optimal.least_energy_within(plant, target, sector, allowance)
+                goal = goals.Goal(Target.TURN_ANGLE, Strategy.MINIMUM_ENERGY,
+                                  target_turn_angle_rad=turn, sector_angle_rad=sector,
+                                  time_allowance_s=allowance)
+                yield _row(model, flywheel, turn, f"MINIMUM_ENERGY ({allowance:.0f} s)",
+                           "bang-coast-bang", eref, fly_goal(plant, goal, CONTROL_PERIOD_S))
+
+
+def _row(model, flywheel, turn, strategy, kind, ref, law):
+    return {"model": model, "flywheel": flywheel, "turn_rad": turn, "strategy": strategy,
+            "reference": kind, "ref_time_s": ref.time_s, "ref_energy_j": ref.energy_j,
+            "law_time_s": law.time_s, "law_energy_j": law.energy_j, "done": law.done,
+            "final_error_rad": law.final_error_rad, "final_rate_rad_s": law.final_rate_rad_s}
+
+
+def markdown(table) -> str:
+    lines = ["| model | flywheel | turn, rad | strategy | reference | ref. time, s | "
+             "ref. energy, MJ | law time, s | law energy, MJ | time vs ref. | "
+             "energy vs ref. | final error, rad | final rate, rad/s |",
+             "|" + "---|" * 13]
+    for r in table:
+        lines.append(
+            f"| {r['model']} | {'yes' if r['flywheel'] else 'no'} | {r['turn_rad']:g} | "
+            f"{r['strategy']} | {r['reference']} | {r['ref_time_s']:.0f} | "
+            f"{r['ref_energy_j'] / 1e6:.3f} | {r['law_time_s']:.0f} | "
+            f"{r['law_energy_j'] / 1e6:.3f} | "
+            f"{100.0 * (r['law_time_s'] / r['ref_time_s'] - 1.0):+.1f} % | "
+            f"{100.0 * (r['law_energy_j'] / r['ref_energy_j'] - 1.0):+.1f} % | "
+            f"{r['final_error_rad']:.1e} | {r['final_rate_rad_s']:.1e} |")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--no-energy", action="store_true",
+                        help="only the MINIMUM_TIME rows (the nested shooting of the "
+                        "MINIMUM_ENERGY references is the slow part)")
+    args = parser.parse_args(argv)
+    table = []
+    for r in rows(with_energy=not args.no_energy):
+        table.append(r)
+        print(r, file=sys.stderr, flush=True)
+    print(markdown(table))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

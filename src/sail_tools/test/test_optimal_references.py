@@ -1,0 +1,100 @@
+"""Optimal references (sail_dynamics.core.optimal, shooting on the plant itself) against
+the controller's closed-form turn profile (sail_controller.core.profile, the energy
+integral of the cos^n torque), and the closed loop against both.
+
+The two are independent solves of the same minimum-time problem: the reference
+integrates the plant (eq 7 for the paper's model) period by period and bisects the
+switch instant until the sail stops on the target; the profile never integrates the
+plant, it inverts C(x) = integral g cos^n(theta(s)) ds in closed form."""
+
+import math
+
+import pytest
+
+from sail_controller.core import goals, sectors
+from sail_controller.core.reorient_action import Strategy, Target
+from sail_core.params import SailParameters
+from sail_core.pattern import ReflectivityPattern
+from sail_dynamics.core import optimal
+from sail_dynamics.core.models import make_plant
+from sail_tools.closed_loop import fly_goal
+
+PARAMS = SailParameters()
+SHOOT_VS_PROFILE_REL = 1e-4
+"""The shot reference and the closed-form profile agree to this when the reference
+re-aims its sector every optimal.PERIOD_S = 10 s (measured: 1.2e-4 for a long coast,
+5e-5 bang-bang); re-aimed every 2 s they agree to 2e-6 (COAST_PERIOD_S)."""
+COAST_PERIOD_S, COAST_VS_PROFILE_REL = 2.0, 1e-5
+LAW_VS_OPTIMUM_REL = 0.03
+"""The issue's bound: the closed loop within 3 % of the reference's time."""
+
+
+def _start_and_target(model, with_flywheel, turn_rad):
+    plant = make_plant(model, PARAMS, with_flywheel)
+    state = plant.initial_state()
+    film = plant.film_shape(state, ReflectivityPattern.uniform(PARAMS.reflectivity_high))[1]
+    obs = plant.observe(state, 0.0, film)
+    goal = goals.Goal(Target.TURN_ANGLE, Strategy.MINIMUM_TIME, target_turn_angle_rad=turn_rad,
+                      sector_angle_rad=math.pi)
+    return plant, obs, goals.TARGETS[Target.TURN_ANGLE](goal, obs, PARAMS).axis_inertial
+
+
+@pytest.mark.parametrize("turn_rad", [0.3, 1.0])
+def test_minimum_time_reference_matches_the_closed_form_profile(turn_rad):
+    plant, obs, target = _start_and_target("paper", False, turn_rad)
+    ref = optimal.minimum_time_turn(plant, target, math.pi)
+    plan = sectors.planned_turn(PARAMS, obs, target, math.pi, Strategy.MINIMUM_TIME)
+    assert ref.final_error_rad < 1e-5            # the shot switch stops it on the target
+    assert ref.coast_s == 0.0
+    assert ref.time_s == pytest.approx(plan.estimated_time_s, rel=SHOOT_VS_PROFILE_REL)
+    assert ref.energy_j == pytest.approx(plan.estimated_energy_j, rel=SHOOT_VS_PROFILE_REL)
+    # Reference: without the sun angle's fall-off the bang-bang turn of eq (7) takes
+    # 2 sqrt(theta I / M); the cos^3 fall-off (the axis leaves the sun) only slows it.
+    bound = 2.0 * math.sqrt(turn_rad * PARAMS.inertia_transverse_kg_m2
+                            / optimal.optics.normal_torque_n_m(
+                                PARAMS, math.pi, PARAMS.reflectivity_high
+                                - PARAMS.reflectivity_low))
+    assert ref.time_s > bound
+
+
+def test_coast_turn_matches_the_profile_and_lies_on_the_front():
+    plant, obs, target = _start_and_target("paper", False, 0.3)
+    fastest = optimal.minimum_time_turn(plant, target, math.pi)
+    ref = optimal.coast_turn(plant, target, math.pi, 0.5 * fastest.accelerate_s,
+                             COAST_PERIOD_S)
+    assert ref.final_error_rad < 1e-5
+    assert ref.coast_s > 0.0 and ref.energy_j < fastest.energy_j < 2.0 * ref.energy_j
+    # The profile's coast plan that accelerates as long (its cruise rate bisected).
+    model = sectors.turn_model(PARAMS, obs, target, math.pi)
+    lo, hi = 0.0, float(model.peak_rate_rad_s())
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if model.plan(mid).accelerate_s < ref.accelerate_s else (lo, mid)
+    profile = model.plan(0.5 * (lo + hi))
+    power_w = sectors.sector_switching_power_w(PARAMS, math.pi)
+    assert ref.time_s == pytest.approx(float(profile.time_s), rel=COAST_VS_PROFILE_REL)
+    assert ref.energy_j == pytest.approx(power_w * float(profile.torque_time_s),
+                                         rel=COAST_VS_PROFILE_REL)
+    # Faster costs more energy: both points are on the front.
+    assert optimal.pareto_marks([fastest, ref]) == [True, True]
+
+
+def test_closed_loop_minimum_time_is_within_3_percent_of_the_reference():
+    plant, obs, target = _start_and_target("paper", False, 0.3)
+    ref = optimal.minimum_time_turn(plant, target, math.pi)
+    goal = goals.Goal(Target.TURN_ANGLE, Strategy.MINIMUM_TIME, target_turn_angle_rad=0.3,
+                      sector_angle_rad=math.pi)
+    got = fly_goal(plant, goal, 1.0)
+    assert got.done and got.final_error_rad <= 1e-3 and got.final_rate_rad_s <= 1e-5
+    assert got.time_s == pytest.approx(ref.time_s, rel=LAW_VS_OPTIMUM_REL)
+    assert got.energy_j == pytest.approx(ref.energy_j, rel=LAW_VS_OPTIMUM_REL)
+
+
+def test_demo_minimum_time_reference_on_the_3d_model_matches_the_profile():
+    """The demo's turn (3-D model, flywheel, 1 rad, lambda = pi): the reference shot on
+    the panelled 3-D film against the flat film's cos^2 profile."""
+    plant, obs, target = _start_and_target("multibody", True, 1.0)
+    ref = optimal.minimum_time_turn(plant, target, math.pi)
+    plan = sectors.planned_turn(PARAMS, obs, target, math.pi, Strategy.MINIMUM_TIME)
+    assert ref.time_s == pytest.approx(plan.estimated_time_s, rel=SHOOT_VS_PROFILE_REL)
+    assert ref.energy_j == pytest.approx(plan.estimated_energy_j, rel=SHOOT_VS_PROFILE_REL)
