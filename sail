@@ -29,6 +29,9 @@ commands:
                      and plots in runs/NAME-TIME/ (--json, --quiet, --no-record, --no-plots)
   replay FILE.mcap   what a recording holds: topics, counts, the turn (--json, --plots DIR)
   trade [ARGS...]    time-energy trade-off over the sector angle, both configurations (PNG)
+  montecarlo SCENARIO --cases N [--seed S] [--scheduler ADDRESS]
+                     the scenario's closed loop on N dispersed sails: success rate,
+                     percentiles, cases.csv and plots (local processes, or a Dask cluster)
   bench [--json]     benchmarks: core steps/s, batch sail-steps/s, graph real-time factor
   launch [GRAPH]     start the graph's nodes (default: sail_bringup's config/graph.yaml)
   node PKG EXE [...] run one executable of the workspace (like `ros2 run`)
@@ -224,6 +227,7 @@ case "$cmd" in
     ;;
   paper)  prepare; run_exe sail_tools paper "$@" ;;
   trade)  prepare; run_exe sail_tools trade "$@" ;;
+  montecarlo) prepare; run_exe sail_bringup montecarlo "$@" ;;
   replay) prepare; run_exe sail_tools replay "$@" ;;
   bench)  prepare; run_exe sail_bringup bench "$@" ;;
   run)    prepare; run_exe sail_bringup run_scenario "$@" ;;

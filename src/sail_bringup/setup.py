@@ -25,6 +25,7 @@ setup(
             "launch = sail_bringup.launch:main",
             "run_scenario = sail_bringup.run_scenario:main",
             "bench = sail_bringup.bench:main",
+            "montecarlo = sail_bringup.montecarlo_cli:main",
         ],
     },
 )

@@ -30,25 +30,36 @@ class Flown:
 
 
 def fly_goal(plant, goal: Goal, control_period_s: float, arrive_tol_rad: float = 1e-3,
-             rate_tol_rad_s: float = 1e-5, max_turn_s: float = MAX_TURN_S) -> Flown:
-    """Fly ``goal`` on ``plant`` from its initial state until the law is done."""
+             rate_tol_rad_s: float = 1e-5, max_turn_s: float = MAX_TURN_S,
+             controller_params=None, latency_periods: int = 0, sense=None) -> Flown:
+    """Fly ``goal`` on ``plant`` from its initial state until the law is done.
+
+    ``controller_params`` is the controller's model of the sail (default: the plant's
+    own); ``latency_periods`` delays each command by that many control periods (the
+    film uniform until the first arrives); ``sense(obs) -> obs`` is what the controller
+    sees of the truth (default: the truth). The final error and rate are the truth's."""
     params = plant.params
+    model_params = params if controller_params is None else controller_params
     state, t, energy = plant.initial_state(), 0.0, 0.0
     safe = ReflectivityPattern.uniform(params.reflectivity_high)
+    pending = [safe] * latency_periods
     law, sector = None, 0.0
     while True:
         film = plant.film_shape(state, safe)[1]
         obs = plant.observe(state, t, film)
+        seen = obs if sense is None else sense(obs)
         if law is None:
-            chosen = plan(goal, obs, params, control_period_s, arrive_tol_rad, rate_tol_rad_s)
+            chosen = plan(goal, seen, model_params, control_period_s, arrive_tol_rad,
+                          rate_tol_rad_s)
             law, sector = chosen.law, chosen.sector_angle_rad
-        decision = law.decide(obs)
+        decision = law.decide(seen)
         if decision.done or t >= max_turn_s:
             target = getattr(law, "target_axis_inertial", None)
             error = decision.remaining_error_rad if target is None else \
                 attitude.angle_between(obs.spin_axis, target)
             return Flown(bool(decision.done), t, energy, error,
                          float(np.linalg.norm(obs.omega_inertial_rad_s)), sector)
-        state, area = plant.step(state, decision.pattern, control_period_s)
+        pending.append(decision.pattern)
+        state, area = plant.step(state, pending.pop(0), control_period_s)
         energy += params.switching_power_w_m2 * area * control_period_s
         t = round((t + control_period_s) * 1e9) * 1e-9

@@ -21,12 +21,14 @@ from sail_dynamics.core.models import make_plant
 from .closed_loop import fly_goal
 
 CASES = (
-    ("paper", False, (0.1, 0.5, 1.0, 1.2)),
-    ("paper", True, (0.1, 0.5, 1.0, 1.2)),
-    ("multibody", True, (0.1, 0.5, 1.0, 1.2)),
-    ("multibody", False, (0.1,)),
+    ("paper", False, (0.1, 0.5, 1.0, 1.2), (0.1, 0.5, 1.0, 1.2)),
+    ("paper", True, (0.1, 0.5, 1.0, 1.2), (0.1, 0.5, 1.0, 1.2)),
+    ("multibody", True, (0.1, 0.5, 1.0, 1.2), (1.0,)),
+    ("multibody", False, (0.1,), ()),
 )
-"""(model, flywheel, turns in rad); the demo is the 3-D model with flywheel, 1 rad."""
+"""(model, flywheel, turns in rad, the turns also flown MINIMUM_ENERGY); the demo is the
+3-D model with flywheel, 1 rad. The 3-D MINIMUM_ENERGY references (a shooting inside a
+shooting on the panelled film) take minutes each: only the demo's is in the table."""
 ALLOWANCE_FACTOR = 1.5
 """MINIMUM_ENERGY rows: the allowance is this times the minimum time."""
 CONTROL_PERIOD_S = 1.0
@@ -44,7 +46,7 @@ def _target(plant, turn_rad):
 def rows(cases=CASES, with_energy: bool = True):
     """One dict per (case, strategy): the reference's and the law's time and energy."""
     params = SailParameters()
-    for model, flywheel, turns in cases:
+    for model, flywheel, turns, energy_turns in cases:
         plant = make_plant(model, params, flywheel)
         for turn in turns:
             target = _target(plant, turn)
@@ -58,7 +60,7 @@ def rows(cases=CASES, with_energy: bool = True):
                               target_turn_angle_rad=turn, sector_angle_rad=sector)
             yield _row(model, flywheel, turn, "MINIMUM_TIME", kind, ref,
                        fly_goal(plant, goal, CONTROL_PERIOD_S))
-            if with_energy and not gyroscopic:
+            if with_energy and turn in energy_turns:
                 allowance = ALLOWANCE_FACTOR * ref.time_s
                 eref = optimal.least_energy_within(plant, target, sector, allowance)
                 goal = goals.Goal(Target.TURN_ANGLE, Strategy.MINIMUM_ENERGY,

@@ -1,0 +1,66 @@
+"""``./sail montecarlo SCENARIO --cases N [--seed S] [--workers W | --scheduler ADDRESS]
+[--output DIR]``: the scenario's closed-loop goal flown on N dispersed sails
+(:mod:`sail_tools.montecarlo`), on local processes or a Dask cluster. Prints the
+summary as JSON and writes ``cases.csv``, ``summary.json`` and ``campaign.png``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+from sail_controller.supervision.goal_supervisor import SupervisorSettings
+from sail_tools import montecarlo
+
+from .scenario import ScenarioError, load_scenario
+
+
+def campaign_of(scenario, seed: int) -> montecarlo.Campaign:
+    """The campaign that flies ``scenario``'s goal (its controller's tolerances)."""
+    defaults = SupervisorSettings()
+    return montecarlo.Campaign(
+        scenario.model, scenario.with_flywheel, scenario.goal_fields(),
+        scenario.control_period_s, dict(scenario.parameters),
+        float(scenario.controller.get("arrive_tol_rad", defaults.arrive_tol_rad)),
+        float(scenario.controller.get("rate_tol_rad_s", defaults.rate_tol_rad_s)), seed)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="sail montecarlo", description=__doc__.splitlines()[0])
+    parser.add_argument("scenario", help="a scenario file (scenarios/*.yaml)")
+    parser.add_argument("--cases", type=int, default=100, help="number of cases (100)")
+    parser.add_argument("--seed", type=int, default=0, help="campaign seed (0)")
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, default=0,
+                       help="local processes (0 = all cores)")
+    where.add_argument("--scheduler", help="a Dask scheduler's address, tcp://HOST:8786")
+    parser.add_argument("--output", default=None, help="directory (runs/montecarlo-NAME)")
+    args = parser.parse_args(argv)
+    if args.cases < 1:
+        parser.error(f"--cases = {args.cases}: must be at least 1")
+    if args.seed < 0:
+        parser.error(f"--seed = {args.seed}: must be >= 0")
+    if args.workers < 0:
+        parser.error(f"--workers = {args.workers}: must be >= 0")
+    try:
+        scenario = load_scenario(args.scenario)
+    except (OSError, ScenarioError) as exc:
+        parser.error(str(exc))
+    campaign = campaign_of(scenario, args.seed)
+    start = time.perf_counter()
+    if args.scheduler:
+        rows = montecarlo.run_dask(campaign, args.cases, args.scheduler)
+    else:
+        rows = montecarlo.run_local(campaign, args.cases, args.workers or None)
+    out = Path(args.output or f"runs/montecarlo-{scenario.name}")
+    paths = montecarlo.write(rows, out, f"{scenario.name}: {args.cases} cases, seed {args.seed}")
+    result = {"scenario": scenario.name, "seed": args.seed,
+              "wall_time_s": time.perf_counter() - start, **montecarlo.summary(rows), **paths}
+    print(json.dumps(result))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,49 @@
+"""Monte Carlo campaigns: repeatable by seed, identical on local processes and on a Dask
+cluster of two workers, and the dispersions within their stated bounds."""
+
+import math
+
+import pytest
+
+from sail_controller.core.reorient_action import Strategy, Target
+from sail_core.params import SailParameters
+from sail_tools import montecarlo
+
+# A short turn of the paper's model (0.1 rad, ~290 s at 1 s periods): ~0.1 s a case.
+CAMPAIGN = montecarlo.Campaign(
+    "paper", False, {"target_type": Target.TURN_ANGLE, "strategy": Strategy.CLOSED_LOOP,
+                     "target_turn_angle_rad": 0.1, "sector_angle_rad": math.pi},
+    1.0, seed=11)
+CASES = 6
+
+
+def test_dispersions_stay_within_their_bounds_and_repeat_by_seed():
+    nominal = SailParameters()
+    for i in range(50):
+        d = montecarlo.dispersed_case(CAMPAIGN, i)
+        assert d == montecarlo.dispersed_case(CAMPAIGN, i)
+        for key in ("inertia_spin_kg_m2", "inertia_transverse_kg_m2", "sail_inertia_kg_m2"):
+            assert abs(d[key] / getattr(nominal, key) - 1.0) <= montecarlo.INERTIA_SPREAD
+        assert abs(d["reflectivity_high"] - nominal.reflectivity_high) <= 0.05 + 1e-15
+        assert d["reflectivity_low"] <= d["reflectivity_high"] - 0.05 + 1e-15
+        assert 1 <= d["latency_periods"] <= montecarlo.MAX_LATENCY_PERIODS
+    other = montecarlo.Campaign(**{**CAMPAIGN.__dict__, "seed": 12})
+    assert montecarlo.dispersed_case(other, 0) != montecarlo.dispersed_case(CAMPAIGN, 0)
+
+
+def test_local_processes_and_a_dask_cluster_of_two_workers_give_identical_rows(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    one = montecarlo.run_local(CAMPAIGN, CASES, workers=1)
+    two = montecarlo.run_local(CAMPAIGN, CASES, workers=2)
+    assert one == two
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        assert len(client.scheduler_info()["workers"]) == 2
+        on_dask = montecarlo.run_dask(CAMPAIGN, CASES, client)
+    assert on_dask == one
+    assert [r["case"] for r in one] == list(range(CASES))
+    summary = montecarlo.summary(one)
+    assert summary["success_rate"] == 1.0
+    paths = montecarlo.write(one, tmp_path, "test")
+    assert open(paths["table"]).read().count("\n") == CASES + 1
