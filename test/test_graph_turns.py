@@ -18,6 +18,7 @@ from sail_core.params import SailParameters
 from sail_core.pattern import ReflectivityPattern
 from sail_dynamics.core.models import make_plant
 from sail_dynamics.core.turns import turn_without_flywheel
+from sail_tools.closed_loop import fly_goal
 
 SCENARIOS = scenarios_dir()          # the installed scenarios (share/sail_bringup)
 GRAPH_VS_CORE_REL = 5e-3      # the graph matches the ROS-free cores within 0.5 %
@@ -79,10 +80,19 @@ def test_table2_pi_through_the_graph_matches_the_cores(tmp_path):
 
 
 def _closed_loop(name, tmp_path):
-    got = run_graph(load_scenario(SCENARIOS / name), tmp_path)
+    scenario = load_scenario(SCENARIOS / name)
+    got = run_graph(scenario, tmp_path)
     assert got["error"] == "NONE", got["error_msg"]
     assert got["final_error_rad"] <= ARRIVE_TOL_RAD
     assert got["final_rate_rad_s"] <= RATE_TOL_RAD_S
+    # The campaigns' ROS-free loop (./sail montecarlo's, undispersed) is the graph's law:
+    # the same periods to the last one, the energy to the power monitor's summation order.
+    params = SailParameters.from_mapping(scenario.parameters)
+    flown = fly_goal(make_plant(scenario.model, params, scenario.with_flywheel),
+                     Goal(**scenario.goal_fields()), scenario.control_period_s,
+                     scenario.controller["arrive_tol_rad"], scenario.controller["rate_tol_rad_s"])
+    assert flown.time_s == got["turn_time_s"]
+    assert flown.energy_j == pytest.approx(got["energy_j"], rel=1e-9)
     return got
 
 
