@@ -11,7 +11,7 @@ import argparse
 import math
 import sys
 
-from sail_controller.core import goals
+from sail_controller.core import goals, sectors
 from sail_controller.core.reorient_action import Strategy, Target
 from sail_core.params import SailParameters
 from sail_core.pattern import ReflectivityPattern
@@ -22,13 +22,14 @@ from .closed_loop import fly_goal
 
 CASES = (
     ("paper", False, (0.1, 0.5, 1.0, 1.2), (0.1, 0.5, 1.0, 1.2)),
-    ("paper", True, (0.1, 0.5, 1.0, 1.2), (0.1, 0.5, 1.0, 1.2)),
-    ("multibody", True, (0.1, 0.5, 1.0, 1.2), (1.0,)),
+    ("multibody", True, (0.1, 0.5, 1.0, 1.2), (0.1, 0.5, 1.0, 1.2)),
     ("multibody", False, (0.1,), ()),
 )
 """(model, flywheel, turns in rad, the turns also flown MINIMUM_ENERGY); the demo is the
-3-D model with flywheel, 1 rad. The 3-D MINIMUM_ENERGY references (a shooting inside a
-shooting on the panelled film) take minutes each: only the demo's is in the table."""
+3-D model with flywheel, 1 rad. Not the paper's model with the flywheel: its observed
+rate is the hub + film's, which swings about the momentum triangle's (eq 24-25) within
+a period, so the reference's stop ("the rate about the turn axis reaches zero") comes a
+period after every switch and the shooting has no bracket."""
 ALLOWANCE_FACTOR = 1.5
 """MINIMUM_ENERGY rows: the allowance is this times the minimum time."""
 CONTROL_PERIOD_S = 1.0
@@ -62,12 +63,25 @@ def rows(cases=CASES, with_energy: bool = True):
                        fly_goal(plant, goal, CONTROL_PERIOD_S))
             if with_energy and turn in energy_turns:
                 allowance = ALLOWANCE_FACTOR * ref.time_s
-                eref = optimal.least_energy_within(plant, target, sector, allowance)
                 goal = goals.Goal(Target.TURN_ANGLE, Strategy.MINIMUM_ENERGY,
                                   target_turn_angle_rad=turn, sector_angle_rad=sector,
                                   time_allowance_s=allowance)
                 yield _row(model, flywheel, turn, f"MINIMUM_ENERGY ({allowance:.0f} s)",
-                           "bang-coast-bang", eref, fly_goal(plant, goal, CONTROL_PERIOD_S))
+                           "bang-coast-bang", _least_energy(plant, target, sector, allowance),
+                           fly_goal(plant, goal, CONTROL_PERIOD_S))
+
+
+def _least_energy(plant, target, sector, allowance_s):
+    """The bang-coast-bang reference for ``allowance_s``: the accelerate time of the
+    closed-form plan (:meth:`.profile.TurnModel.within_time`), the brake instant shot on
+    the plant (its time is the allowance to the profile's 1e-4, the test's bound); a
+    full :func:`.optimal.least_energy_within` nests that shooting in a second one, which
+    takes minutes a turn on the 3-D film."""
+    state = plant.initial_state()
+    film = plant.film_shape(state, ReflectivityPattern.uniform(plant.params.reflectivity_high))
+    obs = plant.observe(state, 0.0, film[1])
+    plan = sectors.turn_model(plant.params, obs, target, sector).within_time(allowance_s)
+    return optimal.coast_turn(plant, target, sector, float(plan.accelerate_s))
 
 
 def _row(model, flywheel, turn, strategy, kind, ref, law):

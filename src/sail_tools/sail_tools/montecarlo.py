@@ -92,6 +92,38 @@ def dispersed_case(campaign: Campaign, index: int) -> dict:
             "noise_seed": int(rng.integers(2 ** 63))}
 
 
+class _DispersedPlant:
+    """A plant whose film's two levels are not the controller's: a commanded level of
+    the nominal sail (its high or low reflectivity) is the plant's own level of that
+    state (the film is switched or not; what it reflects then is the plant's)."""
+
+    def __init__(self, plant, nominal: SailParameters):
+        self._plant, self.params = plant, plant.params
+        self.name, self.has_flywheel = plant.name, plant.has_flywheel
+        self._levels = {nominal.reflectivity_high: plant.params.reflectivity_high,
+                        nominal.reflectivity_low: plant.params.reflectivity_low}
+
+    def initial_state(self):
+        return self._plant.initial_state()
+
+    def observe(self, state, time_s, film_now):
+        return self._plant.observe(state, time_s, film_now)
+
+    def film_shape(self, state, pattern):
+        return self._plant.film_shape(state, self._own(pattern))
+
+    def step(self, state, pattern, dt_s):
+        return self._plant.step(state, self._own(pattern), dt_s)
+
+    def _own(self, pattern):
+        return dataclasses.replace(
+            pattern,
+            reflectivity_inside=self._levels.get(pattern.reflectivity_inside,
+                                                 pattern.reflectivity_inside),
+            reflectivity_outside=self._levels.get(pattern.reflectivity_outside,
+                                                  pattern.reflectivity_outside))
+
+
 def run_case(campaign: Campaign, index: int) -> dict:
     """Fly case ``index``: one row of :data:`COLUMNS`."""
     d = dispersed_case(campaign, index)
@@ -99,7 +131,7 @@ def run_case(campaign: Campaign, index: int) -> dict:
     sail = SailParameters.from_mapping({k: d[k] for k in (
         "inertia_spin_kg_m2", "inertia_transverse_kg_m2", "sail_inertia_kg_m2",
         "reflectivity_high", "reflectivity_low")}, base=nominal)
-    plant = make_plant(campaign.model, sail, campaign.with_flywheel)
+    plant = _DispersedPlant(make_plant(campaign.model, sail, campaign.with_flywheel), nominal)
     noise = np.random.default_rng(d["noise_seed"])
     bias = np.array(d["rate_bias_rad_s"] + [0.0])
 

@@ -47,3 +47,19 @@ def test_local_processes_and_a_dask_cluster_of_two_workers_give_identical_rows(t
     assert summary["success_rate"] == 1.0
     paths = montecarlo.write(one, tmp_path, "test")
     assert open(paths["table"]).read().count("\n") == CASES + 1
+
+
+def test_a_dispersed_film_is_switched_only_where_the_controller_switched_it():
+    """The controller commands its nominal levels (0.8 off, 0.1 on); a plant whose levels
+    are 0.77 and 0.13 must take the nominal 'off' as its own off: no switched area and no
+    power for a uniform film (eq 21), and the sector's area when one is switched."""
+    from sail_core.pattern import ReflectivityPattern
+    from sail_dynamics.core.models import make_plant
+    nominal = SailParameters()
+    sail = SailParameters.from_mapping({"reflectivity_high": 0.77, "reflectivity_low": 0.13})
+    plant = montecarlo._DispersedPlant(make_plant("paper", sail), nominal)
+    state = plant.initial_state()
+    assert plant.step(state, ReflectivityPattern.uniform(0.8), 1.0).switched_area_m2 == 0.0
+    half = plant.step(state, ReflectivityPattern(0.0, math.pi, 0.1, 0.8), 1.0).switched_area_m2
+    film = math.pi * (nominal.film_radius_m ** 2 - nominal.hub_radius_m ** 2)
+    assert half == pytest.approx(0.5 * film, rel=1e-12)
