@@ -267,3 +267,22 @@ def test_ledger_checkpoint_round_trip_is_exact_and_refuses_bad_files():
         EnergyLedger.from_dict(bad)
     with pytest.raises(ValueError, match="periods"):
         EnergyLedger.from_dict({k: v for k, v in ledger.to_dict().items() if k != "periods"})
+
+
+def test_the_aims_need_their_limits_and_closed_loop_picks_by_them():
+    turn = dict(target_turn_angle_rad=0.3, sector_angle_rad=math.pi)
+    for strategy, field_name in ((Strategy.MINIMUM_ENERGY, "time_allowance"),
+                                 (Strategy.LEAST_TIME_IN_BUDGET, "energy_budget_j")):
+        with pytest.raises(GoalError, match=f"{field_name} = 0") as info:
+            goals.plan(goals.Goal(Target.TURN_ANGLE, strategy, **turn), AT_REST, PARAMS, 1.0)
+        assert info.value.code == ErrorCode.INVALID_GOAL
+    for bad in (-1.0, float("nan")):
+        with pytest.raises(GoalError, match="energy_budget_j"):
+            goals.plan(goals.Goal(Target.TURN_ANGLE, Strategy.CLOSED_LOOP, energy_budget_j=bad,
+                                  **turn), AT_REST, PARAMS, 1.0)
+    closed = Strategy.CLOSED_LOOP
+    assert goals.aim_of(goals.Goal(Target.TURN_ANGLE, closed)) == Strategy.MINIMUM_TIME
+    assert goals.aim_of(goals.Goal(Target.TURN_ANGLE, closed, time_allowance_s=9.0)) \
+        == Strategy.MINIMUM_ENERGY
+    assert goals.aim_of(goals.Goal(Target.TURN_ANGLE, closed, time_allowance_s=9.0,
+                                   energy_budget_j=1.0)) == Strategy.LEAST_TIME_IN_BUDGET

@@ -98,3 +98,21 @@ def test_demo_minimum_time_reference_on_the_3d_model_matches_the_profile():
     plan = sectors.planned_turn(PARAMS, obs, target, math.pi, Strategy.MINIMUM_TIME)
     assert ref.time_s == pytest.approx(plan.estimated_time_s, rel=SHOOT_VS_PROFILE_REL)
     assert ref.energy_j == pytest.approx(plan.estimated_energy_j, rel=SHOOT_VS_PROFILE_REL)
+
+
+def test_least_time_in_budget_keeps_to_the_budget_near_the_plan():
+    """An energy budget of 60 % of the bang-bang turn's: the law coasts, spends at most
+    the budget (its books, eq 21) and takes the plan's time for it within 3 %."""
+    plant, obs, target = _start_and_target("paper", False, 0.3)
+    fastest = sectors.planned_turn(PARAMS, obs, target, math.pi, Strategy.MINIMUM_TIME)
+    budget = 0.6 * fastest.estimated_energy_j
+    plan = sectors.planned_turn(PARAMS, obs, target, math.pi, Strategy.LEAST_TIME_IN_BUDGET,
+                                budget_j=budget)
+    assert plan.estimated_energy_j == pytest.approx(budget, rel=1e-6)
+    goal = goals.Goal(Target.TURN_ANGLE, Strategy.LEAST_TIME_IN_BUDGET,
+                      target_turn_angle_rad=0.3, sector_angle_rad=math.pi,
+                      energy_budget_j=budget)
+    got = fly_goal(plant, goal, 1.0)
+    assert got.done and got.final_error_rad <= 1e-3 and got.final_rate_rad_s <= 1e-5
+    assert got.energy_j <= budget
+    assert got.time_s == pytest.approx(plan.estimated_time_s, rel=LAW_VS_OPTIMUM_REL)
