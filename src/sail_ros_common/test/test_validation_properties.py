@@ -168,7 +168,7 @@ def vector(lo=-10, hi=10):
 def _sail_state(seen, q, w, h, spin, phase, sun, turn, header_stamp, frame, now_s):
     msg = SailState(q_despun_to_inertial=q, omega_despun_rad_s=w, momentum_total_n_m_s=h,
                     momentum_hub_film_n_m_s=h, spin_rate_rad_s=spin, spin_phase_rad=phase,
-                    sun_angle_rad=sun, turn_angle_rad=turn)
+                    sun_angle_rad=sun, turned_angle_rad=turn)
     msg.header.stamp, msg.header.frame_id = header_stamp, frame
     got = judged(seen, validation.sail_state, msg, now_s * NS, 2 * NS, 2 * NS)
     if got is None:
