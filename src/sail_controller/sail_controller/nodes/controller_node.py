@@ -277,7 +277,8 @@ class ControllerNode(Node):
                               req.target_spin_axis.z),
             target_turn_angle_rad=req.target_turn_angle_rad,
             sector_angle_rad=req.sector_angle_rad,
-            time_allowance_s=req.time_allowance.sec + req.time_allowance.nanosec * 1e-9)
+            time_allowance_s=req.time_allowance.sec + req.time_allowance.nanosec * 1e-9,
+            energy_budget_j=req.energy_budget_j)
         goal_id, future = _goal_id(handle), Future()
         self.goals[goal_id] = (handle, future)
         self._apply(self.supervisor.start_goal(goal_id, goal, self._wall_ns()))
