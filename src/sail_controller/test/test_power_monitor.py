@@ -66,11 +66,13 @@ def test_fault_a_restarted_plant_starts_a_new_time_line_and_the_totals_go_on():
 
 def test_the_action_status_opens_and_closes_the_turn_books():
     monitor = PowerMonitor(W_S, 10000.0)
-    book(monitor, 0, 4)
-    monitor.on_status([(1, b"old"), (2, b"new")])           # the newest goal's turn
+    book(monitor, 0, 7)
+    # The status of the goal stamped at period 5 heard late, after period 7 was booked
+    # (a loaded machine): its turn's books open at its stamp all the same.
+    monitor.on_status([(1 * MS_100, b"old"), (5 * MS_100, b"new")])   # the newest goal's
     assert monitor.turn_goal == b"new" and monitor.ledger.turn_start_ns == 5 * MS_100
-    book(monitor, 5, 9)
-    monitor.on_status([(2, b"new")])                        # the same goal: the turn goes on
+    book(monitor, 8, 9)
+    monitor.on_status([(5 * MS_100, b"new")])               # the same goal: the turn goes on
     book(monitor, 10, 14)
     monitor.on_status([])                                   # no goal left: the turn closes
     book(monitor, 15, 19)

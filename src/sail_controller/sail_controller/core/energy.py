@@ -10,6 +10,7 @@ periods, independent of how often anything is published. Sums are compensated
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass
 
 from sail_core import optics
@@ -39,10 +40,17 @@ class _Sum:
 class EnergyLedger:
     """Cumulative and per-turn switching energy.
 
+    A turn's books open at its start in simulated time (:meth:`start_turn`), whenever
+    the monitor hears of it: the periods booked since are counted in (the last
+    :attr:`RECENT_PERIODS` are kept), so the turn's energy does not depend on how late the
+    goal's status arrived.
+
     Parameters
     ----------
     switching_power_w_m2 : w_s of eq (21), W/m^2, >= 0.
     """
+
+    RECENT_PERIODS = 5000
 
     def __init__(self, switching_power_w_m2: float):
         if not (math.isfinite(switching_power_w_m2) and switching_power_w_m2 >= 0.0):
@@ -61,6 +69,9 @@ class EnergyLedger:
         self.gap_s = 0.0             # simulated time never reported to the books, s
         self.plant_run_id = ""       # the plant simulation booked; time restarts with a new one
         self.plant_runs = 0          # how many plant simulations the books span
+        # The recent periods booked, (start ns, J): a turn heard of after its first
+        # periods were booked opens its books from its start all the same.
+        self._recent: deque = deque(maxlen=self.RECENT_PERIODS)
 
     @property
     def energy_j(self) -> float:
@@ -99,6 +110,7 @@ class EnergyLedger:
             self.gap_s += (start_ns - self.integrated_to_ns) * 1e-9
             outcome = "gap"
         self._total.add(energy)
+        self._recent.append((start_ns, energy))
         if self.turn_active and self.turn_start_ns is not None and start_ns >= self.turn_start_ns:
             self._turn.add(energy)
         self.power_w = optics.switching_power_w(self.w_s, switched_area_m2)
@@ -116,13 +128,18 @@ class EnergyLedger:
         self.plant_run_id = run_id
         self.plant_runs += 1
         if restarted:
+            self._recent.clear()
             self.integrated_to_ns = 0
             self.turn_start_ns = 0 if self.turn_active else self.turn_start_ns
         return restarted
 
     def start_turn(self, start_ns: int) -> None:
-        """Open the books of a new turn from simulated time ``start_ns``."""
+        """Open the books of a new turn from simulated time ``start_ns``: the periods
+        already booked that start there or later are the turn's."""
         self._turn = _Sum()
+        for period_start_ns, energy in self._recent:
+            if period_start_ns >= start_ns:
+                self._turn.add(energy)
         self.turn_start_ns = start_ns
         self.turn_active = True
 

@@ -99,14 +99,14 @@ class PowerMonitor:
 
     def on_status(self, executing: Iterable) -> None:
         """The Reorient goals accepted or executing, as ``(goal stamp ns, goal id)``: the
-        newest opens a turn's books from the end of the books (its first period on);
-        with none left, the turn's books close."""
+        newest opens a turn's books from its stamp (the periods booked since it count,
+        however late its status came); with none left, the turn's books close."""
         executing = list(executing)
         if executing:
-            _, goal_id = max(executing, key=lambda entry: entry[0])
+            stamp_ns, goal_id = max(executing, key=lambda entry: entry[0])
             if goal_id != self.turn_goal:
                 self.turn_goal = goal_id
-                self.ledger.start_turn(self.ledger.integrated_to_ns)
+                self.ledger.start_turn(stamp_ns)
                 self._turn_gap_from_s = self.ledger.gap_s
                 self.dirty = True
         elif self.ledger.turn_active:
