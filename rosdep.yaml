@@ -12,3 +12,9 @@ python3-mcap-ros2-support-pip:
 python3-foxglove-sdk-pip:
   debian: {pip: {packages: [foxglove-sdk]}}
   ubuntu: {pip: {packages: [foxglove-sdk]}}
+python3-numba-pip:
+  debian: {pip: {packages: [numba]}}
+  ubuntu: {pip: {packages: [numba]}}
+python3-distributed-pip:
+  debian: {pip: {packages: [dask, distributed]}}
+  ubuntu: {pip: {packages: [dask, distributed]}}

@@ -46,6 +46,7 @@ ROSDEP_KEYS = {
     "numpy": "python3-numpy", "yaml": "python3-yaml", "matplotlib": "python3-matplotlib",
     "mcap": "python3-mcap-pip", "mcap_ros2": "python3-mcap-ros2-support-pip",
     "foxglove": "python3-foxglove-sdk-pip",
+    "numba": "python3-numba-pip", "distributed": "python3-distributed-pip",
 }
 NOT_IMPORTED = {"sail_msgs": {"rosidl_default_runtime", "builtin_interfaces", "std_msgs",
                               "geometry_msgs", "action_msgs"}}   # CMake, not Python
@@ -107,8 +108,8 @@ def test_the_pip_only_dependencies_have_rosdep_keys():
             (ROOT / "requirements" / "python.lock").read_text().splitlines()
             if "==" in line}
     for key in (k for k in ROSDEP_KEYS.values() if k.endswith("-pip")):
-        (pip_name,) = local[key]["ubuntu"]["pip"]["packages"]
-        assert pip_name.lower() in lock, key
+        for pip_name in local[key]["ubuntu"]["pip"]["packages"]:
+            assert pip_name.lower() in lock, (key, pip_name)
 
 
 @pytest.mark.parametrize("package", PACKAGES)
