@@ -11,6 +11,8 @@ from pathlib import Path
 import pytest
 from ament_index_python.packages import get_package_prefix
 
+from graph_helpers import spin_until
+
 LAUNCH = str(Path(get_package_prefix("sail_bringup")) / "lib" / "sail_bringup" / "launch")
 
 
@@ -155,10 +157,14 @@ def test_the_shipped_launch_file_runs_a_vehicle_in_a_namespace(probe):
         while time.monotonic() < deadline and not any("graph up" in x for x in lines):
             lines.append(proc.stderr.readline())
         assert any("graph up" in x for x in lines), "".join(lines)
-        seen = {ns.rstrip("/") + "/" + n for n, ns in probe.get_node_names_and_namespaces()}
-        assert {"/sail_x/plant", "/sail_x/power_monitor", "/sail_x/controller"} <= seen, seen
-        topics = dict(probe.get_topic_names_and_types())
-        assert "/sail_x/sail_state" in topics and "/clock" in topics
+        # This probe discovers the graph on its own (DDS discovery is per participant).
+        wanted = {"/sail_x/plant", "/sail_x/power_monitor", "/sail_x/controller"}
+
+        def seen():
+            return {ns.rstrip("/") + "/" + n for n, ns in probe.get_node_names_and_namespaces()}
+        assert spin_until(probe, lambda: wanted <= seen(), 15.0), seen()
+        assert spin_until(probe, lambda: {"/sail_x/sail_state", "/clock"}
+                          <= set(dict(probe.get_topic_names_and_types())), 15.0)
     finally:
         proc.send_signal(signal.SIGTERM)
         rc = proc.wait(timeout=30)

@@ -51,15 +51,15 @@ def test_each_of_two_sails_in_one_plant_turns_as_it_does_alone(probe, launch):
     both published it and 34 of 193 ticks went backwards), lockstep across the sails, and
     each sail's result equal to its run alone, bit for bit (the same commands on the same
     states: a conservation of determinism, not a tolerance)."""
-    ticks = []
-    probe.create_subscription(Clock, "/clock", lambda m: ticks.append(
-        m.clock.sec * 10**9 + m.clock.nanosec), 100)
     alone = {}
     for ns, angle in SAILS.items():
         graph = launch(plant(), *flight_software(""), probe_node=probe)
         alone[ns] = turns(probe, {"": angle})[""]
         graph.stop()
-    ticks.clear()
+    # Heard from here on only: a tick of a stopped graph may still be queued in the probe.
+    ticks = []
+    probe.create_subscription(Clock, "/clock", lambda m: ticks.append(
+        m.clock.sec * 10**9 + m.clock.nanosec), 100)
     launch(plant(SAILS), *[n for ns in SAILS for n in flight_software(ns)], probe_node=probe)
     together = turns(probe, SAILS)
     for ns in SAILS:
