@@ -17,7 +17,6 @@ import time
 from pathlib import Path
 
 import rclpy
-import yaml
 from builtin_interfaces.msg import Duration
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.action import ActionClient
@@ -42,7 +41,6 @@ from .launch import (
 from .paths import find_scenario, scenarios_dir
 from .reorient_client import ResultTimeout, wait_for_result
 from .run_graph import (  # noqa: F401  (re-exported: the graph tests build runs with them)
-    MARKERS,
     RECORDER,
     RECORDING_FILE,
     graph_edges,
@@ -214,8 +212,7 @@ def run(sc: Scenario, run_dir: Path, progress: Progress, record: bool = False,
                     f"no result after max_wall_time_s = {sc.max_wall_time_s} s") from None
             turn_wall_s[ns] = done_at.get(ns, time.monotonic()) - turn_wall0
         if recorder_args and not sc.sails:
-            markers_period_s = yaml.safe_load(files[MARKERS].read_text())["/**"][
-                "ros__parameters"]["markers_period_s"]
+            markers_period_s = sc.markers_parameters()["markers_period_s"]
             if not wait_for_last_markers(executor, graph, drawn_ns,
                                          seconds_to_ns(results[""].turn_time_s),
                                          seconds_to_ns(markers_period_s)):

@@ -45,7 +45,6 @@ run that sail must equal.
 from __future__ import annotations
 
 import math
-import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -56,7 +55,6 @@ SAIL_KEYS = {"model", "with_flywheel", "parameters", "goal", "controller", "plan
 """What each of several sails may give of its own."""
 TOP_KEYS = SAIL_KEYS | {"name", "description", "mode", "speed_factor", "control_period_s",
                         "max_wall_time_s", "sails"}
-SAIL_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
 GOAL_KEYS = {"target", "turn_angle_rad", "spin_axis", "sun_angle_rad", "strategy",
              "sector_angle_rad", "time_allowance_s"}
 # The Reorient constants under their scenario names ("turn_angle", "closed_loop").
@@ -268,6 +266,9 @@ def scenario_from_mapping(data, path: "Path | None" = None, where: "str | None" 
 
 def _several_sails(data: dict, path, where: str, name: str) -> Scenario:
     """A scenario of several sails: each a whole scenario of its own (module docstring)."""
+    # The plant's rule for a sail's name, checked before any process starts.
+    from sail_dynamics.nodes.plant_node import SAIL_NAME
+
     sails = data["sails"]
     if not isinstance(sails, dict) or not sails:
         raise ScenarioError(f"{where}: 'sails' must be a mapping of namespace: settings")

@@ -34,6 +34,12 @@ from ..core.models import make_plant
 from ..supervision.command_arbiter import CommandArbiter
 
 
+def publisher_names(node: Node, topic: str) -> list:
+    """Fully qualified names of the nodes publishing on ``topic``, sorted."""
+    return sorted(i.node_namespace.rstrip("/") + "/" + i.node_name
+                  for i in node.get_publishers_info_by_topic(topic))
+
+
 class HostedSail:
     """A sail of the plant node: ``name`` is its namespace relative to the node's ("" for
     the node's own topics); ``cfg`` the node's settings with this sail's overrides;
@@ -129,9 +135,7 @@ class HostedSail:
         return self.ready
 
     def _command_publishers(self) -> list:
-        """Fully qualified names of the nodes publishing on the command topic."""
-        infos = self.node.get_publishers_info_by_topic(self.sub_cmd.topic_name)
-        return sorted((i.node_namespace.rstrip("/") + "/" + i.node_name) for i in infos)
+        return publisher_names(self.node, self.sub_cmd.topic_name)
 
     def _log(self, notices):
         # One call site per severity: rclpy refuses a call site that changes severity.
@@ -144,7 +148,7 @@ class HostedSail:
 
     # -- the step ------------------------------------------------------------------
     def step(self, start_ns: int) -> "tuple[ReflectivityPattern, float, str]":
-        """Integrate the period from ``start_ns``: (pattern held, start, area, source)."""
+        """Integrate the period from ``start_ns``: (pattern held, switched area, source)."""
         self.ready = False
         period = self.arbiter.period(start_ns)
         if period.notices:

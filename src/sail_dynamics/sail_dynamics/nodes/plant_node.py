@@ -48,7 +48,7 @@ from sail_ros_common.parameters import declare_node_parameters, declare_sail_par
 
 from ..core.models import MODELS
 from ..supervision.command_arbiter import HOLD_POLICIES, MODES
-from .hosted_sail import HostedSail
+from .hosted_sail import HostedSail, publisher_names
 
 NODE_PARAMETERS = (
     ("model", "paper", "Plant model: the paper's reduced model or the 3-D multibody model.",
@@ -188,8 +188,7 @@ class PlantNode(Node):
             self.timer.reset()
 
     def publish_diagnostics(self, periodic: bool = False):
-        infos = self.get_publishers_info_by_topic("/clock")
-        clocks = sorted(i.node_namespace.rstrip("/") + "/" + i.node_name for i in infos)
+        clocks = publisher_names(self, "/clock")
         for sail in self.sails:
             sail.publish_diagnostics(periodic, clocks)
 
