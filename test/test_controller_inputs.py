@@ -14,8 +14,9 @@ from rosgraph_msgs.msg import Clock
 
 from graph_helpers import spin_until
 from sail_bringup.launch import NodeSpec
-from sail_msgs.msg import SailState
+from sail_msgs.msg import EnergyReport, SailState
 
+EARLY_S = 20.0         # stamp of an energy report heard before any /clock: beyond PERIOD_S + SKEW_S
 PERIOD_S = 10.0        # longer than the skew
 SKEW_S = 2.0           # the controller's max_stamp_skew_s
 CLOCK_S = 100          # the only /clock the controller ever hears
@@ -71,3 +72,52 @@ def test_a_state_one_period_ahead_of_the_clock_is_taken_and_more_is_refused(prob
         raise AssertionError(f"the controller never took a state: {status}")
     assert outcome(CLOCK_S + PERIOD_S) == "taken"                   # one period ahead
     assert outcome(CLOCK_S + PERIOD_S + SKEW_S + 1.0) == "refused"  # beyond the window
+
+
+def test_an_energy_report_before_the_first_clock_is_not_refused(probe, launch):
+    """The power monitor's books are kept for late readers, so its reports can reach a
+    controller that has not yet heard ``/clock`` (its simulated time reads 0): there is
+    nothing to judge their stamps by, and they are taken. Before the fix the report at
+    EARLY_S was refused as "from the future" (fresh-clone CI, the realtime-at-100x test:
+    'energy report: header.stamp = 4.000000000 s is from the future: simulated time is
+    0.000000000 s'). Once the clock is heard, the window holds again."""
+    status = {}
+
+    def on_diagnostics(msg):
+        for s in msg.status:
+            if s.name == "sail/controller":
+                status.update({kv.key: kv.value for kv in s.values})
+
+    probe.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics, 100)
+    clock = probe.create_publisher(Clock, "/clock", 10)
+    energy = probe.create_publisher(
+        EnergyReport, "energy", QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                                           durability=DurabilityPolicy.TRANSIENT_LOCAL))
+
+    def report(stamp_s):
+        msg = EnergyReport(power_w=0.0, energy_j=0.0, turn_energy_j=0.0,
+                           switched_area_m2=0.0, power_budget_w=1e3)
+        msg.header.stamp = _state(stamp_s).header.stamp
+        return msg
+
+    # Published before the controller exists: it reads it from the history, before any
+    # /clock can have reached it.
+    energy.publish(report(EARLY_S))
+    launch(NodeSpec("sail_controller", "controller", "controller",
+                    parameters={"use_sim_time": True, "control_period_s": PERIOD_S,
+                                "model_source": "parameters",
+                                "max_stamp_skew_s": SKEW_S, "diagnostics_every": 1}),
+           probe_node=probe)
+    # The same writer's later reports come after it in order: the first refusal heard is
+    # of a report after the clock, far beyond the window (not of the early one).
+    far_s = CLOCK_S + PERIOD_S + SKEW_S + 1.0
+    for _ in range(100):
+        clock.publish(Clock(clock=_state(CLOCK_S).header.stamp))
+        spin_until(probe, lambda: False, 0.05)
+        energy.publish(report(far_s))
+        if spin_until(probe, lambda: int(status.get("refused_total", 0)) > 0, 0.2):
+            break
+    else:
+        raise AssertionError(f"the controller never refused the far report: {status}")
+    assert f"{far_s:.9f} s is from the future" in status["refused_last"], status
+    assert status["refused_stamp_future"] == "1", status

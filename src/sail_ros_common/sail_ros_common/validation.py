@@ -66,6 +66,16 @@ def stamp_within(name: str, t_ns: int, now_ns: int, ahead_ns: int,
     return t_ns
 
 
+def history_stamp_not_ahead(name: str, t_ns: int, now_ns: int, ahead_ns: int) -> int:
+    """A stamp of a books topic (``reflectivity_applied``, ``energy``: kept for late
+    readers, so their history can arrive before the reader's first ``/clock``): refused
+    more than ``ahead_ns`` after ``now_ns``, and not judged while the reader's simulated
+    clock has not started (``now_ns`` 0: nothing to judge it by)."""
+    if now_ns <= 0:
+        return t_ns
+    return stamp_within(name, t_ns, now_ns, ahead_ns, None)
+
+
 def frame(name: str, frame_id: str, allowed: tuple) -> str:
     if frame_id not in allowed:
         raise Refused("frame", f"{name} = {frame_id!r}: must be one of "

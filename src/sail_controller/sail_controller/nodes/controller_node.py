@@ -254,7 +254,7 @@ class ControllerNode(Node):
             # Reports may lag (the monitor books behind the plant), never lead by more
             # than the period they close (stamped at its end) and the skew.
             now_ns, ahead_ns, _ = self._skew()
-            validation.stamp_within("header.stamp", stamp_ns, now_ns, ahead_ns, None)
+            validation.history_stamp_not_ahead("header.stamp", stamp_ns, now_ns, ahead_ns)
         except Refused as exc:
             self._refuse(exc, "energy report")
             return

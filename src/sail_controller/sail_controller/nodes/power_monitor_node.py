@@ -132,11 +132,10 @@ class PowerMonitorNode(Node):
     def on_applied(self, msg: AppliedReflectivity) -> None:
         try:
             start_ns, period_s, area_m2 = validation.applied_period(msg)
-            now_ns = self.get_clock().now().nanoseconds
-            if now_ns > 0:   # the history may arrive before the first /clock: not judged then
-                ahead_ns = round(self.cfg["max_stamp_skew_s"] * NS) \
-                    + wall_to_sim_ns(self.cfg["max_latency_s"], self.speed_factor)
-                validation.stamp_within("header.stamp", start_ns, now_ns, ahead_ns, None)
+            ahead_ns = round(self.cfg["max_stamp_skew_s"] * NS) \
+                + wall_to_sim_ns(self.cfg["max_latency_s"], self.speed_factor)
+            validation.history_stamp_not_ahead("header.stamp", start_ns,
+                                               self.get_clock().now().nanoseconds, ahead_ns)
         except Refused as exc:
             self.get_logger().warn(self.monitor.refuse(exc, wall_ns=self._wall_ns()))
             self.publish_diagnostics()
