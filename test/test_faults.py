@@ -233,11 +233,27 @@ def test_command_watchdog_holds_the_safe_pattern_and_resumes(tmp_path):
         areas = [fg.applied[k].switched_area_m2 for k in sorted(fg.applied)]
         assert all(a > 0 for a in areas[:3]) and all(a == 0.0 for a in areas[3:6])
         assert fg.value("sail/plant", "watchdog") == "safe pattern"
-        now = max(t for _, t in fg.applied) + 5 * 10**8
-        pub.publish(command(now))
-        fg.spin_until(lambda: fg.applied.get((next(iter(fg.applied))[0], now)), 20.0,
-                      "the command after the silence")
-        assert fg.applied[(next(iter(fg.applied))[0], now)].switched_area_m2 > 0.0
+        # The resume: the command of the plant's current period. A lockstep plant waits
+        # lockstep_timeout_s (50 ms of wall time) for it, then steps on the hold policy,
+        # so on a loaded machine the command can miss its period: it is then refused as
+        # past (counted), and the next period's is sent, as a controller does at each
+        # state. The first one accepted must be applied, never the safe pattern.
+        run = next(iter(fg.applied))[0]
+        for _ in range(50):
+            t_last = max(t for r, t in fg.applied if r == run)
+            now = t_last + round(fg.applied[(run, t_last)].period_s * 1e9)
+            missed = int(fg.value("sail/plant", "refused_stamp_past") or 0)
+            pub.publish(command(now))
+            applied = fg.spin_until(lambda: fg.applied.get((run, now)), 20.0,
+                                    "the period of the command after the silence")
+            if applied.source == "/fault_probe":
+                break
+            # Held as the safe pattern: only because the command came too late.
+            fg.spin_until(lambda: int(fg.value("sail/plant", "refused_stamp_past") or 0)
+                          > missed, 20.0, "the late command to be refused")
+        else:
+            raise AssertionError("50 commands in a row missed their period")
+        assert applied.switched_area_m2 > 0.0
         fg.spin_until(lambda: fg.value("sail/plant", "watchdog") == "ok", 20.0,
                       "the watchdog to clear")
 
