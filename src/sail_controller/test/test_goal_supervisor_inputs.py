@@ -85,3 +85,21 @@ def test_the_estimate_wait_is_timed_from_the_first_unpaired_state():
     (_, result), = sup.tick(8 * S + 1).results
     assert result.error_code == ErrorCode.NO_STATE
     assert "the state at 8.000 s for 3.0 s" in result.error_msg
+
+
+def test_the_state_silence_is_timed_from_the_end_of_planning():
+    """A goal planned on its first state: the node hands the state over at wall 0 s and
+    is done with it (the plan made) at 19 s, as the deadline scenario's sector search
+    took on a loaded CI machine. The plant is not silent until 10 s (state_timeout_s)
+    after that. Before: NO_STATE at 19.1 s, "no sail state for 19.1 s ... stalled at
+    0.000 s" (test_deadline_turn_meets_its_allowance_with_a_smaller_sector)."""
+    sup = supervisor()
+    sup.start_goal("g", TO_SUN, 0)
+    first = sup.on_state(0, TILTED, 0)
+    sup.state_handled(19 * S)
+    assert first.commands and not first.results            # the first command went out
+    assert sup.tick(19 * S + S // 10) == Actions()         # nothing heard for 0.1 s
+    assert sup.tick(29 * S) == Actions()                   # 10 s: not more than that
+    (_, result), = sup.tick(29 * S + 1).results            # the plant is silent now
+    assert result.error_code == ErrorCode.NO_STATE
+    assert result.error_msg.startswith("no sail state for 10.0 s of wall time")

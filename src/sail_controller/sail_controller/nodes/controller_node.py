@@ -234,7 +234,9 @@ class ControllerNode(Node):
         if self.states % self.cfg["diagnostics_every"] == 0:
             self.publish_diagnostics(periodic=True)
         self.last_state = state
-        self._apply(self.supervisor.on_state(stamp_ns, cv.observation(state), self._wall_ns()))
+        actions = self.supervisor.on_state(stamp_ns, cv.observation(state), self._wall_ns())
+        self.supervisor.state_handled(self._wall_ns())
+        self._apply(actions)
 
     def on_estimate(self, msg: Imu) -> None:
         try:

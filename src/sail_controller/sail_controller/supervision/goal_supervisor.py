@@ -205,6 +205,16 @@ class GoalSupervisor:
         self._finish_ready(wall_ns, out)
         return out
 
+    def state_handled(self, wall_ns: int) -> None:
+        """The node finished handling a state at wall time ``wall_ns``: the silence of
+        ``state_timeout_s`` is timed from here, not from the state's arrival. Planning a
+        goal on its first state takes the controller time of its own (the deadline
+        scenario's sector search: 4 s on an idle machine, over 10 s on a loaded one),
+        which is not the plant's silence: it ended goals NO_STATE "stalled at 0.000 s"
+        while the plant waited for their first command."""
+        if self._last_state_wall_ns is not None:
+            self._last_state_wall_ns = max(self._last_state_wall_ns, wall_ns)
+
     def on_state(self, stamp_ns: int, obs: SailObservation, wall_ns: int) -> Actions:
         """A (validated) SailState stamped ``stamp_ns``: one control period."""
         out = Actions()
