@@ -182,10 +182,12 @@ class TurnModel:
         peak = np.sqrt(2.0 * capacity(self.start, self.gain_rad_s2, 0.5 * (lo + hi)))
         return np.minimum(peak, self.max_rate_rad_s)
 
-    def plan(self, cruise_rate_rad_s) -> TurnPlan:
-        """The turn that accelerates to ``cruise_rate_rad_s`` (at most the peak rate),
+    def plan(self, cruise_rate_rad_s, peak_rate_rad_s=None) -> TurnPlan:
+        """The turn that accelerates to ``cruise_rate_rad_s`` (at most the peak rate,
+        :meth:`peak_rate_rad_s`, or ``peak_rate_rad_s`` when the caller has it),
         coasts, and brakes onto the target."""
-        v = np.minimum(np.asarray(cruise_rate_rad_s, float), self.peak_rate_rad_s())
+        peak = self.peak_rate_rad_s() if peak_rate_rad_s is None else peak_rate_rad_s
+        v = np.minimum(np.asarray(cruise_rate_rad_s, float), peak)
         energy = 0.5 * v * v
         x_a = arc_for_capacity(self.start, self.gain_rad_s2, energy, self.angle_rad)
         x_b = arc_for_capacity(self.end, self.gain_rad_s2, energy, self.angle_rad)
@@ -197,7 +199,8 @@ class TurnModel:
     def minimum_time(self) -> TurnPlan:
         """The fastest turn: accelerate to the peak rate, brake at once (bang-bang; a
         coast only if the rate limit caps the peak)."""
-        return self.plan(self.peak_rate_rad_s())
+        peak = self.peak_rate_rad_s()
+        return self.plan(peak, peak)
 
     def _cruise_rate(self, feasible, slowest: bool) -> np.ndarray:
         """The slowest (``slowest``) or fastest cruise rate in (0, peak] whose plan is
@@ -207,12 +210,12 @@ class TurnModel:
         lo, hi = np.zeros(np.shape(peak)), np.array(peak, float)
         for _ in range(INVERSE_ITERATIONS):
             mid = 0.5 * (lo + hi)
-            ok = feasible(self.plan(mid))
+            ok = feasible(self.plan(mid, peak))
             if slowest:
                 lo, hi = np.where(ok, lo, mid), np.where(ok, mid, hi)
             else:
                 lo, hi = np.where(ok, mid, lo), np.where(ok, hi, mid)
-        return hi if slowest else np.where(feasible(self.plan(peak)), peak, lo)
+        return hi if slowest else np.where(feasible(self.plan(peak, peak)), peak, lo)
 
     def within_time(self, allowance_s) -> TurnPlan:
         """The least-energy turn that takes at most ``allowance_s`` (bang-coast-bang with
