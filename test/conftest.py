@@ -1,14 +1,31 @@
 """Graph tier: fixtures that start real node processes and a probe node over DDS.
 
-Each test session takes a DDS domain of its own (from its process id), so that two
-suites running on one machine cannot hear each other.
+Each test session takes a DDS domain of its own, so that two suites running on one
+machine cannot hear each other, and so does each of its pytest-xdist workers (``./sail
+test`` runs two): a base from the session's process id (the workers' parent), plus the
+worker's number.
 """
 
 import os
 
 import pytest
 
-os.environ.setdefault("ROS_DOMAIN_ID", str(10 + os.getpid() % 190))
+
+def _domain_id() -> int:
+    """The session's domain base (10, 14, ..., 206: four workers each, all below Fast
+    DDS's limit of 232 on Linux), plus the xdist worker's number ("gw1" -> 1)."""
+    worker = os.environ.get("PYTEST_XDIST_WORKER", "")
+    session_pid = os.getppid() if worker else os.getpid()
+    base = int(os.environ.setdefault("SAIL_TEST_DOMAIN_BASE",
+                                     str(10 + (session_pid % 50) * 4)))
+    index = int(worker[2:]) if worker.startswith("gw") else 0
+    if index > 3:
+        raise pytest.UsageError("at most 4 xdist workers (-n 4): each takes a DDS domain "
+                                "of the session's four")
+    return base + index
+
+
+os.environ["ROS_DOMAIN_ID"] = str(_domain_id())
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
 import rclpy  # noqa: E402  (after the domain is chosen)
