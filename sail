@@ -34,6 +34,8 @@ commands:
                      the scenario's closed loop on N dispersed sails: success rate,
                      percentiles, cases.csv and plots (local processes, or a Dask cluster)
   bench [--json]     benchmarks: core steps/s, batch sail-steps/s, graph real-time factor
+  profile SCENARIO   where one control period's wall time goes: CPU per node process and
+                     messages per topic, per period (--json)
   launch [FILE] [NAME:=VALUE...]
                      start the graph of a launch file (default: sail_bringup's
                      launch/sail.launch.yaml, as `ros2 launch sail_bringup sail.launch.yaml`)
@@ -256,6 +258,7 @@ case "$cmd" in
   montecarlo) prepare; run_exe sail_bringup montecarlo "$@" ;;
   replay) prepare; run_exe sail_tools replay "$@" ;;
   bench)  prepare; run_exe sail_bringup bench "$@" ;;
+  profile) prepare; run_exe sail_bringup profile "$@" ;;
   run)    prepare; run_exe sail_bringup run_scenario "$@" ;;
   demo)   prepare; run_exe sail_bringup run_scenario --demo "$@" ;;
   launch) prepare; run_exe sail_bringup launch "$@" ;;

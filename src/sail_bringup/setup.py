@@ -27,6 +27,7 @@ setup(
             "run_scenario = sail_bringup.run_scenario:main",
             "bench = sail_bringup.bench:main",
             "montecarlo = sail_bringup.montecarlo_cli:main",
+            "profile = sail_bringup.graph_profile:main",
         ],
     },
 )

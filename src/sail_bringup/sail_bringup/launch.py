@@ -128,6 +128,22 @@ class Graph:
             f.close()
         return codes
 
+    def cpu_seconds(self) -> dict:
+        """``{key: CPU seconds (user + system)}`` each running node has used so far, from
+        ``/proc/PID/stat`` (Linux; ``{}`` elsewhere). The profile of a run
+        (:mod:`.graph_profile`) is the difference of two such samples."""
+        tick_s = 1.0 / os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 0.0
+        out = {}
+        for key, proc in self.procs.items():
+            try:
+                # Fields after the command's ")" (which may hold spaces): utime and stime
+                # are the 12th and 13th (proc(5): fields 14 and 15 of the line).
+                fields = Path(f"/proc/{proc.pid}/stat").read_text().rsplit(")", 1)[1].split()
+                out[key] = (int(fields[11]) + int(fields[12])) * tick_s
+            except (OSError, IndexError, ValueError):
+                continue
+        return out
+
     def kill(self, name: str) -> None:
         """SIGKILL one node (fault injection); ``name``: its :attr:`NodeSpec.key`."""
         self.procs[name].kill()

@@ -133,6 +133,10 @@ def expected_turn_time_s(sc: Scenario) -> "float | None":
         return None
 
 
+RUNNER = "run"
+"""The key of this process (the goals' client) in a summary's ``process_cpu_s``."""
+
+
 def run(sc: Scenario, run_dir: Path, progress: Progress, record: bool = False,
         live_port: "int | None" = None) -> dict:
     """Run ``sc`` through a fresh graph; return the summary (see README).
@@ -164,7 +168,7 @@ def run(sc: Scenario, run_dir: Path, progress: Progress, record: bool = False,
         (["--live-port", str(live_port)] if live_port is not None else [])
     specs = graph_specs(sc, files, recorder_args or None)
     graph = Graph(specs, log_dir=run_dir / "logs").start()
-    start_error, results, turn_wall_s = {}, {}, {}
+    start_error, results, turn_wall_s, process_cpu_s = {}, {}, {}, {}
     try:
         graph.wait_until_up(30.0, probe_node=node)
         for ns, client in clients.items():
@@ -183,6 +187,7 @@ def run(sc: Scenario, run_dir: Path, progress: Progress, record: bool = False,
             progress.update(msg.feedback, start_error.get("rad"))
 
         turn_wall0 = time.monotonic()
+        cpu0_s = {**graph.cpu_seconds(), RUNNER: time.process_time()}
         sent = {ns: clients[ns].send_goal_async(
             make_goal(sail), feedback_callback=on_feedback if not sc.sails else None)
             for ns, sail in vehicles.items()}
@@ -211,6 +216,8 @@ def run(sc: Scenario, run_dir: Path, progress: Progress, record: bool = False,
                 raise GraphTimeout(
                     f"no result after max_wall_time_s = {sc.max_wall_time_s} s") from None
             turn_wall_s[ns] = done_at.get(ns, time.monotonic()) - turn_wall0
+        process_cpu_s = {key: t - cpu0_s.get(key, 0.0) for key, t in
+                         {**graph.cpu_seconds(), RUNNER: time.process_time()}.items()}
         if recorder_args and not sc.sails:
             markers_period_s = sc.markers_parameters()["markers_period_s"]
             if not wait_for_last_markers(executor, graph, drawn_ns,
@@ -237,6 +244,7 @@ def run(sc: Scenario, run_dir: Path, progress: Progress, record: bool = False,
     return {**summary,
             "diagnostics": diagnostics,
             "wall_time_s": time.monotonic() - wall0,
+            "process_cpu_s": process_cpu_s,
             "node_exit_codes": codes,
             "run_dir": str(run_dir),
             "recording": str(run_dir / RECORDING_FILE) if record and codes.get(RECORDER) == 0

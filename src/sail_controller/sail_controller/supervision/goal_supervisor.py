@@ -25,14 +25,14 @@ One goal's life
    then waits idle), and the result waits up to ``energy_wait_s`` of wall time for the
    power monitor's report of the goal's last period (then NaN energy, and a message).
 5. It ends at once when an input it needs stops, with a message naming it and the film
-   commanded uniform: no state for ``state_timeout_s`` of wall time, or a state waiting
+   commanded uniform: no state for ``state_timeout_s`` of wall time (from the end of the
+   last one's :meth:`~GoalSupervisor.state_handled`), or a state waiting
    ``estimate_timeout_s`` for its estimate (NO_STATE); no energy report for
    ``energy_timeout_s`` (NO_ENERGY); the plant's simulated time going back (ABORTED: a
    restarted plant).
 
-Every ended goal reports what it spent up to its end: the turn time, the energy the
-books hold for its periods, and the error and rate of the last observation it used.
-NaN means unknown.
+Every ended goal reports what it spent up to its end: the turn time, the energy the books
+hold for its periods, the error and rate of the last observation it used (NaN: unknown).
 """
 
 from __future__ import annotations
@@ -206,14 +206,8 @@ class GoalSupervisor:
         return out
 
     def state_handled(self, wall_ns: int) -> None:
-        """The node finished handling a state at wall time ``wall_ns``: the silence of
-        ``state_timeout_s`` is timed from here, not from the state's arrival. Planning a
-        goal on its first state takes the controller time of its own (the deadline
-        scenario's sector search: 4 s on an idle machine, over 10 s on a loaded one),
-        which is not the plant's silence: it ended goals NO_STATE "stalled at 0.000 s"
-        while the plant waited for their first command."""
-        if self._last_state_wall_ns is not None:
-            self._last_state_wall_ns = max(self._last_state_wall_ns, wall_ns)
+        """A state's handling ended at ``wall_ns`` (planning: seconds, not the plant's)."""
+        self._last_state_wall_ns = max(self._last_state_wall_ns or wall_ns, wall_ns)
 
     def on_state(self, stamp_ns: int, obs: SailObservation, wall_ns: int) -> Actions:
         """A (validated) SailState stamped ``stamp_ns``: one control period."""
