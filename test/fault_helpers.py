@@ -26,10 +26,14 @@ HISTORY = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPoli
 class FaultGraph:
     """The three nodes of a scenario (a mapping, see tools/scenario.py) and a probe."""
 
-    def __init__(self, scenario: dict, run_dir, nodes=("plant", "power_monitor", "controller")):
+    def __init__(self, scenario: dict, run_dir, nodes=("plant", "power_monitor", "controller"),
+                 recorder_args=None):
+        """``recorder_args``: also start the recorder with these arguments."""
         self.sc = scenario_from_mapping(scenario)
         files = write_parameter_files(self.sc, run_dir)
-        specs = [s for s in graph_specs(self.sc, files) if s.name in nodes]
+        if recorder_args is not None:
+            nodes = (*nodes, "recorder")
+        specs = [s for s in graph_specs(self.sc, files, recorder_args) if s.name in nodes]
         self.graph = Graph(specs, log_dir=run_dir / "logs")
         self.context = rclpy.Context()
         rclpy.init(context=self.context)

@@ -167,3 +167,19 @@ def test_a_gap_is_an_error_while_its_turn_runs_or_while_recent_then_ok():
     # Later: OK, the counters keep the history.
     assert monitor.status(wall_ns=10 * S) == (Level.OK, "ok")
     assert dict(monitor.key_values())["gap_s"] == "0.5"
+
+
+def test_fault_a_checkpoint_that_cannot_be_written_is_an_error_until_written_again():
+    monitor = PowerMonitor(W_S, 10000.0)
+    book(monitor, 0, 9)
+    line = monitor.checkpoint_failed("/ro/books.json: Read-only file system")
+    assert line == ("cannot write the checkpoint /ro/books.json: Read-only file system; the "
+                    f"books go on in memory ({W_S * AREA:.9g} J) and the write is retried")
+    assert monitor.status() == (Level.ERROR, "cannot write the checkpoint /ro/books.json: "
+                                "Read-only file system")
+    # The books go on in memory, still dirty (the write is retried).
+    assert book(monitor, 10, 19) == ["booked"] * 10 and monitor.dirty
+    assert monitor.ledger.energy_j == pytest.approx(W_S * AREA * 2.0, rel=1e-15)
+    assert dict(monitor.key_values())["checkpoint_failures"] == 1
+    monitor.checkpoint_written()
+    assert monitor.status() == (Level.OK, "ok") and not monitor.dirty

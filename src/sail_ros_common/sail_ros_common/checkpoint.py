@@ -3,7 +3,8 @@
 :func:`write` puts JSON in a temporary file beside the target, flushes and fsyncs it,
 then renames it over the target (``os.replace``, atomic on POSIX) and fsyncs the
 directory. A reader therefore sees the previous checkpoint or the new one, never a torn
-one. :func:`read` returns None when there is none, and raises ValueError naming the
+one. A write that fails raises its ``OSError`` and leaves the previous checkpoint and
+no temporary file. :func:`read` returns None when there is none, and raises ValueError naming the
 file when it is not a checkpoint of the expected kind.
 """
 
@@ -20,11 +21,16 @@ def write(path: "str | Path", kind: str, payload: dict) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     data = json.dumps({"kind": kind, "version": 1, "payload": payload}, allow_nan=False)
-    with open(tmp, "w", encoding="utf-8") as f:
-        f.write(data)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
+    try:
+        with open(tmp, "w", encoding="utf-8") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    finally:
+        # A write that failed (a full disk, a read-only directory) leaves no temporary
+        # file behind; after the rename there is none to remove.
+        tmp.unlink(missing_ok=True)
     dir_fd = os.open(path.parent, os.O_RDONLY)
     try:
         os.fsync(dir_fd)

@@ -112,6 +112,9 @@ def write_metadata(mcap_path: "str | Path") -> Path:
     text = yaml.safe_dump({"rosbag2_bagfile_information": bag_metadata(mcap_path)},
                           sort_keys=False)
     tmp = out.with_suffix(".yaml.tmp")
-    tmp.write_text(text, encoding="utf-8")
-    tmp.replace(out)
+    try:
+        tmp.write_text(text, encoding="utf-8")
+        tmp.replace(out)
+    finally:
+        tmp.unlink(missing_ok=True)        # a write that failed (a full disk) leaves none
     return out

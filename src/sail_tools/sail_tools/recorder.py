@@ -28,12 +28,22 @@ Our replacement for ``ros2 bag record -a -s mcap``, which the PyPI wheels do not
 - ``--live-port``: the same channels and messages go to a Foxglove WebSocket server
   (the ``foxglove-sdk`` package) on 127.0.0.1, which also broadcasts the simulated time,
   so the Foxglove app connects to the running graph (``ws://127.0.0.1:PORT``).
+- **A run never ends for the recorder's sake.** The file is readable at every moment up
+  to its last chunk (:mod:`.bag_stream`): chunks are written when full and at least
+  every ``--flush-every-s``, each followed by a footer, and ``metadata.yaml`` is
+  written beside them then, so a ``kill -9``, a crash or a full disk leaves a bag that
+  rosbags and mcap read. Any stamp is tolerated: a message stamped before 0 (which MCAP
+  cannot log) is logged at the newest simulated time seen, and counted. A write that
+  fails (ENOSPC) stops the recording with an ERROR on ``/diagnostics`` (``sail/recorder``)
+  and in the log; the node, and the graph, go on. No callback kills it
+  (:class:`sail_ros_common.guarded_node.GuardedNode`).
 - On SIGINT or SIGTERM it takes what is still queued, closes the file (summary and index
-  written, then ``metadata.yaml``) and exits 0.
+  written, then ``metadata.yaml``) and exits 0 (1 if the recording had stopped).
 
 Command line (a console script of sail_tools)::
 
-    recorder [--output FILE.mcap] [--live-port PORT] [--exclude REGEX] [--ros-args ...]
+    recorder [--output FILE.mcap] [--live-port PORT] [--exclude REGEX]
+             [--flush-every-s S] [--ros-args ...]
 """
 
 from __future__ import annotations
@@ -48,9 +58,11 @@ import time
 from pathlib import Path
 
 from . import bag
+from .bag_stream import McapSink
 from .ros2msg import DefinitionError, full_definition, own_definition, split_type
 
 NS = 1_000_000_000
+STATUS_EVERY_S = 1.0             # wall seconds between the recorder's /diagnostics
 
 
 # -- message types --------------------------------------------------------------------
@@ -108,38 +120,6 @@ def qos_for(publishers) -> "object":
 
 
 # -- where the messages go ------------------------------------------------------------
-class McapSink:
-    """The MCAP file of a bag directory, as rosbag2's MCAP storage plugin writes it."""
-
-    def __init__(self, output: Path):
-        from mcap.writer import CompressionType, Writer
-
-        self.output = Path(output)
-        self.output.parent.mkdir(parents=True, exist_ok=True)
-        self._file = open(self.output, "wb")
-        self.writer = Writer(self._file, compression=CompressionType.ZSTD)
-        self.writer.start(profile="ros2", library="sail_tools recorder")
-        self.schemas: dict = {}        # type name -> schema id
-
-    def add_channel(self, topic: str, type_name: str, definition: str, metadata: dict):
-        if type_name not in self.schemas:
-            self.schemas[type_name] = self.writer.register_schema(
-                name=type_name, encoding="ros2msg", data=definition.encode("utf-8"))
-        return self.writer.register_channel(topic=topic, message_encoding="cdr",
-                                            schema_id=self.schemas[type_name],
-                                            metadata=metadata)
-
-    def write(self, channel, t_ns: int, data: bytes, sequence: int) -> None:
-        self.writer.add_message(channel, log_time=t_ns, data=data, publish_time=t_ns,
-                                sequence=sequence)
-
-    def close(self) -> None:
-        self.writer.add_metadata("rosbag2", {"ROS_DISTRO": bag.ROS_DISTRO})
-        self.writer.finish()
-        self._file.close()
-        bag.write_metadata(self.output)
-
-
 class LiveSink:
     """A Foxglove WebSocket server on 127.0.0.1 that serves the same channels live."""
 
@@ -163,17 +143,28 @@ class LiveSink:
             self.last_time_ns = t_ns
             self.server.broadcast_time(t_ns)
 
+    def flush(self) -> None:
+        """Nothing is held back from a live view."""
+
     def close(self) -> None:
+        self.server.stop()
+
+    def abandon(self) -> None:
         self.server.stop()
 
 
 # -- the node -------------------------------------------------------------------------
 class Recorder:
-    """Owns an rclpy node and the sinks; :meth:`discover` subscribes to new topics."""
+    """Owns an rclpy node and the sinks; :meth:`discover` subscribes to new topics.
+    ``diagnostics`` (a :class:`sail_ros_common.diagnostics.Diagnostics`, optional) gets
+    the recorder's status (:meth:`publish_status`)."""
 
-    def __init__(self, node, sinks, exclude: "str | None" = None):
+    def __init__(self, node, sinks, exclude: "str | None" = None, diagnostics=None):
         self.node = node
         self.sinks = list(sinks)
+        self.diagnostics = diagnostics
+        self.stopped: dict = {}        # sink -> why it stopped recording
+        self.stamps_replaced = 0       # messages stamped before 0, logged at sim time
         self.exclude = re.compile(exclude) if exclude else None
         self.channels: dict = {}       # topic -> one channel handle per sink
         self.counts: dict = {}         # topic -> messages written
@@ -217,21 +208,58 @@ class Recorder:
 
         def on_message(data: bytes, topic=topic, channels=channels, stamped=stamped):
             t_ns = cdr_stamp_ns(data) if stamped else None
+            if t_ns is not None and t_ns < 0:
+                self.stamps_replaced += 1
+                t_ns = None
             if t_ns is None:
                 t_ns = self.sim_time_ns
             else:
                 self.sim_time_ns = max(self.sim_time_ns, t_ns)
             self.counts[topic] += 1
             for sink, channel in zip(self.sinks, channels):
-                sink.write(channel, t_ns, data, self.counts[topic])
+                if sink not in self.stopped:
+                    self._guarded(sink, sink.write, channel, t_ns, data, self.counts[topic])
             self.last_message_wall = time.monotonic()
 
         self.subscriptions.append(self.node.create_subscription(
             cls, topic, on_message, qos_for(pubs), raw=True))
 
+    def flush(self) -> None:
+        """Every sink's chunk in progress out to its file (see :mod:`.bag_stream`)."""
+        for sink in self.sinks:
+            if sink not in self.stopped:
+                self._guarded(sink, sink.flush)
+
+    def _guarded(self, sink, method, *args) -> None:
+        try:
+            method(*args)
+        except OSError as exc:
+            where = getattr(sink, "output", "the live view")
+            self.stopped[sink] = (f"recording stopped: cannot write {where}: "
+                                  f"{exc.strerror or exc}; the file holds what was written "
+                                  "up to its last chunk, and the graph goes on")
+            self.node.get_logger().error(self.stopped[sink])
+            sink.abandon()
+            self.publish_status()
+
+    def publish_status(self) -> None:
+        """``sail/recorder`` on ``/diagnostics``: ERROR while a recording has stopped."""
+        if self.diagnostics is None:
+            return
+        from sail_core.status import Level
+        from sail_ros_common.conversions import time_msg_ns
+
+        message = next(iter(self.stopped.values()), "recording")
+        self.diagnostics.publish(
+            time_msg_ns(self.sim_time_ns), Level.ERROR if self.stopped else Level.OK, message,
+            [("messages", sum(self.counts.values())), ("topics", len(self.channels)),
+             ("recording", "no" if self.stopped else "yes"),
+             ("stamps_replaced", self.stamps_replaced)], periodic=True)
+
     def close(self) -> None:
         for sink in self.sinks:
-            sink.close()
+            if sink not in self.stopped:
+                self._guarded(sink, sink.close)
 
 
 def main(argv=None) -> int:
@@ -251,6 +279,9 @@ def main(argv=None) -> int:
                         "to record")
     parser.add_argument("--discovery-period-s", type=float, default=0.1,
                         help="how often to look for new topics, wall s")
+    parser.add_argument("--flush-every-s", type=float, default=1.0,
+                        help="wall seconds between chunks written (the file is readable "
+                        "up to its last chunk after a kill)")
     parser.add_argument("--executor", choices=("events", "single"), default="events",
                         help="rclpy executor: the EventsExecutor (about 3x less overhead "
                         "per message) or the SingleThreadedExecutor")
@@ -273,21 +304,31 @@ def main(argv=None) -> int:
         print(f"recorder: cannot serve on port {args.live_port}: {exc}", file=sys.stderr)
         return 2
     rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
-    node = rclpy.create_node("recorder")
-    rec = Recorder(node, sinks, args.exclude)
+    from sail_ros_common.diagnostics import Diagnostics
+    from sail_ros_common.guarded_node import GuardedNode
+
+    node = GuardedNode("recorder")
+    rec = Recorder(node, sinks, args.exclude,
+                   Diagnostics(node, "recorder", "sail_recorder", namespace="/"))
     if args.executor == "events":
         from rclpy.experimental import EventsExecutor
         executor = EventsExecutor()
     else:
         executor = SingleThreadedExecutor()
     executor.add_node(node)
-    next_look = 0.0
+    next_look = next_flush = next_status = 0.0
     try:
         while not stop:
             now = time.monotonic()
             if now >= next_look:
                 rec.discover()
                 next_look = now + args.discovery_period_s
+            if now >= next_flush:
+                rec.flush()
+                next_flush = now + args.flush_every_s
+            if now >= next_status:
+                rec.publish_status()
+                next_status = now + STATUS_EVERY_S
             executor.spin_once(timeout_sec=0.02)
         # Take what is still queued: stop when nothing has come for 0.2 s (at most 3 s).
         quiet_s, give_up = 0.2, time.monotonic() + 3.0
@@ -303,7 +344,9 @@ def main(argv=None) -> int:
                          + ([f"ws://127.0.0.1:{args.live_port}"] if args.live_port else []))
     print(f"recorder: wrote {total} messages on {len(rec.channels)} topics to {where} "
           f"(CPU {time.process_time():.2f} s)", file=sys.stderr)
-    return 0
+    for line in rec.stopped.values():
+        print(f"recorder: {line}", file=sys.stderr)
+    return 1 if rec.stopped else 0
 
 
 if __name__ == "__main__":

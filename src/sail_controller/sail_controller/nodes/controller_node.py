@@ -31,6 +31,7 @@ from sail_msgs.msg import EnergyReport, ReflectivityCommand, SailDescription, Sa
 from sail_ros_common import conversions as cv
 from sail_ros_common import qos, validation
 from sail_ros_common.diagnostics import Diagnostics
+from sail_ros_common.guarded_node import GuardedNode
 from sail_ros_common.node import run
 from sail_ros_common.parameters import declare_node_parameters, declare_sail_parameters
 
@@ -98,7 +99,7 @@ TICK_S = 1.0                 # wall seconds between stall checks
 ENERGY_POLL_S = 0.05         # wall seconds between checks while a result waits for energy
 
 
-class ControllerNode(Node):
+class ControllerNode(GuardedNode):
     def __init__(self, **node_options):
         super().__init__("controller", **node_options)
         self.cfg = declare_node_parameters(self, NODE_PARAMETERS, SETTABLE, self._on_set)
@@ -130,9 +131,15 @@ class ControllerNode(Node):
             # reliable writer's every sample (the buffer drops the second copy).
             for profile in (qos.RELIABLE, qos.SENSOR_READER):
                 self.create_subscription(Imu, "attitude_estimate", self.on_estimate, profile)
+        # The action server's callbacks are guarded too: a request is always answered, a
+        # goal whose execution raised ends ABORTED with the fault's message.
         self.server = ActionServer(
-            self, Reorient, "reorient", execute_callback=self.execute,
-            goal_callback=self.on_goal, cancel_callback=self.on_cancel,
+            self, Reorient, "reorient",
+            execute_callback=self.guard(self.execute, "reorient execute", lambda: Reorient.Result(
+                error_code=int(ErrorCode.ABORTED), error_msg=self.health.last_fault)),
+            goal_callback=self.guard(self.on_goal, "reorient goal", lambda: GoalResponse.REJECT),
+            cancel_callback=self.guard(self.on_cancel, "reorient cancel",
+                                       lambda: CancelResponse.REJECT),
             result_timeout=round(self.cfg["result_keep_s"]))
         self.get_logger().info(f"controller up: attitude from {self.cfg['attitude_source']}")
 

@@ -8,7 +8,8 @@ and ``/diagnostics`` every ``diagnostics_every`` periods and whenever the level 
 
 Restarts lose nothing: with ``checkpoint_path`` set, the books are written atomically
 (:mod:`sail_ros_common.checkpoint`) every ``checkpoint_every_s`` of wall time and at
-shutdown; a restarted monitor resumes from the checkpoint and books what the plant's
+shutdown (a write that fails is an ERROR on ``/diagnostics``, retried; the books go on in
+memory); a restarted monitor resumes from the checkpoint and books what the plant's
 history says happened since, skipping the periods it had already booked. Time that
 neither covers is a gap: booked around, reported as an ERROR, never papered over.
 The logic is :class:`~sail_controller.supervision.power_monitor.PowerMonitor`; this node
@@ -22,7 +23,6 @@ import sys
 
 import rclpy
 from action_msgs.msg import GoalStatus, GoalStatusArray
-from rclpy.node import Node
 
 from sail_core.refusals import Refused
 from sail_core.units import NS_PER_S as NS
@@ -31,6 +31,7 @@ from sail_msgs.msg import AppliedReflectivity, EnergyReport, SailDescription
 from sail_ros_common import checkpoint, qos, validation
 from sail_ros_common import conversions as cv
 from sail_ros_common.diagnostics import Diagnostics
+from sail_ros_common.guarded_node import GuardedNode
 from sail_ros_common.node import run
 from sail_ros_common.parameters import declare_node_parameters
 
@@ -63,7 +64,7 @@ ACTIVE_STATUSES = (GoalStatus.STATUS_ACCEPTED, GoalStatus.STATUS_EXECUTING)
 STATUS_EVERY_S = 1.0         # wall seconds between periodic /diagnostics when idle
 
 
-class PowerMonitorNode(Node):
+class PowerMonitorNode(GuardedNode):
     def __init__(self, **node_options):
         super().__init__("power_monitor", **node_options)
         self.cfg = declare_node_parameters(self, NODE_PARAMETERS, SETTABLE, self._on_set)
@@ -110,12 +111,23 @@ class PowerMonitorNode(Node):
         self.publish_diagnostics()
 
     def save(self) -> None:
-        """Write the books to the checkpoint file (atomic), if anything changed."""
-        if not self.monitor.dirty or not self.cfg["checkpoint_path"]:
+        """Write the books to the checkpoint file (atomic), if anything changed. A write
+        that fails is an ERROR on /diagnostics; the books go on and the timer retries."""
+        path = self.cfg["checkpoint_path"]
+        if not self.monitor.dirty or not path:
             return
-        checkpoint.write(self.cfg["checkpoint_path"], CHECKPOINT_KIND,
-                         self.monitor.checkpoint_payload())
-        self.monitor.dirty = False
+        try:
+            checkpoint.write(path, CHECKPOINT_KIND, self.monitor.checkpoint_payload())
+        except OSError as exc:
+            self.get_logger().error(self.monitor.checkpoint_failed(
+                f"{path}: {exc.strerror or exc}"), throttle_duration_sec=5.0)
+            self.publish_diagnostics()
+            return
+        failed_before = bool(self.monitor.checkpoint_error)
+        self.monitor.checkpoint_written()
+        if failed_before:
+            self.get_logger().info(f"checkpoint {path} written again")
+            self.publish_diagnostics()
 
     def destroy_node(self):
         self.save()

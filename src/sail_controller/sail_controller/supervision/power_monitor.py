@@ -65,6 +65,8 @@ class PowerMonitor:
         self._refused_wall_ns: Optional[int] = None
         self._gap_wall_ns: Optional[int] = None
         self._turn_gap_from_s = 0.0                 # the ledger's gap_s when the turn opened
+        self.checkpoint_error = ""                  # why the last checkpoint write failed
+        self.checkpoint_failures = 0
 
     # -- inputs -------------------------------------------------------------------
     def on_applied(self, start_ns: int, period_s: float, switched_area_m2: float,
@@ -142,11 +144,24 @@ class PowerMonitor:
         self.resumed_from = (f"resumed from checkpoint {source}: {ledger.energy_j:.9g} J "
                              f"booked up to {ledger.integrated_to_ns * 1e-9:.3f} s")
 
+    def checkpoint_failed(self, why: str) -> str:
+        """A checkpoint write failed (``why``: the file and the error): the books go on in
+        memory and the write is retried; return the line to log."""
+        self.checkpoint_failures += 1
+        self.checkpoint_error = why
+        return (f"cannot write the checkpoint {why}; the books go on in memory "
+                f"({self.ledger.energy_j:.9g} J) and the write is retried")
+
+    def checkpoint_written(self) -> None:
+        self.checkpoint_error = ""
+        self.dirty = False
+
     # -- status ---------------------------------------------------------------------
     def status(self, wall_ns: int = 0) -> "tuple[Level, str]":
         """For a present condition only (the counts keep the history): ERROR while the
         power is over budget, while the turn in progress has a gap in its books, or for
-        ``warn_ns`` after a gap; WARN for ``warn_ns`` after a refusal; OK otherwise."""
+        ``warn_ns`` after a gap, while the checkpoint cannot be written; WARN for
+        ``warn_ns`` after a refusal; OK otherwise."""
         ledger = self.ledger
         if ledger.power_w > self.power_budget_w:
             return Level.ERROR, "power over budget"
@@ -155,6 +170,8 @@ class PowerMonitor:
             return Level.ERROR, f"the turn's books have a gap of {turn_gap_s:.3f} s"
         if self._recent(self._gap_wall_ns, wall_ns):
             return Level.ERROR, f"books have a gap of {ledger.gap_s:.3f} s"
+        if self.checkpoint_error:
+            return Level.ERROR, f"cannot write the checkpoint {self.checkpoint_error}"
         if self._recent(self._refused_wall_ns, wall_ns):
             return Level.WARN, self.refusals.last
         return Level.OK, "ok"
@@ -183,6 +200,7 @@ class PowerMonitor:
                 ("periods_replayed", ledger.duplicates),
                 ("gap_s", f"{ledger.gap_s:.9g}"),
                 ("resumed", self.resumed_from or "no"),
+                ("checkpoint_failures", self.checkpoint_failures),
                 ("plant_run_id", ledger.plant_run_id),
                 ("plant_runs", ledger.plant_runs),
                 *self.refusals.key_values()]

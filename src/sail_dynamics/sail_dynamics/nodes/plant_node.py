@@ -35,7 +35,6 @@ import sys
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock as RosClock
 from rclpy.clock import ClockType
-from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 
@@ -43,6 +42,7 @@ from sail_core.params import ParameterError
 from sail_core.units import NS_PER_S
 from sail_ros_common import conversions as cv
 from sail_ros_common import qos
+from sail_ros_common.guarded_node import GuardedNode
 from sail_ros_common.node import run
 from sail_ros_common.parameters import declare_node_parameters, declare_sail_parameters
 
@@ -97,7 +97,7 @@ SETTABLE = ("command_timeout_s", "command_max_age_s", "diagnostics_every", "film
 """Thresholds settable while the node runs; the model, its sail and the mode are not."""
 
 
-class PlantNode(Node):
+class PlantNode(GuardedNode):
     """The adapter: messages in, each hosted sail's arbiter and model, messages out."""
 
     def __init__(self):

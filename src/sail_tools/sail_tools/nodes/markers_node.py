@@ -25,7 +25,6 @@ import sys
 
 from builtin_interfaces.msg import Duration
 from geometry_msgs.msg import Point, Quaternion, TransformStamped
-from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from std_msgs.msg import ColorRGBA
 from tf2_msgs.msg import TFMessage
@@ -36,6 +35,7 @@ from sail_core.units import NS_PER_S
 from sail_msgs.msg import AppliedReflectivity, SailState
 from sail_ros_common import conversions as cv
 from sail_ros_common import qos
+from sail_ros_common.guarded_node import GuardedNode
 from sail_ros_common.node import run
 from sail_ros_common.parameters import declare_node_parameters, declare_sail_parameters
 
@@ -137,7 +137,7 @@ def transforms(q_despun_to_inertial, spin_phase_rad: float, stamp) -> TFMessage:
     return out
 
 
-class MarkersNode(Node):
+class MarkersNode(GuardedNode):
     def __init__(self, **node_options):
         super().__init__("sail_markers", **node_options)
         params = declare_sail_parameters(self, {"film_radius_m", "hub_radius_m",

@@ -1,0 +1,111 @@
+"""A node's own health, beside what its inputs and books say: callbacks that raised, and
+``/clock`` messages refused. ROS-free, so the rules are tested without a graph.
+
+- :class:`NodeHealth` counts both and lays them over a node's ``/diagnostics`` status
+  (:meth:`NodeHealth.overlay`): ERROR for ``recent_ns`` of wall time after a callback
+  raised, WARN after a refused ``/clock``; the counts keep the history.
+- :class:`ClockGuard` decides which ``/clock`` messages move a node's simulated time:
+  never a negative or malformed time, and a step back only from the time authority
+  (see :meth:`ClockGuard.check`).
+"""
+
+from __future__ import annotations
+
+from typing import Callable, Optional
+
+from .refusals import RefusalCounts, Refused
+from .status import Level
+from .units import NS_PER_S
+
+RECENT_NS = 10 * NS_PER_S
+"""Wall ns a callback fault (ERROR) or a refused /clock (WARN) colours the status."""
+
+CLOCK_HANDOVER_NS = 3 * NS_PER_S
+"""Wall ns the clock must have been silent before a step back is believed while
+several nodes publish ``/clock``: a live time authority publishes at least every
+``lockstep_timeout_s`` (2 s by default) even when idle, so a step back heard while it
+lives is another writer's; a restarted plant's first instants come after the dead
+one's silence (its endpoint outlives it by the 20 s DDS lease)."""
+
+
+class NodeHealth:
+    """Counts of a node's callback faults and refused ``/clock`` messages."""
+
+    def __init__(self, recent_ns: int = RECENT_NS):
+        self.recent_ns = recent_ns
+        self.callback_faults = 0
+        self.last_fault = ""
+        self.clock_refusals = RefusalCounts()
+        self._fault_wall_ns: Optional[int] = None
+        self._clock_wall_ns: Optional[int] = None
+
+    def fault(self, where: str, exc: BaseException, wall_ns: int) -> str:
+        """Count an exception raised in the callback ``where``; return the line to log."""
+        self.callback_faults += 1
+        self._fault_wall_ns = wall_ns
+        self.last_fault = f"{where} raised {type(exc).__name__}: {exc}"[:500]
+        return f"callback fault #{self.callback_faults}: {self.last_fault}; the node goes on"
+
+    def clock_refused(self, exc: Refused, wall_ns: int) -> str:
+        """Count a refused ``/clock`` message; return the line to log."""
+        self._clock_wall_ns = wall_ns
+        return self.clock_refusals.count(exc, "/clock")
+
+    def overlay(self, level, message: str, values, wall_ns: int) -> tuple:
+        """The node's status ``(level, message, values)`` with this health laid over it."""
+        values = list(values) + [
+            ("callback_faults", str(self.callback_faults)),
+            ("callback_fault_last", self.last_fault),
+            ("clock_refused", str(self.clock_refusals.total)),
+            ("clock_refused_last", self.clock_refusals.last)]
+        level = Level(level)
+        if self._recent(self._fault_wall_ns, wall_ns):
+            return Level.ERROR, f"a callback failed: {self.last_fault}", values
+        if level < Level.WARN and self._recent(self._clock_wall_ns, wall_ns):
+            return Level.WARN, self.clock_refusals.last, values
+        return level, message, values
+
+    def _recent(self, event_wall_ns: "int | None", wall_ns: int) -> bool:
+        return event_wall_ns is not None and wall_ns - event_wall_ns < self.recent_ns
+
+
+class ClockGuard:
+    """Which ``/clock`` times a node believes.
+
+    Parameters
+    ----------
+    handover_ns : wall ns of silence after which a step back is believed although
+        several nodes publish ``/clock`` (:data:`CLOCK_HANDOVER_NS`).
+    """
+
+    def __init__(self, handover_ns: int = CLOCK_HANDOVER_NS):
+        self.handover_ns = handover_ns
+        self.time_ns: Optional[int] = None      # the newest time believed
+        self._wall_ns: Optional[int] = None     # when it was last heard
+
+    def check(self, sec: int, nanosec: int, wall_ns: int,
+              clock_writers: Callable[[], int]) -> int:
+        """The time of a ``/clock`` message in ns, or :class:`Refused`.
+
+        Refused: a negative ``sec`` or a ``nanosec`` past 999999999 (``out_of_range``),
+        and a time before the newest believed (``stamp_past``) unless it comes from the
+        time authority: ``clock_writers()`` (the number of nodes publishing ``/clock``,
+        asked only then) is at most 1, or the clock has been silent for ``handover_ns``
+        (the authority restarted: its new run's time starts again).
+        """
+        if sec < 0:
+            raise Refused("out_of_range", f"clock.sec = {sec}: simulated time is never "
+                          "negative")
+        if not 0 <= nanosec < NS_PER_S:
+            raise Refused("out_of_range", f"clock.nanosec = {nanosec}: must lie in "
+                          "[0, 999999999]")
+        t_ns = sec * NS_PER_S + nanosec
+        if self.time_ns is not None and t_ns < self.time_ns \
+                and wall_ns - self._wall_ns < self.handover_ns:
+            writers = clock_writers()
+            if writers > 1:
+                raise Refused("stamp_past", f"/clock went back from {self.time_ns * 1e-9:.9f} s "
+                              f"to {t_ns * 1e-9:.9f} s while {writers} nodes publish /clock "
+                              "and the time authority is alive")
+        self.time_ns, self._wall_ns = t_ns, wall_ns
+        return t_ns

@@ -1,0 +1,140 @@
+"""The base class of every node of the graph: no callback can kill it, and ``/clock`` is
+validated before it moves the node's simulated time.
+
+- Every subscription, timer and service callback made through :class:`GuardedNode`
+  (``create_subscription``, ``create_timer``, ``create_service``), and any other callback
+  passed through :meth:`GuardedNode.guard` (an action server's), runs guarded: an
+  exception is logged with its traceback, counted (:class:`sail_core.health.NodeHealth`),
+  shown at ERROR on the node's ``/diagnostics`` status, and the node goes on. An action
+  server's goal and cancel callbacks answer REJECT when they raise, so every request
+  gets an answer.
+- rclpy's own :class:`~rclpy.time_source.TimeSource` subscribes to ``/clock`` when
+  ``use_sim_time`` is set, and its callback raised on a negative time (``Time`` refuses
+  negative seconds), killing the plant, the controller, the monitor and the recorder
+  with one message; a ``/clock`` that went back was believed. The node's time source is
+  replaced by one that asks :class:`sail_core.health.ClockGuard` first: a refused
+  ``/clock`` is counted and logged, and the node's clock does not move.
+"""
+
+from __future__ import annotations
+
+import functools
+import inspect
+import traceback
+
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.time_source import TimeSource
+
+from sail_core.health import ClockGuard, NodeHealth
+from sail_core.refusals import Refused
+
+
+class ValidatedTimeSource(TimeSource):
+    """rclpy's TimeSource, believing only what ``node``'s :class:`ClockGuard` accepts."""
+
+    def __init__(self, node: "GuardedNode"):
+        self._guarded = node
+        super().__init__(node=node)
+
+    def clock_callback(self, msg) -> None:
+        node = self._guarded
+        try:
+            node.clock_guard.check(msg.clock.sec, msg.clock.nanosec, node.wall_ns(),
+                                   lambda: len(node.get_publishers_info_by_topic("/clock")))
+        except Refused as exc:
+            node.get_logger().warn(node.health.clock_refused(exc, node.wall_ns()),
+                                   throttle_duration_sec=1.0)
+            return
+        super().clock_callback(msg)
+
+
+class GuardedNode(Node):
+    """An rclpy Node whose callbacks cannot kill it and whose ``/clock`` is validated.
+
+    ``health`` (:class:`NodeHealth`) holds the counts; a
+    :class:`sail_ros_common.diagnostics.Diagnostics` made for this node lays them over
+    the node's status and republishes it when a callback fails.
+    """
+
+    def __init__(self, node_name: str, **kwargs):
+        self.health = NodeHealth()
+        self.clock_guard = ClockGuard()
+        self.fault_listeners = []         # called with no argument after a callback fault
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        super().__init__(node_name, **kwargs)
+        # Take /clock from rclpy's time source (made, and subscribed if use_sim_time is
+        # set, by Node.__init__): detach it and attach ours to the node's clock.
+        stock = self._time_source
+        self.remove_on_set_parameters_callback(stock._on_parameter_event)
+        stock.detach_node()
+        self._time_source = ValidatedTimeSource(self)
+        self._time_source.attach_clock(self.get_clock())
+
+    def wall_ns(self) -> int:
+        """Steady wall time, ns (for the health's "recent" windows)."""
+        return self._steady.now().nanoseconds
+
+    # -- the guard ------------------------------------------------------------------
+    def guard(self, callback, where: str, fallback=None):
+        """``callback`` wrapped so that an exception is counted and logged, not raised;
+        the wrapper then returns ``fallback()`` (None if no fallback). Its signature is
+        the callback's (rclpy inspects it: a subscription callback may take the message
+        info)."""
+        if inspect.iscoroutinefunction(callback):
+            @functools.wraps(callback)
+            async def guarded_async(*args):
+                try:
+                    return await callback(*args)
+                except ExternalShutdownException:
+                    raise
+                except Exception as exc:  # noqa: BLE001 - the point: nothing kills the node
+                    self._on_fault(where, exc)
+                    return fallback() if fallback is not None else None
+            return guarded_async
+
+        @functools.wraps(callback)
+        def guarded(*args):
+            try:
+                return callback(*args)
+            except ExternalShutdownException:
+                raise
+            except Exception as exc:  # noqa: BLE001 - the point: nothing kills the node
+                self._on_fault(where, exc)
+                return fallback() if fallback is not None else None
+        return guarded
+
+    def _on_fault(self, where: str, exc: Exception) -> None:
+        self.get_logger().error(f"{self.health.fault(where, exc, self.wall_ns())}\n"
+                                f"{traceback.format_exc()}", throttle_duration_sec=1.0)
+        for listener in self.fault_listeners:
+            try:
+                listener()
+            except Exception as again:  # noqa: BLE001 - a failing status must not kill either
+                self.get_logger().error(f"could not publish the fault's status: {again}",
+                                        throttle_duration_sec=1.0)
+
+    # -- every callback goes through the guard ---------------------------------------
+    def create_subscription(self, msg_type, topic, callback, qos_profile, **kwargs):
+        return super().create_subscription(
+            msg_type, topic, self.guard(callback, f"subscription {topic}"), qos_profile,
+            **kwargs)
+
+    def create_timer(self, timer_period_sec, callback, *args, **kwargs):
+        return super().create_timer(timer_period_sec,
+                                    self.guard(callback, f"timer {_name(callback)}"),
+                                    *args, **kwargs)
+
+    def create_service(self, srv_type, srv_name, callback, **kwargs):
+        # A service callback that raised still answers: with the default response.
+        guarded = self.guard(callback, f"service {srv_name}")
+
+        @functools.wraps(callback)
+        def answered(request, response):
+            result = guarded(request, response)
+            return response if result is None else result
+        return super().create_service(srv_type, srv_name, answered, **kwargs)
+
+def _name(callback) -> str:
+    return getattr(callback, "__qualname__", None) or repr(callback)

@@ -1,0 +1,304 @@
+"""Graph tier, issue 15: no callback kills a node; the recorder and the books survive.
+
+Real node processes, attacked from a plain rclpy probe and from the disk:
+
+- a rogue ``/clock`` (a negative time, times that jump back) during a turn;
+- a negatively stamped message, which MCAP cannot log as it is;
+- the recorder killed with SIGKILL mid-run, and its disk full (ENOSPC);
+- the power monitor's checkpoint on a read-only and on a full disk;
+- a callback that raises, in a :class:`GuardedNode`.
+
+The references: the same turn without the attack (lockstep: the same commands give
+the same states and books), eq (21) summed over what the plant reported applying, and
+the file's own readers (mcap's, and rosbags' from the bag directory).
+
+The disk faults need a small tmpfs (``mount -t tmpfs``): they are skipped, with the
+reason, when the tests do not run as root.
+"""
+
+import contextlib
+import math
+import os
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray
+from mcap.reader import make_reader
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import Float64, Header
+
+from fault_helpers import FaultGraph
+from sail_msgs.action import Reorient
+from sail_msgs.msg import ReflectivityCommand
+from sail_ros_common.diagnostics import Diagnostics
+from sail_ros_common.guarded_node import GuardedNode
+
+W_S = 7.0                        # the paper's switching_power_w_m2, W/m^2
+SAME_RUN_REL = 1e-12             # lockstep: the attacked turn is the clean turn, bit for bit
+BOOKS_REL = 1e-9                 # the monitor's compensated sum against a plain sum
+NS = 1_000_000_000
+NODES = ("sail/plant", "sail/controller", "sail/power_monitor")
+
+# A closed-loop turn of the paper model: 0.5 rad in 0.5 s periods (~500 periods, a few
+# seconds of wall time), so that an attack can land in the middle of it.
+TURN = {
+    "name": "node_fault_turn", "model": "paper", "with_flywheel": False,
+    "control_period_s": 0.5,
+    "goal": {"target": "turn_angle", "turn_angle_rad": 0.5, "strategy": "closed_loop",
+             "sector_angle_rad": "pi"},
+}
+
+
+def scenario(**sections):
+    return {**{k: (dict(v) if isinstance(v, dict) else v) for k, v in TURN.items()},
+            **sections}
+
+
+def t_ns(stamp) -> int:
+    return stamp.sec * NS + stamp.nanosec
+
+
+@pytest.fixture(scope="module")
+def clean_turn(tmp_path_factory):
+    """The turn with nothing attacking it: the reference result."""
+    with FaultGraph(scenario(), tmp_path_factory.mktemp("clean")) as fg:
+        result = fg.result(fg.send_goal())
+    assert result.error_code == Reorient.Result.NONE, result.error_msg
+    return result
+
+
+def read_mcap(path: Path) -> list:
+    """(topic, log time) of every message, read by mcap's own reader."""
+    with open(path, "rb") as f:
+        return [(channel.topic, message.log_time)
+                for _, channel, message in make_reader(f).iter_messages(log_time_order=False)]
+
+
+def read_rosbags(bag_dir: Path) -> dict:
+    """{topic: messages decoded} of a bag directory (metadata.yaml), read by rosbags."""
+    from rosbags.highlevel import AnyReader
+
+    counts = {}
+    with AnyReader([bag_dir]) as reader:
+        for connection, _, raw in reader.messages():
+            reader.deserialize(raw, connection.msgtype)
+            counts[connection.topic] = counts.get(connection.topic, 0) + 1
+    return counts
+
+
+@contextlib.contextmanager
+def tmpfs(path: Path, size: str, read_only: bool = False):
+    """A tmpfs of ``size`` mounted at ``path`` (root only: else the test is skipped)."""
+    if os.geteuid() != 0:
+        pytest.skip("a small tmpfs for disk faults needs root (mount -t tmpfs); chmod "
+                    "does not stop root either")
+    path.mkdir(parents=True, exist_ok=True)
+    options = f"size={size}" + (",ro" if read_only else "")
+    done = subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs", str(path)],
+                          capture_output=True, text=True)
+    if done.returncode != 0:
+        pytest.skip(f"cannot mount a tmpfs: {done.stderr.strip()}")
+    try:
+        yield path
+    finally:
+        subprocess.run(["umount", "-l", str(path)], check=False)
+
+
+# -- /clock -------------------------------------------------------------------------
+def test_a_rogue_clock_kills_no_node_and_costs_the_books_nothing(tmp_path, clean_turn):
+    recording = tmp_path / "rogue" / "recording.mcap"
+    sent = {"negative": 0, "back": 0, "bad_stamp": 0}
+    with FaultGraph(scenario(), tmp_path / "rogue",
+                    recorder_args=["--output", str(recording)]) as fg:
+        rogue = fg.node.create_publisher(Clock, "/clock", QoSProfile(
+            depth=10, reliability=ReliabilityPolicy.RELIABLE))
+        commands = fg.node.create_publisher(ReflectivityCommand, "reflectivity_cmd", 10)
+        # The /clock readers: the plant, the monitor and the controller (their time
+        # sources) and the recorder.
+        fg.spin_until(lambda: rogue.get_subscription_count() >= 4, 20.0,
+                      "the rogue to be heard")
+        handle = fg.send_goal()
+        last = [0.0]
+
+        def attack():
+            # Every 50 ms of wall time from the 20th period on: a negative /clock, a
+            # /clock 20 s behind the plant's (its books' stamps would then be 'from the
+            # future' for 2 s of skew), and a command stamped before 0.
+            if len(fg.applied) < 20 or time.monotonic() - last[0] < 0.05:
+                return
+            last[0] = time.monotonic()
+            newest_ns = max(t for _, t in fg.applied)
+            rogue.publish(Clock(clock=Time(sec=-1, nanosec=0)))
+            back_ns = max(0, newest_ns - 20 * NS)
+            rogue.publish(Clock(clock=Time(sec=back_ns // NS, nanosec=back_ns % NS)))
+            commands.publish(ReflectivityCommand(header=Header(
+                stamp=Time(sec=-5, nanosec=0), frame_id="despun"), source="/rogue"))
+            sent["negative"] += 1
+            sent["back"] += 1
+            sent["bad_stamp"] += 1
+        result = fg.result(handle, during=attack)
+        fg.graph.check()          # raises if any node process has exited
+        fg.spin_until(lambda: all(int(fg.value(n, "clock_refused") or 0) > 0 for n in NODES),
+                      10.0, "every node's count of refused /clock messages")
+        fg.spin_until(lambda: int(fg.value("sail/recorder", "stamps_replaced") or 0) > 0,
+                      10.0, "the recorder's count of stamps it could not log")
+        refused = {n: int(fg.value(n, "clock_refused")) for n in NODES}
+        reference = fg.applied_energy_j(W_S)
+        codes = fg.graph.stop()
+    assert sent["negative"] > 10, "the attack did not land during the turn"
+    assert codes == dict.fromkeys(codes, 0), codes
+    assert result.error_code == Reorient.Result.NONE, result.error_msg
+    # The books: no real period lost to the rogue. Reference 1, the clean turn (lockstep:
+    # the same turn); reference 2, eq (21) over what the plant reported applying.
+    assert result.energy_j == pytest.approx(clean_turn.energy_j, rel=SAME_RUN_REL)
+    assert result.turn_time_s == clean_turn.turn_time_s
+    assert result.energy_j == pytest.approx(reference, rel=BOOKS_REL)
+    # Each node refused rogue times (rclpy's time source reads /clock best effort, keep
+    # last 1: not every one of the 2 per attack need be taken, hence no exact count).
+    assert all(n > 0 for n in refused.values()), refused
+    # The recorder kept every message, the hostile ones at a loggable time.
+    messages = read_mcap(recording)
+    assert sum(1 for topic, _ in messages if topic == "/reflectivity_cmd") \
+        >= sent["bad_stamp"]
+    assert all(log_time >= 0 for _, log_time in messages)
+    assert read_rosbags(recording.parent)["/clock"] > 0
+
+
+# -- the recorder -----------------------------------------------------------------------
+def test_the_recorder_killed_mid_run_leaves_a_file_readable_to_its_last_chunk(tmp_path):
+    recording = tmp_path / "run" / "recording.mcap"
+    killed = {}
+    with FaultGraph(scenario(), tmp_path / "run",
+                    recorder_args=["--output", str(recording), "--flush-every-s", "0.2"]) as fg:
+        handle = fg.send_goal()
+
+        def kill_mid_turn():
+            if not killed and len(fg.applied) > 200:
+                time.sleep(0.5)                         # a chunk flushed since
+                killed["at_ns"] = max(t for _, t in fg.applied)
+                fg.graph.kill("recorder")               # SIGKILL
+        result = fg.result(handle, during=kill_mid_turn)
+    assert killed, "the kill did not land mid-turn"
+    assert result.error_code == Reorient.Result.NONE, result.error_msg   # the turn went on
+    messages = read_mcap(recording)
+    states = [t for topic, t in messages if topic == "/sail_state"]
+    # The file holds the run up to within a few flushes of the kill: at 0.2 s of wall
+    # time between chunks, and ~100 periods a wall second, more than half the periods
+    # before the kill.
+    assert len(states) > 100 and max(states) > killed["at_ns"] / 2
+    counts = read_rosbags(recording.parent)
+    assert counts["/sail_state"] >= 100 and counts["/reflectivity_applied"] >= 100
+
+
+def test_a_full_disk_stops_the_recording_with_an_error_and_the_turn_goes_on(tmp_path):
+    with tmpfs(tmp_path / "small", "64k") as disk:
+        recording = disk / "recording.mcap"
+        with FaultGraph(scenario(), tmp_path / "run",
+                        recorder_args=["--output", str(recording),
+                                       "--flush-every-s", "0.2"]) as fg:
+            result = fg.result(fg.send_goal())
+            fg.spin_until(lambda: fg.value("sail/recorder", "recording") == "no", 10.0,
+                          "the recorder to say it stopped")
+            status = fg.diagnostics["sail/recorder"]
+            fg.graph.check()
+            codes = fg.graph.stop()
+        assert result.error_code == Reorient.Result.NONE, result.error_msg
+        assert status.level == b"\x02"
+        assert "No space left on device" in status.message and str(recording) in status.message
+        assert codes["recorder"] == 1 and all(c == 0 for n, c in codes.items() if n != "recorder")
+        # What was written is readable up to its last chunk, by both readers.
+        messages = read_mcap(recording)
+        assert all(log_time >= 0 for _, log_time in messages)
+        read_rosbags(disk)
+
+
+# -- the books on disk ------------------------------------------------------------------
+@pytest.mark.parametrize("fault", ["read_only", "full"])
+def test_a_checkpoint_disk_fault_is_an_error_and_the_books_go_on(tmp_path, fault, clean_turn):
+    with tmpfs(tmp_path / "books", "64k", read_only=fault == "read_only") as disk:
+        filler = disk / "filler"
+        if fault == "full":
+            with open(filler, "wb") as f, contextlib.suppress(OSError):
+                f.write(b"\0" * 1024 * 1024)
+        path = disk / "books.json"
+        sc = scenario(power_monitor={"checkpoint_path": str(path), "checkpoint_every_s": 0.2})
+        with FaultGraph(sc, tmp_path / "run") as fg:
+            result = fg.result(fg.send_goal())
+            fg.spin_until(lambda: int(fg.value("sail/power_monitor", "checkpoint_failures")
+                                      or 0) > 1, 10.0, "the monitor to retry its checkpoint")
+            status = fg.diagnostics["sail/power_monitor"]
+            reference = fg.applied_energy_j(W_S)
+            if fault == "full":
+                filler.unlink()                       # room again: the retry succeeds
+                fg.spin_until(lambda: fg.value("sail/power_monitor", "checkpoint_failures")
+                              and fg.diagnostics["sail/power_monitor"].level == b"\x00", 10.0,
+                              "the checkpoint to be written again")
+                assert path.exists()
+            fg.graph.check()
+        assert status.level == b"\x02" and "cannot write the checkpoint" in status.message
+        assert result.error_code == Reorient.Result.NONE, result.error_msg
+        assert math.isfinite(result.energy_j)
+        assert result.energy_j == pytest.approx(clean_turn.energy_j, rel=SAME_RUN_REL)
+        assert result.energy_j == pytest.approx(reference, rel=BOOKS_REL)
+        assert not [p.name for p in disk.iterdir() if p.name.endswith(".tmp")]
+
+
+# -- any callback -----------------------------------------------------------------------
+class Fragile(GuardedNode):
+    """A node whose subscription divides by what it hears and whose timer fails once."""
+
+    def __init__(self, context):
+        super().__init__("fragile", context=context)
+        self.heard = []
+        self.diagnostics = Diagnostics(self, "fragile", "test")
+        self.create_subscription(Float64, "fragile_in", self.on_value, 10)
+        self.ticks = 0
+        self.create_timer(0.05, self.on_tick)
+
+    def on_value(self, msg):
+        self.heard.append(1.0 / msg.data)
+        self.diagnostics.publish(Time(), 0, "ok", [("heard", len(self.heard))], periodic=True)
+
+    def on_tick(self):
+        self.ticks += 1
+        if self.ticks == 1:
+            raise RuntimeError("first tick")
+
+
+def test_a_callback_that_raises_is_counted_at_error_and_the_node_goes_on(probe):
+    node = Fragile(probe.context)
+    executor = probe.executor_for_test
+    executor.add_node(node)
+    statuses = []
+    probe.create_subscription(DiagnosticArray, "/diagnostics",
+                              lambda m: statuses.extend(s for s in m.status
+                                                        if s.name == "sail/fragile"), 10)
+    pub = probe.create_publisher(Float64, "fragile_in", 10)
+
+    def spin_until(predicate, what):
+        end = time.monotonic() + 10.0
+        while time.monotonic() < end and not predicate():
+            executor.spin_once(timeout_sec=0.02)
+        assert predicate(), what
+    try:
+        spin_until(lambda: node.ticks >= 3, "the timer to go on after it raised")
+        spin_until(lambda: pub.get_subscription_count() and probe.count_publishers(
+            "/diagnostics"), "the fragile node")
+        pub.publish(Float64(data=0.0))                  # ZeroDivisionError in the callback
+        spin_until(lambda: node.health.callback_faults == 2, "the second fault")
+        pub.publish(Float64(data=4.0))
+        spin_until(lambda: node.heard == [0.25], "the next message to be handled")
+        spin_until(lambda: statuses and dict((kv.key, kv.value) for kv in statuses[-1].values)
+                   .get("heard") == "1", "the status after the next message")
+    finally:
+        executor.remove_node(node)
+        node.destroy_node()
+    last = statuses[-1]
+    values = {kv.key: kv.value for kv in last.values}
+    assert last.level == b"\x02" and "subscription fragile_in raised ZeroDivisionError" \
+        in last.message
+    assert values["callback_faults"] == "2"
