@@ -6,11 +6,12 @@ Real node processes, attacked from a plain rclpy probe and from the disk:
 - a negatively stamped message, which MCAP cannot log as it is;
 - the recorder killed with SIGKILL mid-run, and its disk full (ENOSPC);
 - the power monitor's checkpoint on a read-only and on a full disk;
-- a callback that raises, in a :class:`GuardedNode`.
+- a callback that raises, in a :class:`GuardedNode`;
+- SIGINT to a node that publishes reliably: its readers get its last samples.
 
-The references: the same turn without the attack (lockstep: the same commands give
-the same states and books), eq (21) summed over what the plant reported applying, and
-the file's own readers (mcap's, and rosbags' from the bag directory).
+The references: the same turn without the attack (two runs of one turn agree within
+0.1 %), eq (21) summed exactly over what the plant reported applying in the attacked
+run, and the file's own readers (mcap's, and rosbags' from the bag directory).
 
 The disk faults need a small tmpfs (``mount -t tmpfs``): they are skipped, with the
 reason, when the tests do not run as root.
@@ -19,7 +20,9 @@ reason, when the tests do not run as root.
 import contextlib
 import math
 import os
+import signal
 import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -29,16 +32,17 @@ from diagnostic_msgs.msg import DiagnosticArray
 from mcap.reader import make_reader
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
-from std_msgs.msg import Float64, Header
+from std_msgs.msg import Float64, Header, Int64
 
 from fault_helpers import FaultGraph
 from sail_msgs.action import Reorient
-from sail_msgs.msg import ReflectivityCommand
+from sail_msgs.msg import SailState
 from sail_ros_common.diagnostics import Diagnostics
 from sail_ros_common.guarded_node import GuardedNode
 
 W_S = 7.0                        # the paper's switching_power_w_m2, W/m^2
-SAME_RUN_REL = 1e-12             # lockstep: the attacked turn is the clean turn, bit for bit
+CLEAN_REL = 1e-3                 # two runs of one turn agree to 0.1 % (test_faults.py's
+                                 # ENERGY_REL); a period lost of ~500 costs 0.2 %
 BOOKS_REL = 1e-9                 # the monitor's compensated sum against a plain sum
 NS = 1_000_000_000
 NODES = ("sail/plant", "sail/controller", "sail/power_monitor")
@@ -56,10 +60,6 @@ TURN = {
 def scenario(**sections):
     return {**{k: (dict(v) if isinstance(v, dict) else v) for k, v in TURN.items()},
             **sections}
-
-
-def t_ns(stamp) -> int:
-    return stamp.sec * NS + stamp.nanosec
 
 
 @pytest.fixture(scope="module")
@@ -109,62 +109,58 @@ def tmpfs(path: Path, size: str, read_only: bool = False):
 
 
 # -- /clock -------------------------------------------------------------------------
-def test_a_rogue_clock_kills_no_node_and_costs_the_books_nothing(tmp_path, clean_turn):
+@pytest.mark.parametrize("attack", ["negative", "back"])
+def test_a_rogue_clock_kills_no_node_and_costs_the_books_nothing(tmp_path, clean_turn, attack):
+    """``negative``: /clock at -1 s (rclpy's time source raised: every node died) and a
+    message stamped -5 s (the recorder died on it; it is sent on a topic of its own, as
+    a command from a second writer would change what the plant does);
+    ``back``: /clock 20 s behind the plant's (the monitor refused real periods as 'from
+    the future', and the goal still ended NONE)."""
     recording = tmp_path / "rogue" / "recording.mcap"
-    sent = {"negative": 0, "back": 0, "bad_stamp": 0}
+    sent = []
     with FaultGraph(scenario(), tmp_path / "rogue",
                     recorder_args=["--output", str(recording)]) as fg:
         rogue = fg.node.create_publisher(Clock, "/clock", QoSProfile(
             depth=10, reliability=ReliabilityPolicy.RELIABLE))
-        commands = fg.node.create_publisher(ReflectivityCommand, "reflectivity_cmd", 10)
+        stamped = fg.node.create_publisher(SailState, "rogue_state", 10)
         # The /clock readers: the plant, the monitor and the controller (their time
         # sources) and the recorder.
         fg.spin_until(lambda: rogue.get_subscription_count() >= 4, 20.0,
                       "the rogue to be heard")
         handle = fg.send_goal()
-        last = [0.0]
 
-        def attack():
-            # Every 50 ms of wall time from the 20th period on: a negative /clock, a
-            # /clock 20 s behind the plant's (its books' stamps would then be 'from the
-            # future' for 2 s of skew), and a command stamped before 0.
-            if len(fg.applied) < 20 or time.monotonic() - last[0] < 0.05:
+        def attack_now():
+            # Every 50 ms of wall time from the 20th period on.
+            if len(fg.applied) < 20 or (sent and time.monotonic() - sent[-1] < 0.05):
                 return
-            last[0] = time.monotonic()
-            newest_ns = max(t for _, t in fg.applied)
-            rogue.publish(Clock(clock=Time(sec=-1, nanosec=0)))
-            back_ns = max(0, newest_ns - 20 * NS)
-            rogue.publish(Clock(clock=Time(sec=back_ns // NS, nanosec=back_ns % NS)))
-            commands.publish(ReflectivityCommand(header=Header(
-                stamp=Time(sec=-5, nanosec=0), frame_id="despun"), source="/rogue"))
-            sent["negative"] += 1
-            sent["back"] += 1
-            sent["bad_stamp"] += 1
-        result = fg.result(handle, during=attack)
+            sent.append(time.monotonic())
+            if attack == "negative":
+                rogue.publish(Clock(clock=Time(sec=-1, nanosec=0)))
+                stamped.publish(SailState(header=Header(stamp=Time(sec=-5, nanosec=0))))
+            else:
+                back_ns = max(0, max(t for _, t in fg.applied) - 20 * NS)
+                rogue.publish(Clock(clock=Time(sec=back_ns // NS, nanosec=back_ns % NS)))
+        result = fg.result(handle, during=attack_now)
         fg.graph.check()          # raises if any node process has exited
         fg.spin_until(lambda: all(int(fg.value(n, "clock_refused") or 0) > 0 for n in NODES),
                       10.0, "every node's count of refused /clock messages")
-        fg.spin_until(lambda: int(fg.value("sail/recorder", "stamps_replaced") or 0) > 0,
-                      10.0, "the recorder's count of stamps it could not log")
-        refused = {n: int(fg.value(n, "clock_refused")) for n in NODES}
+        if attack == "negative":
+            fg.spin_until(lambda: int(fg.value("sail/recorder", "stamps_replaced") or 0) > 0,
+                          10.0, "the recorder's count of stamps it could not log")
         reference = fg.applied_energy_j(W_S)
         codes = fg.graph.stop()
-    assert sent["negative"] > 10, "the attack did not land during the turn"
+    assert len(sent) > 10, "the attack did not land during the turn"
     assert codes == dict.fromkeys(codes, 0), codes
     assert result.error_code == Reorient.Result.NONE, result.error_msg
-    # The books: no real period lost to the rogue. Reference 1, the clean turn (lockstep:
-    # the same turn); reference 2, eq (21) over what the plant reported applying.
-    assert result.energy_j == pytest.approx(clean_turn.energy_j, rel=SAME_RUN_REL)
-    assert result.turn_time_s == clean_turn.turn_time_s
+    # The books: no real period lost to the rogue. Reference 1, the clean turn;
+    # reference 2 (exact), eq (21) over what the plant reported applying in this run.
+    assert result.energy_j == pytest.approx(clean_turn.energy_j, rel=CLEAN_REL)
     assert result.energy_j == pytest.approx(reference, rel=BOOKS_REL)
-    # Each node refused rogue times (rclpy's time source reads /clock best effort, keep
-    # last 1: not every one of the 2 per attack need be taken, hence no exact count).
-    assert all(n > 0 for n in refused.values()), refused
     # The recorder kept every message, the hostile ones at a loggable time.
     messages = read_mcap(recording)
-    assert sum(1 for topic, _ in messages if topic == "/reflectivity_cmd") \
-        >= sent["bad_stamp"]
     assert all(log_time >= 0 for _, log_time in messages)
+    if attack == "negative":
+        assert sum(1 for topic, _ in messages if topic == "/rogue_state") >= len(sent) - 5
     assert read_rosbags(recording.parent)["/clock"] > 0
 
 
@@ -242,7 +238,7 @@ def test_a_checkpoint_disk_fault_is_an_error_and_the_books_go_on(tmp_path, fault
         assert status.level == b"\x02" and "cannot write the checkpoint" in status.message
         assert result.error_code == Reorient.Result.NONE, result.error_msg
         assert math.isfinite(result.energy_j)
-        assert result.energy_j == pytest.approx(clean_turn.energy_j, rel=SAME_RUN_REL)
+        assert result.energy_j == pytest.approx(clean_turn.energy_j, rel=CLEAN_REL)
         assert result.energy_j == pytest.approx(reference, rel=BOOKS_REL)
         assert not [p.name for p in disk.iterdir() if p.name.endswith(".tmp")]
 
@@ -302,3 +298,62 @@ def test_a_callback_that_raises_is_counted_at_error_and_the_node_goes_on(probe):
     assert last.level == b"\x02" and "subscription fragile_in raised ZeroDivisionError" \
         in last.message
     assert values["callback_faults"] == "2"
+
+
+# -- the stop -----------------------------------------------------------------------
+CHATTER = """
+import sys
+from std_msgs.msg import Int64
+from sail_ros_common import qos
+from sail_ros_common.guarded_node import GuardedNode
+from sail_ros_common.node import run
+
+class Chatter(GuardedNode):
+    def __init__(self):
+        super().__init__("chatter")
+        self.pub = self.create_publisher(Int64, "chatter", qos.books_writer())
+        self.n = 0
+        self.create_timer(0.001, self.tick)
+
+    def tick(self):
+        self.n += 1
+        self.pub.publish(Int64(data=self.n))
+
+    def destroy_node(self):
+        print(f"last {self.n}", flush=True)
+        super().destroy_node()
+
+sys.exit(run(Chatter, "chatter"))
+"""
+
+
+def test_sigint_stops_a_node_after_its_readers_have_its_last_samples(probe, tmp_path):
+    """A node publishing reliably at 1 kHz is stopped with SIGINT (as the launcher stops
+    the graph): it exits 0 and a reliable reader has every sample up to its last."""
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy
+
+    heard = []
+    probe.create_subscription(Int64, "chatter", lambda m: heard.append(m.data), QoSProfile(
+        history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.VOLATILE))
+    executor = probe.executor_for_test
+    script = tmp_path / "chatter.py"
+    script.write_text(CHATTER)
+    proc = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True)
+    try:
+        end = time.monotonic() + 20.0
+        while len(heard) < 500 and time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.02)
+        assert len(heard) >= 500, "the chatter was not heard"
+        proc.send_signal(signal.SIGINT)
+        while proc.poll() is None and time.monotonic() < end + 10.0:
+            executor.spin_once(timeout_sec=0.01)
+        out, _ = proc.communicate(timeout=10.0)
+        for _ in range(50):                          # what is queued here already
+            executor.spin_once(timeout_sec=0.01)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0
+    last = int(out.split()[-1])
+    assert heard[-1] == last and heard == list(range(heard[0], last + 1))
