@@ -34,15 +34,18 @@ def run(node_type, name: str, args=None) -> int:
     """
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", DISCOVERY_DEFAULT)
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    stop = []
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda signum, frame: stop.append(signum))
     try:
         node = node_type()
     except (ValueError, InvalidParameterValueException) as exc:
         print(f"{name}: {exc}", file=sys.stderr)
         rclpy.try_shutdown()
         return 2
+    except KeyboardInterrupt:            # stopped while starting (a model compiling)
+        rclpy.try_shutdown()
+        return 0
+    stop = []
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda signum, frame: stop.append(signum))
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:

@@ -132,7 +132,9 @@ class McapSink:
         self.writer.start(profile="ros2", library="sail_tools recorder")
         self.writer.add_metadata("rosbag2", {"ROS_DISTRO": bag.ROS_DISTRO})
         self._file.commit(self.writer)
+        bag.write_metadata(self.output)       # a bag directory from the start
         self.schemas: dict = {}        # type name -> schema id
+        self._messages = self._flushed = 0
 
     def add_channel(self, topic: str, type_name: str, definition: str, metadata: dict):
         if type_name not in self.schemas:
@@ -145,11 +147,16 @@ class McapSink:
     def write(self, channel, t_ns: int, data: bytes, sequence: int) -> None:
         self.writer.add_message(channel, log_time=t_ns, data=data, publish_time=t_ns,
                                 sequence=sequence)
+        self._messages += 1
         if self._file.pending:         # a chunk was finished: out to the file
             self._file.commit(self.writer)
 
     def flush(self) -> None:
-        """Write the chunk in progress, and ``metadata.yaml`` for what the file holds."""
+        """Write the chunk in progress, and ``metadata.yaml`` for what the file holds
+        (nothing to do if no message came since the last flush)."""
+        if self._messages == self._flushed:
+            return
+        self._flushed = self._messages
         self.writer.flush()
         self._file.commit(self.writer)
         bag.write_metadata(self.output)

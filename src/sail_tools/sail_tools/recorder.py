@@ -30,7 +30,7 @@ Our replacement for ``ros2 bag record -a -s mcap``, which the PyPI wheels do not
   so the Foxglove app connects to the running graph (``ws://127.0.0.1:PORT``).
 - **A run never ends for the recorder's sake.** The file is readable at every moment up
   to its last chunk (:mod:`.bag_stream`): chunks are written when full and at least
-  every ``--flush-every-s``, each followed by a footer, and ``metadata.yaml`` is
+  every ``--flush-every-s``, each followed by the summary and footer, and ``metadata.yaml`` is
   written beside them then, so a ``kill -9``, a crash or a full disk leaves a bag that
   rosbags and mcap read. Any stamp is tolerated: a message stamped before 0 (which MCAP
   cannot log) is logged at the newest simulated time seen, and counted. A write that
@@ -56,6 +56,8 @@ import struct
 import sys
 import time
 from pathlib import Path
+
+from sail_core.status import Level
 
 from . import bag
 from .bag_stream import McapSink
@@ -218,7 +220,7 @@ class Recorder:
             self.counts[topic] += 1
             for sink, channel in zip(self.sinks, channels):
                 if sink not in self.stopped:
-                    self._guarded(sink, sink.write, channel, t_ns, data, self.counts[topic])
+                    self._write_or_stop(sink, sink.write, channel, t_ns, data, self.counts[topic])
             self.last_message_wall = time.monotonic()
 
         self.subscriptions.append(self.node.create_subscription(
@@ -228,9 +230,9 @@ class Recorder:
         """Every sink's chunk in progress out to its file (see :mod:`.bag_stream`)."""
         for sink in self.sinks:
             if sink not in self.stopped:
-                self._guarded(sink, sink.flush)
+                self._write_or_stop(sink, sink.flush)
 
-    def _guarded(self, sink, method, *args) -> None:
+    def _write_or_stop(self, sink, method, *args) -> None:
         try:
             method(*args)
         except OSError as exc:
@@ -246,7 +248,6 @@ class Recorder:
         """``sail/recorder`` on ``/diagnostics``: ERROR while a recording has stopped."""
         if self.diagnostics is None:
             return
-        from sail_core.status import Level
         from sail_ros_common.conversions import time_msg_ns
 
         message = next(iter(self.stopped.values()), "recording")
@@ -259,7 +260,7 @@ class Recorder:
     def close(self) -> None:
         for sink in self.sinks:
             if sink not in self.stopped:
-                self._guarded(sink, sink.close)
+                self._write_or_stop(sink, sink.close)
 
 
 def main(argv=None) -> int:

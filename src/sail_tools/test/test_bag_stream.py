@@ -62,7 +62,6 @@ def test_a_recording_left_open_is_read_to_its_last_chunk_by_both_readers(tmp_pat
 def test_full_chunks_are_written_without_a_flush(tmp_path):
     path = tmp_path / "recording.mcap"
     sink, channel = sink_with_channel(path)
-    sink.flush()                                   # metadata.yaml, no messages yet
     n = 3 * bag_stream.CHUNK_BYTES // 20           # a Float64 record is ~40 bytes: chunks
     write(sink, channel, 0, n)
     sink.abandon()
