@@ -17,7 +17,8 @@ last tail there again, so the file still ends on a whole chunk, then raises the
 
 :class:`McapSink` is the recorder's file: the writer on a :class:`TailedFile`, a commit
 whenever a chunk is full and at every :meth:`McapSink.flush`, and ``metadata.yaml``
-written beside it then and at the close (:func:`.bag.write_metadata`).
+written beside it at the start, at every commit and at the close
+(:func:`.bag.write_metadata`).
 """
 
 from __future__ import annotations
@@ -150,6 +151,7 @@ class McapSink:
         self._messages += 1
         if self._file.pending:         # a chunk was finished: out to the file
             self._file.commit(self.writer)
+            bag.write_metadata(self.output)
 
     def flush(self) -> None:
         """Write the chunk in progress, and ``metadata.yaml`` for what the file holds
