@@ -136,5 +136,6 @@ class GuardedNode(Node):
             return response if result is None else result
         return super().create_service(srv_type, srv_name, answered, **kwargs)
 
+
 def _name(callback) -> str:
     return getattr(callback, "__qualname__", None) or repr(callback)
