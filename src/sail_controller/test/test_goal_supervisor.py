@@ -284,9 +284,11 @@ def test_a_state_waits_for_the_estimate_of_its_stamp_and_the_law_sees_the_estima
     sup = supervisor(dataclasses.replace(SETTINGS, use_estimate=True))
     sup.start_goal("g", TO_SUN, 0)
     # A body-frame estimate 0.3 rad off the truth about z_B: the sector must follow it.
-    # The state of t: 1.2 rad of spin phase (the film spins at 1 rad/s).
+    # The state of t: 1.2 rad of spin phase (the film spins at 1 rad/s). The 3-D model:
+    # the paper's turns about its x_N only, which the estimate's error would move.
     def spun(t):
-        return dataclasses.replace(TILTED, time_s=float(t), spin_phase_rad=1.2 + (t - 5))
+        return dataclasses.replace(TILTED, time_s=float(t), spin_phase_rad=1.2 + (t - 5),
+                                   model="multibody")
     q_body = attitude.multiply(spun(5).q_body_to_inertial(),
                                attitude.from_axis_angle([0.0, 0.0, 1.0], 0.3))
 

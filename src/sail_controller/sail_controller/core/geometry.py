@@ -36,9 +36,17 @@ def pattern_for_torque(torque_inertial, obs: SailObservation, sector_angle_rad: 
 
 
 def paper_turn_axis(obs: SailObservation, params: SailParameters) -> np.ndarray:
-    """The paper's turn axis OM (eq 9) in I, (3,), unit: in the film plane at the angle
-    alpha = ``turn_axis_angle_rad`` from the film-plane direction of x_I (the paper's X1
-    for the attitude of eq 8); from y_I if x_I lies along the spin axis."""
+    """The paper's turn axis OM (eq 9) in I, (3,), unit.
+
+    The paper's model without flywheel turns only about its OM, which is fixed in I, and
+    keeps x_N on it (eqs 8-11): its OM is x_N, at any attitude. For the other models: in
+    the film plane at the angle alpha = ``turn_axis_angle_rad`` from the film-plane
+    direction of x_I (the paper's X1 for the attitude of eq 8); from y_I if x_I lies along
+    the spin axis. The two agree at the paper's initial attitude, and the second moves
+    off the paper model's axis as the sail turns (8.7e-3 rad after 0.3 rad): a target
+    turned about it would lie off the only circle that model reaches."""
+    if obs.model == "paper" and not obs.has_flywheel:
+        return obs.rotation[:, 0].copy()
     z = obs.spin_axis
     x_ref = np.array([1.0, 0.0, 0.0]) - z[0] * z
     if np.linalg.norm(x_ref) < X_REFERENCE_MIN_NORM:

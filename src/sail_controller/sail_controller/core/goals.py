@@ -21,6 +21,7 @@ from sail_core.units import TWO_PI
 
 from .geometry import paper_turn_axis
 from .laws import LAWS, ControlLaw, LawRequest
+from .profile import COS_FLOOR
 from .reorient_action import ErrorCode, GoalError, Strategy, Target, choices_text
 from .sectors import choose_sector_angle, planned_turn
 
@@ -29,6 +30,16 @@ SIDE_MIN_NORM = 1e-12
 
 MIN_TURN_RAD = 1e-9
 """The sector choice plans a turn of at least this angle, rad."""
+
+MIN_SECTOR_ANGLE_RAD = 1e-3
+"""The narrowest sector a goal may name, rad: its torque is 1/3000 (paper model) to 1/2000
+(3-D film) of the pi sector's (:func:`.model.torque_at_normal_n_m`); a narrower one only
+makes turns that outlast the duration limit, and one of 1e-300 rad turns nothing."""
+
+DEFAULT_MAX_DURATION_S = 86400.0
+"""The longest a goal may run by default, simulated s (the controller's
+``max_goal_duration_s``): one day, 5.7 times the longest scenario's turn (ikaros_like,
+15 200 s)."""
 
 
 @dataclass(frozen=True)
@@ -129,9 +140,10 @@ def _check_fields(goal: Goal) -> "tuple[Target, Strategy]":
             raise _invalid(f"{name} = {value!r}: must be finite")
     if goal.strategy not in LAWS:
         raise _invalid(f"strategy = {goal.strategy!r}: must be {choices_text(Strategy)}")
-    if not 0.0 <= goal.sector_angle_rad <= TWO_PI:
+    if not (goal.sector_angle_rad == 0.0
+            or MIN_SECTOR_ANGLE_RAD <= goal.sector_angle_rad <= TWO_PI):
         raise _invalid(f"sector_angle_rad = {goal.sector_angle_rad!r}: must lie in "
-                       "(0, 2*pi] rad, or be 0 for automatic")
+                       f"[{MIN_SECTOR_ANGLE_RAD:g}, 2*pi] rad, or be 0 for automatic")
     if goal.time_allowance_s < 0.0:
         raise _invalid(f"time_allowance = {goal.time_allowance_s!r} s: must be >= 0 "
                        "(0 = no limit)")
@@ -161,22 +173,56 @@ def aim_of(goal: Goal) -> Strategy:
     return Strategy.MINIMUM_ENERGY if goal.time_allowance_s > 0.0 else Strategy.MINIMUM_TIME
 
 
+def check_reachable(start: SailObservation, target_axis_inertial, params: SailParameters,
+                    arrive_tol_rad: float) -> None:
+    """Raise INFEASIBLE if no sector can bring the spin axis from ``start`` onto the unit
+    ``target_axis_inertial`` (I, (3,)) within ``arrive_tol_rad``:
+
+    - a target at pi/2 from the sun line or beyond: the film is edge-on or lit from
+      behind there, and eq (1)'s torque, which falls off as cos^n of the sun angle,
+      vanishes (the law kept pushing towards it for ever);
+    - for the paper's model without flywheel, a target off the circle its spin axis
+      sweeps about OM: eq (7) turns it about that axis only (the law coasted for ever at
+      the closest point of the circle).
+    """
+    sun_angle_rad = attitude.angle_between(target_axis_inertial, start.sun_direction_inertial)
+    if math.cos(sun_angle_rad) <= COS_FLOOR:
+        raise GoalError(ErrorCode.INFEASIBLE, (
+            f"the target is {sun_angle_rad:.4f} rad from the sun line: at pi/2 and beyond "
+            "the film is edge-on or lit from behind and its torque (eq 1, cos^n of the sun "
+            "angle) vanishes"))
+    if start.model == "paper" and not start.has_flywheel:
+        om = paper_turn_axis(start, params)
+        off_rad = abs(attitude.angle_between(target_axis_inertial, om)
+                      - attitude.angle_between(start.spin_axis, om))
+        if off_rad > arrive_tol_rad:
+            raise GoalError(ErrorCode.INFEASIBLE, (
+                f"the target is {off_rad:.4g} rad off the circle the spin axis can sweep "
+                "(the paper's model without flywheel turns only about OM, eq 7; "
+                f"arrive_tol_rad = {arrive_tol_rad!r} rad)"))
+
+
 def plan(goal: Goal, start: SailObservation, params: SailParameters, control_period_s: float,
-         arrive_tol_rad: float = 1e-3, rate_tol_rad_s: float = 1e-5) -> Plan:
+         arrive_tol_rad: float = 1e-3, rate_tol_rad_s: float = 1e-5,
+         max_duration_s: float = DEFAULT_MAX_DURATION_S) -> Plan:
     """The law that serves ``goal`` from ``start``, and its sector angle.
 
     The closed loop's aim (:func:`aim_of`) picks the sector (``sector_angle_rad`` 0)
-    and the cruise rate (:func:`.sectors.planned_turn`).
+    and the cruise rate (:func:`.sectors.planned_turn`). A goal whose planned turn
+    lasts longer than ``max_duration_s`` (simulated s) is refused before anything moves.
 
     Raises
     ------
     GoalError
         INVALID_GOAL (a field out of range, named with its value) or INFEASIBLE (no
-        sector angle meets the time allowance or the energy budget).
+        sector angle meets the time allowance or the energy budget, the target cannot be
+        reached (:func:`check_reachable`), or the turn would outlast ``max_duration_s``).
     """
     target_type, strategy = _check_fields(goal)
     target = TARGETS[target_type](goal, start, params)
     turn_angle_rad = attitude.angle_between(start.spin_axis, target.axis_inertial)
+    if turn_angle_rad >= MIN_TURN_RAD:
+        check_reachable(start, target.axis_inertial, params, arrive_tol_rad)
     aim = aim_of(goal)
     allowance_s, budget_j = goal.time_allowance_s, goal.energy_budget_j
     if goal.sector_angle_rad > 0.0:
@@ -191,6 +237,11 @@ def plan(goal: Goal, start: SailObservation, params: SailParameters, control_per
                 + [f"within the energy budget of {budget_j} J"] * (budget_j > 0.0))
             raise GoalError(ErrorCode.INFEASIBLE, f"no sector angle up to 2*pi turns "
                             f"{turn_angle_rad:.4f} rad {limits}")
+    if choice is not None and not choice.estimated_time_s <= max_duration_s:
+        raise GoalError(ErrorCode.INFEASIBLE, (
+            f"the sector of {choice.sector_angle_rad:.4g} rad turns {turn_angle_rad:.4f} rad "
+            f"in {choice.estimated_time_s:.4g} s, more than the longest a goal may run "
+            f"(max_goal_duration_s = {max_duration_s!r} s)"))
     sector_rad = goal.sector_angle_rad if choice is None else choice.sector_angle_rad
     if sector_rad <= 0.0:
         sector_rad = math.pi

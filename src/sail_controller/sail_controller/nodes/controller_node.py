@@ -35,7 +35,7 @@ from sail_ros_common.node import run
 from sail_ros_common.parameters import declare_node_parameters, declare_sail_parameters
 
 from ..core.estimate import AttitudeEstimate
-from ..core.goals import Goal
+from ..core.goals import DEFAULT_MAX_DURATION_S, Goal
 from ..core.model import MODEL_PARAMETER_NAMES
 from ..core.reorient_action import ErrorCode
 from ..supervision.goal_io import Actions, Command, Feedback, GoalResult, SupervisorSettings
@@ -85,12 +85,15 @@ NODE_PARAMETERS = (
      (1.0, 1e9)),
     ("state_timeout_s", 10.0, "A goal ends NO_STATE when no sail state has come for this "
      "many wall seconds (a stalled plant or clock), s.", (0.1, 3600.0)),
+    ("max_goal_duration_s", DEFAULT_MAX_DURATION_S, "The longest a goal may run, simulated "
+     "s: it ends TIMEOUT then (a shorter time allowance ends it first), and a goal whose "
+     "planned turn is longer is INFEASIBLE before anything moves.", (1.0, 1e9)),
 )
 
 SETTABLE = ("arrive_tol_rad", "rate_tol_rad_s", "command_valid_for_s", "feedback_every",
             "energy_wait_s", "max_stamp_skew_s", "diagnostics_every", "state_timeout_s",
             "estimate_tolerance_periods", "estimate_timeout_s", "energy_timeout_s",
-            "cancel_wait_s", "refusal_warn_s", "max_latency_s")
+            "cancel_wait_s", "refusal_warn_s", "max_latency_s", "max_goal_duration_s")
 """Thresholds, tolerances and timeouts: settable while the node runs. The others (the
 control period, the attitude source, the model of the sail) are read-only."""
 

@@ -30,6 +30,7 @@ class SupervisorSettings:
     estimate_tolerance_s: float = 0.05
     cancel_wait_s: float = 1.0
     refusal_warn_s: float = 10.0
+    max_goal_duration_s: float = 86400.0
 
 
 @dataclass(frozen=True)

@@ -19,7 +19,9 @@ One goal's life
    With ``use_estimate``, a state is paired with the newest estimate stamped within
    ``estimate_tolerance_s`` of it (:class:`~sail_controller.core.estimate.EstimateBuffer`),
    and waits for one if none has come.
-4. The goal ends when the law is done (NONE), the time allowance runs out (TIMEOUT) or
+4. The goal ends when the law is done (NONE), the time allowance or
+   ``max_goal_duration_s`` of simulated time runs out (TIMEOUT; a goal whose planned
+   turn outlasts either is INFEASIBLE at its first state), or
    the client cancels (CANCELLED, at the next state, or after ``cancel_wait_s`` of wall
    time without one): the film is commanded uniform with no time limit (a lockstep plant
    then waits idle), and the result waits up to ``energy_wait_s`` of wall time for the
@@ -242,7 +244,8 @@ class GoalSupervisor:
             try:
                 g.law, g.sector_angle_rad = plan(
                     g.goal, obs, self.params, self.settings.control_period_s,
-                    self.settings.arrive_tol_rad, self.settings.rate_tol_rad_s)
+                    self.settings.arrive_tol_rad, self.settings.rate_tol_rad_s,
+                    self.settings.max_goal_duration_s)
             except GoalError as exc:
                 g.start_ns = stamp_ns
                 self._end_at_state(g, exc.code, str(exc), obs, stamp_ns, wall_ns, out)
@@ -254,15 +257,17 @@ class GoalSupervisor:
         g.last_obs = obs
         elapsed_s = (stamp_ns - g.start_ns) / NS
         decision = g.law.decide(obs)
-        allowance_s = g.goal.time_allowance_s
+        allowance_s, limit = g.goal.time_allowance_s, "time allowance"
+        if not 0.0 < allowance_s <= self.settings.max_goal_duration_s:
+            allowance_s, limit = self.settings.max_goal_duration_s, "max_goal_duration_s"
         if g.cancel_wall_ns is not None:
             self._end_at_state(g, ErrorCode.CANCELLED, "cancelled by the client", obs,
                                stamp_ns, wall_ns, out)
         elif decision.done:
             self._end_at_state(g, ErrorCode.NONE, "", obs, stamp_ns, wall_ns, out)
-        elif 0.0 < allowance_s <= elapsed_s:
+        elif allowance_s <= elapsed_s:
             self._end_at_state(g, ErrorCode.TIMEOUT,
-                               f"time allowance of {allowance_s} s ran out "
+                               f"{limit} of {allowance_s} s ran out "
                                f"{decision.remaining_error_rad:.4g} rad from the target", obs,
                                stamp_ns, wall_ns, out)
         else:
