@@ -5,6 +5,9 @@
   reader that matches best-effort writers (a user's estimator) as well as reliable ones.
 - :data:`LATCHED`: the newest state for late joiners (``sail_state``, ``film_shape``,
   the action status): reliable, transient local, keep last 10.
+- :data:`ACTION_SERVICES`: an action server's goal, cancel and result services: reliable,
+  keep all, so that every request of a burst is answered (rclpy's default keeps the last
+  10: of a burst of 500 goals, 477 requests were never answered).
 - the books (``reflectivity_applied``, ``energy``): every sample must arrive and a
   reader that joins or restarts late gets the recent history. Writers keep the last
   :data:`MAX_HISTORY_DEPTH` samples transient-local (:func:`books_writer`); readers keep
@@ -20,6 +23,8 @@ RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 LATCHED = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 SENSOR_READER = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+ACTION_SERVICES = QoSProfile(history=HistoryPolicy.KEEP_ALL,
+                             reliability=ReliabilityPolicy.RELIABLE)
 BOOKS_READER = QoSProfile(history=HistoryPolicy.KEEP_ALL,
                           reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.TRANSIENT_LOCAL)

@@ -136,6 +136,9 @@ class ControllerNode(Node):
         self.server = ActionServer(
             self, Reorient, "reorient", execute_callback=self.execute,
             goal_callback=self.on_goal, cancel_callback=self.on_cancel,
+            goal_service_qos_profile=qos.ACTION_SERVICES,
+            cancel_service_qos_profile=qos.ACTION_SERVICES,
+            result_service_qos_profile=qos.ACTION_SERVICES,
             result_timeout=round(self.cfg["result_keep_s"]))
         self.get_logger().info(f"controller up: attitude from {self.cfg['attitude_source']}")
 
