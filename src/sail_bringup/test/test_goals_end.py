@@ -14,6 +14,7 @@ from sail_controller.core.goals import MIN_SECTOR_ANGLE_RAD, Goal
 from sail_controller.core.reorient_action import ErrorCode, Strategy, Target
 from sail_controller.supervision.goal_io import SupervisorSettings
 from sail_controller.supervision.goal_supervisor import GoalSupervisor
+from sail_core import optics
 from sail_core.params import SailParameters
 from sail_core.pattern import ReflectivityPattern
 from sail_dynamics.core.models import make_plant
@@ -28,7 +29,8 @@ def drive(model, with_flywheel, goals, period_s=1.0, max_periods=20000, stuck=Fa
           **settings):
     """Serve ``goals`` one after the other on one plant run; returns, per goal, its
     result (None: not ended within ``max_periods``) and the plant's observation at its
-    end. ``stuck``: the plant never moves (a film that does not switch)."""
+    end. ``stuck``: the plant never moves (a film that does not switch). The books are
+    the power monitor's: eq (21) on each step's switched area, reported at its end."""
     plant = make_plant(model, PARAMS, with_flywheel)
     state = plant.initial_state()
     uniform = ReflectivityPattern.uniform(PARAMS.reflectivity_high)
@@ -37,7 +39,7 @@ def drive(model, with_flywheel, goals, period_s=1.0, max_periods=20000, stuck=Fa
         control_period_s=period_s, arrive_tol_rad=ARRIVE_TOL_RAD,
         rate_tol_rad_s=RATE_TOL_RAD_S, energy_wait_s=0.0, **settings))
     period_ns = round(period_s * NS)
-    k, pattern, out = 0, uniform, []
+    k, pattern, out, energy_j = 0, uniform, [], 0.0
     for key, goal in enumerate(goals):
         sup.start_goal(key, goal, k * period_ns)
         result = None
@@ -49,9 +51,16 @@ def drive(model, with_flywheel, goals, period_s=1.0, max_periods=20000, stuck=Fa
             if actions.results:
                 result = actions.results[0][1]
                 break
+            area_m2 = 0.0
             if not stuck:
-                state = plant.step(state, pattern, period_s).state
+                state, area_m2 = plant.step(state, pattern, period_s)
+            power_w = optics.switching_power_w(PARAMS.switching_power_w_m2, area_m2)
+            energy_j += power_w * period_s
             k += 1
+            actions = sup.on_energy(k * period_ns, energy_j, power_w, k * period_ns)
+            if actions.results:
+                result = actions.results[0][1]
+                break
         out.append((result, plant.observe(state, k * period_s, film)))
     return out
 

@@ -94,8 +94,9 @@ def test_a_result_whose_energy_never_comes_goes_out_with_nan_and_a_message():
     sup.on_state(7 * S, AT_SUN, 7 * S)
     assert sup.tick(7 * S + 5 * S - 1) == Actions()
     (key, result), = sup.tick(7 * S + 5 * S).results
-    assert key == "g" and same(result, GoalResult(ErrorCode.NONE, NO_ENERGY_REPORT, 2.0, NAN,
-                                                  0.0, 0.0, math.pi))
+    # Arrived, but its books are unknown: never NONE without its energy.
+    assert key == "g" and same(result, GoalResult(ErrorCode.NO_ENERGY, NO_ENERGY_REPORT, 2.0,
+                                                  NAN, 0.0, 0.0, math.pi))
 
 
 def test_cancel_ends_the_goal_at_the_next_state_with_the_uniform_film():

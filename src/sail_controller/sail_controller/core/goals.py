@@ -237,7 +237,8 @@ def plan(goal: Goal, start: SailObservation, params: SailParameters, control_per
                 + [f"within the energy budget of {budget_j} J"] * (budget_j > 0.0))
             raise GoalError(ErrorCode.INFEASIBLE, f"no sector angle up to 2*pi turns "
                             f"{turn_angle_rad:.4f} rad {limits}")
-    if choice is not None and not choice.estimated_time_s <= max_duration_s:
+    if choice is not None and turn_angle_rad >= MIN_TURN_RAD \
+            and not choice.estimated_time_s <= max_duration_s:
         raise GoalError(ErrorCode.INFEASIBLE, (
             f"the sector of {choice.sector_angle_rad:.4g} rad turns {turn_angle_rad:.4f} rad "
             f"in {choice.estimated_time_s:.4g} s, more than the longest a goal may run "

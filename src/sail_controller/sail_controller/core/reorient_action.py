@@ -64,6 +64,7 @@ class ErrorCode(IntEnum):
     NO_STATE = 5
     ABORTED = 6
     NO_ENERGY = 7
+    CONTESTED = 8
 
 
 MESSAGE_PREFIX = {Target: "TARGET_", Strategy: "STRATEGY_", Phase: "PHASE_", ErrorCode: ""}

@@ -33,6 +33,7 @@ from sail_ros_common import qos, validation
 from sail_ros_common.diagnostics import Diagnostics
 from sail_ros_common.node import run
 from sail_ros_common.parameters import declare_node_parameters, declare_sail_parameters
+from sail_ros_common.writers import publisher_names
 
 from ..core.estimate import AttitudeEstimate
 from ..core.goals import DEFAULT_MAX_DURATION_S, Goal
@@ -120,14 +121,16 @@ class ControllerNode(Node):
 
         self.pub_cmd = self.create_publisher(ReflectivityCommand, "reflectivity_cmd",
                                              qos.RELIABLE)
-        self.create_subscription(SailState, "sail_state", self.on_state, qos.LATCHED)
+        self.sub_state = self.create_subscription(SailState, "sail_state", self.on_state,
+                                                  qos.LATCHED)
         self.description = None              # the plant's SailDescription, once it came
         self._configured = params
         self.create_subscription(SailDescription, "sail_description", self.on_description,
                                  qos.LATCHED)
         # The monitor keeps its recent reports for late joiners: a report published before
         # this reader matched (discovery can lag seconds behind the node names) still comes.
-        self.create_subscription(EnergyReport, "energy", self.on_energy, qos.BOOKS_READER)
+        self.sub_energy = self.create_subscription(EnergyReport, "energy", self.on_energy,
+                                                   qos.BOOKS_READER)
         if self.supervisor.settings.use_estimate:
             # A best-effort reader hears best-effort estimators; the reliable one keeps a
             # reliable writer's every sample (the buffer drops the second copy).
@@ -220,7 +223,17 @@ class ControllerNode(Node):
                 self.get_logger().error(message)
         self.publish_diagnostics()
 
+    def _check_writers(self) -> None:
+        """The single-writer rule: one plant on sail_state, one power monitor on energy,
+        this controller alone on reflectivity_cmd (from endpoint discovery, which knows a
+        writer before its first sample can arrive)."""
+        self._apply(self.supervisor.on_writers({
+            topic: publisher_names(self, topic) for topic in (
+                self.sub_state.topic_name, self.sub_energy.topic_name,
+                self.pub_cmd.topic_name)}, self._wall_ns()))
+
     def on_state(self, state: SailState) -> None:
+        self._check_writers()
         if self.cfg["model_source"] == "plant" and self.description is None:
             self.get_logger().info("waiting for the plant's sail_description",
                                    throttle_duration_sec=5.0)
@@ -264,9 +277,11 @@ class ControllerNode(Node):
         except Refused as exc:
             self._refuse(exc, "energy report")
             return
+        self._check_writers()
         self._apply(self.supervisor.on_energy(stamp_ns, energy_j, power_w, self._wall_ns()))
 
     def _tick(self) -> None:
+        self._check_writers()
         self._apply(self.supervisor.tick(self._wall_ns()))
 
     def _tick_and_report(self) -> None:

@@ -1,4 +1,7 @@
-"""The controller's goal supervisor: one Reorient goal at a time, from its first state to
+"""This file is long because one goal's life is one state machine: its start, its
+periods, its silences, its contested inputs and its end share the goal's state.
+
+The controller's goal supervisor: one Reorient goal at a time, from its first state to
 its result. No ROS: the controller node turns messages into the calls below and
 publishes the :class:`Actions` they return.
 
@@ -31,6 +34,13 @@ One goal's life
    ``estimate_timeout_s`` for its estimate (NO_STATE); no energy report for
    ``energy_timeout_s`` (NO_ENERGY); the plant's simulated time going back (ABORTED: a
    restarted plant).
+6. It ends CONTESTED when a topic with one owner has a second writer
+   (:meth:`GoalSupervisor.on_writers`: ``sail_state``, ``energy``, ``reflectivity_cmd``),
+   with the film commanded uniform; while it lasts every new goal ends so at once, and
+   the status is ERROR naming the topic and its writers. A goal that ended before and
+   waits for its energy report ends CONTESTED too (its report could be the second
+   writer's). A result is never NONE without its energy: a goal that arrived but whose
+   last report never came ends NO_ENERGY.
 
 Every ended goal reports what it spent up to its end: the turn time, the energy the
 books hold for its periods, and the error and rate of the last observation it used.
@@ -62,6 +72,8 @@ from .goal_io import Actions, Command, Feedback, GoalResult, SupervisorSettings
 
 NO_ENERGY_REPORT = "no energy report from the power monitor for the goal's periods"
 SUPERSEDED = "superseded by a newer goal"
+CONTESTED = "contested"
+"""The key of :attr:`GoalSupervisor.conditions` while a topic has more than one writer."""
 
 
 @dataclass
@@ -159,6 +171,30 @@ class GoalSupervisor:
         self._waiting_state = None
         return out
 
+    def on_writers(self, writers: dict, wall_ns: int) -> Actions:
+        """The writers endpoint discovery reports now on each topic that has one owner
+        (``{topic: [node names]}``). More than one on any: the goal in hand ends
+        CONTESTED, and ERROR holds until each has one writer (or none) again."""
+        out = Actions()
+        contested = {t: names for t, names in writers.items() if len(names) > 1}
+        if not contested:
+            self.conditions.pop(CONTESTED, None)
+            return out
+        message = "; ".join(f"{len(names)} writers on {topic}: {', '.join(names)}"
+                            for topic, names in sorted(contested.items())) \
+            + " (each has one owner: its inputs cannot be trusted)"
+        if self.conditions.get(CONTESTED) != message:
+            out.errors.append(message)
+        self.conditions[CONTESTED] = message
+        for g in self._ending:
+            if g.result.error_code == ErrorCode.NONE:
+                g.result.error_code, g.result.error_msg = ErrorCode.CONTESTED, message
+        if self._active is not None:
+            g = self._active
+            self._end_between_states(g, ErrorCode.CONTESTED, message, wall_ns, out,
+                                     command=g.law is not None)
+        return out
+
     def request_cancel(self, key: Hashable, wall_ns: int) -> None:
         """The client asked to cancel goal ``key``: it ends CANCELLED at the next state,
         or after ``cancel_wait_s`` of wall time if none comes."""
@@ -240,6 +276,11 @@ class GoalSupervisor:
                 self._waiting_state = (stamp_ns, obs, since_ns)
                 return out
             obs = observation_with_estimate(obs, estimate, self.params)
+        if g.law is None and CONTESTED in self.conditions:
+            g.start_ns = stamp_ns
+            self._end_at_state(g, ErrorCode.CONTESTED, self.conditions[CONTESTED], obs,
+                               stamp_ns, wall_ns, out)
+            return out
         if g.law is None:
             try:
                 g.law, g.sector_angle_rad = plan(
@@ -388,6 +429,8 @@ class GoalSupervisor:
             elif energy_j is not None:
                 g.result.energy_j = energy_j
             else:
+                if g.result.error_code == ErrorCode.NONE:
+                    g.result.error_code = ErrorCode.NO_ENERGY
                 g.result.error_msg = _joined(g.result.error_msg, NO_ENERGY_REPORT)
             self._ending.remove(g)
             self._finish(g, out)

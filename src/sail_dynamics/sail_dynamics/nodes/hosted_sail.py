@@ -29,15 +29,10 @@ from sail_msgs.msg import (
 from sail_ros_common import conversions as cv
 from sail_ros_common import qos, validation
 from sail_ros_common.diagnostics import Diagnostics
+from sail_ros_common.writers import publisher_names
 
 from ..core.models import make_plant
 from ..supervision.command_arbiter import CommandArbiter
-
-
-def publisher_names(node: Node, topic: str) -> list:
-    """Fully qualified names of the nodes publishing on ``topic``, sorted."""
-    return sorted(i.node_namespace.rstrip("/") + "/" + i.node_name
-                  for i in node.get_publishers_info_by_topic(topic))
 
 
 class HostedSail:

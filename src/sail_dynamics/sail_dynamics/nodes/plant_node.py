@@ -45,10 +45,11 @@ from sail_ros_common import conversions as cv
 from sail_ros_common import qos
 from sail_ros_common.node import run
 from sail_ros_common.parameters import declare_node_parameters, declare_sail_parameters
+from sail_ros_common.writers import publisher_names
 
 from ..core.models import MODELS
 from ..supervision.command_arbiter import HOLD_POLICIES, MODES
-from .hosted_sail import HostedSail, publisher_names
+from .hosted_sail import HostedSail
 
 NODE_PARAMETERS = (
     ("model", "paper", "Plant model: the paper's reduced model or the 3-D multibody model.",

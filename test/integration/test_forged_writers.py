@@ -1,0 +1,74 @@
+"""The single-writer rule (issue 15): a second writer on a topic with one owner, from a
+plain rclpy node, while a goal runs. Before, ten forged "arrived" states made a closed-loop
+goal end NONE with the sail 0.004 rad into a 0.3 rad turn.
+
+The graph: the paper's model without flywheel in lockstep at a 1 s control period, a
+closed-loop 0.3 rad turn about OM (513 periods when undisturbed)."""
+
+import rclpy
+from action_msgs.msg import GoalStatus
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+from foreign_nodes import Client, spin_until, turn_goal
+from sail_core import attitude
+from sail_msgs.action import Reorient
+from sail_msgs.msg import SailState
+from test_foreign_nodes import graph
+
+LATCHED = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+TURN_RAD = 0.3
+
+
+def _arrived(state: SailState) -> SailState:
+    """``state`` with the attitude of the turn's end and no rate: x_N is the paper model's
+    OM, so the target is N turned by TURN_RAD about its own x."""
+    q = attitude.multiply(
+        [state.q_despun_to_inertial.x, state.q_despun_to_inertial.y,
+         state.q_despun_to_inertial.z, state.q_despun_to_inertial.w],
+        attitude.from_axis_angle([1.0, 0.0, 0.0], TURN_RAD))
+    forged = SailState()
+    forged.header = state.header
+    forged.model, forged.spin_rate_rad_s = state.model, state.spin_rate_rad_s
+    forged.spin_phase_rad, forged.sun_angle_rad = state.spin_phase_rad, state.sun_angle_rad
+    (forged.q_despun_to_inertial.x, forged.q_despun_to_inertial.y,
+     forged.q_despun_to_inertial.z, forged.q_despun_to_inertial.w) = (float(c) for c in q)
+    return forged
+
+
+def test_forged_arrived_states_end_the_goal_contested_not_none(probe, launch):
+    states, status = [], {}
+
+    def on_diagnostics(msg):
+        for s in msg.status:
+            status[s.name] = (s.level, s.message)
+
+    probe.create_subscription(SailState, "sail_state", states.append, LATCHED)
+    probe.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics, 100)
+    graph(launch, probe, controller={"diagnostics_every": 1})
+    ex = probe.executor_for_test
+    client = Client(probe, ex)
+    handle = client.send(turn_goal(TURN_RAD))
+    spin_until(probe, ex, lambda: len(states) > 20, 60.0, "the turn under way")
+    forger = rclpy.create_node("forger", context=probe.context)
+    forger_ex = SingleThreadedExecutor(context=probe.context)
+    forger_ex.add_node(forger)
+    try:
+        pub = forger.create_publisher(SailState, "sail_state", LATCHED)
+        for _ in range(10):
+            pub.publish(_arrived(states[-1]))
+            ex.spin_once(timeout_sec=0.05)
+            forger_ex.spin_once(timeout_sec=0.0)
+        answer = client.result(handle, timeout_s=60.0)
+        assert answer.status == GoalStatus.STATUS_ABORTED
+        assert answer.result.error_code == Reorient.Result.CONTESTED, answer.result.error_msg
+        assert "writers on /sail_state" in answer.result.error_msg
+        assert "/forger" in answer.result.error_msg
+        spin_until(probe, ex, lambda: status.get("sail/controller", (None,))[0]
+                   == DiagnosticStatus.ERROR, 10.0, "the controller's ERROR")
+        assert "/forger" in status["sail/controller"][1]
+    finally:
+        forger_ex.shutdown()
+        forger.destroy_node()
