@@ -10,12 +10,12 @@ from action_msgs.msg import GoalStatus
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from test_foreign_nodes import graph
 
 from foreign_nodes import Client, spin_until, turn_goal
 from sail_core import attitude
 from sail_msgs.action import Reorient
 from sail_msgs.msg import SailState
-from test_foreign_nodes import graph
 
 LATCHED = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
