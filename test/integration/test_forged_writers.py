@@ -1,6 +1,8 @@
 """The single-writer rule (issue 15): a second writer on a topic with one owner, from a
 plain rclpy node, while a goal runs. Before, ten forged "arrived" states made a closed-loop
-goal end NONE with the sail 0.004 rad into a 0.3 rad turn.
+goal end NONE with the sail 0.004 rad into a 0.3 rad turn; here, on 8884aac, the
+forger's states, stamped one period ahead, made the plant's next state look like a
+restart and the goal ended ABORTED, blaming the plant.
 
 The graph: the paper's model without flywheel in lockstep at a 1 s control period, a
 closed-loop 0.3 rad turn about OM (513 periods when undisturbed)."""
@@ -20,19 +22,22 @@ from sail_msgs.msg import SailState
 LATCHED = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 TURN_RAD = 0.3
+PERIOD_S = 1.0
 
 
-def _arrived(state: SailState) -> SailState:
-    """``state`` with the attitude of the turn's end and no rate: x_N is the paper model's
-    OM, so the target is N turned by TURN_RAD about its own x."""
+def _arrived(start: SailState, last: SailState) -> SailState:
+    """The state after ``last`` with the attitude of the turn's end from ``start`` and no
+    rate: x_N is the paper model's OM, so the target is N turned by TURN_RAD about its
+    own x."""
     q = attitude.multiply(
-        [state.q_despun_to_inertial.x, state.q_despun_to_inertial.y,
-         state.q_despun_to_inertial.z, state.q_despun_to_inertial.w],
+        [start.q_despun_to_inertial.x, start.q_despun_to_inertial.y,
+         start.q_despun_to_inertial.z, start.q_despun_to_inertial.w],
         attitude.from_axis_angle([1.0, 0.0, 0.0], TURN_RAD))
     forged = SailState()
-    forged.header = state.header
-    forged.model, forged.spin_rate_rad_s = state.model, state.spin_rate_rad_s
-    forged.spin_phase_rad, forged.sun_angle_rad = state.spin_phase_rad, state.sun_angle_rad
+    forged.header = last.header
+    forged.header.stamp.sec += round(PERIOD_S)          # the instant the controller awaits
+    forged.model, forged.spin_rate_rad_s = last.model, last.spin_rate_rad_s
+    forged.spin_phase_rad, forged.sun_angle_rad = last.spin_phase_rad, last.sun_angle_rad
     (forged.q_despun_to_inertial.x, forged.q_despun_to_inertial.y,
      forged.q_despun_to_inertial.z, forged.q_despun_to_inertial.w) = (float(c) for c in q)
     return forged
@@ -58,7 +63,7 @@ def test_forged_arrived_states_end_the_goal_contested_not_none(probe, launch):
     try:
         pub = forger.create_publisher(SailState, "sail_state", LATCHED)
         for _ in range(10):
-            pub.publish(_arrived(states[-1]))
+            pub.publish(_arrived(states[0], states[-1]))
             ex.spin_once(timeout_sec=0.05)
             forger_ex.spin_once(timeout_sec=0.0)
         answer = client.result(handle, timeout_s=60.0)
