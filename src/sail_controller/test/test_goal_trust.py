@@ -51,6 +51,15 @@ def test_forged_arrived_states_while_contested_never_end_a_goal_none():
     assert key == "i" and result.error_code == ErrorCode.NONE
 
 
+def test_a_restarted_owner_whose_old_endpoint_lingers_is_one_writer():
+    sup = supervisor()
+    sup.start_goal("g", TO_SUN, 0)
+    run_states(sup, 5, 6)
+    got = sup.on_writers({**ONE, "/energy": ["/power_monitor", "/power_monitor"]}, 6 * S)
+    assert got.results == [] and sup.goal_status == "active"
+    assert CONTESTED not in sup.conditions
+
+
 def test_an_arrived_goal_awaiting_its_energy_ends_contested_if_a_writer_joins():
     sup = supervisor()
     sup.start_goal("g", TO_SUN, 0)

@@ -14,3 +14,15 @@ def publisher_names(node: Node, topic: str) -> list:
     writer: a node with two writers on it is named twice)."""
     return sorted(i.node_namespace.rstrip("/") + "/" + i.node_name
                   for i in node.get_publishers_info_by_topic(topic))
+
+
+UNNAMED = "_NODE_NAME_UNKNOWN_"
+"""rmw's node name for an endpoint whose node discovery has not named yet."""
+
+
+def named_writers(node: Node, topic: str) -> list:
+    """:func:`publisher_names` without the writers whose node is not named yet: a node
+    that starts (or restarts) shows its endpoints a moment before its name, and is not a
+    second owner for that moment. (A raw DDS writer that never names a node is not
+    counted: defending against one takes access control, docs/threat-model.md.)"""
+    return [name for name in publisher_names(node, topic) if UNNAMED not in name]

@@ -33,7 +33,7 @@ from sail_ros_common import qos, validation
 from sail_ros_common.diagnostics import Diagnostics
 from sail_ros_common.node import run
 from sail_ros_common.parameters import declare_node_parameters, declare_sail_parameters
-from sail_ros_common.writers import publisher_names
+from sail_ros_common.writers import named_writers
 
 from ..core.estimate import AttitudeEstimate
 from ..core.goals import DEFAULT_MAX_DURATION_S, Goal
@@ -228,7 +228,7 @@ class ControllerNode(Node):
         this controller alone on reflectivity_cmd (from endpoint discovery, which knows a
         writer before its first sample can arrive)."""
         self._apply(self.supervisor.on_writers({
-            topic: publisher_names(self, topic) for topic in (
+            topic: named_writers(self, topic) for topic in (
                 self.sub_state.topic_name, self.sub_energy.topic_name,
                 self.pub_cmd.topic_name)}, self._wall_ns()))
 

@@ -173,10 +173,13 @@ class GoalSupervisor:
 
     def on_writers(self, writers: dict, wall_ns: int) -> Actions:
         """The writers endpoint discovery reports now on each topic that has one owner
-        (``{topic: [node names]}``). More than one on any: the goal in hand ends
-        CONTESTED, and ERROR holds until each has one writer (or none) again."""
+        (``{topic: [node names]}``). More than one node on any: the goal in hand ends
+        CONTESTED, and ERROR holds until each has one writer (or none) again. Writers of
+        one name are one owner: a node killed and restarted leaves its old endpoint in
+        discovery until its lease runs out (a restarted power monitor keeps its books)."""
         out = Actions()
-        contested = {t: names for t, names in writers.items() if len(names) > 1}
+        contested = {t: sorted(set(names)) for t, names in writers.items()
+                     if len(set(names)) > 1}
         if not contested:
             self.conditions.pop(CONTESTED, None)
             return out
