@@ -1,18 +1,29 @@
 """The goal supervisor's single-writer rule and its results (issue 15), without ROS: a
 goal never ends NONE while a topic with one owner has a second writer, nor without its
-energy. The harness is test_goal_supervisor.py's (a fixed observation, one second of
+energy; a state stamped behind is a plant restart only when the plant announced one. The harness is test_goal_supervisor.py's (a fixed observation, one second of
 simulated and wall time per period)."""
 
-from goal_harness import AT_SUN, TO_SUN, UNIFORM, S, run_states, supervisor
-from sail_controller.core.reorient_action import ErrorCode
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from goal_harness import AT_SUN, TILTED, TO_SUN, UNIFORM, S, run_states, supervisor
+from sail_controller.core.goals import Goal
+from sail_controller.core.reorient_action import ErrorCode, Strategy, Target
 from sail_controller.supervision.goal_io import Command
 from sail_controller.supervision.goal_supervisor import CONTESTED
+from sail_core.refusals import Refused
 from sail_core.status import Level
 
 ONE = {"/sail_state": ["/plant"], "/energy": ["/power_monitor"],
        "/reflectivity_cmd": ["/controller"]}
 FORGED = {**ONE, "/sail_state": ["/forger", "/plant"]}
 WORDS = "2 writers on /sail_state: /forger, /plant"
+TURN = Goal(Target.TURN_ANGLE, Strategy.CLOSED_LOOP, target_turn_angle_rad=0.3)
 
 
 def test_a_second_sail_state_writer_ends_the_goal_contested_with_the_film_uniform():
@@ -71,3 +82,70 @@ def test_an_arrived_goal_awaiting_its_energy_ends_contested_if_a_writer_joins():
         sup.on_energy(6 * S, 1.0, 1.0, 7 * S).results
     assert result.error_code == ErrorCode.CONTESTED
     assert "2 writers on /energy" in result.error_msg
+
+
+def test_a_state_stamped_behind_in_the_same_plant_session_is_refused_not_a_restart():
+    # Before: one state stamped 1 s behind aborted any goal as a "plant restart".
+    sup = supervisor()
+    sup.on_plant_session("run-a")
+    sup.start_goal("g", TO_SUN, 0)
+    run_states(sup, 5, 7)
+    with pytest.raises(Refused, match="no new session") as refused:
+        sup.on_state(6 * S, TILTED, 7 * S)
+    sup.refuse(refused.value, "sail state", 7 * S)
+    assert sup.refusals.by_reason["stamp_past"] == 1 and sup.goal_status == "active"
+    assert sup.on_state(8 * S, TILTED, 8 * S).commands[0].stamp_ns == 8 * S
+    # A new session announced: time going back is the restart it says it is.
+    sup.on_plant_session("run-b")
+    got = sup.on_state(0, TILTED, 9 * S)
+    (_, result), = got.results or sup.tick(9 * S + 5 * S).results
+    assert result.error_code == ErrorCode.ABORTED and "restarted" in result.error_msg
+
+
+# -- a fuzz of well-formed hostile inputs ---------------------------------------------
+unit = st.floats(-1.0, 1.0, allow_nan=False)
+rate = st.floats(-1e3, 1e3, allow_nan=False)
+state_event = st.tuples(st.just("state"), st.integers(-3, 3),
+                        st.tuples(unit, unit, unit, unit), st.tuples(rate, rate))
+energy_event = st.tuples(st.just("energy"), st.integers(-3, 3),
+                         st.floats(0.0, 1e15, allow_nan=False), st.floats(0.0, 1e9))
+writers_event = st.tuples(st.just("writers"), st.integers(1, 3))
+goal_event = st.tuples(st.just("goal"), st.sampled_from([TO_SUN, TURN]))
+
+
+@settings(max_examples=200, deadline=None, derandomize=True, database=None)
+@given(st.lists(st.one_of(state_event, energy_event, writers_event, goal_event),
+                max_size=60))
+def test_hostile_sequences_never_crash_and_never_end_none_untrusted(events):
+    """Any order of well-formed states (any attitude, rates, stamps up to 3 s off),
+    energy reports, goals and writer counts: only Refused is raised, and no goal ends NONE
+    with NaN energy or while a second writer is on a topic."""
+    sup = supervisor()
+    t, contested, results = 10, False, []
+
+    def took(actions):
+        results.extend((r, contested) for _, r in actions.results)
+
+    for k, event in enumerate(events):
+        t += 1
+        kind = event[0]
+        if kind == "goal":
+            took(sup.start_goal(k, event[1], t * S))
+        elif kind == "writers":
+            contested = event[1] > 1
+            names = [f"/w{i}" for i in range(event[1])]
+            took(sup.on_writers({**ONE, "/sail_state": names}, t * S))
+        elif kind == "energy":
+            took(sup.on_energy((t + event[1]) * S, event[2], event[3], t * S))
+        elif np.linalg.norm(event[2]) > 1e-3:
+            q = np.array(event[2], float)
+            obs = dataclasses.replace(TILTED, q_despun_to_inertial=q / np.linalg.norm(q),
+                                      omega_despun_rad_s=np.array([*event[3], 0.0]))
+            try:
+                took(sup.on_state((t + event[1]) * S, obs, t * S))
+            except Refused:
+                pass
+        took(sup.tick(t * S))
+    for result, was_contested in results:
+        if result.error_code == ErrorCode.NONE:
+            assert math.isfinite(result.energy_j) and not was_contested, result

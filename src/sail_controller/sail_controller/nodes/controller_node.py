@@ -198,6 +198,7 @@ class ControllerNode(Node):
             self._refuse(Refused("out_of_range", str(exc)), "sail description")
             return
         self.description = msg
+        self.supervisor.on_plant_session(msg.plant_run_id)
         conditions = self.supervisor.conditions
         conditions.pop("control_period", None)
         if msg.control_period_s != self.cfg["control_period_s"]:
@@ -253,7 +254,12 @@ class ControllerNode(Node):
         if self.states % self.cfg["diagnostics_every"] == 0:
             self.publish_diagnostics(periodic=True)
         self.last_state = state
-        self._apply(self.supervisor.on_state(stamp_ns, cv.observation(state), self._wall_ns()))
+        try:
+            actions = self.supervisor.on_state(stamp_ns, cv.observation(state), self._wall_ns())
+        except Refused as exc:
+            self._refuse(exc, "sail state")
+            return
+        self._apply(actions)
 
     def on_estimate(self, msg: Imu) -> None:
         try:

@@ -33,7 +33,10 @@ One goal's life
    commanded uniform: no state for ``state_timeout_s`` of wall time, or a state waiting
    ``estimate_timeout_s`` for its estimate (NO_STATE); no energy report for
    ``energy_timeout_s`` (NO_ENERGY); the plant's simulated time going back (ABORTED: a
-   restarted plant).
+   restarted plant). Once the plant has announced its session
+   (:meth:`GoalSupervisor.on_plant_session`, its latched ``sail_description``), time
+   goes back only with a new session: a state stamped behind within the same one is
+   refused (``stamp_past``) and the goal goes on.
 6. It ends CONTESTED when a topic with one owner has a second writer
    (:meth:`GoalSupervisor.on_writers`: ``sail_state``, ``energy``, ``reflectivity_cmd``),
    with the film commanded uniform; while it lasts every new goal ends so at once, and
@@ -109,6 +112,8 @@ class GoalSupervisor:
         self._ending: list = []              # ended goals whose energy report is awaited
         self._waiting_state = None           # (stamp ns, observation, since wall ns)
         self._processed_ns = -1              # the last instant a command was sent for
+        self.plant_session: Optional[str] = None     # the plant's announced run id
+        self._processed_session: Optional[str] = None  # the session _processed_ns is of
         self._last_command: Optional[Command] = None
         self._last_state_wall_ns: Optional[int] = None
         self._refused_wall_ns: Optional[int] = None
@@ -170,6 +175,10 @@ class GoalSupervisor:
         self._active = _Goal(key, goal, wall_ns)
         self._waiting_state = None
         return out
+
+    def on_plant_session(self, run_id: str) -> None:
+        """The plant announced its simulation ``run_id`` (new at every plant start)."""
+        self.plant_session = run_id
 
     def on_writers(self, writers: dict, wall_ns: int) -> Actions:
         """The writers endpoint discovery reports now on each topic that has one owner
@@ -247,7 +256,15 @@ class GoalSupervisor:
         return out
 
     def on_state(self, stamp_ns: int, obs: SailObservation, wall_ns: int) -> Actions:
-        """A (validated) SailState stamped ``stamp_ns``: one control period."""
+        """A (validated) SailState stamped ``stamp_ns``: one control period. Raises
+        :class:`~sail_core.refusals.Refused` (``stamp_past``) for a state stamped before
+        the last instant answered within one announced plant session."""
+        if stamp_ns < self._processed_ns and self.plant_session is not None \
+                and self.plant_session == self._processed_session:
+            raise Refused("stamp_past", (
+                f"header.stamp = {stamp_ns / NS:.9f} s is before the instant already "
+                f"answered, {self._processed_ns / NS:.9f} s, and the plant announced no new "
+                f"session (plant_run_id {self.plant_session!r}): not a restart"))
         out = Actions()
         self._last_state_wall_ns = wall_ns
         if stamp_ns < self._processed_ns:
@@ -298,6 +315,7 @@ class GoalSupervisor:
             g.last_feedback = (stamp_ns, 0.0)
             g.energy_wall_ns = wall_ns
         self._processed_ns = stamp_ns
+        self._processed_session = self.plant_session
         g.last_obs = obs
         elapsed_s = (stamp_ns - g.start_ns) / NS
         decision = g.law.decide(obs)
