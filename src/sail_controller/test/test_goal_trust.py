@@ -1,7 +1,8 @@
 """The goal supervisor's single-writer rule and its results (issue 15), without ROS: a
 goal never ends NONE while a topic with one owner has a second writer, nor without its
-energy; a state stamped behind is a plant restart only when the plant announced one. The harness is test_goal_supervisor.py's (a fixed observation, one second of
-simulated and wall time per period)."""
+energy; a state stamped behind is a plant restart only when the plant announced one.
+The harness is test_goal_supervisor.py's (a fixed observation, one second of simulated
+and wall time per period)."""
 
 import dataclasses
 import math
