@@ -148,15 +148,19 @@ def test_diagnostics_are_ok_after_a_goal_and_warn_only_while_a_refusal_is_recent
         spin_until(probe, ex, lambda: all(n in watch.status for n in names), 10.0,
                    "a status of every node")
         assert {n: watch.level(n) for n in names} == dict.fromkeys(names, DiagnosticStatus.OK)
-    # A hostile energy report: WARN, then OK again once refusal_warn_s has passed.
+    # A hostile energy report from a second writer.
     from sail_msgs.msg import EnergyReport
     rogue = probe.create_publisher(EnergyReport, "energy", QoSProfile(
         depth=1, reliability=ReliabilityPolicy.RELIABLE,
         durability=DurabilityPolicy.TRANSIENT_LOCAL))
     spin_until(probe, ex, lambda: rogue.get_subscription_count() > 0, 10.0, "a reader")
     rogue.publish(EnergyReport(energy_j=float("nan")))
-    spin_until(probe, ex, lambda: watch.level("sail/controller") == DiagnosticStatus.WARN,
-               10.0, "the controller's WARN")
+    # A second writer on energy is ERROR while it is there (issue 15's single-writer
+    # rule), then OK again once it has left and refusal_warn_s has passed.
+    spin_until(probe, ex, lambda: watch.level("sail/controller") == DiagnosticStatus.ERROR,
+               10.0, "the controller's ERROR")
+    assert "2 writers on /energy" in watch.status["sail/controller"][1]
+    probe.destroy_publisher(rogue)
     spin_until(probe, ex, lambda: watch.level("sail/controller") == DiagnosticStatus.OK,
                10.0, "the controller's OK again")
     assert watch.status["sail/controller"][2]["refused_total"] == "1"

@@ -180,10 +180,10 @@ def check_reachable(start: SailObservation, target_axis_inertial, params: SailPa
 
     - a target at pi/2 from the sun line or beyond: the film is edge-on or lit from
       behind there, and eq (1)'s torque, which falls off as cos^n of the sun angle,
-      vanishes (the law kept pushing towards it for ever);
+      vanishes (a law would push towards it for ever);
     - for the paper's model without flywheel, a target off the circle its spin axis
-      sweeps about OM: eq (7) turns it about that axis only (the law coasted for ever at
-      the closest point of the circle).
+      sweeps about OM: eq (7) turns it about that axis only (a law would coast for ever
+      at the closest point of the circle).
     """
     sun_angle_rad = attitude.angle_between(target_axis_inertial, start.sun_direction_inertial)
     if math.cos(sun_angle_rad) <= COS_FLOOR:
