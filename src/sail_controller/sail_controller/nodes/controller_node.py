@@ -34,6 +34,7 @@ from sail_ros_common.diagnostics import Diagnostics
 from sail_ros_common.guarded_node import GuardedNode
 from sail_ros_common.node import run
 from sail_ros_common.parameters import declare_node_parameters, declare_sail_parameters
+from sail_ros_common.writers import named_writers
 
 from ..core.estimate import AttitudeEstimate
 from ..core.goals import Goal
@@ -41,59 +42,7 @@ from ..core.model import MODEL_PARAMETER_NAMES
 from ..core.reorient_action import ErrorCode
 from ..supervision.goal_io import Actions, Command, Feedback, GoalResult, SupervisorSettings
 from ..supervision.goal_supervisor import GoalSupervisor
-
-NODE_PARAMETERS = (
-    ("control_period_s", 0.1, "Control period, s: must equal the plant's.", (1e-3, 1000.0)),
-    ("model_source", "plant", "The controller's model of the sail: 'plant' takes the "
-     "plant's sail_description (its parameters of the model that were set here must agree "
-     "with it); 'parameters' uses its own parameters and says loudly where the plant's "
-     "differ.", ("plant", "parameters")),
-    ("attitude_source", "truth", "truth: attitude from sail_state; estimate: from the "
-     "sensor_msgs/Imu on attitude_estimate (frame_id 'despun' for N, or one of "
-     "body_frame_ids for B, which then needs sail_state's spin phase).",
-     ("truth", "estimate")),
-    ("body_frame_ids", ["body", "base_link"], "frame_ids that name the spinning body B in "
-     "an attitude estimate (REP 105: base_link is the body).", None),
-    ("estimate_tolerance_periods", 0.5, "A state is paired with the newest estimate stamped "
-     "within this many control periods of it; with none, it waits.", (0.0, 1e6)),
-    ("estimate_timeout_s", 10.0, "A goal ends NO_STATE when a state has waited this many "
-     "wall seconds for its estimate, s.", (0.1, 3600.0)),
-    ("energy_timeout_s", 30.0, "A goal ends NO_ENERGY when no energy report has come for "
-     "this many wall seconds, s.", (0.1, 3600.0)),
-    ("cancel_wait_s", 1.0, "A cancelled goal ends at the next state, or after this many "
-     "wall seconds if none comes, s.", (0.0, 3600.0)),
-    ("refusal_warn_s", 10.0, "/diagnostics says WARN while an input was refused less "
-     "than this many wall seconds ago (the counts keep the history), s.", (0.0, 1e6)),
-    ("arrive_tol_rad", 2e-3, "Closed loop: arrived when the error is below this, rad.",
-     (1e-9, 1.0)),
-    ("rate_tol_rad_s", 2e-5, "Closed loop: and the spin axis' rate is below this, rad/s.",
-     (1e-12, 1.0)),
-    ("command_valid_for_s", 5.0, "valid_until = stamp + this, s (0: no limit).",
-     (0.0, 1e6)),
-    ("feedback_every", 10, "Publish action feedback every this many periods.", (1, 1000000)),
-    ("energy_wait_s", 30.0, "Wall seconds to wait for the power monitor's report of the "
-     "goal's last period before reporting the result, s.", (0.0, 600.0)),
-    ("max_stamp_skew_s", 2.0, "Inputs stamped more than this before the controller's "
-     "simulated time, or more than this plus one control period after it, are refused "
-     "(widened by max_latency_s in realtime), s.", (0.0, 1e6)),
-    ("max_latency_s", 0.5, "A realtime plant's messages may lag its /clock by this much "
-     "wall time: the stamp windows widen by the simulated time that passes in it (the "
-     "plant's speed factor times this), s.", (0.0, 60.0)),
-    ("diagnostics_every", 10, "Publish /diagnostics every this many states.", (1, 1000000)),
-    ("result_keep_s", 86400.0, "An ended goal's result is kept this long for a client to "
-     "ask for it, in the node's clock (simulated time: rclpy's default of 900 s is 9 wall "
-     "seconds at 100x, and a client that asked later got an empty result), s.",
-     (1.0, 1e9)),
-    ("state_timeout_s", 10.0, "A goal ends NO_STATE when no sail state has come for this "
-     "many wall seconds (a stalled plant or clock), s.", (0.1, 3600.0)),
-)
-
-SETTABLE = ("arrive_tol_rad", "rate_tol_rad_s", "command_valid_for_s", "feedback_every",
-            "energy_wait_s", "max_stamp_skew_s", "diagnostics_every", "state_timeout_s",
-            "estimate_tolerance_periods", "estimate_timeout_s", "energy_timeout_s",
-            "cancel_wait_s", "refusal_warn_s", "max_latency_s")
-"""Thresholds, tolerances and timeouts: settable while the node runs. The others (the
-control period, the attitude source, the model of the sail) are read-only."""
+from .controller_parameters import NODE_PARAMETERS, SETTABLE
 
 TICK_S = 1.0                 # wall seconds between stall checks
 ENERGY_POLL_S = 0.05         # wall seconds between checks while a result waits for energy
@@ -118,14 +67,16 @@ class ControllerNode(GuardedNode):
 
         self.pub_cmd = self.create_publisher(ReflectivityCommand, "reflectivity_cmd",
                                              qos.RELIABLE)
-        self.create_subscription(SailState, "sail_state", self.on_state, qos.LATCHED)
+        self.sub_state = self.create_subscription(SailState, "sail_state", self.on_state,
+                                                  qos.LATCHED)
         self.description = None              # the plant's SailDescription, once it came
         self._configured = params
         self.create_subscription(SailDescription, "sail_description", self.on_description,
                                  qos.LATCHED)
         # The monitor keeps its recent reports for late joiners: a report published before
         # this reader matched (discovery can lag seconds behind the node names) still comes.
-        self.create_subscription(EnergyReport, "energy", self.on_energy, qos.BOOKS_READER)
+        self.sub_energy = self.create_subscription(EnergyReport, "energy", self.on_energy,
+                                                   qos.BOOKS_READER)
         if self.supervisor.settings.use_estimate:
             # A best-effort reader hears best-effort estimators; the reliable one keeps a
             # reliable writer's every sample (the buffer drops the second copy).
@@ -140,6 +91,9 @@ class ControllerNode(GuardedNode):
             goal_callback=self.guard(self.on_goal, "reorient goal", lambda: GoalResponse.REJECT),
             cancel_callback=self.guard(self.on_cancel, "reorient cancel",
                                        lambda: CancelResponse.REJECT),
+            goal_service_qos_profile=qos.ACTION_SERVICES,
+            cancel_service_qos_profile=qos.ACTION_SERVICES,
+            result_service_qos_profile=qos.ACTION_SERVICES,
             result_timeout=round(self.cfg["result_keep_s"]))
         self.get_logger().info(f"controller up: attitude from {self.cfg['attitude_source']}")
 
@@ -196,6 +150,7 @@ class ControllerNode(GuardedNode):
             self._refuse(Refused("out_of_range", str(exc)), "sail description")
             return
         self.description = msg
+        self.supervisor.on_plant_session(msg.plant_run_id)
         conditions = self.supervisor.conditions
         conditions.pop("control_period", None)
         if msg.control_period_s != self.cfg["control_period_s"]:
@@ -221,7 +176,17 @@ class ControllerNode(GuardedNode):
                 self.get_logger().error(message)
         self.publish_diagnostics()
 
+    def _check_writers(self) -> None:
+        """The single-writer rule: one plant on sail_state, one power monitor on energy,
+        this controller alone on reflectivity_cmd (from endpoint discovery, which knows a
+        writer before its first sample can arrive)."""
+        self._apply(self.supervisor.on_writers({
+            topic: named_writers(self, topic) for topic in (
+                self.sub_state.topic_name, self.sub_energy.topic_name,
+                self.pub_cmd.topic_name)}, self._wall_ns()))
+
     def on_state(self, state: SailState) -> None:
+        self._check_writers()
         if self.cfg["model_source"] == "plant" and self.description is None:
             self.get_logger().info("waiting for the plant's sail_description",
                                    throttle_duration_sec=5.0)
@@ -241,8 +206,13 @@ class ControllerNode(GuardedNode):
         if self.states % self.cfg["diagnostics_every"] == 0:
             self.publish_diagnostics(periodic=True)
         self.last_state = state
-        actions = self.supervisor.on_state(stamp_ns, cv.observation(state), self._wall_ns())
-        self.supervisor.state_handled(self._wall_ns())
+        try:
+            actions = self.supervisor.on_state(stamp_ns, cv.observation(state), self._wall_ns())
+        except Refused as exc:
+            self._refuse(exc, "sail state")
+            return
+        finally:
+            self.supervisor.state_handled(self._wall_ns())
         self._apply(actions)
 
     def on_estimate(self, msg: Imu) -> None:
@@ -267,9 +237,11 @@ class ControllerNode(GuardedNode):
         except Refused as exc:
             self._refuse(exc, "energy report")
             return
+        self._check_writers()
         self._apply(self.supervisor.on_energy(stamp_ns, energy_j, power_w, self._wall_ns()))
 
     def _tick(self) -> None:
+        self._check_writers()
         self._apply(self.supervisor.tick(self._wall_ns()))
 
     def _tick_and_report(self) -> None:

@@ -1,4 +1,7 @@
-"""The controller's goal supervisor: one Reorient goal at a time, from its first state to
+"""This file is long because one goal's life is one state machine: its start, its
+periods, its silences, its contested inputs and its end share the goal's state.
+
+The controller's goal supervisor: one Reorient goal at a time, from its first state to
 its result. No ROS: the controller node turns messages into the calls below and
 publishes the :class:`Actions` they return.
 
@@ -19,7 +22,9 @@ One goal's life
    With ``use_estimate``, a state is paired with the newest estimate stamped within
    ``estimate_tolerance_s`` of it (:class:`~sail_controller.core.estimate.EstimateBuffer`),
    and waits for one if none has come.
-4. The goal ends when the law is done (NONE), the time allowance runs out (TIMEOUT) or
+4. The goal ends when the law is done (NONE), the time allowance or
+   ``max_goal_duration_s`` of simulated time runs out (TIMEOUT; a goal whose planned
+   turn outlasts either is INFEASIBLE at its first state), or
    the client cancels (CANCELLED, at the next state, or after ``cancel_wait_s`` of wall
    time without one): the film is commanded uniform with no time limit (a lockstep plant
    then waits idle), and the result waits up to ``energy_wait_s`` of wall time for the
@@ -29,7 +34,17 @@ One goal's life
    last one's :meth:`~GoalSupervisor.state_handled`), or a state waiting
    ``estimate_timeout_s`` for its estimate (NO_STATE); no energy report for
    ``energy_timeout_s`` (NO_ENERGY); the plant's simulated time going back (ABORTED: a
-   restarted plant).
+   restarted plant). Once the plant has announced its session
+   (:meth:`GoalSupervisor.on_plant_session`, its latched ``sail_description``), time
+   goes back only with a new session: a state stamped behind within the same one is
+   refused (``stamp_past``) and the goal goes on.
+6. It ends CONTESTED when a topic with one owner has a second writer
+   (:meth:`GoalSupervisor.on_writers`: ``sail_state``, ``energy``, ``reflectivity_cmd``),
+   with the film commanded uniform; while it lasts every new goal ends so at once, and
+   the status is ERROR naming the topic and its writers. A goal that ended before and
+   waits for its energy report ends CONTESTED too (its report could be the second
+   writer's). A result is never NONE without its energy: a goal that arrived but whose
+   last report never came ends NO_ENERGY.
 
 Every ended goal reports what it spent up to its end: the turn time, the energy the books
 hold for its periods, the error and rate of the last observation it used (NaN: unknown).
@@ -60,6 +75,8 @@ from .goal_io import Actions, Command, Feedback, GoalResult, SupervisorSettings
 
 NO_ENERGY_REPORT = "no energy report from the power monitor for the goal's periods"
 SUPERSEDED = "superseded by a newer goal"
+CONTESTED = "contested"
+"""The key of :attr:`GoalSupervisor.conditions` while a topic has more than one writer."""
 
 
 @dataclass
@@ -95,6 +112,8 @@ class GoalSupervisor:
         self._ending: list = []              # ended goals whose energy report is awaited
         self._waiting_state = None           # (stamp ns, observation, since wall ns)
         self._processed_ns = -1              # the last instant a command was sent for
+        self.plant_session: Optional[str] = None     # the plant's announced run id
+        self._processed_session: Optional[str] = None  # the session _processed_ns is of
         self._last_command: Optional[Command] = None
         self._last_state_wall_ns: Optional[int] = None
         self._refused_wall_ns: Optional[int] = None
@@ -157,6 +176,37 @@ class GoalSupervisor:
         self._waiting_state = None
         return out
 
+    def on_plant_session(self, run_id: str) -> None:
+        """The plant announced its simulation ``run_id`` (new at every plant start)."""
+        self.plant_session = run_id
+
+    def on_writers(self, writers: dict, wall_ns: int) -> Actions:
+        """The writers endpoint discovery reports now on each topic that has one owner
+        (``{topic: [node names]}``). More than one node on any: the goal in hand ends
+        CONTESTED, and ERROR holds until each has one writer (or none) again. Writers of
+        one name are one owner: a node killed and restarted leaves its old endpoint in
+        discovery until its lease runs out (a restarted power monitor keeps its books)."""
+        out = Actions()
+        contested = {t: sorted(set(names)) for t, names in writers.items()
+                     if len(set(names)) > 1}
+        if not contested:
+            self.conditions.pop(CONTESTED, None)
+            return out
+        message = "; ".join(f"{len(names)} writers on {topic}: {', '.join(names)}"
+                            for topic, names in sorted(contested.items())) \
+            + " (each has one owner: its inputs cannot be trusted)"
+        if self.conditions.get(CONTESTED) != message:
+            out.errors.append(message)
+        self.conditions[CONTESTED] = message
+        for g in self._ending:
+            if g.result.error_code == ErrorCode.NONE:
+                g.result.error_code, g.result.error_msg = ErrorCode.CONTESTED, message
+        if self._active is not None:
+            g = self._active
+            self._end_between_states(g, ErrorCode.CONTESTED, message, wall_ns, out,
+                                     command=g.law is not None)
+        return out
+
     def request_cancel(self, key: Hashable, wall_ns: int) -> None:
         """The client asked to cancel goal ``key``: it ends CANCELLED at the next state,
         or after ``cancel_wait_s`` of wall time if none comes."""
@@ -210,7 +260,15 @@ class GoalSupervisor:
         self._last_state_wall_ns = max(self._last_state_wall_ns or wall_ns, wall_ns)
 
     def on_state(self, stamp_ns: int, obs: SailObservation, wall_ns: int) -> Actions:
-        """A (validated) SailState stamped ``stamp_ns``: one control period."""
+        """A (validated) SailState stamped ``stamp_ns``: one control period. Raises
+        :class:`~sail_core.refusals.Refused` (``stamp_past``) for a state stamped before
+        the last instant answered within one announced plant session."""
+        if stamp_ns < self._processed_ns and self.plant_session is not None \
+                and self.plant_session == self._processed_session:
+            raise Refused("stamp_past", (
+                f"header.stamp = {stamp_ns / NS:.9f} s is before the instant already "
+                f"answered, {self._processed_ns / NS:.9f} s, and the plant announced no new "
+                f"session (plant_run_id {self.plant_session!r}): not a restart"))
         out = Actions()
         self._last_state_wall_ns = wall_ns
         if stamp_ns < self._processed_ns:
@@ -242,11 +300,17 @@ class GoalSupervisor:
                 self._waiting_state = (stamp_ns, obs, since_ns)
                 return out
             obs = observation_with_estimate(obs, estimate, self.params)
+        if g.law is None and CONTESTED in self.conditions:
+            g.start_ns = stamp_ns
+            self._end_at_state(g, ErrorCode.CONTESTED, self.conditions[CONTESTED], obs,
+                               stamp_ns, wall_ns, out)
+            return out
         if g.law is None:
             try:
                 g.law, g.sector_angle_rad = plan(
                     g.goal, obs, self.params, self.settings.control_period_s,
-                    self.settings.arrive_tol_rad, self.settings.rate_tol_rad_s)
+                    self.settings.arrive_tol_rad, self.settings.rate_tol_rad_s,
+                    self.settings.max_goal_duration_s)
             except GoalError as exc:
                 g.start_ns = stamp_ns
                 self._end_at_state(g, exc.code, str(exc), obs, stamp_ns, wall_ns, out)
@@ -255,18 +319,21 @@ class GoalSupervisor:
             g.last_feedback = (stamp_ns, 0.0)
             g.energy_wall_ns = wall_ns
         self._processed_ns = stamp_ns
+        self._processed_session = self.plant_session
         g.last_obs = obs
         elapsed_s = (stamp_ns - g.start_ns) / NS
         decision = g.law.decide(obs)
-        allowance_s = g.goal.time_allowance_s
+        allowance_s, limit = g.goal.time_allowance_s, "time allowance"
+        if not 0.0 < allowance_s <= self.settings.max_goal_duration_s:
+            allowance_s, limit = self.settings.max_goal_duration_s, "max_goal_duration_s"
         if g.cancel_wall_ns is not None:
             self._end_at_state(g, ErrorCode.CANCELLED, "cancelled by the client", obs,
                                stamp_ns, wall_ns, out)
         elif decision.done:
             self._end_at_state(g, ErrorCode.NONE, "", obs, stamp_ns, wall_ns, out)
-        elif 0.0 < allowance_s <= elapsed_s:
+        elif allowance_s <= elapsed_s:
             self._end_at_state(g, ErrorCode.TIMEOUT,
-                               f"time allowance of {allowance_s} s ran out "
+                               f"{limit} of {allowance_s} s ran out "
                                f"{decision.remaining_error_rad:.4g} rad from the target", obs,
                                stamp_ns, wall_ns, out)
         else:
@@ -387,6 +454,8 @@ class GoalSupervisor:
             elif energy_j is not None:
                 g.result.energy_j = energy_j
             else:
+                if g.result.error_code == ErrorCode.NONE:
+                    g.result.error_code = ErrorCode.NO_ENERGY
                 g.result.error_msg = _joined(g.result.error_msg, NO_ENERGY_REPORT)
             self._ending.remove(g)
             self._finish(g, out)

@@ -1,0 +1,28 @@
+"""Who writes a topic, from endpoint discovery: the single-writer rule's input.
+
+A topic with one owner (``/clock``, ``sail_state``, ``reflectivity_applied``, ``energy``,
+``reflectivity_cmd``) is contested while discovery reports more than one writer on it.
+Jazzy's message info carries no publisher GID, so a sample cannot be tied to its writer:
+the count is what a node can judge by.
+"""
+
+from rclpy.node import Node
+
+
+def publisher_names(node: Node, topic: str) -> list:
+    """Fully qualified names of the nodes publishing on ``topic``, sorted (one entry per
+    writer: a node with two writers on it is named twice)."""
+    return sorted(i.node_namespace.rstrip("/") + "/" + i.node_name
+                  for i in node.get_publishers_info_by_topic(topic))
+
+
+UNNAMED = "_NODE_NAME_UNKNOWN_"
+"""rmw's node name for an endpoint whose node discovery has not named yet."""
+
+
+def named_writers(node: Node, topic: str) -> list:
+    """:func:`publisher_names` without the writers whose node is not named yet: a node
+    that starts (or restarts) shows its endpoints a moment before its name, and is not a
+    second owner for that moment. (A raw DDS writer that never names a node is not
+    counted: defending against one takes access control, docs/threat-model.md.)"""
+    return [name for name in publisher_names(node, topic) if UNNAMED not in name]
