@@ -10,7 +10,7 @@ supervisor), so that one set of reasons is counted on ``/diagnostics`` across th
 - ``stamp_future``: stamped later than the receiver's simulated time allows;
 - ``stamp_past``: stamped earlier than the receiver's simulated time allows;
 - ``not_unit``: a quaternion that is not of unit length;
-- ``length``: an array of the wrong length;
+- ``length``: an array of the wrong length, or a string longer than its bound;
 - ``second_source``: a command from a second command source (see the plant).
 """
 

@@ -24,6 +24,11 @@ from sail_core.units import NS_PER_S
 from .conversions import stamp_ns
 
 UNIT_QUATERNION_TOL = 1e-5      # | |q| - 1 | allowed on incoming quaternions
+MAX_NAME_CHARS = 255
+"""The bound on a name carried in a message (a command ``source``, a ``plant_run_id``,
+a ``model``), characters: RMW_TOPIC_MAX_NAME_LENGTH, the longest fully qualified name
+ROS 2 gives a topic. A longer one is refused, not kept: the plant keeps each applied
+period's source for late readers (5000 deep), so a 256 kB source was 1.3 GB."""
 
 
 # -- the pieces -------------------------------------------------------------------
@@ -76,6 +81,14 @@ def history_stamp_not_ahead(name: str, t_ns: int, now_ns: int, ahead_ns: int) ->
     return stamp_within(name, t_ns, now_ns, ahead_ns, None)
 
 
+def bounded_name(name: str, value: str, max_chars: int = MAX_NAME_CHARS) -> str:
+    """``value`` if at most ``max_chars`` long, or Refused(length) (naming its length, not
+    quoting it)."""
+    if len(value) > max_chars:
+        raise Refused("length", f"{name} has {len(value)} characters: at most {max_chars}")
+    return value
+
+
 def frame(name: str, frame_id: str, allowed: tuple) -> str:
     if frame_id not in allowed:
         raise Refused("frame", f"{name} = {frame_id!r}: must be one of "
@@ -116,6 +129,7 @@ def reflectivity_command(msg, now_ns: int, ahead_ns: int, behind_ns: int):
     non-zero valid_until not before the stamp.
     """
     frame("header.frame_id", msg.header.frame_id, (frames.DESPUN,))
+    bounded_name("source", msg.source)
     t = stamp_within("header.stamp", valid_stamp_ns("header.stamp", msg.header.stamp), now_ns,
                      ahead_ns, behind_ns)
     until = valid_stamp_ns("valid_until", msg.valid_until)
@@ -136,6 +150,8 @@ def applied_period(msg, max_period_s: float = 1000.0, max_area_m2: float = 1e9):
     ``(start_ns, period_s, switched_area_m2)``, or Refused. Whether the period fits the
     books (in order, no overlap) is the ledger's to say."""
     frame("header.frame_id", msg.header.frame_id, (frames.DESPUN,))
+    bounded_name("source", msg.source)
+    bounded_name("plant_run_id", msg.plant_run_id)
     start = valid_stamp_ns("header.stamp", msg.header.stamp)
     period = in_range("period_s", msg.period_s, 0.0, max_period_s, "s")
     if period == 0.0:
@@ -149,6 +165,7 @@ def sail_state(msg, now_ns: int, ahead_ns: int, behind_ns: int) -> int:
     frame "inertial", the stamp near the receiver's simulated time. Returns the stamp
     (ns) or raises Refused."""
     frame("header.frame_id", msg.header.frame_id, (frames.INERTIAL,))
+    bounded_name("model", msg.model)
     t = stamp_within("header.stamp", valid_stamp_ns("header.stamp", msg.header.stamp), now_ns,
                      ahead_ns, behind_ns)
     unit_quaternion("q_despun_to_inertial", msg.q_despun_to_inertial)

@@ -148,6 +148,35 @@ def _applied_period(seen, period, area, header_stamp, frame):
 test_applied_period_validator = counted(_applied_period)
 
 
+@pytest.mark.parametrize("chars", [256, 256 * 1024])
+def test_a_name_past_its_bound_is_refused_without_quoting_it(chars):
+    """Issue 15: a 256 kB command ``source`` was accepted and kept 5000 periods deep by
+    the plant (about 1.3 GB). Names are bounded at MAX_NAME_CHARS (255, ROS 2's longest
+    topic name); the refusal names the length and does not carry the string."""
+    long_name = "/" + "x" * (chars - 1)
+    ok = "/" + "x" * (validation.MAX_NAME_CHARS - 1)
+    command = ReflectivityCommand(width_rad=1.0, reflectivity_inside=0.0,
+                                  reflectivity_outside=0.9, source=ok)
+    command.header.frame_id = "despun"
+    assert validation.reflectivity_command(command, 0, 0, 0)[1] == 0
+    applied = AppliedReflectivity(period_s=0.1, switched_area_m2=1.0, source=ok,
+                                  plant_run_id=ok)
+    applied.header.frame_id = "despun"
+    assert validation.applied_period(applied)[1] == 0.1
+    state = SailState(model=long_name)
+    state.header.frame_id = "inertial"
+    command.source = long_name
+    applied_run = AppliedReflectivity(period_s=0.1, plant_run_id=long_name)
+    applied_run.header.frame_id = "despun"
+    for field, check in (("source", lambda: validation.reflectivity_command(command, 0, 0, 0)),
+                         ("plant_run_id", lambda: validation.applied_period(applied_run)),
+                         ("model", lambda: validation.sail_state(state, 0, 0, 0))):
+        with pytest.raises(Refused) as refused:
+            check()
+        assert refused.value.reason == "length"
+        assert str(refused.value) == f"{field} has {chars} characters: at most 255"
+
+
 # -- sail_state (the controller) -----------------------------------------------------
 def quaternion():
     unit = st.tuples(*[st.floats(-1, 1)] * 4).filter(lambda q: sum(c * c for c in q) > 1e-3) \
