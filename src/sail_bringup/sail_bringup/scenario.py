@@ -26,7 +26,12 @@ Schema (YAML; every key optional except ``goal``; unknown keys are errors naming
                                     # plant's body IMU remapped onto attitude_estimate)
     max_wall_time_s: 600            # give up after this much wall time
 
-Numbers may be written as expressions of pi (``pi/4``, ``2*pi``).
+Numbers may be written as expressions of pi (``pi/4``, ``2*pi``); an integer is taken
+where a float is meant (``film_radius_m: 40``). ``name`` names the run folder
+(``runs/NAME-TIME``), so it is one folder name: letters, digits, ``_``, ``-``, ``.`` and
+``+``, not starting with ``.`` or ``-``. The node sections take the names the nodes
+declare, each checked against its node's type and range. Files are read by
+:func:`sail_core.safe_yaml.load_yaml_file` (limits on size, depth and aliases).
 
 Several sails in one domain (one plant hosting them all, one /clock; each sail's
 controller and power monitor in its namespace)::
@@ -45,10 +50,14 @@ run that sail must equal.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from sail_controller.core.reorient_action import Strategy, Target, scenario_name
+from sail_core.safe_yaml import YamlFileError, brief, load_yaml_file
+
+from .node_sections import check_node_section, graph_ranges
 
 SAIL_KEYS = {"model", "with_flywheel", "parameters", "goal", "controller", "plant",
              "power_monitor", "estimator"}
@@ -61,6 +70,14 @@ GOAL_KEYS = {"target", "turn_angle_rad", "spin_axis", "sun_angle_rad", "strategy
 TARGETS = {scenario_name(t): int(t) for t in Target}
 STRATEGIES = {scenario_name(s): int(s) for s in Strategy}
 PLANT_RESERVED = {"model", "with_flywheel", "mode", "speed_factor", "control_period_s"}
+RUN_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.+-]{0,99}")
+"""A scenario's name: one folder name (``runs/NAME-TIME``), never a path out of ``runs/``."""
+MAX_WALL_TIME_S = 7 * 86400.0
+"""Longest ``max_wall_time_s``, s: a week. The longest shipped scenario runs for minutes;
+past a week a run is not waited for, it is forgotten."""
+MAX_TIME_ALLOWANCE_S = float(2**31 - 1)
+"""Longest ``goal.time_allowance_s``, s: the goal carries it in a builtin_interfaces
+Duration, whose ``sec`` is an int32."""
 
 
 class ScenarioError(ValueError):
@@ -72,14 +89,14 @@ def parse_number(value, where: str) -> float:
     from sail_core.params import parse_number as parse_text
 
     if isinstance(value, bool) or not isinstance(value, (int, float, str)):
-        raise ScenarioError(f"{where} = {value!r}: must be a number")
+        raise ScenarioError(f"{where} = {brief(value)}: must be a number")
     try:
         out = float(value) if not isinstance(value, str) else parse_text(value)
-    except ValueError:
-        raise ScenarioError(f"{where} = {value!r}: must be a number or an expression "
+    except (ValueError, OverflowError):
+        raise ScenarioError(f"{where} = {brief(value)}: must be a number or an expression "
                             "of pi such as pi/4") from None
     if not math.isfinite(out):
-        raise ScenarioError(f"{where} = {value!r}: must be finite")
+        raise ScenarioError(f"{where} = {brief(value)}: must be finite")
     return out
 
 
@@ -168,8 +185,8 @@ class Scenario:
 
 def _choice(data, key, allowed, where, default):
     value = data.get(key, default)
-    if value not in allowed:
-        raise ScenarioError(f"{where}: '{key}' = {value!r}: must be one of "
+    if isinstance(value, (dict, list)) or value not in allowed:
+        raise ScenarioError(f"{where}: '{key}' = {brief(value)}: must be one of "
                             + ", ".join(repr(a) for a in allowed))
     return value
 
@@ -183,28 +200,30 @@ def _mapping(data, key, where) -> dict:
 
 def load_scenario(path: "str | Path") -> Scenario:
     """Read and validate a scenario file (see the module docstring for the schema)."""
-    import yaml
-
     path = Path(path)
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ScenarioError(f"{path}: cannot read: {exc.strerror}") from None
-    except yaml.YAMLError as exc:
-        raise ScenarioError(f"{path}: not valid YAML: {exc}") from None
+        data = load_yaml_file(path)
+    except YamlFileError as exc:
+        raise ScenarioError(str(exc)) from None
     return scenario_from_mapping(data, path)
 
 
-def scenario_from_mapping(data, path: "Path | None" = None, where: "str | None" = None
-                          ) -> Scenario:
+def scenario_from_mapping(data, path: "Path | None" = None, where: "str | None" = None,
+                          sail_of: "str | None" = None) -> Scenario:
+    """Validate a scenario's mapping; ``sail_of``: the name of the scenario of several
+    sails this one is a sail of (its name is then ``NAME/NS``)."""
     where = where or (str(path) if path else "<scenario>")
     if not isinstance(data, dict):
         raise ScenarioError(f"{where}: must be a mapping with at least a 'goal'")
     unknown = set(data) - TOP_KEYS
     if unknown:
-        raise ScenarioError(f"{where}: unknown key(s) {sorted(unknown)}; allowed: "
+        raise ScenarioError(f"{where}: unknown key(s) {_names(unknown)}; allowed: "
                             f"{sorted(TOP_KEYS)}")
-    name = str(data.get("name", path.stem if path else "scenario"))
+    name = data.get("name", path.stem if path else "scenario")
+    if sail_of is None and (not isinstance(name, str) or not RUN_NAME.fullmatch(name)):
+        raise ScenarioError(f"{where}: 'name' = {brief(name)}{'' if 'name' in data else ' (the file name)'}: "
+                            "must be one folder name of letters, digits, _ - . + (it "
+                            "names the run folder runs/NAME-TIME)")
     if "sails" in data:
         return _several_sails(data, path, where, name)
     if "goal" not in data:
@@ -215,13 +234,14 @@ def scenario_from_mapping(data, path: "Path | None" = None, where: "str | None" 
     for key in ("with_flywheel", "estimator"):
         value = data.get(key, False)
         if not isinstance(value, bool):
-            raise ScenarioError(f"{where}: '{key}' = {value!r}: must be true or false")
+            raise ScenarioError(f"{where}: '{key}' = {brief(value)}: must be true or false")
         setattr(sc, key, value)
-    for key, lo in (("speed_factor", 0.0), ("control_period_s", 0.0), ("max_wall_time_s", 0.0)):
+    for key, (lo, hi) in graph_ranges(MAX_WALL_TIME_S).items():
         if key in data:
             value = parse_number(data[key], f"{where}: '{key}'")
-            if value <= lo:
-                raise ScenarioError(f"{where}: '{key}' = {value!r}: must be > {lo}")
+            if not lo <= value <= hi:
+                raise ScenarioError(f"{where}: '{key}' = {value!r}: must be in "
+                                    f"[{lo!r}, {hi!r}]")
             setattr(sc, key, value)
     sc.parameters = {k: (parse_number(v, f"{where}: parameters.{k}")
                          if not isinstance(v, int) or isinstance(v, bool) else v)
@@ -230,6 +250,11 @@ def scenario_from_mapping(data, path: "Path | None" = None, where: "str | None" 
     sc.controller = _mapping(data, "controller", where)
     sc.power_monitor = _mapping(data, "power_monitor", where)
     sc.plant = _mapping(data, "plant", where)
+    for section in ("controller", "power_monitor", "plant"):
+        try:
+            check_node_section(section, getattr(sc, section))
+        except ValueError as exc:
+            raise ScenarioError(f"{where}: {exc}") from None
     reserved = PLANT_RESERVED & set(sc.plant)
     if reserved:
         raise ScenarioError(f"{where}: plant.{sorted(reserved)[0]} belongs at the top level")
@@ -239,7 +264,7 @@ def scenario_from_mapping(data, path: "Path | None" = None, where: "str | None" 
         raise ScenarioError(f"{where}: 'goal' must be a mapping")
     unknown = set(goal) - GOAL_KEYS
     if unknown:
-        raise ScenarioError(f"{where}: unknown goal key(s) {sorted(unknown)}; allowed: "
+        raise ScenarioError(f"{where}: unknown goal key(s) {_names(unknown)}; allowed: "
                             f"{sorted(GOAL_KEYS)}")
     g = {"target": _choice(goal, "target", tuple(TARGETS), f"{where}: goal", None),
          "strategy": _choice(goal, "strategy", tuple(STRATEGIES), f"{where}: goal",
@@ -251,10 +276,13 @@ def scenario_from_mapping(data, path: "Path | None" = None, where: "str | None" 
     for key in ("turn_angle_rad", "sun_angle_rad", "time_allowance_s"):
         if key in goal:
             g[key] = parse_number(goal[key], f"{where}: goal.{key}")
+    if not 0.0 <= g.get("time_allowance_s", 0.0) <= MAX_TIME_ALLOWANCE_S:
+        raise ScenarioError(f"{where}: goal.time_allowance_s = {g['time_allowance_s']!r}: "
+                            f"must be in [0, {MAX_TIME_ALLOWANCE_S!r}] s (0 = no limit)")
     if "spin_axis" in goal:
         axis = goal["spin_axis"]
         if not (isinstance(axis, list) and len(axis) == 3):
-            raise ScenarioError(f"{where}: goal.spin_axis = {axis!r}: must be a list of 3 "
+            raise ScenarioError(f"{where}: goal.spin_axis = {brief(axis)}: must be a list of 3 "
                                 "numbers (a direction in the inertial frame)")
         g["spin_axis"] = [parse_number(v, f"{where}: goal.spin_axis") for v in axis]
     sector = goal.get("sector_angle_rad", "auto")
@@ -277,20 +305,20 @@ def _several_sails(data: dict, path, where: str, name: str) -> Scenario:
     for ns, own in sails.items():
         at = f"{where}: sails.{ns}"
         if not isinstance(ns, str) or not SAIL_NAME.fullmatch(ns):
-            raise ScenarioError(f"{where}: sails: {ns!r} is not a namespace (letters, digits "
+            raise ScenarioError(f"{where}: sails: {brief(ns)} is not a namespace (letters, digits "
                                 "and _, starting with a letter)")
         own = own or {}
         if not isinstance(own, dict):
             raise ScenarioError(f"{at}: must be a mapping")
         unknown = set(own) - SAIL_KEYS
         if unknown:
-            raise ScenarioError(f"{at}: unknown key(s) {sorted(unknown)}; a sail may give "
+            raise ScenarioError(f"{at}: unknown key(s) {_names(unknown)}; a sail may give "
                                 f"{sorted(SAIL_KEYS)} (the others are the graph's)")
         merged = {**graph, "name": f"{name}/{ns}"}
         for key, value in own.items():
             both = isinstance(value, dict) and isinstance(graph.get(key), dict)
             merged[key] = {**graph[key], **value} if both else value
-        vehicles[ns] = scenario_from_mapping(merged, path, where=at)
+        vehicles[ns] = scenario_from_mapping(merged, path, where=at, sail_of=name)
     first = next(iter(vehicles.values()))
     sc = Scenario(name=name, path=path, description=str(data.get("description", "")),
                   mode=first.mode, speed_factor=first.speed_factor,
@@ -338,3 +366,9 @@ def _check_sail_parameters(values: dict, where: str) -> None:
         SailParameters.from_mapping(values)
     except ParameterError as exc:
         raise ScenarioError(f"{where}: parameters: {exc}") from None
+
+
+def _names(keys) -> str:
+    """Keys for a message, sorted as text (a file's keys may be of any type)."""
+    return brief(sorted(str(k) for k in keys))
+

@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
+from .safe_yaml import brief, load_yaml_file
 from .units import TWO_PI
 
 
@@ -40,7 +41,8 @@ class ParameterError(ValueError):
         self.key = key
         self.value = value
         self.allowed = allowed
-        super().__init__(f"parameter '{key}' = {value!r} is invalid: allowed {allowed}")
+        super().__init__(f"parameter {brief(str(key))} = {brief(value)} is invalid: "
+                         f"allowed {allowed}")
 
 
 def _p(default, unit: str, description: str, *, lo=None, hi=None,
@@ -211,12 +213,10 @@ class SailParameters:
                   ) -> "SailParameters":
         """Load a set from a YAML file holding ``name: value`` pairs.
 
-        The file may also hold them under a top-level ``parameters:`` key.
+        The file may also hold them under a top-level ``parameters:`` key. A file that
+        cannot be read as YAML raises :class:`sail_core.safe_yaml.YamlFileError`.
         """
-        import yaml  # only needed at this boundary
-
-        text = Path(path).read_text(encoding="utf-8")
-        data = yaml.safe_load(text) or {}
+        data = load_yaml_file(Path(path)) or {}
         if isinstance(data, Mapping) and set(data) == {"parameters"}:
             data = data["parameters"] or {}
         try:
@@ -275,7 +275,10 @@ def _check_one(f: dataclasses.Field, value: Any):
                 raise ParameterError(f.name, value, spec.allowed())
         value = int(value)
     else:
-        value = float(value)
+        try:
+            value = float(value)
+        except OverflowError:            # an integer past the largest float
+            raise ParameterError(f.name, value, spec.allowed()) from None
         if not math.isfinite(value):
             raise ParameterError(f.name, value, spec.allowed())
     if spec.lo is not None and (value < spec.lo or (spec.lo_open and value == spec.lo)):
@@ -300,11 +303,17 @@ def parse_assignment(text: str) -> "tuple[str, float]":
 
 
 def parse_number(raw: str) -> float:
-    """A float, or a simple multiple/fraction of pi: ``pi``, ``pi/4``, ``2*pi``, ``0.5pi``."""
+    """A float, or a simple multiple/fraction of pi: ``pi``, ``pi/4``, ``2*pi``, ``0.5pi``.
+
+    Raises ValueError for anything else, a division by zero (``pi/0``) included.
+    """
     s = raw.replace(" ", "").lower()
     if "pi" not in s:
         return float(s)
     num, _, den = s.partition("/")
     num = num.replace("*", "").replace("pi", "")
     factor = 1.0 if num in ("", "+") else (-1.0 if num == "-" else float(num))
-    return factor * math.pi / (float(den) if den else 1.0)
+    divisor = float(den) if den else 1.0
+    if divisor == 0.0:
+        raise ValueError(f"{raw!r}: division by zero")
+    return factor * math.pi / divisor

@@ -1,6 +1,10 @@
 """ROS parameters of the nodes: every SailParameters field, and each node's own,
 declared with description, unit and range, and validated at start-up.
 
+An integer is taken where a float is meant and a whole float where an integer is
+(``film_radius_m: 40`` in a parameter file, ``-p film_radius_m:=40``, or a set at run
+time), as rclpy's typed parameters would otherwise refuse them.
+
 They are read-only: a node builds its model and loops from them once, so a change
 at run time could not be applied and is refused by the parameter service (rclpy's
 "read-only parameter" reason) rather than silently accepted. Restart a node with a
@@ -18,6 +22,7 @@ from rcl_interfaces.msg import (
     SetParametersResult,
 )
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 
 from sail_core.params import ParameterError, SailParameters
 
@@ -33,6 +38,47 @@ def _descriptor(spec) -> ParameterDescriptor:
         desc.floating_point_range = [FloatingPointRange(
             from_value=float(spec.lo), to_value=float(spec.hi), step=0.0)]
     return desc
+
+
+def _number_as(value, default):
+    """``value`` as the type of ``default`` when it is the same number (an int for a
+    float, a whole float for an int); otherwise ``value`` unchanged."""
+    if isinstance(value, bool) or isinstance(default, bool):
+        return value
+    if isinstance(default, float) and isinstance(value, int):
+        try:
+            return float(value)
+        except OverflowError:
+            return value
+    if isinstance(default, int) and isinstance(value, float) and value.is_integer():
+        return int(value)
+    return value
+
+
+def _declare(node: Node, name: str, default, descriptor: ParameterDescriptor):
+    """``node.declare_parameter``, its override (``--params-file``, ``-p``) first taken
+    as the type of ``default`` (:func:`_number_as`); returns the value."""
+    # rclpy keeps a node's overrides in Node._parameter_overrides (no public accessor in
+    # rclpy 7), and refuses one of another type than the default's at declaration.
+    overrides = getattr(node, "_parameter_overrides", {})
+    if name in overrides:
+        value = _number_as(overrides[name].value, default)
+        if value is not overrides[name].value:
+            overrides[name] = Parameter(name, value=value)
+    if not getattr(node, "_sail_numbers_as_declared", False):
+        node.add_pre_set_parameters_callback(
+            lambda params: [_as_declared(node, p) for p in params])
+        node._sail_numbers_as_declared = True
+    return node.declare_parameter(name, default, descriptor).value
+
+
+def _as_declared(node: Node, param: Parameter) -> Parameter:
+    """A parameter set at run time, its number taken as the declared type."""
+    if not node.has_parameter(param.name):
+        return param
+    declared = node.get_parameter(param.name).value
+    value = _number_as(param.value, declared)
+    return param if value is param.value else Parameter(param.name, value=value)
 
 
 def declare_sail_parameters(node: Node, names=None, prefix: str = "",
@@ -53,8 +99,7 @@ def declare_sail_parameters(node: Node, names=None, prefix: str = "",
             continue
         default = defaults.get(spec.name, spec.default)
         default = int(default) if spec.kind == "int" else float(default)
-        values[spec.name] = node.declare_parameter(
-            prefix + spec.name, default, _descriptor(spec)).value
+        values[spec.name] = _declare(node, prefix + spec.name, default, _descriptor(spec))
     try:
         params = SailParameters.from_mapping(values)
     except ParameterError as exc:
@@ -90,7 +135,7 @@ def declare_node_parameters(node: Node, specs, settable=(), on_set=None) -> dict
         elif allowed is not None and isinstance(default, int) and not isinstance(default, bool):
             desc.integer_range = [IntegerRange(from_value=int(allowed[0]),
                                                to_value=int(allowed[1]), step=1)]
-        value = node.declare_parameter(name, default, desc).value
+        value = _declare(node, name, default, desc)
         check_node_parameter(name, value, allowed)
         values[name] = value
     if settable:

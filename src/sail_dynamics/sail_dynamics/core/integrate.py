@@ -18,7 +18,13 @@ TURN_STEP_S = 1.0
 the 1e-9 relative level (checked in test_turns); events are located exactly."""
 
 MAX_TURN_TIME_S = 1.0e7
-"""A turn that has not reached its target after this long is reported as an error, s."""
+"""A turn that has not reached its target after this long is reported as an error, s
+(the default of :func:`integrate_to_event`'s ``max_time_s``)."""
+
+
+class TurnNotReached(ValueError):
+    """The integration did not reach its event within its ``max_time_s``: the inputs give
+    a turn too slow to compute (a vanishing torque) or one that never arrives."""
 
 ROOT_MAX_ITER = 200
 """Iterations of :func:`find_root` before it gives up (it converges in far fewer)."""
@@ -73,11 +79,12 @@ def find_root(g: Callable[[float], float], lo: float, hi: float,
 
 def integrate_to_event(f: Callable, t0: float, x0: np.ndarray,
                        event: Callable[[float, np.ndarray], float],
-                       step_s: float = TURN_STEP_S):
+                       step_s: float = TURN_STEP_S, max_time_s: float = MAX_TURN_TIME_S):
     """Integrate ``dx/dt = f(t, x)`` from ``(t0, x0)`` until ``event(t, x)`` rises to 0.
 
     ``event(t0, x0)`` must be negative. The last RK4 step is shortened so that the
-    event function of the RK4 solution is zero to root-finding precision.
+    event function of the RK4 solution is zero to root-finding precision. Raises
+    :class:`TurnNotReached` once more than ``max_time_s`` has been integrated.
 
     Returns
     -------
@@ -100,8 +107,8 @@ def integrate_to_event(f: Callable, t0: float, x0: np.ndarray,
         t, x, g = t + step_s, x_new, g_new
         times.append(t)
         states.append(x)
-        if t - t0 > MAX_TURN_TIME_S:
-            raise RuntimeError(f"the turn did not reach its target within {MAX_TURN_TIME_S} s")
+        if t - t0 > max_time_s:
+            raise TurnNotReached(f"the turn did not reach its target within {max_time_s} s")
 
 
 def rk4_held_input(f: Callable, t_s: float, x: np.ndarray, dt_s: float) -> np.ndarray:

@@ -26,6 +26,7 @@ from sail_core.params import ParameterError, SailParameters
 
 from .integrate import (
     ANGLE_XTOL_RAD,
+    MAX_TURN_TIME_S,
     SWITCH_XTOL_S,
     TURN_STEP_S,
     find_root,
@@ -87,19 +88,21 @@ class TurnResult:
     cumulative_energy_j: np.ndarray
 
 
-def turn_without_flywheel(params: SailParameters, step_s: float = TURN_STEP_S) -> TurnResult:
+def turn_without_flywheel(params: SailParameters, step_s: float = TURN_STEP_S,
+                          max_time_s: float = MAX_TURN_TIME_S) -> TurnResult:
     """Turn the sail by ``params.turn_angle_rad`` about OM from rest, eqs (7)-(21).
 
     The paper's sector (lambda = ``sector_angle_rad``, N2 in N1) is switched for the
     whole turn; eq (7) with cos^3(theta) of eq (12) is integrated by RK4 and stopped
-    exactly at theta1 = turn_angle_rad; eq (20) is integrated alongside.
+    exactly at theta1 = turn_angle_rad; eq (20) is integrated alongside. A turn not done
+    within ``max_time_s`` raises :class:`.integrate.TurnNotReached`.
     """
     u = TorqueInput.from_pattern(paper_pattern(params), params)
     target = params.turn_angle_rad
     times, states = integrate_to_event(
         lambda t, x: derivative_without_flywheel(t, x, u, params), 0.0,
         np.array([0.0, 0.0, params.spin_rate_rad_s, 0.0]),
-        lambda t, x: x[0] - target, step_s)
+        lambda t, x: x[0] - target, step_s, max_time_s)
     theta1 = states[:, 0]
     cos_theta = np.clip(cos_sun_angle(theta1, params), -1.0, 1.0)
     beta = np.array([tangential_axis_angle_rad(v, params) for v in theta1])
@@ -159,8 +162,8 @@ class FlywheelTurnResult:
     cumulative_energy_j: np.ndarray
 
 
-def turn_with_flywheel(params: SailParameters, step_s: float = TURN_STEP_S
-                       ) -> FlywheelTurnResult:
+def turn_with_flywheel(params: SailParameters, step_s: float = TURN_STEP_S,
+                       max_time_s: float = MAX_TURN_TIME_S) -> FlywheelTurnResult:
     """Turn the sail with the compensating flywheel, eqs (7), (21), (22)-(40).
 
     Reconstructed procedure (the paper's eq (41) is missing; each choice is marked
@@ -179,7 +182,9 @@ def turn_with_flywheel(params: SailParameters, step_s: float = TURN_STEP_S
        turns at the limit rate until the total rotation of the attitude J, eq (38),
        reaches turn_angle_rad.
 
-    Energy is eq (21) times the control time (the sector is switched throughout).
+    Energy is eq (21) times the control time (the sector is switched throughout). A
+    control phase that lasts more than ``max_time_s`` raises
+    :class:`.integrate.TurnNotReached`.
     """
     # Choice: the control phase ends where omega_sail reaches its limit (the paper's
     # text after (29)), with the triangle solved quasi-statically at each tilt.
@@ -193,10 +198,10 @@ def turn_with_flywheel(params: SailParameters, step_s: float = TURN_STEP_S
     def control_phase(t_switch: float):
         t1, x1 = integrate_to_event(
             lambda t, x: derivative_with_flywheel(t, x, drive, params),
-            0.0, np.zeros(3), lambda t, x: t - t_switch, step_s)
+            0.0, np.zeros(3), lambda t, x: t - t_switch, step_s, max_time_s)
         t2, x2 = integrate_to_event(
             lambda t, x: derivative_with_flywheel(t, x, brake, params),
-            t1[-1], x1[-1], lambda t, x: -x[1], step_s)
+            t1[-1], x1[-1], lambda t, x: -x[1], step_s, max_time_s)
         return np.concatenate((t1, t2[1:])), np.concatenate((x1, x2[1:]))
 
     def overshoot(t_switch: float) -> float:

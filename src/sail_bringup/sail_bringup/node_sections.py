@@ -1,0 +1,73 @@
+"""The node sections of a scenario (``plant:``, ``controller:``, ``power_monitor:``) and
+its graph numbers, checked against what the nodes declare, before any process starts: a
+misspelt name or a value of the wrong type is named, not ignored by the node or found
+only when it exits."""
+
+from __future__ import annotations
+
+import math
+
+from sail_controller.core.model import MODEL_PARAMETER_NAMES
+from sail_controller.nodes import controller_node, power_monitor_node
+from sail_core.params import ParameterError, SailParameters
+from sail_core.safe_yaml import brief
+from sail_dynamics.nodes import plant_node
+from sail_ros_common.parameters import check_node_parameter
+def graph_ranges(max_wall_time_s: float) -> dict:
+    """``{key: (lo, hi)}`` of a scenario's graph numbers: the plant's own ranges for its
+    period and speed factor, and (1 s, ``max_wall_time_s``) for ``max_wall_time_s``."""
+    plant = {name: allowed for name, _, _, allowed in plant_node.NODE_PARAMETERS}
+    return {"speed_factor": plant["speed_factor"],
+            "control_period_s": plant["control_period_s"],
+            "max_wall_time_s": (1.0, max_wall_time_s)}
+
+
+def check_node_section(section: str, values: dict) -> None:
+    """Raise ValueError, naming the key, unless every value of a scenario's node section
+    (``plant``, ``controller``, ``power_monitor``) is a parameter the node declares, of
+    its declared type and in its range; the plant and the controller also take sail
+    parameters (checked by SailParameters)."""
+    specs, sail_names = {
+        "plant": (plant_node.NODE_PARAMETERS, {s.name for s in SailParameters.specs()}),
+        "controller": (controller_node.NODE_PARAMETERS, set(MODEL_PARAMETER_NAMES)),
+        "power_monitor": (power_monitor_node.NODE_PARAMETERS, set())}[section]
+    declared = {name: (default, allowed) for name, default, _, allowed in specs}
+    for key, value in values.items():
+        at = f"{section}.{key}" if isinstance(key, str) and key.isidentifier() \
+            else f"{section}: {brief(key)}"
+        if key == "use_sim_time":
+            continue
+        if key in sail_names and key not in declared:
+            try:
+                SailParameters.from_mapping({key: value})
+            except ParameterError as exc:
+                raise ValueError(f"{section}: {exc}") from None
+            continue
+        if key not in declared:
+            raise ValueError(f"{at}: the {section} node has no such parameter; it has "
+                                f"{', '.join(sorted(set(declared) | sail_names))}")
+        default, allowed = declared[key]
+        if not _same_kind(value, default):
+            raise ValueError(f"{at} = {brief(value)}: must be "
+                                f"{_kind_name(default)}")
+        try:
+            check_node_parameter(key, value, allowed)
+        except ParameterError as exc:
+            raise ValueError(f"{section}: {exc}") from None
+
+
+def _same_kind(value, default) -> bool:
+    """``value`` can stand for a node parameter whose default is ``default`` (an integer
+    where a float is meant, a whole float where an integer is)."""
+    if isinstance(default, bool) or isinstance(value, bool):
+        return isinstance(default, bool) and isinstance(value, bool)
+    if isinstance(default, float):
+        return isinstance(value, float) and math.isfinite(value) or isinstance(value, int)
+    if isinstance(default, int):
+        return isinstance(value, int) or (isinstance(value, float) and value.is_integer())
+    return isinstance(value, type(default))
+
+
+def _kind_name(default) -> str:
+    return {bool: "true or false", float: "a number", int: "an integer",
+            str: "a string"}.get(type(default), f"a {type(default).__name__}")
