@@ -13,6 +13,8 @@ NATIVE_SETUP="${SAIL_NATIVE_SETUP:-/opt/ros/jazzy/setup.bash}"
 
 say()  { printf '[sail] %s\n' "$*" >&2; }
 die()  { printf '[sail] error: %s\n' "$*" >&2; exit 1; }
+# A mistake on the command line: one line naming it, exit 2 (as every tool's own errors).
+misuse() { printf '[sail] error: %s\n' "$*" >&2; exit 2; }
 
 usage() {
   cat <<'EOF'
@@ -235,8 +237,8 @@ package_prefix() {
 run_exe() {
   local pkg="$1" exe="$2" prefix
   shift 2
-  prefix="$(package_prefix "$pkg")" || die "no package '$pkg' in the workspace"
-  [[ -x "$prefix/lib/$pkg/$exe" ]] || die "package '$pkg' has no executable '$exe' (have: $(ls "$prefix/lib/$pkg" 2>/dev/null | tr '\n' ' '))"
+  prefix="$(package_prefix "$pkg")" || misuse "no package '$pkg' in the workspace"
+  [[ "$exe" != */* && -x "$prefix/lib/$pkg/$exe" ]] || misuse "package '$pkg' has no executable '$exe' (have: $(ls "$prefix/lib/$pkg" 2>/dev/null | tr '\n' ' '))"
   exec "$prefix/lib/$pkg/$exe" "$@"
 }
 
@@ -260,14 +262,14 @@ case "$cmd" in
   demo)   prepare; run_exe sail_bringup run_scenario --demo "$@" ;;
   launch) prepare; run_exe sail_bringup launch "$@" ;;
   node)
-    [[ $# -ge 2 ]] || die "usage: ./sail node PACKAGE EXECUTABLE [ARGS...]"
+    [[ $# -ge 2 ]] || misuse "usage: ./sail node PACKAGE EXECUTABLE [ARGS...]"
     prepare
     run_exe "$@"
     ;;
   exec)
-    [[ $# -ge 1 ]] || die "usage: ./sail exec COMMAND [ARGS...]"
+    [[ $# -ge 1 ]] || misuse "usage: ./sail exec COMMAND [ARGS...]"
     prepare
     exec "$@"
     ;;
-  *) usage >&2; die "unknown command '$cmd'" ;;
+  *) misuse "unknown command '$cmd' (./sail --help lists them)" ;;
 esac

@@ -280,9 +280,9 @@ def run_until_signal(graph: Graph, stop: list, poll_s: float = 0.2) -> int:
 
 
 def main(argv=None) -> int:
-    import argparse
+    from sail_tools.cli import ArgumentParser, fail
 
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = ArgumentParser(prog="launch", description=__doc__.split("\n\n")[0])
     parser.add_argument("launch_file", nargs="?", default=None,
                         help="FILE.launch.yaml in ros2 launch's YAML frontend (default: the "
                         "installed share/sail_bringup/launch/sail.launch.yaml)")
@@ -292,6 +292,8 @@ def main(argv=None) -> int:
     parser.add_argument("--timeout", type=float, default=20.0,
                         help="seconds to wait for the graph to come up")
     args = parser.parse_args(argv)
+    if not 0.0 < args.timeout <= 3600.0:
+        parser.error(f"--timeout = {args.timeout}: must be in (0, 3600] s")
     from .launch_file import LaunchFileError, load_launch_file, parse_launch_arguments
     from .paths import launch_file
 
@@ -302,11 +304,9 @@ def main(argv=None) -> int:
         specs = load_launch_file(args.launch_file or launch_file(),
                                  parse_launch_arguments(args.arguments))
     except LaunchFileError as exc:
-        print(f"launch: {exc}", file=sys.stderr)
-        return 2
+        fail(parser.prog, exc)
     if not specs:
-        print("launch: the launch file starts no node with these arguments", file=sys.stderr)
-        return 2
+        fail(parser.prog, "the launch file starts no node with these arguments")
     stop = _catch_stop_signals()  # before any child exists, so no signal is missed
     graph = Graph(specs, log_dir=args.log_dir).start()
     try:

@@ -196,15 +196,13 @@ def _node_spec(node: dict, variables: dict, where: str) -> "NodeSpec | None":
 def load_launch_file(path: "str | Path", arguments: "dict | None" = None) -> list:
     """The nodes ``path`` starts with these launch ``arguments``, as NodeSpecs in the
     file's order; raises LaunchFileError naming the file and what is wrong."""
-    import yaml
+    from sail_core.safe_yaml import YamlFileError, load_yaml_file
 
     path = Path(path)
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise LaunchFileError(f"{path}: cannot read: {exc.strerror}") from None
-    except yaml.YAMLError as exc:
-        raise LaunchFileError(f"{path}: not YAML: {exc}") from None
+        data = load_yaml_file(path)
+    except YamlFileError as exc:
+        raise LaunchFileError(str(exc)) from None
     if not isinstance(data, dict) or set(data) != {"launch"} or not isinstance(data["launch"],
                                                                               list):
         raise LaunchFileError(f"{path}: must be a mapping with one key, 'launch', holding "

@@ -5,16 +5,20 @@ summary as JSON and writes ``cases.csv``, ``summary.json`` and ``campaign.png``.
 
 from __future__ import annotations
 
-import argparse
 import json
+import os
 import sys
 import time
-from pathlib import Path
 
 from sail_controller.supervision.goal_supervisor import SupervisorSettings
 from sail_tools import montecarlo
+from sail_tools.cli import ArgumentParser, CliError, output_dir
 
 from .scenario import ScenarioError, load_scenario
+
+MAX_CASES = 100_000
+"""Most cases of one campaign: a case flies a whole turn (about a second of a core), so
+this is a day of a 2-core machine; more is a typing slip, not a campaign."""
 
 
 def campaign_of(scenario, seed: int) -> montecarlo.Campaign:
@@ -28,9 +32,10 @@ def campaign_of(scenario, seed: int) -> montecarlo.Campaign:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="sail montecarlo", description=__doc__.splitlines()[0])
+    parser = ArgumentParser(prog="sail montecarlo", description=__doc__.splitlines()[0])
     parser.add_argument("scenario", help="a scenario file (scenarios/*.yaml)")
-    parser.add_argument("--cases", type=int, default=100, help="number of cases (100)")
+    parser.add_argument("--cases", type=int, default=100,
+                        help=f"number of cases (100; at most {MAX_CASES})")
     parser.add_argument("--seed", type=int, default=0, help="campaign seed (0)")
     where = parser.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, default=0,
@@ -38,15 +43,19 @@ def main(argv=None) -> int:
     where.add_argument("--scheduler", help="a Dask scheduler's address, tcp://HOST:8786")
     parser.add_argument("--output", default=None, help="directory (runs/montecarlo-NAME)")
     args = parser.parse_args(argv)
-    if args.cases < 1:
-        parser.error(f"--cases = {args.cases}: must be at least 1")
+    if not 1 <= args.cases <= MAX_CASES:
+        parser.error(f"--cases = {args.cases}: must be in [1, {MAX_CASES}]")
     if args.seed < 0:
         parser.error(f"--seed = {args.seed}: must be >= 0")
-    if args.workers < 0:
-        parser.error(f"--workers = {args.workers}: must be >= 0")
+    if not 0 <= args.workers <= (os.cpu_count() or 1):
+        # More local processes than cores only slow a campaign (and thousands of them
+        # exhaust the machine); a Dask cluster is the way to more.
+        parser.error(f"--workers = {args.workers}: must be in [0, {os.cpu_count() or 1}] "
+                     "(the cores of this machine; 0 = all)")
     try:
         scenario = load_scenario(args.scenario)
-    except (OSError, ScenarioError) as exc:
+        out = output_dir(args.output or f"runs/montecarlo-{scenario.name}")
+    except (ScenarioError, CliError) as exc:
         parser.error(str(exc))
     campaign = campaign_of(scenario, args.seed)
     start = time.perf_counter()
@@ -54,7 +63,6 @@ def main(argv=None) -> int:
         rows = montecarlo.run_dask(campaign, args.cases, args.scheduler)
     else:
         rows = montecarlo.run_local(campaign, args.cases, args.workers or None)
-    out = Path(args.output or f"runs/montecarlo-{scenario.name}")
     paths = montecarlo.write(rows, out, f"{scenario.name}: {args.cases} cases, seed {args.seed}")
     result = {"scenario": scenario.name, "seed": args.seed,
               "wall_time_s": time.perf_counter() - start, **montecarlo.summary(rows), **paths}

@@ -13,6 +13,8 @@ from sail_core.params import ParameterError, SailParameters
 from sail_core.safe_yaml import brief
 from sail_dynamics.nodes import plant_node
 from sail_ros_common.parameters import check_node_parameter
+
+
 def graph_ranges(max_wall_time_s: float) -> dict:
     """``{key: (lo, hi)}`` of a scenario's graph numbers: the plant's own ranges for its
     period and speed factor, and (1 s, ``max_wall_time_s``) for ``max_wall_time_s``."""

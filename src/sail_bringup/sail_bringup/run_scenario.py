@@ -8,7 +8,6 @@ controller's result, whose energy is the power monitor's books over DDS.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import signal
@@ -28,6 +27,7 @@ from sail_msgs.action import Reorient
 from sail_ros_common import qos
 from sail_ros_common.conversions import PHASE_NAMES, stamp_ns
 from sail_ros_common.diagnostics import status_name
+from sail_tools.cli import ArgumentParser, CliError, fail, output_dir
 
 from .launch import (
     Graph,
@@ -120,6 +120,7 @@ def expected_turn_time_s(sc: Scenario) -> "float | None":
         return sc.goal.get("time_allowance_s") or None
     from sail_core.params import SailParameters
     from sail_dynamics.core.turns import turn_with_flywheel, turn_without_flywheel
+    from sail_tools.paper_cli import MAX_PAPER_TURN_TIME_S
 
     params = SailParameters.from_mapping(sc.parameters)
     if sc.goal.get("target") == "turn_angle":
@@ -128,7 +129,7 @@ def expected_turn_time_s(sc: Scenario) -> "float | None":
         params = params.replace(sector_angle_rad=sc.goal["sector_angle_rad"])
     try:
         turn = turn_with_flywheel if sc.with_flywheel else turn_without_flywheel
-        return turn(params).turn_time_s
+        return turn(params, max_time_s=MAX_PAPER_TURN_TIME_S).turn_time_s
     except (ValueError, ArithmeticError):
         return None
 
@@ -315,7 +316,7 @@ def _raise_interrupted(signum, _frame):
 def main(argv=None) -> int:
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, _raise_interrupted)
-    parser = argparse.ArgumentParser(prog="./sail run", description=__doc__.split("\n\n")[0])
+    parser = ArgumentParser(prog="./sail run", description=__doc__.split("\n\n")[0])
     parser.add_argument("scenario", nargs="?", help="SCENARIO.yaml (a path, or a name in "
                         "scenarios/)")
     parser.add_argument("--demo", action="store_true",
@@ -331,8 +332,10 @@ def main(argv=None) -> int:
                         "the Foxglove WebSocket protocol (open ws://127.0.0.1:PORT in "
                         "Foxglove; layout docs/foxglove/sail.json)")
     parser.add_argument("--live-port", type=int, default=LIVE_PORT,
-                        help=f"the port of --live (default {LIVE_PORT})")
+                        help=f"the port of --live (1-65535, default {LIVE_PORT})")
     args = parser.parse_args(argv)
+    if not 1 <= args.live_port <= 65535:
+        parser.error(f"--live-port = {args.live_port}: must be a port, 1-65535")
     if args.demo:
         path = scenarios_dir() / DEMO_SCENARIO
     elif args.scenario:
@@ -341,11 +344,12 @@ def main(argv=None) -> int:
         parser.error("give a SCENARIO.yaml (or --demo)")
     try:
         sc = load_scenario(path)
-    except ScenarioError as exc:
-        print(f"run: {exc}", file=sys.stderr)
-        return 2
-    run_dir = Path(args.output) if args.output else \
-        Path("runs") / f"{sc.name}-{time.strftime('%Y%m%d-%H%M%S')}"
+        # The scenario's name is one folder name (scenario.RUN_NAME), so the default run
+        # folder stays inside runs/; --output is the user's own choice of folder.
+        run_dir = output_dir(args.output) if args.output else output_dir(
+            Path("runs") / f"{sc.name}-{time.strftime('%Y%m%d-%H%M%S')}", "the run folder")
+    except (ScenarioError, CliError) as exc:
+        fail("run", exc)
     progress = Progress(enabled=not (args.quiet or args.json),
                         expected_time_s=None if (args.quiet or args.json)
                         else expected_turn_time_s(sc))

@@ -221,9 +221,10 @@ def scenario_from_mapping(data, path: "Path | None" = None, where: "str | None" 
                             f"{sorted(TOP_KEYS)}")
     name = data.get("name", path.stem if path else "scenario")
     if sail_of is None and (not isinstance(name, str) or not RUN_NAME.fullmatch(name)):
-        raise ScenarioError(f"{where}: 'name' = {brief(name)}{'' if 'name' in data else ' (the file name)'}: "
-                            "must be one folder name of letters, digits, _ - . + (it "
-                            "names the run folder runs/NAME-TIME)")
+        origin = "" if "name" in data else " (the file name)"
+        raise ScenarioError(f"{where}: 'name' = {brief(name)}{origin}: must be one folder "
+                            "name of letters, digits, _ - . + (it names the run folder "
+                            "runs/NAME-TIME)")
     if "sails" in data:
         return _several_sails(data, path, where, name)
     if "goal" not in data:

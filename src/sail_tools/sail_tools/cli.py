@@ -59,3 +59,12 @@ def output_dir(path: "str | Path", what: str = "--output") -> Path:
         raise CliError(f"{what} {brief(str(path))}: not a usable path: {exc}") from None
     return path
 
+
+
+def exit_status(main, argv) -> int:
+    """``main(argv)``'s exit status, whether returned or raised as SystemExit (for
+    callers that run a command in-process, as the tests do)."""
+    try:
+        return main(argv)
+    except SystemExit as exc:
+        return exc.code if isinstance(exc.code, int) else 1

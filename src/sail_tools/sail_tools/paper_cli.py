@@ -7,6 +7,10 @@ Without overrides the rows are computed at the paper's sector angles and shown b
 the paper's values with the relative deviation. With ``--set`` or ``--params`` the rows
 are ours alone: at the paper's three sector angles while ``sector_angle_rad`` keeps its
 default (pi), else in one row at the value given.
+
+Every input ends: a sector narrower than :data:`MIN_SECTOR_ANGLE_RAD`, or parameters
+whose turn would last more than :data:`MAX_PAPER_TURN_TIME_S`, are refused with one line
+naming them (exit 2), as is any value the paper's equations cannot take.
 """
 
 from __future__ import annotations
@@ -18,11 +22,26 @@ import sys
 from pathlib import Path
 
 from sail_core.params import ParameterError, SailParameters, parse_assignment
+from sail_core.safe_yaml import YamlFileError
 from sail_dynamics.core import film
+from sail_dynamics.core.integrate import TurnNotReached
 from sail_dynamics.core.momentum_triangle import momentum_triangle, tilt_for_sail_rate_rad
 from sail_dynamics.core.turns import turn_with_flywheel, turn_without_flywheel
 
 from . import figures
+from .cli import ArgumentParser, CliError, fail, output_dir
+
+MIN_SECTOR_ANGLE_RAD = 0.01
+"""Narrowest sector the paper tools compute, rad. Eq (7)'s torque is proportional to
+lambda, so a turn lasts as lambda^(-1/2): Table 1's 1 rad turn takes 12 000 s at 0.01
+rad, a few seconds of RK4 at TURN_STEP_S; at 1e-300 rad it would take 1e153 s, and the
+tools would never end."""
+
+MAX_PAPER_TURN_TIME_S = 20000.0
+"""Longest turn (or control phase, with the flywheel) the paper tools integrate, s:
+fifteen times the paper's longest (Table 1, lambda = pi/4: 1355 s). Parameters that
+give a longer one (a vanishing torque: little sunlight, a sun near the film's plane, a
+sail of huge inertia) are refused instead of integrated for minutes."""
 
 PAPER_TABLE1 = (
     # Paper, Table 1: lambda (rad), turn time (s), |change of omega_s| (rad/s), energy (J).
@@ -49,16 +68,28 @@ _LAMBDA_NAMES = {math.pi: "pi", math.pi / 2: "pi/2", math.pi / 4: "pi/4"}
 FIGURE_NAMES = ("film", "tables", "all")
 
 
+def check_computable(params: SailParameters) -> None:
+    """Raise :class:`ParameterError` for a sector narrower than
+    :data:`MIN_SECTOR_ANGLE_RAD` (the turn scripts would not end)."""
+    if params.sector_angle_rad < MIN_SECTOR_ANGLE_RAD:
+        raise ParameterError("sector_angle_rad", params.sector_angle_rad,
+                             f"at least MIN_SECTOR_ANGLE_RAD = {MIN_SECTOR_ANGLE_RAD} rad in "
+                             "the paper tools (a narrower sector turns the sail too slowly "
+                             "to compute)")
+
+
 def table1_row(params: SailParameters) -> dict:
     """One Table 1 row (SI units) from :func:`turn_without_flywheel`."""
-    r = turn_without_flywheel(params)
+    check_computable(params)
+    r = turn_without_flywheel(params, max_time_s=MAX_PAPER_TURN_TIME_S)
     return {"sector_angle_rad": params.sector_angle_rad, "turn_time_s": r.turn_time_s,
             "energy_j": r.energy_j, "spin_rate_change_rad_s": r.spin_rate_change_rad_s}
 
 
 def table2_row(params: SailParameters) -> dict:
     """One Table 2 row (SI units) from :func:`turn_with_flywheel`."""
-    r = turn_with_flywheel(params)
+    check_computable(params)
+    r = turn_with_flywheel(params, max_time_s=MAX_PAPER_TURN_TIME_S)
     return {"sector_angle_rad": params.sector_angle_rad, "control_time_s": r.control_time_s,
             "turn_time_s": r.turn_time_s, "energy_j": r.energy_j}
 
@@ -232,8 +263,24 @@ def write_tables_figure(report: dict, output_dir: Path) -> Path:
     return figures.save(fig, output_dir / "paper_tables.png")
 
 
+def computed(prog: str, compute, given: "list[str]"):
+    """``compute()``, or exit 2 with one line when the paper's equations cannot take the
+    parameters ``given`` (``NAME=VALUE`` texts, or the file they came from)."""
+    values = ", ".join(given) or "the paper's values"
+    try:
+        return compute()
+    except ParameterError as exc:
+        fail(prog, exc)
+    except TurnNotReached:
+        fail(prog, f"with {values}: the turn would last more than MAX_PAPER_TURN_TIME_S = "
+             f"{MAX_PAPER_TURN_TIME_S} s (the torque of eq (7) is too small); these tools "
+             "compute none so long")
+    except (ArithmeticError, ValueError) as exc:
+        fail(prog, f"with {values}: the paper's equations cannot be evaluated ({exc})")
+
+
 def _parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="sail paper", description=__doc__.split("\n\n")[0])
+    ap = ArgumentParser(prog="sail paper", description=__doc__.split("\n\n")[0])
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                     help="override a parameter (repeatable; pi expressions allowed)")
@@ -250,17 +297,20 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     """Entry point; returns the exit status (0 ok, 2 bad parameters)."""
     args = _parser().parse_args(argv)
+    prog = "sail paper"
     try:
         params = SailParameters.from_yaml(args.params) if args.params else SailParameters()
         params = params.from_mapping(dict(parse_assignment(s) for s in args.set), base=params)
-    except (ParameterError, OSError) as exc:
-        print(f"sail paper: {exc}", file=sys.stderr)
-        return 2
+        if args.figure:
+            output_dir(args.output)
+    except (ParameterError, YamlFileError, CliError) as exc:
+        fail(prog, exc)
+    given = ([f"--params {args.params}"] if args.params else []) + list(args.set)
     with_paper = not args.set and args.params is None
-    report = build_report(params, with_paper)
+    report = computed(prog, lambda: build_report(params, with_paper), given)
     if args.figure:
         if args.figure in ("film", "all"):
-            print(f"wrote {write_film_figure(params, args.output)}")
+            print(f"wrote {computed(prog, lambda: write_film_figure(params, args.output), given)}")
         if args.figure in ("tables", "all"):
             print(f"wrote {write_tables_figure(report, args.output)}")
         return 0

@@ -9,7 +9,6 @@ run's figures (:mod:`.plots`) from the file.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import sys
@@ -18,6 +17,7 @@ from pathlib import Path
 from sail_core.units import NS_PER_S as NS
 from sail_ros_common.conversions import PHASE_NAMES
 
+from .cli import ArgumentParser, CliError, output_dir
 from .recording import RecordingError, check_recording, read_messages, stamp_s
 
 
@@ -110,7 +110,7 @@ def format_text(s: dict) -> str:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="./sail replay", description=__doc__.split("\n\n")[0])
+    parser = ArgumentParser(prog="./sail replay", description=__doc__.split("\n\n")[0])
     parser.add_argument("recording", help="FILE.mcap (a run folder's recording.mcap)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--plots", metavar="DIR", default=None,
@@ -118,16 +118,19 @@ def main(argv=None) -> int:
     parser.add_argument("--title", default="", help="--plots: prefix of each figure's title")
     args = parser.parse_args(argv)
     try:
+        if args.plots:
+            output_dir(args.plots, "--plots")
         s = summarize(args.recording)
         if args.plots:
             from .plots import make_plots
             s["plots"] = [str(p) for p in make_plots(args.recording, Path(args.plots),
                                                        title=args.title)]
-    except RecordingError as exc:
+    except (RecordingError, CliError) as exc:
         print(f"replay: {exc}", file=sys.stderr)
         return 2
     except Exception as exc:       # a damaged file: say which, not a traceback
-        print(f"replay: {args.recording}: cannot read the recording: {exc}", file=sys.stderr)
+        print(f"replay: {args.recording}: cannot read the recording: "
+              f"{' '.join(str(exc).split())}", file=sys.stderr)
         return 2
     if args.json:
         print(json.dumps(s))

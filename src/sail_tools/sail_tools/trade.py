@@ -15,7 +15,6 @@ torque grows less than linearly (it is zero for a full circle).
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import sys
@@ -24,7 +23,12 @@ from pathlib import Path
 from sail_core.params import ParameterError, SailParameters, parse_assignment
 
 from . import figures
-from .paper_cli import PAPER_TABLE1, PAPER_TABLE2, table1_row, table2_row
+from .cli import ArgumentParser, CliError, fail, output_dir
+from .paper_cli import PAPER_TABLE1, PAPER_TABLE2, computed, table1_row, table2_row
+
+MAX_POINTS = 64
+"""Most sector angles of the grid: pi/64 is then the narrowest, and the 64 rows take
+half a minute; a larger --points would only take longer."""
 
 
 def trade_rows(params: SailParameters, points: int = 16) -> list:
@@ -100,9 +104,9 @@ def format_text(rows: list) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="./sail trade", description=__doc__.split("\n\n")[0])
+    ap = ArgumentParser(prog="sail trade", description=__doc__.split("\n\n")[0])
     ap.add_argument("--points", type=int, default=16, help="sector angles k pi / N, "
-                    "k = 1..N (N >= 1; default 16)")
+                    f"k = 1..N (1 <= N <= {MAX_POINTS}; default 16)")
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     ap.add_argument("--output", type=Path, default=Path("."), metavar="DIR",
                     help="folder for trade.png (default: the current folder)")
@@ -110,15 +114,14 @@ def main(argv=None) -> int:
                     help="override a sail parameter (repeatable); the paper's points are "
                     "then not drawn")
     args = ap.parse_args(argv)
-    if args.points < 1:
-        print(f"sail trade: --points = {args.points}: must be >= 1", file=sys.stderr)
-        return 2
+    if not 1 <= args.points <= MAX_POINTS:
+        ap.error(f"--points = {args.points}: must be in [1, {MAX_POINTS}]")
     try:
         params = SailParameters.from_mapping(dict(parse_assignment(s) for s in args.set))
-    except ParameterError as exc:
-        print(f"sail trade: {exc}", file=sys.stderr)
-        return 2
-    rows = trade_rows(params, args.points)
+        output_dir(args.output)
+    except (ParameterError, CliError) as exc:
+        fail(ap.prog, exc)
+    rows = computed(ap.prog, lambda: trade_rows(params, args.points), list(args.set))
     path = write_trade_figure(rows, args.output, with_paper=not args.set)
     if args.json:
         print(json.dumps({"rows": rows, "figure": str(path)}))

@@ -11,6 +11,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 from sail_tools import paper_cli
+from sail_tools.cli import exit_status
 
 T1_KEYS = {"sector_angle_rad", "turn_time_s", "energy_j", "spin_rate_change_rad_s"}
 T2_KEYS = {"sector_angle_rad", "control_time_s", "turn_time_s", "energy_j"}
@@ -72,13 +73,13 @@ def test_params_file(tmp_path, capsys):
     (["--set", "poisson_ratio=abc"], "poisson_ratio"),
 ])
 def test_bad_set_exits_2_naming_the_key(capsys, argv, key):
-    assert paper_cli.main(argv) == 2
+    assert exit_status(paper_cli.main, argv) == 2
     captured = capsys.readouterr()
     assert key in captured.err and captured.out == ""
 
 
 def test_missing_params_file_exits_2(tmp_path, capsys):
-    assert paper_cli.main(["--params", str(tmp_path / "none.yaml")]) == 2
+    assert exit_status(paper_cli.main, ["--params", str(tmp_path / "none.yaml")]) == 2
     assert "none.yaml" in capsys.readouterr().err
 
 

@@ -9,6 +9,7 @@ import pytest
 
 from sail_core.params import SailParameters
 from sail_tools import paper_cli, trade
+from sail_tools.cli import exit_status
 
 PNG = b"\x89PNG\r\n\x1a\n"
 SCALING_REL = 2e-3     # eq (7): time exactly as lambda^-1/2; RK4 with 1 s steps, cut at the target
@@ -51,9 +52,9 @@ def test_trade_cli_writes_the_figure_and_json(tmp_path, capsys):
 
 
 def test_trade_cli_names_bad_input(tmp_path, capsys):
-    assert trade.main(["--points", "0", "--output", str(tmp_path)]) == 2
+    assert exit_status(trade.main, ["--points", "0", "--output", str(tmp_path)]) == 2
     assert "--points = 0" in capsys.readouterr().err
-    assert trade.main(["--set", "film_radius_m=-1", "--output", str(tmp_path)]) == 2
+    assert exit_status(trade.main, ["--set", "film_radius_m=-1", "--output", str(tmp_path)]) == 2
     assert "film_radius_m" in capsys.readouterr().err
 
 
