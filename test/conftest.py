@@ -16,7 +16,8 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 
 from sail_bringup.launch import Graph  # noqa: E402
 
-NOT_GRAPH = {"test_architecture.py"}     # test/ files that start no node
+NOT_GRAPH = {"test_architecture.py", "test_cli_red_team.py"}   # test/ files that start no
+# node (but for the tests they mark graph themselves)
 
 
 def pytest_collection_modifyitems(items):

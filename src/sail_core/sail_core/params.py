@@ -310,10 +310,10 @@ def parse_number(raw: str) -> float:
     s = raw.replace(" ", "").lower()
     if "pi" not in s:
         return float(s)
-    num, _, den = s.partition("/")
+    num, slash, den = s.partition("/")
     num = num.replace("*", "").replace("pi", "")
     factor = 1.0 if num in ("", "+") else (-1.0 if num == "-" else float(num))
-    divisor = float(den) if den else 1.0
+    divisor = float(den) if slash else 1.0
     if divisor == 0.0:
         raise ValueError(f"{raw!r}: division by zero")
     return factor * math.pi / divisor
