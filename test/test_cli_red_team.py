@@ -57,11 +57,25 @@ BROKEN_FILES = {
 }
 
 
+class Started(AssertionError):
+    """A bad input got as far as starting a graph or a campaign."""
+
+
+def _refuse_to_start(*_args, **_kwargs):
+    raise Started("a bad input was taken: the graph or the campaign was started")
+
+
 @pytest.fixture(autouse=True)
 def _in_tmp(tmp_path, monkeypatch):
     """Each case in its own folder (runs/ would be made there), with the signal handlers
-    that ``./sail run``'s main installs put back afterwards."""
+    that ``./sail run``'s main installs put back afterwards, and no graph or campaign
+    ever started: every case must be refused before."""
+    from sail_tools import montecarlo
+
     monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(run_scenario, "run", _refuse_to_start)
+    monkeypatch.setattr(launch_cli, "Graph", _refuse_to_start)
+    monkeypatch.setattr(montecarlo, "run_local", _refuse_to_start)
     handlers = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
     yield
     for s, h in handlers.items():
