@@ -46,12 +46,12 @@ def check_node_section(section: str, values: dict) -> None:
                 raise ValueError(f"{section}: {exc}") from None
             continue
         if key not in declared:
+            more = " and sail parameters (docs/parameters.md)" if sail_names else ""
             raise ValueError(f"{at}: the {section} node has no such parameter; it has "
-                                f"{', '.join(sorted(set(declared) | sail_names))}")
+                             f"{', '.join(sorted(declared))}{more}")
         default, allowed = declared[key]
         if not _same_kind(value, default):
-            raise ValueError(f"{at} = {brief(value)}: must be "
-                                f"{_kind_name(default)}")
+            raise ValueError(f"{at} = {brief(value)}: must be {_kind_name(default)}")
         try:
             check_node_parameter(key, value, allowed)
         except ParameterError as exc:

@@ -185,7 +185,7 @@ class Scenario:
 
 def _choice(data, key, allowed, where, default):
     value = data.get(key, default)
-    if isinstance(value, (dict, list)) or value not in allowed:
+    if value not in allowed:
         raise ScenarioError(f"{where}: '{key}' = {brief(value)}: must be one of "
                             + ", ".join(repr(a) for a in allowed))
     return value
