@@ -11,7 +11,7 @@ give or take one clock tick per process)."""
 import os
 
 from sail_bringup.graph_profile import profile
-from sail_bringup.run_scenario import RUNNER
+from sail_bringup.launch import THIS_PROCESS
 from sail_bringup.scenario import scenario_from_mapping
 
 TURN = {
@@ -32,7 +32,7 @@ def test_the_profile_counts_every_period_and_no_more_cpu_than_the_cores_have(tmp
     for topic in ("/sail_state", "/reflectivity_cmd"):
         assert p["messages_per_period"][topic] >= 1.0, (topic, p)
     cpu = p["cpu_ms_per_period"]
-    assert set(cpu) >= {"plant", "controller", "power_monitor", "recorder", RUNNER}, cpu
+    assert set(cpu) >= {"plant", "controller", "power_monitor", "recorder", THIS_PROCESS}, cpu
     assert all(ms > 0.0 for ms in cpu.values()), cpu
     total_s = sum(cpu.values()) * n / 1e3
     assert total_s <= os.cpu_count() * p["turn_wall_time_s"] + len(cpu) * TICK_S, p

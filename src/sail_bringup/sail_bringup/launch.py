@@ -43,6 +43,10 @@ class GraphTimeout(RuntimeError):
     """The graph did not come up in time."""
 
 
+THIS_PROCESS = "run"
+"""The key of the process that started the graph in :meth:`Graph.cpu_seconds`."""
+
+
 class Graph:
     """A set of running node processes. Use as a context manager."""
 
@@ -130,10 +134,11 @@ class Graph:
 
     def cpu_seconds(self) -> dict:
         """``{key: CPU seconds (user + system)}`` each running node has used so far, from
-        ``/proc/PID/stat`` (Linux; ``{}`` elsewhere). The profile of a run
+        ``/proc/PID/stat`` (Linux; only :data:`THIS_PROCESS` elsewhere), and this process
+        (the graph's client) under :data:`THIS_PROCESS`. The profile of a run
         (:mod:`.graph_profile`) is the difference of two such samples."""
         tick_s = 1.0 / os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 0.0
-        out = {}
+        out = {THIS_PROCESS: time.process_time()}
         for key, proc in self.procs.items():
             try:
                 # Fields after the command's ")" (which may hold spaces): utime and stime

@@ -134,10 +134,6 @@ def expected_turn_time_s(sc: Scenario) -> "float | None":
         return None
 
 
-RUNNER = "run"
-"""The key of this process (the goals' client) in a summary's ``process_cpu_s``."""
-
-
 def run(sc: Scenario, run_dir: Path, progress: Progress, record: bool = False,
         live_port: "int | None" = None) -> dict:
     """Run ``sc`` through a fresh graph; return the summary (see README).
@@ -188,7 +184,7 @@ def run(sc: Scenario, run_dir: Path, progress: Progress, record: bool = False,
             progress.update(msg.feedback, start_error.get("rad"))
 
         turn_wall0 = time.monotonic()
-        cpu0_s = {**graph.cpu_seconds(), RUNNER: time.process_time()}
+        cpu0_s = graph.cpu_seconds()
         sent = {ns: clients[ns].send_goal_async(
             make_goal(sail), feedback_callback=on_feedback if not sc.sails else None)
             for ns, sail in vehicles.items()}
@@ -217,8 +213,7 @@ def run(sc: Scenario, run_dir: Path, progress: Progress, record: bool = False,
                 raise GraphTimeout(
                     f"no result after max_wall_time_s = {sc.max_wall_time_s} s") from None
             turn_wall_s[ns] = done_at.get(ns, time.monotonic()) - turn_wall0
-        process_cpu_s = {key: t - cpu0_s.get(key, 0.0) for key, t in
-                         {**graph.cpu_seconds(), RUNNER: time.process_time()}.items()}
+        process_cpu_s = {k: t - cpu0_s.get(k, 0.0) for k, t in graph.cpu_seconds().items()}
         if recorder_args and not sc.sails:
             markers_period_s = sc.markers_parameters()["markers_period_s"]
             if not wait_for_last_markers(executor, graph, drawn_ns,
