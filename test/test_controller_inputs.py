@@ -32,7 +32,14 @@ def _state(stamp_s: float) -> SailState:
     return msg
 
 
-def test_a_state_one_period_ahead_of_the_clock_is_taken_and_more_is_refused(probe, launch):
+CONTROLLER = NodeSpec("sail_controller", "controller", "controller",
+                      parameters={"use_sim_time": True, "control_period_s": PERIOD_S,
+                                  "model_source": "parameters",
+                                  "max_stamp_skew_s": SKEW_S, "diagnostics_every": 1})
+
+
+def controller_status(probe) -> dict:
+    """The controller's last status values, kept up to date as the probe spins."""
     status = {}
 
     def on_diagnostics(msg):
@@ -41,15 +48,16 @@ def test_a_state_one_period_ahead_of_the_clock_is_taken_and_more_is_refused(prob
                 status.update({kv.key: kv.value for kv in s.values})
 
     probe.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics, 100)
+    return status
+
+
+def test_a_state_one_period_ahead_of_the_clock_is_taken_and_more_is_refused(probe, launch):
+    status = controller_status(probe)
     clock = probe.create_publisher(Clock, "/clock", 10)
     states = probe.create_publisher(
         SailState, "sail_state", QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                                             durability=DurabilityPolicy.TRANSIENT_LOCAL))
-    launch(NodeSpec("sail_controller", "controller", "controller",
-                    parameters={"use_sim_time": True, "control_period_s": PERIOD_S,
-                                "model_source": "parameters",
-                                "max_stamp_skew_s": SKEW_S, "diagnostics_every": 1}),
-           probe_node=probe)
+    launch(CONTROLLER, probe_node=probe)
 
     def counts():
         return int(status.get("states", 0)), int(status.get("refused_stamp_future", 0))
@@ -81,14 +89,7 @@ def test_an_energy_report_before_the_first_clock_is_not_refused(probe, launch):
     EARLY_S was refused as "from the future" (fresh-clone CI, the realtime-at-100x test:
     'energy report: header.stamp = 4.000000000 s is from the future: simulated time is
     0.000000000 s'). Once the clock is heard, the window holds again."""
-    status = {}
-
-    def on_diagnostics(msg):
-        for s in msg.status:
-            if s.name == "sail/controller":
-                status.update({kv.key: kv.value for kv in s.values})
-
-    probe.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics, 100)
+    status = controller_status(probe)
     clock = probe.create_publisher(Clock, "/clock", 10)
     energy = probe.create_publisher(
         EnergyReport, "energy", QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
@@ -103,11 +104,7 @@ def test_an_energy_report_before_the_first_clock_is_not_refused(probe, launch):
     # Published before the controller exists: it reads it from the history, before any
     # /clock can have reached it.
     energy.publish(report(EARLY_S))
-    launch(NodeSpec("sail_controller", "controller", "controller",
-                    parameters={"use_sim_time": True, "control_period_s": PERIOD_S,
-                                "model_source": "parameters",
-                                "max_stamp_skew_s": SKEW_S, "diagnostics_every": 1}),
-           probe_node=probe)
+    launch(CONTROLLER, probe_node=probe)
     # The same writer's later reports come after it in order: the first refusal heard is
     # of a report after the clock, far beyond the window (not of the early one).
     far_s = CLOCK_S + PERIOD_S + SKEW_S + 1.0
