@@ -171,9 +171,13 @@ if [[ $MODE == wheels ]]; then BASE_PATHS+=(vendor); fi
 needs_build() {
   local stamp="$ROOT/install/.sail-built"
   [[ -f "$stamp" ]] || return 0
-  # Any file colcon builds from: sources, package.xml, setup.py, interfaces, config.
+  # Any file colcon builds from: sources, package.xml, setup.py, interfaces, config. Not
+  # the caches that running the code writes beside it (__pycache__: CPython's .pyc and
+  # its temporary files, numba's .nbi/.nbc), or every first run of a jitted function
+  # would rebuild the workspace under the feet of whatever else is running.
   [[ -n "$(cd "$ROOT" && find "${BASE_PATHS[@]}" colcon.meta -newer "$stamp" -type f \
-            -not -name '*.pyc' -not -path '*/.hypothesis/*' -print -quit)" ]]
+            -not -name '*.pyc' -not -path '*/__pycache__/*' -not -path '*/.hypothesis/*' \
+            -print -quit)" ]]
 }
 
 ensure_build() {

@@ -393,6 +393,29 @@ def test_the_front_end_answers_in_one_line_and_never_hangs(argv, named):
     assert len(lines) == 1 and named in lines[0], lines
 
 
+@pytest.mark.parametrize("cache_file", ["attitude.multiply_components-36.py311.1.nbc",
+                                        "attitude.cpython-311.pyc.140245"])
+def test_caches_written_beside_the_sources_do_not_rebuild_the_workspace(cache_file):
+    """Running the code writes caches into src/**/__pycache__: numba's (``cache=True``:
+    .nbi/.nbc) and CPython's .pyc with its temporary file. On a fresh clone the first
+    jitted call wrote them mid-suite, every later ``./sail`` saw a file newer than the
+    build and rebuilt, and its build output broke the one-line answers of
+    test_the_front_end_answers_in_one_line_and_never_hangs (fresh-clone CI: 22 lines for
+    1). A file newer than the build must make ``./sail`` rebuild only when colcon builds
+    from it."""
+    status, _ = sail("exec", "true")                        # built before the cache
+    assert status == 0
+    cache = ROOT / "src" / "sail_core" / "sail_core" / "__pycache__"
+    cache.mkdir(exist_ok=True)
+    written = cache / cache_file
+    written.write_bytes(b"")
+    try:
+        status, lines = sail("exec", "true")
+    finally:
+        written.unlink()
+    assert status == 0 and not any("building the workspace" in line for line in lines), lines
+
+
 @pytest.mark.parametrize("kind", ["utf16", "alias_bomb", "deep_flow"])
 def test_sail_run_of_a_broken_file_is_one_line(tmp_path, kind):
     path = tmp_path / f"{kind}.yaml"
