@@ -259,7 +259,12 @@ def test_command_watchdog_holds_the_safe_pattern_and_resumes(tmp_path):
 
 
 def test_a_stalled_plant_clock_ends_the_goal_and_the_graph_recovers(tmp_path):
-    sc = scenario(controller={"state_timeout_s": 1.5})
+    # An idle lockstep plant publishes its state again every lockstep_timeout_s (2 s by
+    # default), and a goal sent to it waits for that state: the controller's
+    # state_timeout_s must be longer, or the second goal below timed out before its
+    # first state whenever it came just after one (fresh-clone CI: NO_STATE "stalled at
+    # 25.500 s"; helper C: 3 of 11).
+    sc = scenario(controller={"state_timeout_s": 1.5}, plant={"lockstep_timeout_s": 0.5})
     with FaultGraph(sc, tmp_path) as fg:
         handle = fg.send_goal()
         fg.spin_until(lambda: len(fg.applied) > 50, 30.0, "the turn to be under way")
