@@ -62,7 +62,7 @@ class GuardedNode(Node):
         self.health = NodeHealth()
         self.clock_guard = ClockGuard()
         self.fault_listeners = []         # called with no argument after a callback fault
-        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.steady = Clock(clock_type=ClockType.STEADY_TIME)   # wall timers, silences
         super().__init__(node_name, **kwargs)
         # Take /clock from rclpy's time source (made, and subscribed if use_sim_time is
         # set, by Node.__init__): detach it and attach ours to the node's clock.
@@ -74,7 +74,7 @@ class GuardedNode(Node):
 
     def wall_ns(self) -> int:
         """Steady wall time, ns (for the health's "recent" windows)."""
-        return self._steady.now().nanoseconds
+        return self.steady.now().nanoseconds
 
     # -- the guard ------------------------------------------------------------------
     def guard(self, callback, where: str, fallback=None):

@@ -17,7 +17,6 @@ from __future__ import annotations
 import dataclasses
 import sys
 
-import rclpy
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.node import Node
 from rclpy.task import Future
@@ -61,7 +60,6 @@ class ControllerNode(GuardedNode):
         self.states = 0
         self.states_late = 0                 # stale states dropped between goals
         self._energy_timer = None
-        self.steady = rclpy.clock.Clock(clock_type=rclpy.clock.ClockType.STEADY_TIME)
         self.diagnostics = Diagnostics(self, "controller", "sail_controller")
         self.create_timer(TICK_S, self._tick_and_report, clock=self.steady)
 
@@ -97,9 +95,6 @@ class ControllerNode(GuardedNode):
             result_timeout=round(self.cfg["result_keep_s"]))
         self.get_logger().info(f"controller up: attitude from {self.cfg['attitude_source']}")
 
-    def _wall_ns(self) -> int:
-        return self.steady.now().nanoseconds
-
     def _supervisor_values(self, cfg: dict) -> dict:
         """The supervisor's settings among the node parameters ``cfg``."""
         names = {f.name for f in dataclasses.fields(SupervisorSettings)}
@@ -128,7 +123,7 @@ class ControllerNode(GuardedNode):
                 skew_ns)
 
     def _refuse(self, exc: Refused, what: str) -> None:
-        self.get_logger().warn(self.supervisor.refuse(exc, what, self._wall_ns()),
+        self.get_logger().warn(self.supervisor.refuse(exc, what, self.wall_ns()),
                                throttle_duration_sec=1.0)
         self.publish_diagnostics()
 
@@ -139,7 +134,7 @@ class ControllerNode(GuardedNode):
         return GoalResponse.ACCEPT
 
     def on_cancel(self, handle) -> CancelResponse:
-        self.supervisor.request_cancel(_goal_id(handle), self._wall_ns())
+        self.supervisor.request_cancel(_goal_id(handle), self.wall_ns())
         return CancelResponse.ACCEPT
 
     def on_description(self, msg: SailDescription) -> None:
@@ -183,7 +178,7 @@ class ControllerNode(GuardedNode):
         self._apply(self.supervisor.on_writers({
             topic: named_writers(self, topic) for topic in (
                 self.sub_state.topic_name, self.sub_energy.topic_name,
-                self.pub_cmd.topic_name)}, self._wall_ns()))
+                self.pub_cmd.topic_name)}, self.wall_ns()))
 
     def on_state(self, state: SailState) -> None:
         self._check_writers()
@@ -207,12 +202,12 @@ class ControllerNode(GuardedNode):
             self.publish_diagnostics(periodic=True)
         self.last_state = state
         try:
-            actions = self.supervisor.on_state(stamp_ns, cv.observation(state), self._wall_ns())
+            actions = self.supervisor.on_state(stamp_ns, cv.observation(state), self.wall_ns())
         except Refused as exc:
             self._refuse(exc, "sail state")
             return
         finally:
-            self.supervisor.state_handled(self._wall_ns())
+            self.supervisor.state_handled(self.wall_ns())
         self._apply(actions)
 
     def on_estimate(self, msg: Imu) -> None:
@@ -221,7 +216,7 @@ class ControllerNode(GuardedNode):
                                                       tuple(self.cfg["body_frame_ids"]))
             estimate = AttitudeEstimate(stamp_ns, frame, cv.quaternion(msg.orientation),
                                         cv.vector(msg.angular_velocity))
-            actions = self.supervisor.on_estimate(estimate, self._wall_ns())
+            actions = self.supervisor.on_estimate(estimate, self.wall_ns())
         except Refused as exc:
             self._refuse(exc, "attitude estimate")
             return
@@ -238,11 +233,11 @@ class ControllerNode(GuardedNode):
             self._refuse(exc, "energy report")
             return
         self._check_writers()
-        self._apply(self.supervisor.on_energy(stamp_ns, energy_j, power_w, self._wall_ns()))
+        self._apply(self.supervisor.on_energy(stamp_ns, energy_j, power_w, self.wall_ns()))
 
     def _tick(self) -> None:
         self._check_writers()
-        self._apply(self.supervisor.tick(self._wall_ns()))
+        self._apply(self.supervisor.tick(self.wall_ns()))
 
     def _tick_and_report(self) -> None:
         """Once a wall second: the timeouts, and the status (current when idle too)."""
@@ -262,9 +257,9 @@ class ControllerNode(GuardedNode):
             energy_budget_j=req.energy_budget_j)
         goal_id, future = _goal_id(handle), Future()
         self.goals[goal_id] = (handle, future)
-        self._apply(self.supervisor.start_goal(goal_id, goal, self._wall_ns()))
+        self._apply(self.supervisor.start_goal(goal_id, goal, self.wall_ns()))
         if handle.is_cancel_requested:
-            self.supervisor.request_cancel(goal_id, self._wall_ns())
+            self.supervisor.request_cancel(goal_id, self.wall_ns())
         if self.last_state is not None:
             self.on_state(self.last_state)    # the plant may already be waiting on us
         result = self._result_msg(await future)
@@ -324,7 +319,7 @@ class ControllerNode(GuardedNode):
 
     def publish_diagnostics(self, periodic: bool = False) -> None:
         """``sail/controller``: WARN once an input was refused, OK otherwise."""
-        level, message = self.supervisor.status(self._wall_ns())
+        level, message = self.supervisor.status(self.wall_ns())
         self.diagnostics.publish(self.get_clock().now().to_msg(), level, message, [
             ("goal", self.supervisor.goal_status), ("states", self.states),
             ("last_command_s", f"{max(self.supervisor.processed_ns, 0) / NS:.9f}"),

@@ -21,7 +21,6 @@ from __future__ import annotations
 import math
 import sys
 
-import rclpy
 from action_msgs.msg import GoalStatus, GoalStatusArray
 
 from sail_core.refusals import Refused
@@ -71,7 +70,6 @@ class PowerMonitorNode(GuardedNode):
         self.monitor = PowerMonitor(self.cfg["switching_power_w_m2"],
                                     self.cfg["power_budget_w"], self.cfg["diagnostics_every"])
         self.monitor.warn_ns = round(self.cfg["refusal_warn_s"] * NS)
-        self.steady = rclpy.clock.Clock(clock_type=rclpy.clock.ClockType.STEADY_TIME)
         path = self.cfg["checkpoint_path"]
         if path:
             # An unreadable checkpoint, or one that does not fit, raises ValueError: the
@@ -97,9 +95,6 @@ class PowerMonitorNode(GuardedNode):
                           clock=self.steady)
         resumed = self.monitor.resumed_from
         self.get_logger().info("power monitor up" + (f"; {resumed}" if resumed else ""))
-
-    def _wall_ns(self) -> int:
-        return self.steady.now().nanoseconds
 
     def _on_set(self, changed: dict) -> None:
         """Settable parameters changed at run time (already checked)."""
@@ -149,11 +144,11 @@ class PowerMonitorNode(GuardedNode):
             validation.history_stamp_not_ahead("header.stamp", start_ns,
                                                self.get_clock().now().nanoseconds, ahead_ns)
         except Refused as exc:
-            self.get_logger().warn(self.monitor.refuse(exc, wall_ns=self._wall_ns()))
+            self.get_logger().warn(self.monitor.refuse(exc, wall_ns=self.wall_ns()))
             self.publish_diagnostics()
             return
         booking = self.monitor.on_applied(start_ns, period_s, area_m2, msg.plant_run_id,
-                                          self._wall_ns())
+                                          self.wall_ns())
         for line in booking.errors:
             self.get_logger().error(line)
         if booking.warning:
@@ -170,7 +165,7 @@ class PowerMonitorNode(GuardedNode):
     def publish_diagnostics(self, periodic: bool = False, force: bool = False) -> None:
         """The books' status (:meth:`PowerMonitor.status`), when it is due (``force``:
         the once-a-second report)."""
-        level, message = self.monitor.status(self._wall_ns())
+        level, message = self.monitor.status(self.wall_ns())
         if not force and not self.monitor.diagnostics_due(level, self.diagnostics.level,
                                                           periodic):
             return

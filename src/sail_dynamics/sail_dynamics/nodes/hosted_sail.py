@@ -107,7 +107,7 @@ class HostedSail:
             accepted = self.arbiter.command(pattern, stamp, until, msg.source,
                                             self._command_publishers)
         except Refused as exc:
-            node.get_logger().warn(self.arbiter.refuse(exc, node.steady.now().nanoseconds),
+            node.get_logger().warn(self.arbiter.refuse(exc, node.wall_ns()),
                                    throttle_duration_sec=1.0)
             self.publish_diagnostics()
             return
@@ -160,7 +160,7 @@ class HostedSail:
         """``NS/plant`` with the arbiter's level, message and key-values; ERROR while more
         than one node publishes ``/clock`` (``clock_publishers``)."""
         node = self.node
-        d = self.arbiter.diagnostic(self._command_publishers(), node.steady.now().nanoseconds)
+        d = self.arbiter.diagnostic(self._command_publishers(), node.wall_ns())
         level, message = d.level, d.message
         if len(clock_publishers) > 1:
             level = Level.ERROR

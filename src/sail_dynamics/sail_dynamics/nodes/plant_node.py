@@ -33,8 +33,6 @@ import re
 import sys
 
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.clock import Clock as RosClock
-from rclpy.clock import ClockType
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 
@@ -108,7 +106,7 @@ class PlantNode(GuardedNode):
         self.cfg = cfg
         self.period_ns = round(cfg["control_period_s"] * NS_PER_S)
         self.time_ns = 0
-        self.steady = steady = RosClock(clock_type=ClockType.STEADY_TIME)
+        steady = self.steady
         self.pub_clock = self.create_publisher(Clock, "/clock", qos.RELIABLE)
         self.sails = [HostedSail(self, name, *self._sail_config(name, cfg, params), self.advance)
                       for name in self._sail_names()]
