@@ -26,6 +26,7 @@ from sail_msgs.msg import ReflectivityCommand
 
 W_S = 7.0                        # the paper's switching_power_w_m2, W/m^2
 ENERGY_REL = 1e-3                # a crash costs no energy: within 0.1 % of the clean run
+MISSED = 20                      # periods the plant applies while the power monitor is dead
 
 # A closed-loop turn of the paper model: 0.5 rad, 0.5 s periods (~500 periods, a few
 # seconds of wall time), so that a fault can land in the middle of it.
@@ -65,8 +66,10 @@ def test_power_monitor_kill_9_and_restart_loses_no_energy(tmp_path):
             if not crashed and len(fg.applied) > 150:
                 fg.graph.kill("power_monitor")             # kill -9
                 crashed["at_period"] = len(fg.applied)
-                fg.spin_for(1.0)                           # the plant runs on meanwhile
-                crashed["missed"] = len(fg.applied) - crashed["at_period"]
+                # The plant runs on meanwhile: wait for periods, not for wall time (the
+                # books must come back whole however many the dead monitor missed).
+                fg.spin_until(lambda: len(fg.applied) >= crashed["at_period"] + MISSED,
+                              30.0, "the plant to run on while the monitor is dead")
                 fg.graph.restart("power_monitor")
         result = fg.result(handle, during=crash_mid_turn)
         fg.spin_until(lambda: fg.value("sail/power_monitor", "resumed") not in (None, "no"),
@@ -74,7 +77,7 @@ def test_power_monitor_kill_9_and_restart_loses_no_energy(tmp_path):
         replayed = int(fg.value("sail/power_monitor", "periods_replayed"))
         gap = float(fg.value("sail/power_monitor", "gap_s"))
         reference = fg.applied_energy_j(W_S)
-    assert crashed and crashed["missed"] > 0, "the crash did not land mid-turn"
+    assert crashed, "the crash did not land mid-turn"
     assert result.error_code == Reorient.Result.NONE, result.error_msg
     # Reference 1: the uncrashed run (lockstep: the same history).
     assert result.energy_j == pytest.approx(clean.energy_j, rel=ENERGY_REL)
