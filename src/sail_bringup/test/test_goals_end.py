@@ -133,3 +133,34 @@ def test_a_goal_that_outruns_its_plan_ends_at_the_duration_limit():
     assert result is not None and result.error_code == ErrorCode.TIMEOUT
     assert result.error_msg.startswith("max_goal_duration_s of 600.0 s ran out 0.3 rad")
     assert result.turn_time_s == 600.0
+
+
+@pytest.mark.parametrize("strategy", [Strategy.CLOSED_LOOP, Strategy.MINIMUM_TIME,
+                                      Strategy.MINIMUM_ENERGY])
+def test_a_feedback_goal_on_the_papers_flywheel_model_is_refused_before_anything_moves(
+        strategy):
+    # The paper's with-flywheel model (eqs 22-40) turns the sail at omega_sail(theta1),
+    # eq (25), a function of the hub's tilt, and its torque acts on the tilt's second
+    # derivative (eq 7): the feedback laws, which steer momentum at I_sail, flew it the
+    # wrong way: flown 40 000 s, a 0.3 rad turn had a 1.31 rad error and 0.41 rad/s
+    # (118 times eq (29)'s 3.5e-3 rad/s film limit), and never ended but for
+    # max_goal_duration_s.
+    goal = Goal(Target.TURN_ANGLE, strategy, target_turn_angle_rad=0.3,
+                sector_angle_rad=math.pi, time_allowance_s=5000.0)
+    (result, end), = drive("paper", True, [goal], max_periods=10)
+    assert result is not None, "the goal did not end at its first state"
+    assert result.error_code == ErrorCode.INVALID_GOAL
+    assert "with-flywheel model" in result.error_msg and "PAPER_OPEN_LOOP" in result.error_msg
+    assert result.turn_time_s == 0.0
+    assert np.linalg.norm(end.omega_inertial_rad_s) == 0.0      # nothing moved
+
+
+def test_the_papers_open_loop_profile_still_flies_the_papers_flywheel_model():
+    # The refusal above is for the feedback laws only: Table 2's profile (eqs 22-40)
+    # is the one law this model has; it turns by the commanded angle (the law's own
+    # "done": the attitude has turned by 0.3 rad, within the arrival tolerance).
+    goal = Goal(Target.TURN_ANGLE, Strategy.PAPER_OPEN_LOOP, target_turn_angle_rad=0.3,
+                sector_angle_rad=math.pi)
+    (result, end), = drive("paper", True, [goal])
+    assert result is not None and result.error_code == ErrorCode.NONE, result.error_msg
+    assert end.turned_angle_rad == pytest.approx(0.3, abs=0.01)

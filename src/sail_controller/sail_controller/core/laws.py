@@ -303,7 +303,17 @@ def paper_open_loop(request: LawRequest) -> ControlLaw:
 @register_law(Strategy.MINIMUM_ENERGY)
 @register_law(Strategy.LEAST_TIME_IN_BUDGET)
 def closed_loop(request: LawRequest) -> ControlLaw:
-    """:class:`ClosedLoopTurn` onto the target, at the planned sector and cruise rate."""
+    """:class:`ClosedLoopTurn` onto the target, at the planned sector and cruise rate.
+
+    Not for the paper's with-flywheel model (INVALID_GOAL): there the sail turns at
+    omega_sail(theta1) of the momentum triangle (eq 25), a function of the hub's tilt,
+    which the torque moves through its second derivative (eq 7), so a law that steers
+    momentum at I_sail turns it the wrong way. Its one law is Table 2's profile."""
+    if request.start.model == "paper" and request.start.has_flywheel:
+        raise GoalError(ErrorCode.INVALID_GOAL, (
+            "the feedback laws cannot fly the paper's with-flywheel model (eqs 22-40: the "
+            "sail's rate follows the hub's tilt, eq 25, not the torque): use "
+            "STRATEGY_PAPER_OPEN_LOOP (Table 2's profile), or the multibody model"))
     return ClosedLoopTurn(request.params, request.target_axis_inertial,
                           request.sector_angle_rad, request.control_period_s,
                           request.arrive_tol_rad, request.rate_tol_rad_s,
