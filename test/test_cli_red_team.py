@@ -284,6 +284,20 @@ def test_trade_refuses_bad_values_in_one_line(capsys, argv, named):
     one_line_error(capsys, trade.main, argv, *named)
 
 
+@pytest.mark.parametrize("text, named", [
+    # The feedback laws cannot fly the paper's with-flywheel model (eq 25): every case
+    # would have turned the wrong way until fly_goal's 1e6 s limit.
+    ("model: paper\nwith_flywheel: true\n" + GOAL, ["INVALID_GOAL", "with-flywheel"]),
+    # Beyond pi/2 from the sun line, eq (1)'s torque vanishes.
+    ("model: multibody\nwith_flywheel: true\n"
+     "goal: {target: spin_axis, spin_axis: [1.0, 0.0, -0.5]}\n", ["INFEASIBLE"]),
+])
+def test_montecarlo_refuses_a_goal_no_case_can_fly_in_one_line(tmp_path, capsys, text, named):
+    path = scenario(tmp_path, text)
+    one_line_error(capsys, montecarlo_cli.main, [path, "--cases", "1"], path.name, "goal:",
+                   *named)
+
+
 @pytest.mark.parametrize("argv, named", [
     (["--cases", "0"], ["--cases = 0"]),
     (["--cases", "1000000000"], ["--cases = 1000000000"]),

@@ -10,6 +10,7 @@ import os
 import sys
 import time
 
+from sail_controller.core.reorient_action import GoalError
 from sail_controller.supervision.goal_supervisor import SupervisorSettings
 from sail_tools import montecarlo
 from sail_tools.cli import ArgumentParser, CliError, output_dir
@@ -58,6 +59,10 @@ def main(argv=None) -> int:
     except (ScenarioError, CliError) as exc:
         parser.error(str(exc))
     campaign = campaign_of(scenario, args.seed)
+    try:
+        montecarlo.check_goal(campaign)
+    except GoalError as exc:
+        parser.error(f"{args.scenario}: goal: {exc} ({exc.code.name})")
     start = time.perf_counter()
     if args.scheduler:
         rows = montecarlo.run_dask(campaign, args.cases, args.scheduler)

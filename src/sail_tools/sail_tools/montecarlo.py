@@ -37,8 +37,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sail_controller.core.goals import Goal
+from sail_controller.core.goals import Goal, plan
 from sail_core.params import SailParameters
+from sail_core.pattern import ReflectivityPattern
 from sail_dynamics.core.models import make_plant
 
 from .closed_loop import fly_goal
@@ -122,6 +123,18 @@ class _DispersedPlant:
                                                  pattern.reflectivity_inside),
             reflectivity_outside=self._levels.get(pattern.reflectivity_outside,
                                                   pattern.reflectivity_outside))
+
+
+def check_goal(campaign: Campaign) -> None:
+    """Plan the campaign's goal on the nominal sail at its initial state, as the first
+    period of every case does: a goal no case could fly (INVALID_GOAL, INFEASIBLE)
+    raises :class:`~sail_controller.core.reorient_action.GoalError` before any starts."""
+    nominal = SailParameters.from_mapping(campaign.parameters)
+    plant = make_plant(campaign.model, nominal, campaign.with_flywheel)
+    state = plant.initial_state()
+    safe = ReflectivityPattern.uniform(nominal.reflectivity_high)
+    plan(Goal(**campaign.goal), plant.observe(state, 0.0, plant.film_shape(state, safe)[1]),
+         nominal, campaign.control_period_s, campaign.arrive_tol_rad, campaign.rate_tol_rad_s)
 
 
 def run_case(campaign: Campaign, index: int) -> dict:
