@@ -145,6 +145,32 @@ def test_a_stopped_run_stops_its_node_processes(tmp_path, sig):
         subprocess.run(["pkill", "-KILL", "-f", f"{run_dir}/"], check=False)
 
 
+def test_a_killed_run_takes_its_node_processes_with_it(tmp_path):
+    """``./sail run`` killed (SIGKILL: a CI job cancelled, pytest killed) cannot pass a
+    signal on; its nodes must not outlive it (they did, loading the machine for 40
+    minutes). The kernel sends each SIGTERM when its parent dies (PR_SET_PDEATHSIG), and
+    each stops as on a SIGTERM: in at most its 2 s wait for acknowledgements."""
+    run_dir = tmp_path / "run"
+    exe = Path(get_package_prefix("sail_bringup")) / "lib" / "sail_bringup" / "run_scenario"
+    proc = subprocess.Popen([str(exe), "table1_pi_4", "--quiet", "--no-record",
+                             "--output", str(run_dir)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 30
+        while len(_processes_naming(f"{run_dir}/")) < 3 and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert len(_processes_naming(f"{run_dir}/")) == 3, "the three nodes did not start"
+        proc.kill()
+        proc.wait()
+        deadline = time.monotonic() + 20
+        while _processes_naming(f"{run_dir}/") and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert _processes_naming(f"{run_dir}/") == []
+    finally:
+        proc.kill()
+        subprocess.run(["pkill", "-KILL", "-f", f"{run_dir}/"], check=False)
+
+
 def test_the_shipped_launch_file_runs_a_vehicle_in_a_namespace(probe):
     """Finding 2 of issue 11: the launcher takes a namespace and says "graph up" only when
     every node is seen by its fully qualified name (before: no namespace key, and bare

@@ -4,7 +4,8 @@ wheels do not ship.
 - Starts each node as its own process, from its installed executable (found through
   the ament index, as `ros2 run` does), with its YAML parameter files and remappings.
 - Waits until every node has joined the graph (seen by a probe node over DDS).
-- Passes SIGINT and SIGTERM on to the nodes, and stops them in reverse order.
+- Passes SIGINT and SIGTERM on to the nodes, and stops them in reverse order; a node
+  whose launcher dies (even by SIGKILL) gets SIGTERM from the kernel (Linux).
 - Reports a node that died: :meth:`Graph.check` raises :class:`NodeDied`, and the
   command-line entry exits non-zero.
 
@@ -43,6 +44,31 @@ class GraphTimeout(RuntimeError):
     """The graph did not come up in time."""
 
 
+def _libc_prctl():
+    """libc's ``prctl``, bound once here: the child between fork and exec only calls it
+    (loading a library there could take a lock another thread of the parent held)."""
+    if not sys.platform.startswith("linux"):
+        return None
+    import ctypes
+
+    try:
+        return ctypes.CDLL(None, use_errno=True).prctl
+    except (OSError, AttributeError):     # pragma: no cover - a libc without prctl
+        return None
+
+
+_PRCTL = _libc_prctl()
+PR_SET_PDEATHSIG = 1
+"""prctl(2): the signal the kernel sends a process when the thread that started it ends."""
+
+
+def _die_with_parent() -> None:
+    """``preexec_fn`` of every node: SIGTERM when the launcher dies, however it dies
+    (a SIGKILL cannot be passed on), so no node outlives its graph. Kept across the
+    exec, and across a ``prefix`` that execs the node."""
+    _PRCTL(PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
 THIS_PROCESS = "run"
 """The key of the process that started the graph in :meth:`Graph.cpu_seconds`."""
 
@@ -65,10 +91,15 @@ class Graph:
                 self.log_dir.mkdir(parents=True, exist_ok=True)
                 out = open(self._log_path(spec.key), "wb")
                 self._logs.append(out)
-            self.procs[spec.key] = subprocess.Popen(
-                spec.command(), env={**self.env, **spec.env}, stdout=out,
-                stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+            self.procs[spec.key] = self._popen(spec, out)
         return self
+
+    def _popen(self, spec, out) -> subprocess.Popen:
+        # The kernel ties each node to the thread that starts it: start and restart
+        # from the thread that owns the graph (the main thread, in our tools).
+        return subprocess.Popen(spec.command(), env={**self.env, **spec.env}, stdout=out,
+                                stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                preexec_fn=_die_with_parent if _PRCTL else None)
 
     def wait_until_up(self, timeout_s: float = 20.0, probe_node=None, stop=None) -> None:
         """Block until every node is visible in the ROS graph by its fully qualified name
@@ -164,9 +195,7 @@ class Graph:
         if self.log_dir is not None:
             out = open(self._log_path(name), "ab")
             self._logs.append(out)
-        self.procs[name] = subprocess.Popen(spec.command(), env={**self.env, **spec.env},
-                                            stdout=out, stderr=subprocess.STDOUT,
-                                            stdin=subprocess.DEVNULL)
+        self.procs[name] = self._popen(spec, out)
 
     def _tail(self, name: str, lines: int = 15) -> str:
         if self.log_dir is None:
