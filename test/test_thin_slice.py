@@ -51,3 +51,17 @@ def test_plant_refuses_invalid_parameter(launch, tmp_path):
     done = subprocess.run(spec.command(), capture_output=True, text=True, timeout=30)
     assert done.returncode != 0
     assert "reflectivity_low" in done.stderr and "1.5" in done.stderr
+
+
+def test_a_node_given_an_unknown_executor_says_so_and_exits_2():
+    """``SAIL_EXECUTOR`` picks every node's executor (``events`` by default, ``single``);
+    a typo is one line naming the variable and the choices, exit 2, not a traceback."""
+    import os
+    import subprocess
+
+    spec = NodeSpec("sail_dynamics", "plant", "plant")
+    done = subprocess.run(spec.command(), capture_output=True, text=True, timeout=30,
+                          env={**os.environ, "SAIL_EXECUTOR": "event"})
+    assert done.returncode == 2, done.stderr
+    assert done.stderr.strip().splitlines() == [
+        "plant: SAIL_EXECUTOR = 'event': must be one of events, single"]

@@ -10,10 +10,33 @@ from rclpy.duration import Duration
 from rclpy.exceptions import InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
+from rclpy.task import Future
 
 DISCOVERY_DEFAULT = "LOCALHOST"
-STOP_POLL_S = 0.05           # wall seconds the spin waits at most before it sees a signal
+STOP_POLL_S = 0.05           # wall seconds the spin runs at most before it sees a signal
 ACK_WAIT_S = 2.0             # wall seconds, in all, to wait at stop for readers' acks
+EXECUTOR_ENV = "SAIL_EXECUTOR"
+"""Environment variable naming the executor: ``events`` (the default) or ``single``."""
+EXECUTORS = ("events", "single")
+
+
+def make_executor(choice: "str | None" = None):
+    """The executor :func:`run` spins a node with: ``choice`` (default: the
+    :data:`EXECUTOR_ENV` variable, else ``events``).
+
+    ``events`` is rclpy's C++ ``EventsExecutor``: it takes each ready entity from the
+    middleware's event queue instead of rebuilding a wait set in Python at every wake-up
+    (docs/performance.md gives what it saves). ``single`` is rclpy's
+    ``SingleThreadedExecutor``, the fallback should a user's rclpy lack the first.
+    Raises ValueError for any other name.
+    """
+    choice = choice or os.environ.get(EXECUTOR_ENV) or "events"
+    if choice == "events":
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor()
+    if choice == "single":
+        return SingleThreadedExecutor()
+    raise ValueError(f"{EXECUTOR_ENV} = {choice!r}: must be one of {', '.join(EXECUTORS)}")
 
 
 def run(node_type, name: str, args=None) -> int:
@@ -23,7 +46,11 @@ def run(node_type, name: str, args=None) -> int:
     - DDS discovery stays on this machine unless ``ROS_AUTOMATIC_DISCOVERY_RANGE`` says
       otherwise (Jazzy's own default is the whole subnet); ``ROS_DOMAIN_ID`` picks the
       domain as usual.
-    - A parameter or checkpoint refused at start-up exits 2 with its message.
+    - A parameter or checkpoint refused at start-up exits 2 with its message (and an
+      unknown :data:`EXECUTOR_ENV`).
+    - The executor is :func:`make_executor`'s. Python runs a signal handler only
+      between bytecodes, and the events executor waits in C++: the spin returns every
+      :data:`STOP_POLL_S` so that a signal is seen within that.
     - The stop: rclpy's own signal handler shut the context down at once, under the
       running callbacks and before ``destroy_node`` (the executor then raised from a
       half-shut context, exit 1, and the last samples of a reliable writer were never
@@ -35,6 +62,7 @@ def run(node_type, name: str, args=None) -> int:
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", DISCOVERY_DEFAULT)
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     try:
+        executor = make_executor()
         node = node_type()
     except (ValueError, InvalidParameterValueException) as exc:
         print(f"{name}: {exc}", file=sys.stderr)
@@ -46,11 +74,11 @@ def run(node_type, name: str, args=None) -> int:
     stop = []
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda signum, frame: stop.append(signum))
-    executor = SingleThreadedExecutor()
     executor.add_node(node)
+    never = Future()          # spin in slices of STOP_POLL_S, not one call per event
     try:
         while not stop and rclpy.ok():
-            executor.spin_once(timeout_sec=STOP_POLL_S)
+            executor.spin_until_future_complete(never, timeout_sec=STOP_POLL_S)
     except ExternalShutdownException:
         pass
     finally:

@@ -265,9 +265,10 @@ class Recorder:
 
 def main(argv=None) -> int:
     import rclpy
-    from rclpy.executors import SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
     from rclpy.utilities import remove_ros_args
+
+    from sail_ros_common.node import EXECUTORS, make_executor
 
     argv = sys.argv if argv is None else argv
     parser = argparse.ArgumentParser(prog="recorder", description=__doc__.split("\n\n")[0])
@@ -283,9 +284,10 @@ def main(argv=None) -> int:
     parser.add_argument("--flush-every-s", type=float, default=1.0,
                         help="wall seconds between chunks written (the file is readable "
                         "up to its last chunk after a kill)")
-    parser.add_argument("--executor", choices=("events", "single"), default="events",
+    parser.add_argument("--executor", choices=EXECUTORS, default=None,
                         help="rclpy executor: the EventsExecutor (about 3x less overhead "
-                        "per message) or the SingleThreadedExecutor")
+                        "per message) or the SingleThreadedExecutor (default: as the "
+                        "nodes, $SAIL_EXECUTOR or events)")
     args = parser.parse_args(remove_ros_args(argv)[1:])
     if args.output is None and args.live_port is None:
         parser.error("give --output FILE.mcap, --live-port PORT or both")
@@ -311,11 +313,7 @@ def main(argv=None) -> int:
     node = GuardedNode("recorder")
     rec = Recorder(node, sinks, args.exclude,
                    Diagnostics(node, "recorder", "sail_recorder", namespace="/"))
-    if args.executor == "events":
-        from rclpy.experimental import EventsExecutor
-        executor = EventsExecutor()
-    else:
-        executor = SingleThreadedExecutor()
+    executor = make_executor(args.executor)
     executor.add_node(node)
     next_look = next_flush = next_status = 0.0
     try:
