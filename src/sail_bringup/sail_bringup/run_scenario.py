@@ -72,6 +72,7 @@ def make_goal(sc: Scenario) -> Reorient.Goal:
     goal.sector_angle_rad = float(f["sector_angle_rad"])
     allowance_ns = round(f["time_allowance_s"] * 1e9)
     goal.time_allowance = Duration(sec=allowance_ns // 10**9, nanosec=allowance_ns % 10**9)
+    goal.energy_budget_j = float(f["energy_budget_j"])
     return goal
 
 

@@ -16,9 +16,11 @@ Schema (YAML; every key optional except ``goal``; unknown keys are errors naming
       turn_angle_rad: 1.0           # target: turn_angle (about the paper's axis OM)
       spin_axis: [0.0, 0.5, 0.8]    # target: spin_axis (inertial frame)
       sun_angle_rad: 0.3            # target: sun_angle
-      strategy: paper_open_loop     # paper_open_loop | closed_loop
+      strategy: closed_loop         # paper_open_loop | closed_loop | minimum_time |
+                                    # minimum_energy | least_time_in_budget
       sector_angle_rad: auto        # a number (rad), an expression like pi/4, or auto
-      time_allowance_s: 0           # 0 = no limit
+      time_allowance_s: 0           # simulated s; 0 = no limit
+      energy_budget_j: 0            # switching energy allowed, J; 0 = no limit
     controller: {arrive_tol_rad: 0.002, ...}   # controller node parameters
     plant: {imu_rate_stddev_rad_s: 0.0, ...}   # plant node parameters (not model/mode/...)
     power_monitor: {power_budget_w: 10000.0}   # power monitor node parameters
@@ -65,7 +67,7 @@ SAIL_KEYS = {"model", "with_flywheel", "parameters", "goal", "controller", "plan
 TOP_KEYS = SAIL_KEYS | {"name", "description", "mode", "speed_factor", "control_period_s",
                         "max_wall_time_s", "sails"}
 GOAL_KEYS = {"target", "turn_angle_rad", "spin_axis", "sun_angle_rad", "strategy",
-             "sector_angle_rad", "time_allowance_s"}
+             "sector_angle_rad", "time_allowance_s", "energy_budget_j"}
 # The Reorient constants under their scenario names ("turn_angle", "closed_loop").
 TARGETS = {scenario_name(t): int(t) for t in Target}
 STRATEGIES = {scenario_name(s): int(s) for s in Strategy}
@@ -133,7 +135,8 @@ class Scenario:
             target_spin_axis=tuple(g.get("spin_axis", (0.0, 0.0, 1.0))),
             target_sun_angle_rad=g.get("sun_angle_rad", 0.0),
             sector_angle_rad=g.get("sector_angle_rad", 0.0),
-            time_allowance_s=g.get("time_allowance_s", 0.0))
+            time_allowance_s=g.get("time_allowance_s", 0.0),
+            energy_budget_j=g.get("energy_budget_j", 0.0))
 
     # -- the three nodes' parameters ------------------------------------------------
     def plant_parameters(self) -> dict:
@@ -274,9 +277,12 @@ def scenario_from_mapping(data, path: "Path | None" = None, where: "str | None" 
              "sun_angle": "sun_angle_rad"}[g["target"]]
     if needs not in goal:
         raise ScenarioError(f"{where}: goal.target = {g['target']!r} needs goal.{needs}")
-    for key in ("turn_angle_rad", "sun_angle_rad", "time_allowance_s"):
+    for key in ("turn_angle_rad", "sun_angle_rad", "time_allowance_s", "energy_budget_j"):
         if key in goal:
             g[key] = parse_number(goal[key], f"{where}: goal.{key}")
+    if g.get("energy_budget_j", 0.0) < 0.0:
+        raise ScenarioError(f"{where}: goal.energy_budget_j = {g['energy_budget_j']!r}: "
+                            "must be >= 0 J (0 = no limit)")
     if not 0.0 <= g.get("time_allowance_s", 0.0) <= MAX_TIME_ALLOWANCE_S:
         raise ScenarioError(f"{where}: goal.time_allowance_s = {g['time_allowance_s']!r}: "
                             f"must be in [0, {MAX_TIME_ALLOWANCE_S!r}] s (0 = no limit)")

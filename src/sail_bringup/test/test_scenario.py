@@ -32,7 +32,21 @@ def test_pi_expressions_and_node_parameters():
     assert sc.goal_fields()["strategy"] == Strategy.CLOSED_LOOP     # by default
 
 
+def test_an_energy_budget_reaches_the_goal():
+    # LEAST_TIME_IN_BUDGET needs energy_budget_j > 0 (Reorient.action); a scenario could
+    # not give it, so that strategy could not be run from a file.
+    from sail_bringup.run_scenario import make_goal
+
+    sc = scenario_from_mapping({"goal": {**GOAL, "strategy": "least_time_in_budget",
+                                         "energy_budget_j": "2.5e6"}})
+    assert sc.goal_fields()["strategy"] == Strategy.LEAST_TIME_IN_BUDGET
+    assert make_goal(sc).energy_budget_j == 2.5e6
+    assert make_goal(scenario_from_mapping({"goal": GOAL})).energy_budget_j == 0.0
+
+
 @pytest.mark.parametrize("data, named", [
+    ({"goal": {**GOAL, "energy_budget_j": -1}}, "goal.energy_budget_j = -1.0"),
+    ({"goal": {**GOAL, "energy_budget_j": "lots"}}, "goal.energy_budget_j"),
     ({"goal": GOAL, "colour": "red"}, "colour"),
     ({"goal": {**GOAL, "speed": 3}}, "speed"),
     ({"goal": GOAL, "model": "quantum"}, "'model' = 'quantum'"),
