@@ -35,7 +35,9 @@ ALLOWANCE_FACTOR = 1.5
 CONTROL_PERIOD_S = 1.0
 
 
-def _target(plant, turn_rad):
+def turn_target_axis(plant, turn_rad: float):
+    """The inertial target of z_B for a turn of ``turn_rad`` about the paper's OM (eq 9)
+    from the plant's initial state (as a TURN_ANGLE goal plans it), shape (3,)."""
     state = plant.initial_state()
     film = plant.film_shape(state, ReflectivityPattern.uniform(plant.params.reflectivity_high))
     obs = plant.observe(state, 0.0, film[1])
@@ -50,7 +52,7 @@ def rows(cases=CASES, with_energy: bool = True):
     for model, flywheel, turns, energy_turns in cases:
         plant = make_plant(model, params, flywheel)
         for turn in turns:
-            target = _target(plant, turn)
+            target = turn_target_axis(plant, turn)
             sector = math.pi
             gyroscopic = model == "multibody" and not flywheel
             if gyroscopic:

@@ -64,3 +64,59 @@ def test_paper_figure_writes_fig2_and_the_tables_chart(tmp_path, capsys):
     for name in ("film_shape.png", "paper_tables.png"):
         assert (tmp_path / name).read_bytes()[:8] == PNG
         assert str(tmp_path / name) in out
+
+
+# -- the front (--front) ------------------------------------------------------------
+
+FRONT_TURN_RAD = 0.1         # small, so that the shootings take seconds
+
+
+@pytest.fixture(scope="module")
+def front():
+    return trade.front_rows(SailParameters(), FRONT_TURN_RAD, sectors_rad=(math.pi / 2, math.pi),
+                            coast_fractions=(0.5,), cases=(("paper", False),))
+
+
+def test_the_front_holds_a_bang_bang_and_a_coast_turn_per_sector(front):
+    assert [(r["sector_angle_rad"], r["coast_s"] > 0.0) for r in front] == [
+        (math.pi / 2, False), (math.pi / 2, True), (math.pi, False), (math.pi, True)]
+    p = SailParameters()
+    for r in front:
+        # Eq (21): the sector's area switched while it accelerates and brakes, none in
+        # the coast (the paper model switches the sector's annulus, lambda/2 (R_f^2 - R_h^2)).
+        area_m2 = r["sector_angle_rad"] / 2.0 * (p.film_radius_m ** 2 - p.hub_radius_m ** 2)
+        assert r["energy_j"] == pytest.approx(
+            p.switching_power_w_m2 * area_m2 * (r["accelerate_s"] + r["brake_s"]), rel=1e-9)
+        assert r["time_s"] == pytest.approx(r["accelerate_s"] + r["coast_s"] + r["brake_s"],
+                                            rel=1e-12)
+    # Per sector, coasting is slower and cheaper than bang-bang; the wider sector's
+    # bang-bang turn is the fastest of all (eq 7: torque grows with lambda).
+    for bang, coast in (front[0:2], front[2:4]):
+        assert coast["time_s"] > bang["time_s"] and coast["energy_j"] < bang["energy_j"]
+    assert min(front, key=lambda r: r["time_s"]) is front[2] and front[2]["pareto"]
+
+
+def test_the_front_marks_exactly_the_unbeaten_points(front):
+    for a in front:
+        beaten = any(b["time_s"] <= a["time_s"] and b["energy_j"] <= a["energy_j"]
+                     and (b["time_s"], b["energy_j"]) != (a["time_s"], a["energy_j"])
+                     for b in front)
+        assert a["pareto"] is (not beaten)
+
+
+def test_trade_cli_writes_the_front_figure_and_json(tmp_path, capsys, monkeypatch, front):
+    asked = []
+    monkeypatch.setattr(trade, "front_rows", lambda params, turn_rad: asked.append(turn_rad)
+                        or front)
+    assert trade.main(["--points", "2", "--front", "--front-turn-rad", "0.1", "--json",
+                       "--output", str(tmp_path)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert asked == [0.1] and out["front"] == front
+    assert (tmp_path / "front.png").read_bytes()[:8] == PNG
+
+
+@pytest.mark.parametrize("value", ["0", "-1", "1.6", "nan"])
+def test_trade_cli_names_a_bad_front_turn(tmp_path, capsys, value):
+    assert exit_status(trade.main, ["--front", "--front-turn-rad", value,
+                                    "--output", str(tmp_path)]) == 2
+    assert "--front-turn-rad" in capsys.readouterr().err
