@@ -58,6 +58,30 @@ def check_node_section(section: str, values: dict) -> None:
             raise ValueError(f"{section}: {exc}") from None
 
 
+def check_timeouts(controller: dict, plant: dict, mode: str) -> None:
+    """Raise ValueError unless, in lockstep, the controller's ``state_timeout_s`` exceeds
+    the plant's ``lockstep_timeout_s`` (each the section's value or the node's default).
+    An idle lockstep plant publishes its state again only every ``lockstep_timeout_s`` of
+    wall time, and a goal waits for that state: with a shorter state timeout a goal sent
+    at the wrong moment ends NO_STATE before its first period (the stall test of
+    test/test_faults.py failed so, now and then, with 1.5 s against the default 2 s)."""
+    if mode != "lockstep":
+        return
+    state_s = float(controller.get("state_timeout_s",
+                                   _default(controller_node.NODE_PARAMETERS, "state_timeout_s")))
+    lockstep_s = float(plant.get("lockstep_timeout_s",
+                                 _default(plant_node.NODE_PARAMETERS, "lockstep_timeout_s")))
+    if not state_s > lockstep_s:
+        raise ValueError(f"controller.state_timeout_s = {state_s!r} s must exceed "
+                         f"plant.lockstep_timeout_s = {lockstep_s!r} s: an idle lockstep plant "
+                         "publishes its state only that often, so a goal could end NO_STATE "
+                         "before its first state")
+
+
+def _default(specs, name: str):
+    return next(default for key, default, _, _ in specs if key == name)
+
+
 def _same_kind(value, default) -> bool:
     """``value`` can stand for a node parameter whose default is ``default`` (an integer
     where a float is meant, a whole float where an integer is)."""

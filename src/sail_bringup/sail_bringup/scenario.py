@@ -59,7 +59,7 @@ from pathlib import Path
 from sail_controller.core.reorient_action import Strategy, Target, scenario_name
 from sail_core.safe_yaml import YamlFileError, brief, load_yaml_file
 
-from .node_sections import check_node_section, graph_ranges
+from .node_sections import check_node_section, check_timeouts, graph_ranges
 
 SAIL_KEYS = {"model", "with_flywheel", "parameters", "goal", "controller", "plant",
              "power_monitor", "estimator"}
@@ -254,11 +254,12 @@ def scenario_from_mapping(data, path: "Path | None" = None, where: "str | None" 
     sc.controller = _mapping(data, "controller", where)
     sc.power_monitor = _mapping(data, "power_monitor", where)
     sc.plant = _mapping(data, "plant", where)
-    for section in ("controller", "power_monitor", "plant"):
-        try:
+    try:
+        for section in ("controller", "power_monitor", "plant"):
             check_node_section(section, getattr(sc, section))
-        except ValueError as exc:
-            raise ScenarioError(f"{where}: {exc}") from None
+        check_timeouts(sc.controller, sc.plant, sc.mode)
+    except ValueError as exc:
+        raise ScenarioError(f"{where}: {exc}") from None
     reserved = PLANT_RESERVED & set(sc.plant)
     if reserved:
         raise ScenarioError(f"{where}: plant.{sorted(reserved)[0]} belongs at the top level")

@@ -32,6 +32,15 @@ def test_pi_expressions_and_node_parameters():
     assert sc.goal_fields()["strategy"] == Strategy.CLOSED_LOOP     # by default
 
 
+def test_a_state_timeout_above_the_lockstep_timeout_or_in_realtime_is_taken():
+    # The stall test's pair (test/test_faults.py), and realtime, where the plant runs on.
+    sc = scenario_from_mapping({"goal": GOAL, "controller": {"state_timeout_s": 1.5},
+                                "plant": {"lockstep_timeout_s": 0.5}})
+    assert sc.controller_parameters()["state_timeout_s"] == 1.5
+    scenario_from_mapping({"goal": GOAL, "mode": "realtime",
+                           "controller": {"state_timeout_s": 1.5}})
+
+
 def test_an_energy_budget_reaches_the_goal():
     # LEAST_TIME_IN_BUDGET needs energy_budget_j > 0 (Reorient.action); a scenario could
     # not give it, so that strategy could not be run from a file.
@@ -47,6 +56,10 @@ def test_an_energy_budget_reaches_the_goal():
 @pytest.mark.parametrize("data, named", [
     ({"goal": {**GOAL, "energy_budget_j": -1}}, "goal.energy_budget_j = -1.0"),
     ({"goal": {**GOAL, "energy_budget_j": "lots"}}, "goal.energy_budget_j"),
+    ({"goal": GOAL, "controller": {"state_timeout_s": 1.5}},
+     "controller.state_timeout_s = 1.5 s must exceed plant.lockstep_timeout_s = 2.0 s"),
+    ({"goal": GOAL, "controller": {"state_timeout_s": 1.0}, "plant": {"lockstep_timeout_s": 1}},
+     "controller.state_timeout_s = 1.0 s must exceed plant.lockstep_timeout_s = 1.0 s"),
     ({"goal": GOAL, "colour": "red"}, "colour"),
     ({"goal": {**GOAL, "speed": 3}}, "speed"),
     ({"goal": GOAL, "model": "quantum"}, "'model' = 'quantum'"),
