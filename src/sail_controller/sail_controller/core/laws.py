@@ -71,6 +71,26 @@ class Decision:
     done: bool = False
 
 
+@dataclass(frozen=True)
+class DecisionBatch:
+    """:class:`Decision` for N cases at once (a Monte Carlo campaign), arrays (N,).
+
+    Attributes
+    ----------
+    center_azimuth_rad : centre of the law's sector in N, rad (where not ``uniform``).
+    uniform : the film is left uniform (coast, or arrived).
+    phase : :class:`~.reorient_action.Phase` values.
+    remaining_error_rad : angle still to go, rad.
+    done : the goal is reached.
+    """
+
+    center_azimuth_rad: np.ndarray
+    uniform: np.ndarray
+    phase: np.ndarray
+    remaining_error_rad: np.ndarray
+    done: np.ndarray
+
+
 @runtime_checkable
 class ControlLaw(Protocol):
     """A law serving one goal. ``target_axis_inertial`` is the unit target of z_B in I,
@@ -280,6 +300,49 @@ class ClosedLoopTurn:
         phase = Phase.ACCELERATE if np.dot(in_plane_n_m_s, e_hat) >= 0.0 else Phase.BRAKE
         return Decision(pattern_for_torque(in_plane_n_m_s, obs, self.sector_angle_rad,
                                            self.params), phase, error_rad)
+
+    def decide_batch(self, rotation, omega_despun_rad_s, spin_momentum_n_m_s,
+                     sun_direction_inertial) -> DecisionBatch:
+        """:meth:`decide` for N cases of one campaign at once, the same operations on
+        arrays: ``rotation`` (N, 3, 3) N -> I, ``omega_despun_rad_s`` (N, 3),
+        ``spin_momentum_n_m_s`` (N,) (h, :func:`.sectors.spin_momentum_n_m_s`), the sun
+        (3,) in I. Row sums stand for the single case's BLAS dots, so a value may
+        differ in its last bits (src/sail_tools/test/test_batch_law.py: equal to
+        1e-12 over flown turns)."""
+        z = rotation[:, :, 2]
+        target = self.target_axis_inertial
+        error_rad = attitude.angle_between(z, np.broadcast_to(target, z.shape))
+        omega_t = np.einsum("nij,nj->ni", rotation, omega_despun_rad_s)
+        done = (error_rad <= self.arrive_tol_rad) \
+            & (np.linalg.norm(omega_t, axis=1) <= self.rate_tol_rad_s)
+        axis = np.cross(z, target)
+        axis_norm = np.linalg.norm(axis, axis=1)
+        turnable = axis_norm > AXIS_MIN_NORM
+        e_hat = np.where(turnable[:, None], axis / np.where(turnable, axis_norm, 1.0)[:, None],
+                         0.0)
+        closing = np.sum(omega_t * e_hat, axis=1)
+        to_go = Arc.from_end(np.broadcast_to(target, z.shape), z, sun_direction_inertial,
+                             self.exponent)
+        ahead = np.maximum(error_rad - np.maximum(closing, 0.0) * self.control_period_s, 0.0)
+        speed = np.minimum(self.cruise_rate_rad_s, braking_speed_rad_s(
+            to_go, self.braking_gain_rad_s2, ahead))
+        h = np.asarray(spin_momentum_n_m_s, dtype=float)[:, None]
+        error_n_m_s = (h * target + self.inertia_kg_m2 * speed[:, None] * e_hat
+                       - (h * z + self.inertia_kg_m2 * omega_t))
+        in_plane = error_n_m_s - np.sum(error_n_m_s * z, axis=1)[:, None] * z
+        cos_now = np.maximum(z @ np.asarray(sun_direction_inertial, float), COS_FLOOR)
+        impulse = self.torque_n_m * cos_now ** self.exponent * self.control_period_s
+        despun = np.einsum("nji,nj->ni", rotation, in_plane)
+        flat = np.hypot(despun[:, 0], despun[:, 1]) == 0.0
+        uniform = done | (np.linalg.norm(in_plane, axis=1) <= impulse) | flat
+        # sector_center_for_torque_azimuth, on arrays: remainder(azimuth + pi/2, 2 pi).
+        shifted = np.arctan2(despun[:, 1], despun[:, 0]) + 0.5 * math.pi
+        center = shifted - 2.0 * math.pi * np.round(shifted / (2.0 * math.pi))
+        phase = np.where(done, Phase.HOLD, np.where(
+            np.linalg.norm(in_plane, axis=1) <= impulse, Phase.COAST,
+            np.where(np.sum(in_plane * e_hat, axis=1) >= 0.0, Phase.ACCELERATE,
+                     Phase.BRAKE)))
+        return DecisionBatch(center, uniform, phase, error_rad, done)
 
 
 # --------------------------------------------------------------------------------
