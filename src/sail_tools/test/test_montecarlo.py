@@ -7,7 +7,7 @@ import pytest
 
 from sail_controller.core.reorient_action import Strategy, Target
 from sail_core.params import SailParameters
-from sail_tools import montecarlo
+from sail_tools import campaign, montecarlo
 
 # A short turn of the paper's model (0.1 rad, ~290 s at 1 s periods): ~0.1 s a case.
 CAMPAIGN = montecarlo.Campaign(
@@ -57,9 +57,31 @@ def test_a_dispersed_film_is_switched_only_where_the_controller_switched_it():
     from sail_dynamics.core.models import make_plant
     nominal = SailParameters()
     sail = SailParameters.from_mapping({"reflectivity_high": 0.77, "reflectivity_low": 0.13})
-    plant = montecarlo._DispersedPlant(make_plant("paper", sail), nominal)
+    plant = campaign._DispersedPlant(make_plant("paper", sail), nominal)
     state = plant.initial_state()
     assert plant.step(state, ReflectivityPattern.uniform(0.8), 1.0).switched_area_m2 == 0.0
     half = plant.step(state, ReflectivityPattern(0.0, math.pi, 0.1, 0.8), 1.0).switched_area_m2
     film = math.pi * (nominal.film_radius_m ** 2 - nominal.hub_radius_m ** 2)
     assert half == pytest.approx(0.5 * film, rel=1e-12)
+
+
+def test_the_batch_core_flies_each_case_as_the_case_by_case_loop():
+    # Reference: run_case, which flies each case alone through fly_goal (the loop the
+    # graph is checked against). The batch flies the same dispersions, noise and
+    # latency on DispersedBatch with decide_batch: the same periods and the same books
+    # bit for bit; the final error and rate to round-off (batch rotation matrices).
+    from sail_tools.montecarlo_batch import run_batch
+
+    campaign = montecarlo.Campaign(
+        "multibody", True, {"target_type": int(Target.TURN_ANGLE),
+                            "strategy": int(Strategy.MINIMUM_TIME),
+                            "target_turn_angle_rad": 0.3, "sector_angle_rad": math.pi},
+        1.0, {}, 1e-3, 1e-5, seed=3)
+    batch = run_batch(campaign, range(4))
+    for row in batch:
+        alone = montecarlo.run_case(campaign, row["case"])
+        assert {k: row[k] for k in row if not k.startswith("final_")} == \
+            {k: alone[k] for k in alone if not k.startswith("final_")}
+        for key in ("final_error_rad", "final_rate_rad_s"):
+            assert row[key] == pytest.approx(alone[key], rel=1e-9, abs=1e-15)
+    assert len({row["latency_periods"] for row in batch}) > 1, "the latencies should differ"

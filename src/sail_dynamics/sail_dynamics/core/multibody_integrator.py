@@ -152,12 +152,14 @@ def _integrate_columns(states, patterns, externals, has_external, n_steps, h, fl
                     counts):
     """:func:`_integrate_one` for every column of ``states`` (9, N) with ``patterns``
     (4, N) and ``externals`` (3, N), into ``out`` (9, N) and ``counts`` (N,); the
-    constants come as the 15 floats of :func:`_flat_constants` (numba's parallel loops
-    take no nested tuples)."""
+    constants of sail i are column i of ``flat`` (15, N), the floats of
+    :func:`_flat_constants` (numba's parallel loops take no nested tuples; one sail's
+    constants for all are a broadcast view, stride 0)."""
     for i in _range(states.shape[1]):
-        c = ((flat[0], flat[1], flat[2], flat[3], (flat[4], flat[5], flat[6]),
-              flat[7] > 0.0, (flat[8], flat[9], flat[10], flat[11]), int(flat[12]),
-              flat[13], flat[14]))
+        f = flat[:, i]
+        c = ((f[0], f[1], f[2], f[3], (f[4], f[5], f[6]),
+              f[7] > 0.0, (f[8], f[9], f[10], f[11]), int(f[12]),
+              f[13], f[14]))
         x = (states[0, i], states[1, i], states[2, i], states[3, i], states[4, i],
              states[5, i], states[6, i], states[7, i], states[8, i])
         x, count = _integrate_one(
@@ -181,6 +183,13 @@ def _flat_constants(c: tuple) -> np.ndarray:
                      c[9]])
 
 
+def stacked_constants(constants) -> np.ndarray:
+    """The kernel constants of N sails (a sequence of ``kernel_constants()`` tuples) as
+    the (15, N) array :func:`integrate` takes for a batch of sails that differ (a
+    dispersed campaign: each sail's inertias)."""
+    return np.ascontiguousarray(np.stack([_flat_constants(c) for c in constants], axis=1))
+
+
 def integrate(x, pattern, external, n_steps: int, h: float, m: IntegratorConstants,
               batch: bool = False, constants: "tuple | None" = None):
     """``n_steps`` Yoshida steps of ``h`` s from the 9 scalars ``x`` (floats for one
@@ -190,7 +199,9 @@ def integrate(x, pattern, external, n_steps: int, h: float, m: IntegratorConstan
     reflectivity_outside)`` (floats, or for a batch (N,) arrays or floats), mapped at
     the start of each step for :func:`.switching.mapping_phase_rad`; ``external`` is a
     torque fixed in I, N*m, (3,) floats or for a batch three (N,) arrays, or None.
-    ``constants`` is ``m.kernel_constants()``, if the caller keeps it. Returns ``(x,
+    ``constants`` is ``m.kernel_constants()``, if the caller keeps it; for a batch it
+    may also be the (15, N) array of :func:`stacked_constants`, one sail's constants per
+    column (``m`` is then not used). Returns ``(x,
     inside_count_sum)``: the end state (a tuple of 9 floats, or a (9, N) array) and the
     sum over the steps of the panels mapped to the inside level.
     """
@@ -207,7 +218,13 @@ def integrate(x, pattern, external, n_steps: int, h: float, m: IntegratorConstan
     if external is not None:
         externals[:] = np.asarray(external, dtype=float).reshape(3, -1)
     out, counts = np.empty((9, n)), np.empty(n)
+    if isinstance(c, np.ndarray):
+        if c.shape != (15, n):
+            raise ValueError(f"constants of shape {c.shape}: need (15, {n}), one column per "
+                             "sail (stacked_constants)")
+        flat = c
+    else:
+        flat = np.broadcast_to(_flat_constants(c)[:, None], (15, n))
     loop = _integrate_many_parallel if n >= PARALLEL_MIN_SAILS else _integrate_many
-    loop(states, patterns, externals, external is not None, n_steps, h, _flat_constants(c),
-         out, counts)
+    loop(states, patterns, externals, external is not None, n_steps, h, flat, out, counts)
     return out, counts
