@@ -49,4 +49,6 @@ def run_states(sup, first_s, last_s, obs=TILTED):
 
 
 def supervisor(settings=SETTINGS):
-    return GoalSupervisor(PARAMS, settings)
+    sup = GoalSupervisor(PARAMS, settings)
+    sup.on_books_session("")          # the power monitor's announcement (its session "")
+    return sup

@@ -19,8 +19,30 @@ W_S = 7.0                            # the paper's switching power, W/m^2
 AREA = math.pi / 2 * (25.0 ** 2 - 5.0 ** 2)      # a pi sector of the paper's film, m^2
 
 
+FILM_M2 = math.pi * (25.0 ** 2 - 5.0 ** 2)          # the paper's whole film, m^2
+
+
+def announced(monitor, *runs):
+    """``monitor`` after the plant announced ``runs`` (a 0.1 s period, the paper's film)."""
+    for run in runs or ("run-a",):
+        assert monitor.on_description(run, 0.1, FILM_M2) == []
+    return monitor
+
+
+def resumed(monitor):
+    """A new monitor process resumed from ``monitor``'s checkpoint, its run announced."""
+    again = PowerMonitor(monitor.ledger.w_s, monitor.power_budget_w)
+    again.resume(json.loads(json.dumps(monitor.checkpoint_payload())), "books.json")
+    again.warn_ns = monitor.warn_ns
+    for session in monitor.sessions.values():
+        again.on_description(session.run_id, session.period_ns / S, session.film_area_m2)
+    return again
+
+
 def book(monitor, first, last, run="run-a", area=AREA):
     """Periods first .. last (0.1 s each) of plant run ``run``; their outcomes."""
+    if run not in monitor.sessions:
+        announced(monitor, run)
     return [monitor.on_applied(k * MS_100, 0.1, area, run).outcome
             for k in range(first, last + 1)]
 
@@ -31,6 +53,14 @@ def test_periods_are_booked_once_and_a_gap_is_booked_around_and_reported():
     # Reference: eq (21) over 1 s: 7 W/m^2 * 1885 m^2 * 1 s.
     assert monitor.ledger.energy_j == pytest.approx(W_S * AREA * 1.0, rel=1e-15)
     assert monitor.on_applied(5 * MS_100, 0.1, AREA, "run-a") == Booking("duplicate")
+    # Within one process a period of the run must start where the last one ended ...
+    skipped = monitor.on_applied(15 * MS_100, 0.1, AREA, "run-a")
+    assert skipped == Booking("refused", warning=(
+        "refused applied-command report: header.stamp = 1.500000000 s: the plant run's "
+        "last period ended at 1.000000000 s"))
+    assert monitor.refusals.by_reason["not_contiguous"] == 1
+    # ... the first after a restart (history lost while the monitor was down) may not.
+    monitor = resumed(monitor)
     got = monitor.on_applied(15 * MS_100, 0.1, AREA, "run-a")
     assert got == Booking("gap", errors=[
         "the books have a gap: no applied-command report before 1.500 s; 0.500 s of "
@@ -54,6 +84,7 @@ def test_fault_a_restarted_plant_starts_a_new_time_line_and_the_totals_go_on():
     monitor = PowerMonitor(W_S, 10000.0)
     book(monitor, 0, 9, "run-a")
     before = monitor.ledger.energy_j
+    announced(monitor, "run-b")
     first = monitor.on_applied(0, 0.1, AREA, "run-b")
     assert first == Booking("booked", errors=[
         f"a new plant simulation (run-b): the plant restarted; the books go on from "
@@ -157,9 +188,11 @@ def test_the_books_are_dirty_until_checkpointed():
 def test_a_gap_is_an_error_while_its_turn_runs_or_while_recent_then_ok():
     monitor = PowerMonitor(7.0, 10000.0)
     monitor.warn_ns = 10 * S
+    monitor.on_description("run", 0.5, FILM_M2)
     monitor.on_status([(0, b"goal")])                       # a turn opens
     monitor.on_applied(0, 0.5, 1.0, "run", wall_ns=0)
-    monitor.on_applied(1 * S, 0.5, 1.0, "run", wall_ns=0)   # [0.5, 1) s never reported
+    monitor = resumed(monitor)                              # down over [0.5, 1) s
+    monitor.on_applied(1 * S, 0.5, 1.0, "run", wall_ns=0)
     assert monitor.status(wall_ns=100 * S) == (Level.ERROR,
                                                "the turn's books have a gap of 0.500 s")
     monitor.on_status([])                                   # the turn ends

@@ -11,13 +11,20 @@ supervisor), so that one set of reasons is counted on ``/diagnostics`` across th
 - ``stamp_past``: stamped earlier than the receiver's simulated time allows;
 - ``not_unit``: a quaternion that is not of unit length;
 - ``length``: an array of the wrong length, or a string longer than its bound;
-- ``second_source``: a command from a second command source (see the plant).
+- ``second_source``: a command from a second command source (see the plant);
+- ``implausible``: in range, but not what its owner can send (an applied period longer
+  than the plant's control period, or an area past the film's: see the power monitor);
+- ``not_contiguous``: an applied period that does not start where the plant run's last
+  one ended (the books move only period by period);
+- ``unannounced``: from a session its owner has not announced on its latched topic (a
+  plant run missing from ``sail_description``, an energy report of another books
+  session).
 """
 
 from __future__ import annotations
 
 REASONS = ("not_finite", "out_of_range", "frame", "stamp_future", "stamp_past", "not_unit",
-           "length", "second_source")
+           "length", "second_source", "implausible", "not_contiguous", "unannounced")
 
 
 class Refused(ValueError):

@@ -9,3 +9,15 @@ float64 energy_j                  # energy since the monitor's books began (kept
 float64 turn_energy_j             # energy since the current (or last) Reorient goal began, J, >= 0
 float64 switched_area_m2          # film area now held switched, m^2, >= 0
 float64 power_budget_w            # configured budget; power above it raises a diagnostic, W, > 0
+
+# Whether the books can be believed. The monitor believes only the plant: the applied periods
+# of the plant run announced on sail_description, each of the control period, at most the
+# film's area, contiguous; a reader believes only the monitor's announced books session.
+bool books_contested              # true: while this period was booked (or since the last report),
+                                  # reflectivity_applied or sail_description had more than one writer,
+                                  # so a forger's periods may be in the books; /diagnostics
+                                  # (sail/power_monitor) names the topic and its writers
+string books_session              # the books this report belongs to (energy_j counts from that
+                                  # session's start; kept across restarts by the checkpoint); the
+                                  # monitor announces it on energy_session (latched): readers take
+                                  # energy only from the announced session; at most 64 characters

@@ -198,8 +198,13 @@ def imu_estimate(msg, now_ns: int, ahead_ns: int, behind_ns: int,
     return t, (frames.DESPUN if msg.header.frame_id == frames.DESPUN else frames.BODY)
 
 
+MAX_SESSION_CHARS = 64
+"""Bound on a books session id (the monitor's are 32 hex digits)."""
+
+
 def energy_report(msg) -> tuple:
     """A sail_msgs/EnergyReport: returns ``(stamp_ns, energy_j, power_w)`` or Refused."""
+    bounded_name("books_session", msg.books_session, MAX_SESSION_CHARS)
     t = valid_stamp_ns("header.stamp", msg.header.stamp)
     energy = in_range("energy_j", msg.energy_j, 0.0, math.inf, "J")
     power = in_range("power_w", msg.power_w, 0.0, math.inf, "W")

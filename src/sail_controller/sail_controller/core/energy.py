@@ -201,11 +201,18 @@ class ReportedEnergy:
         self.depth = int(depth)
         self._by_stamp: dict = {}            # stamp ns -> (energy J, power W), by arrival
 
-    def add(self, stamp_ns: int, energy_j: float, power_w: float) -> None:
-        self._by_stamp.pop(stamp_ns, None)
+    def add(self, stamp_ns: int, energy_j: float, power_w: float) -> bool:
+        """Keep a report; False (and the first kept) if another report of this stamp said
+        otherwise: one session's books close each period once, so two different
+        reports of one stamp mean a second writer. The same report again is the
+        monitor's replay after a restart (True)."""
+        kept = self._by_stamp.get(stamp_ns)
+        if kept is not None:
+            return kept == (energy_j, power_w)
         self._by_stamp[stamp_ns] = (energy_j, power_w)
         while len(self._by_stamp) > self.depth:
             del self._by_stamp[next(iter(self._by_stamp))]
+        return True
 
     def latest_ns(self, default: int) -> int:
         """The newest report's stamp, ns, or ``default`` if there is none."""
@@ -221,6 +228,12 @@ class ReportedEnergy:
             return None
         start_total = first[0] - first[1] * self.period_ns / NS_PER_S
         return last[0] - start_total
+
+    def missing_periods(self, start_ns: int, end_ns: int) -> int:
+        """How many periods of [start_ns, end_ns) have no report: a gap in the books
+        (the totals at the ends then hold none of its energy)."""
+        expected = (end_ns - start_ns) // self.period_ns
+        return max(0, expected - sum(1 for t in self._by_stamp if start_ns < t <= end_ns))
 
     def booked_end_ns(self, start_ns: int, limit_ns: int) -> "int | None":
         """The last report stamp in (start_ns, limit_ns], ns: how far the books of a

@@ -3,7 +3,8 @@
 Subscribes to ``sail_state`` (the plant's truth; it also paces the controller: one
 command per state, stamped with the state's time, as lockstep requires), optionally to
 an external attitude estimate ``attitude_estimate`` (sensor_msgs/Imu, remappable), and
-to ``energy`` (the power monitor's books). Publishes ``reflectivity_cmd``.
+to ``energy`` (the power monitor's books, believed only from the books session it
+announces on ``energy_session``). Publishes ``reflectivity_cmd``.
 
 The goals' logic is :class:`~sail_controller.supervision.goal_supervisor.GoalSupervisor`,
 the laws are in :mod:`sail_controller.core`; this node validates every input
@@ -21,6 +22,7 @@ from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.node import Node
 from rclpy.task import Future
 from sensor_msgs.msg import Imu
+from std_msgs.msg import String
 
 from sail_core.refusals import Refused
 from sail_core.units import NS_PER_S as NS
@@ -75,6 +77,8 @@ class ControllerNode(GuardedNode):
         # this reader matched (discovery can lag seconds behind the node names) still comes.
         self.sub_energy = self.create_subscription(EnergyReport, "energy", self.on_energy,
                                                    qos.BOOKS_READER)
+        self.sub_session = self.create_subscription(String, "energy_session",
+                                                    self.on_books_session, qos.LATCHED)
         if self.supervisor.settings.use_estimate:
             # A best-effort reader hears best-effort estimators; the reliable one keeps a
             # reliable writer's every sample (the buffer drops the second copy).
@@ -178,7 +182,7 @@ class ControllerNode(GuardedNode):
         self._apply(self.supervisor.on_writers({
             topic: named_writers(self, topic) for topic in (
                 self.sub_state.topic_name, self.sub_energy.topic_name,
-                self.pub_cmd.topic_name)}, self.wall_ns()))
+                self.sub_session.topic_name, self.pub_cmd.topic_name)}, self.wall_ns()))
 
     def on_state(self, state: SailState) -> None:
         self._check_writers()
@@ -233,7 +237,23 @@ class ControllerNode(GuardedNode):
             self._refuse(exc, "energy report")
             return
         self._check_writers()
-        self._apply(self.supervisor.on_energy(stamp_ns, energy_j, power_w, self.wall_ns()))
+        try:
+            actions = self.supervisor.on_energy(stamp_ns, energy_j, power_w, self.wall_ns(),
+                                                msg.books_session, msg.books_contested)
+        except Refused as exc:
+            self._refuse(exc, "energy report")
+            return
+        self._apply(actions)
+
+    def on_books_session(self, msg: String) -> None:
+        """The power monitor's announced books session."""
+        try:
+            session = validation.bounded_name("energy_session", msg.data,
+                                              validation.MAX_SESSION_CHARS)
+        except Refused as exc:
+            self._refuse(exc, "books session")
+            return
+        self.supervisor.on_books_session(session)
 
     def _tick(self) -> None:
         self._check_writers()

@@ -2,9 +2,14 @@
 
 Subscribes to ``reflectivity_applied`` (what the plant held over each period, with the
 switched area; transient local, so a monitor that starts or restarts late receives the
-plant's recent history) and to the Reorient action's status (to open and close the
-books of a turn). Publishes ``energy`` (sail_msgs/EnergyReport) once per booked period
-and ``/diagnostics`` every ``diagnostics_every`` periods and whenever the level changes.
+plant's recent history), to ``sail_description`` (the plant's announcement of its run,
+its control period and its film, which judge each period) and to the Reorient action's
+status (to open and close the books of a turn). Publishes ``energy``
+(sail_msgs/EnergyReport) once per booked period, the books' session on
+``energy_session`` (std_msgs/String, latched: readers believe only reports of it) and
+``/diagnostics`` every ``diagnostics_every`` periods and whenever the level changes.
+Discovery is asked for the writers of ``reflectivity_applied`` and ``sail_description``
+at every period and every wall second: two or more, and the books are contested.
 
 Restarts lose nothing: with ``checkpoint_path`` set, the books are written atomically
 (:mod:`sail_ros_common.checkpoint`) every ``checkpoint_every_s`` of wall time and at
@@ -22,7 +27,9 @@ import math
 import sys
 
 from action_msgs.msg import GoalStatus, GoalStatusArray
+from std_msgs.msg import String
 
+from sail_core import optics
 from sail_core.refusals import Refused
 from sail_core.units import NS_PER_S as NS
 from sail_core.units import wall_to_sim_ns
@@ -33,6 +40,7 @@ from sail_ros_common.diagnostics import Diagnostics
 from sail_ros_common.guarded_node import GuardedNode
 from sail_ros_common.node import run
 from sail_ros_common.parameters import declare_node_parameters
+from sail_ros_common.writers import named_writers
 
 from ..supervision.power_monitor import CHECKPOINT_KIND, PowerMonitor
 
@@ -80,19 +88,20 @@ class PowerMonitorNode(GuardedNode):
         # The books: every applied period and every report must arrive; the plant and
         # this monitor keep their recent history for late joiners (sail_ros_common.qos).
         self.pub_energy = self.create_publisher(EnergyReport, "energy", qos.books_writer())
+        self.pub_session = self.create_publisher(String, "energy_session", qos.LATCHED)
+        self.pub_session.publish(String(data=self.monitor.books_session))
         self.diagnostics = Diagnostics(self, "power_monitor", "sail_film_switching")
-        self.create_subscription(AppliedReflectivity, "reflectivity_applied", self.on_applied,
-                                 qos.BOOKS_READER)
+        self.sub_applied = self.create_subscription(
+            AppliedReflectivity, "reflectivity_applied", self.on_applied, qos.BOOKS_READER)
         self.create_subscription(GoalStatusArray, f"{self.cfg['action_name']}/_action/status",
                                  self.on_status, qos.LATCHED)
         self.speed_factor = 0.0               # the plant's, from its sail_description
-        self.create_subscription(SailDescription, "sail_description", self.on_description,
-                                 qos.LATCHED)
+        self.sub_description = self.create_subscription(
+            SailDescription, "sail_description", self.on_description, qos.LATCHED)
         if path:
             self.create_timer(self.cfg["checkpoint_every_s"], self.save, clock=self.steady)
         # The status also goes out once a wall second, so an idle graph's is current.
-        self.create_timer(STATUS_EVERY_S, lambda: self.publish_diagnostics(force=True),
-                          clock=self.steady)
+        self.create_timer(STATUS_EVERY_S, self._check_writers_and_report, clock=self.steady)
         resumed = self.monitor.resumed_from
         self.get_logger().info("power monitor up" + (f"; {resumed}" if resumed else ""))
 
@@ -128,8 +137,36 @@ class PowerMonitorNode(GuardedNode):
         self.save()
         return super().destroy_node()
 
+    def _check_writers_and_report(self) -> None:
+        self._check_writers()
+        self.publish_diagnostics(force=True)
+
+    def _check_writers(self) -> None:
+        """The single-writer rule on what the books believe (one plant)."""
+        line = self.monitor.on_writers({
+            sub.topic_name: named_writers(self, sub.topic_name)
+            for sub in (self.sub_applied, self.sub_description)})
+        if line:
+            self.get_logger().error(line)
+            self.publish_diagnostics()
+
     def on_description(self, msg: SailDescription) -> None:
+        self._check_writers()
+        try:
+            validation.bounded_name("plant_run_id", msg.plant_run_id)
+            period_s = validation.in_range("control_period_s", msg.control_period_s,
+                                           1e-9, 1e6, "s")
+            area_m2 = optics.film_area_m2(cv.description_parameters(msg))
+        except ValueError as exc:       # Refused, or the sail's ParameterError
+            refused = exc if isinstance(exc, Refused) else Refused("out_of_range", str(exc))
+            self.get_logger().warn(self.monitor.refuse(refused, "sail description",
+                                                       self.wall_ns()))
+            self.publish_diagnostics()
+            return
         self.speed_factor = msg.speed_factor if math.isfinite(msg.speed_factor) else 0.0
+        for held in self.monitor.on_description(msg.plant_run_id, period_s, area_m2):
+            self._book(*held)
+        self.publish_diagnostics()
 
     def on_status(self, msg: GoalStatusArray) -> None:
         self.monitor.on_status(
@@ -147,8 +184,12 @@ class PowerMonitorNode(GuardedNode):
             self.get_logger().warn(self.monitor.refuse(exc, wall_ns=self.wall_ns()))
             self.publish_diagnostics()
             return
-        booking = self.monitor.on_applied(start_ns, period_s, area_m2, msg.plant_run_id,
-                                          self.wall_ns())
+        self._check_writers()
+        self._book(start_ns, period_s, area_m2, msg.plant_run_id)
+
+    def _book(self, start_ns: int, period_s: float, area_m2: float, run_id: str) -> None:
+        """Book one validated period; publish the report it is due."""
+        booking = self.monitor.on_applied(start_ns, period_s, area_m2, run_id, self.wall_ns())
         for line in booking.errors:
             self.get_logger().error(line)
         if booking.warning:
@@ -159,7 +200,8 @@ class PowerMonitorNode(GuardedNode):
         ledger = self.monitor.ledger
         self.pub_energy.publish(cv.energy_report_msg(
             ledger.integrated_to_ns, ledger.power_w, ledger.energy_j, ledger.turn_energy_j,
-            ledger.switched_area_m2, self.monitor.power_budget_w))
+            ledger.switched_area_m2, self.monitor.power_budget_w, booking.contested,
+            self.monitor.books_session))
         self.publish_diagnostics(periodic=True)
 
     def publish_diagnostics(self, periodic: bool = False, force: bool = False) -> None:

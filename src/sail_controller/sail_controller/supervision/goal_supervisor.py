@@ -45,6 +45,11 @@ One goal's life
    waits for its energy report ends CONTESTED too (its report could be the second
    writer's). A result is never NONE without its energy: a goal that arrived but whose
    last report never came ends NO_ENERGY.
+7. Its energy is believed only from the books session the power monitor announced
+   (:meth:`GoalSupervisor.on_books_session`); a report of another is refused
+   (``unannounced``). A report of the goal's periods that says the books are contested
+   (a second writer of the plant's reports), or a second, different report of one
+   period, ends it CONTESTED; books with a gap in its periods end it NO_ENERGY.
 
 Every ended goal reports what it spent up to its end: the turn time, the energy the books
 hold for its periods, the error and rate of the last observation it used (NaN: unknown).
@@ -77,6 +82,10 @@ NO_ENERGY_REPORT = "no energy report from the power monitor for the goal's perio
 SUPERSEDED = "superseded by a newer goal"
 CONTESTED = "contested"
 """The key of :attr:`GoalSupervisor.conditions` while a topic has more than one writer."""
+BOOKS_CONTESTED = "books_contested"
+"""The key of :attr:`GoalSupervisor.conditions` while the monitor's books are contested."""
+SESSIONS_KEPT = 4
+"""Books sessions whose reports are kept before one is announced."""
 
 
 @dataclass
@@ -105,7 +114,8 @@ class GoalSupervisor:
         self.period_ns = round(settings.control_period_s * NS)
         self.refusals = RefusalCounts()
         self.estimates_late = 0               # estimates too old for any state to come
-        self.energy = ReportedEnergy(self.period_ns)
+        self.books_session: Optional[str] = None    # the monitor's announced books
+        self._reports: dict = {}             # books session -> ReportedEnergy, oldest first
         self.estimates = EstimateBuffer(round(settings.estimate_tolerance_s * NS))
         self.conditions: dict = {}           # name -> message of a present ERROR condition
         self._active: Optional[_Goal] = None
@@ -156,6 +166,11 @@ class GoalSupervisor:
                 and wall_ns - self._refused_wall_ns < self.settings.refusal_warn_s * NS:
             return Level.WARN, self.refusals.last
         return Level.OK, "ok"
+
+    @property
+    def energy(self) -> ReportedEnergy:
+        """The reports of the announced books session (none before the announcement)."""
+        return self._reports.get(self.books_session) or ReportedEnergy(self.period_ns)
 
     def energy_between_j(self, start_ns: int, end_ns: int) -> "float | None":
         """Energy booked by the power monitor over [start_ns, end_ns), J (None while a
@@ -214,15 +229,62 @@ class GoalSupervisor:
         if g is not None and g.key == key and g.cancel_wall_ns is None:
             g.cancel_wall_ns = wall_ns
 
-    def on_energy(self, stamp_ns: int, energy_j: float, power_w: float,
-                  wall_ns: int) -> Actions:
-        """A (validated) EnergyReport: the total ``energy_j`` booked up to ``stamp_ns``."""
-        self.energy.add(stamp_ns, energy_j, power_w)
+    def on_books_session(self, session: str) -> None:
+        """The power monitor announced its books ``session`` (its latched
+        ``energy_session``): energy is taken from its reports alone, and totals of
+        another session (a monitor restarted without its checkpoint) are dropped."""
+        self.books_session = session
+        self._reports = {session: self._reports.get(session, ReportedEnergy(self.period_ns))}
+
+    def on_energy(self, stamp_ns: int, energy_j: float, power_w: float, wall_ns: int,
+                  session: str = "", contested: bool = False) -> Actions:
+        """A (validated) EnergyReport of books ``session``: the total ``energy_j``
+        booked up to ``stamp_ns``; ``contested``: booked while the plant's reports had
+        a second writer. Raises :class:`~sail_core.refusals.Refused` (``unannounced``)
+        for a session other than the announced one."""
+        if self.books_session is not None and session != self.books_session:
+            raise Refused("unannounced", (
+                f"books_session = {session!r}: the power monitor announced "
+                f"{self.books_session!r} on energy_session"))
+        reports = self._reports.get(session)
+        if reports is None:
+            while len(self._reports) >= SESSIONS_KEPT:
+                del self._reports[next(iter(self._reports))]
+            reports = self._reports[session] = ReportedEnergy(self.period_ns)
+        out = Actions()
+        if not reports.add(stamp_ns, energy_j, power_w):
+            contested, why = True, (f"two different energy reports for {stamp_ns / NS:.3f} s "
+                                    f"in books session {session!r}: a second writer on energy")
+        else:
+            why = (f"the power monitor's books are contested at {stamp_ns / NS:.3f} s: a "
+                   "second writer on reflectivity_applied or sail_description (its "
+                   "/diagnostics, sail/power_monitor, names them)")
+        if session != self.books_session:
+            return out                         # kept until the announcement
         if self._active is not None:
             self._active.energy_wall_ns = wall_ns
-        out = Actions()
+        if contested:
+            self._books_contested(why, stamp_ns, wall_ns, out)
+        else:
+            self.conditions.pop(BOOKS_CONTESTED, None)
         self._finish_ready(wall_ns, out)
         return out
+
+    def _books_contested(self, message: str, stamp_ns: int, wall_ns: int,
+                         out: Actions) -> None:
+        """A report that closes the period ending at ``stamp_ns`` cannot be trusted: a
+        goal whose periods it closes ends CONTESTED (an active one at once)."""
+        if self.conditions.get(BOOKS_CONTESTED) != message:
+            out.errors.append(message)
+        self.conditions[BOOKS_CONTESTED] = message
+        for g in self._ending:
+            start_ns, end_ns = g.energy_window
+            if g.result.error_code == ErrorCode.NONE and start_ns < stamp_ns <= end_ns:
+                g.result.error_code, g.result.error_msg = ErrorCode.CONTESTED, message
+        g = self._active
+        if g is not None and g.start_ns is not None and stamp_ns > g.start_ns:
+            self._end_between_states(g, ErrorCode.CONTESTED, message, wall_ns, out,
+                                     command=g.law is not None)
 
     def on_estimate(self, estimate: AttitudeEstimate, wall_ns: int) -> Actions:
         """A (validated) external estimate; releases a state waiting for it. One too old
@@ -453,6 +515,12 @@ class GoalSupervisor:
                                        f"{g.energy_window[1] / NS:.3f} s)" if energy_j else "")
             elif energy_j is not None:
                 g.result.energy_j = energy_j
+                missing = self.energy.missing_periods(*g.energy_window)
+                if missing and g.result.error_code == ErrorCode.NONE:
+                    g.result.error_code = ErrorCode.NO_ENERGY
+                    g.result.error_msg = (
+                        f"the books have a gap: {missing} of the goal's periods were never "
+                        "booked (sail/power_monitor, gap_s), so energy_j is short")
             else:
                 if g.result.error_code == ErrorCode.NONE:
                     g.result.error_code = ErrorCode.NO_ENERGY

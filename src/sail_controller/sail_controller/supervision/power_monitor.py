@@ -4,20 +4,56 @@ books opened and closed by the Reorient action's status, the checkpoint, the sta
 No ROS: the power monitor node validates each message (stamps, ranges), hands the
 numbers to :class:`PowerMonitor` and publishes what it answers. The arithmetic of the
 books is :class:`~sail_controller.core.energy.EnergyLedger`'s.
+
+The books believe only the plant (issue 15): a period is booked only from a plant run
+the plant announced on its latched ``sail_description`` (:meth:`PowerMonitor.on_description`),
+only if it lasts that run's control period and switched at most the film's area, and
+only where the run's last booked period ended. Periods of a run not yet announced are
+held (at most :data:`HELD_PERIODS`), not booked and not refused: the plant's history
+and its description come on two topics, in either order, and a monitor that refused
+the history would lose real periods. While ``reflectivity_applied`` or
+``sail_description`` has a second writer, the books are *contested*
+(:meth:`PowerMonitor.on_writers`): ERROR, and every report booked meanwhile says so.
 """
 
 from __future__ import annotations
 
+import uuid
 from dataclasses import dataclass, field
 from typing import Iterable, Optional
 
 from sail_core.refusals import RefusalCounts, Refused
 from sail_core.status import Level
+from sail_core.units import NS_PER_S
 
 from ..core.energy import EnergyLedger
 
 CHECKPOINT_KIND = "sail_power_monitor"
 APPLIED = "applied-command report"
+HELD_PERIODS = 5000
+"""Periods of unannounced plant runs held at most (a plant's whole replayed history,
+``sail_ros_common.qos.MAX_HISTORY_DEPTH``); past it the newest are refused."""
+SESSIONS_KEPT = 8
+"""Announced plant runs remembered (a run is announced once, at its plant's start)."""
+AREA_REL = 1e-9
+"""Relative slack on the film's area: the plant's switched area is a time mean of
+panel areas whose sum rounds (its 1e-16 relative error, with a margin)."""
+
+
+@dataclass(frozen=True)
+class PlantSession:
+    """A plant run as its ``sail_description`` announced it.
+
+    Attributes
+    ----------
+    run_id : the plant's ``plant_run_id``.
+    period_ns : its control period, ns: every applied period lasts this long.
+    film_area_m2 : the film's area, pi (R_f^2 - R_h^2), m^2: no period switches more.
+    """
+
+    run_id: str
+    period_ns: int
+    film_area_m2: float
 
 
 @dataclass
@@ -27,14 +63,17 @@ class Booking:
     Attributes
     ----------
     outcome : "booked", "gap" (booked after unreported time), "duplicate" (already
-        booked: nothing to publish) or "refused" (not booked: ``warning`` says why).
+        booked: nothing to publish), "held" (its plant run is not announced yet: booked
+        or refused when it is) or "refused" (not booked: ``warning`` says why).
     errors : lines to log as errors (a new plant run, a gap).
     warning : the refusal's line to log, if refused.
+    contested : booked while the books were contested (a second writer).
     """
 
     outcome: str
     errors: list = field(default_factory=list)
     warning: str = ""
+    contested: bool = False
 
     @property
     def report_due(self) -> bool:
@@ -67,24 +106,76 @@ class PowerMonitor:
         self._turn_gap_from_s = 0.0                 # the ledger's gap_s when the turn opened
         self.checkpoint_error = ""                  # why the last checkpoint write failed
         self.checkpoint_failures = 0
+        # The books' session: the origin of energy_j, kept across restarts by the
+        # checkpoint; a reader compares totals of one session only.
+        self.books_session = uuid.uuid4().hex
+        self.sessions: dict = {}                    # run id -> PlantSession, oldest first
+        self.newest_run: Optional[str] = None       # the last plant run announced
+        self.held: list = []                        # (start ns, period s, area, run id)
+        self._following: Optional[str] = None       # the run whose periods this process books
+        self.contested = ""                         # why the books are contested now, or ""
+        self._contested_unreported = False          # contested since the last booking
+
+    # -- the plant's announcement and the writers ----------------------------------
+    def on_description(self, run_id: str, control_period_s: float,
+                       film_area_m2: float) -> list:
+        """The plant announced its run ``run_id`` (its ``sail_description``): it is the
+        run booked from now on. Returns the held periods to pass to :meth:`on_applied`
+        again, oldest first."""
+        if run_id not in self.sessions:
+            self.sessions[run_id] = PlantSession(run_id, round(control_period_s * NS_PER_S),
+                                                 film_area_m2)
+            while len(self.sessions) > SESSIONS_KEPT:
+                del self.sessions[next(iter(self.sessions))]
+        self.newest_run = run_id
+        released = [h for h in self.held if h[3] in self.sessions]
+        self.held = [h for h in self.held if h[3] not in self.sessions]
+        return sorted(released, key=lambda h: h[0])
+
+    def on_writers(self, writers: dict) -> "str | None":
+        """The nodes discovery shows writing each topic the books believe
+        (``{topic: [names]}``). Two or more on one: the books are contested until one
+        is left. Returns the line to log when the condition starts or changes."""
+        contested = {t: sorted(set(n)) for t, n in writers.items() if len(set(n)) > 1}
+        message = "; ".join(f"{len(names)} writers on {topic}: {', '.join(names)}"
+                            for topic, names in sorted(contested.items()))
+        if message:
+            message = "books contested: " + message + " (one owner: the plant)"
+            self._contested_unreported = True
+        changed = message != self.contested
+        self.contested = message
+        return message if changed and message else None
 
     # -- inputs -------------------------------------------------------------------
     def on_applied(self, start_ns: int, period_s: float, switched_area_m2: float,
                    plant_run_id: str, wall_ns: int = 0) -> Booking:
         """Book one (validated) AppliedReflectivity period of the plant run
-        ``plant_run_id`` (``wall_ns``: when it came, for the status)."""
-        booking = Booking("booked")
+        ``plant_run_id`` (``wall_ns``: when it came, for the status), if it is plausible
+        (:meth:`_implausible`); hold it while its run is not announced."""
+        session = self.sessions.get(plant_run_id)
+        if session is None:
+            if len(self.held) >= HELD_PERIODS:
+                return self._refused(Refused("unannounced", (
+                    f"plant_run_id {plant_run_id!r} was never announced on sail_description "
+                    f"and {HELD_PERIODS} periods wait already")), wall_ns)
+            self.held.append((start_ns, period_s, switched_area_m2, plant_run_id))
+            return Booking("held")
+        why = self._implausible(session, start_ns, period_s, switched_area_m2)
+        if why is not None:
+            return self._refused(why, wall_ns)
+        booking = Booking("booked", contested=bool(self.contested)
+                          or self._contested_unreported)
         if self.ledger.new_plant_run(plant_run_id):
             booking.errors.append(f"a new plant simulation ({plant_run_id}): the plant "
                                   f"restarted; the books go on from {self.ledger.energy_j:.9g} J")
         try:
             booking.outcome = self.ledger.add_period(start_ns, period_s, switched_area_m2)
         except ValueError as exc:        # straddles the books: cannot be booked exactly
-            booking.outcome = "refused"
-            booking.warning = self.refuse(Refused("out_of_range", str(exc)), APPLIED, wall_ns)
-            return booking
+            return self._refused(Refused("out_of_range", str(exc)), wall_ns)
+        self._following = plant_run_id
         if booking.outcome == "duplicate":
             return booking
+        self._contested_unreported = False
         self.dirty = True
         if booking.outcome == "gap":
             self._gap_wall_ns = wall_ns
@@ -93,6 +184,34 @@ class PowerMonitor:
                 f"{start_ns * 1e-9:.3f} s; {self.ledger.gap_s:.3f} s of simulated time "
                 "unreported in all")
         return booking
+
+    def _implausible(self, session: PlantSession, start_ns: int, period_s: float,
+                     area_m2: float) -> "Refused | None":
+        """Why a period of the announced run ``session`` cannot be the plant's, or None:
+        another run than the newest announced, a length other than its control period,
+        more than the film's area switched, or a start other than the end of the books
+        (once this process books the run: the first period after a start or a resume
+        may follow a gap, which is booked and reported)."""
+        run = session.run_id
+        if run != self.newest_run:
+            return Refused("unannounced", f"plant_run_id {run!r} is not the plant's present "
+                           f"run ({self.newest_run!r}, announced since)")
+        if round(period_s * NS_PER_S) != session.period_ns:
+            return Refused("implausible", f"period_s = {period_s!r} s: the plant's control "
+                           f"period is {session.period_ns / NS_PER_S!r} s")
+        if area_m2 > session.film_area_m2 * (1.0 + AREA_REL):
+            return Refused("implausible", f"switched_area_m2 = {area_m2!r} m^2: the film's "
+                           f"area is {session.film_area_m2!r} m^2")
+        ledger = self.ledger
+        if self._following == run and ledger.plant_run_id == run \
+                and start_ns > ledger.integrated_to_ns:
+            return Refused("not_contiguous", (
+                f"header.stamp = {start_ns / NS_PER_S:.9f} s: the plant run's last period "
+                f"ended at {ledger.integrated_to_ns / NS_PER_S:.9f} s"))
+        return None
+
+    def _refused(self, exc: Refused, wall_ns: int) -> Booking:
+        return Booking("refused", warning=self.refuse(exc, APPLIED, wall_ns))
 
     def refuse(self, exc: Refused, what: str = APPLIED, wall_ns: int = 0) -> str:
         """Count a refused input (at wall time ``wall_ns``); return the line to log."""
@@ -119,7 +238,8 @@ class PowerMonitor:
     def checkpoint_payload(self) -> dict:
         """Everything needed to resume the books exactly (JSON-serialisable)."""
         return {"ledger": self.ledger.to_dict(),
-                "turn_goal": self.turn_goal.hex() if self.turn_goal else None}
+                "turn_goal": self.turn_goal.hex() if self.turn_goal else None,
+                "books_session": self.books_session}
 
     def resume(self, payload: dict, source: str) -> None:
         """Resume from a checkpoint ``payload`` read from ``source`` (named in messages).
@@ -140,7 +260,11 @@ class PowerMonitor:
         except (TypeError, ValueError):
             raise ValueError(f"checkpoint {source}: turn_goal = {goal!r}: must be a hex "
                              "goal id or null") from None
-        self.ledger, self.turn_goal = ledger, turn_goal
+        session = payload.get("books_session", self.books_session)
+        if not isinstance(session, str) or not 0 < len(session) <= 64:
+            raise ValueError(f"checkpoint {source}: books_session = {session!r}: must be "
+                             "the books' id, 1 to 64 characters")
+        self.ledger, self.turn_goal, self.books_session = ledger, turn_goal, session
         self.resumed_from = (f"resumed from checkpoint {source}: {ledger.energy_j:.9g} J "
                              f"booked up to {ledger.integrated_to_ns * 1e-9:.3f} s")
 
@@ -159,10 +283,13 @@ class PowerMonitor:
     # -- status ---------------------------------------------------------------------
     def status(self, wall_ns: int = 0) -> "tuple[Level, str]":
         """For a present condition only (the counts keep the history): ERROR while the
-        power is over budget, while the turn in progress has a gap in its books, or for
-        ``warn_ns`` after a gap, while the checkpoint cannot be written; WARN for
-        ``warn_ns`` after a refusal; OK otherwise."""
+        books are contested, while the power is over budget, while the turn in progress
+        has a gap in its books, or for ``warn_ns`` after a gap, while the checkpoint
+        cannot be written; WARN while periods are held, and for ``warn_ns`` after a
+        refusal; OK otherwise."""
         ledger = self.ledger
+        if self.contested:
+            return Level.ERROR, self.contested
         if ledger.power_w > self.power_budget_w:
             return Level.ERROR, "power over budget"
         turn_gap_s = ledger.gap_s - self._turn_gap_from_s
@@ -172,6 +299,11 @@ class PowerMonitor:
             return Level.ERROR, f"books have a gap of {ledger.gap_s:.3f} s"
         if self.checkpoint_error:
             return Level.ERROR, f"cannot write the checkpoint {self.checkpoint_error}"
+        if self.held:
+            runs = sorted({h[3] for h in self.held})
+            return Level.WARN, (f"holding {len(self.held)} applied periods of plant run "
+                                f"{', '.join(runs)}: not announced on sail_description, "
+                                "so their area and period cannot be judged")
         if self._recent(self._refused_wall_ns, wall_ns):
             return Level.WARN, self.refusals.last
         return Level.OK, "ok"
@@ -203,4 +335,7 @@ class PowerMonitor:
                 ("checkpoint_failures", self.checkpoint_failures),
                 ("plant_run_id", ledger.plant_run_id),
                 ("plant_runs", ledger.plant_runs),
+                ("periods_held", len(self.held)),
+                ("books_session", self.books_session),
+                ("contested", self.contested or "no"),
                 *self.refusals.key_values()]
