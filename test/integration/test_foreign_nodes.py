@@ -212,6 +212,7 @@ def test_default_and_best_effort_listeners_hear_every_topic(probe, launch):
     from action_msgs.msg import GoalStatusArray
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import Imu
+    from std_msgs.msg import String
 
     from sail_msgs.msg import (
         EnergyReport,
@@ -223,10 +224,11 @@ def test_default_and_best_effort_listeners_hear_every_topic(probe, launch):
     topics = {"/clock": Clock, "/sail_state": SailState, "/sail_description": SailDescription,
               "/imu": Imu, "/film_shape": FilmShape, "/reflectivity_cmd": ReflectivityCommand,
               "/reflectivity_applied": AppliedReflectivity, "/energy": EnergyReport,
-              "/diagnostics": DiagnosticArray, "/reorient/_action/status": GoalStatusArray}
+              "/diagnostics": DiagnosticArray, "/reorient/_action/status": GoalStatusArray,
+              "/energy_session": String}
     # Published once, latched: heard with transient local, and reliably (a best-effort
     # reader may miss the one sample, by its contract).
-    once = {"/sail_description"}
+    once = {"/sail_description", "/energy_session"}
     heard = {}
     for reliability, tag in ((ReliabilityPolicy.RELIABLE, "default"),
                              (ReliabilityPolicy.BEST_EFFORT, "best_effort")):

@@ -38,6 +38,7 @@ def drive(model, with_flywheel, goals, period_s=1.0, max_periods=20000, stuck=Fa
     sup = GoalSupervisor(PARAMS, SupervisorSettings(
         control_period_s=period_s, arrive_tol_rad=ARRIVE_TOL_RAD,
         rate_tol_rad_s=RATE_TOL_RAD_S, energy_wait_s=0.0, **settings))
+    sup.on_books_session("")             # the power monitor's announced books session
     period_ns = round(period_s * NS)
     k, pattern, out, energy_j = 0, uniform, [], 0.0
     for key, goal in enumerate(goals):

@@ -8,7 +8,7 @@ import math
 
 import pytest
 
-from sail_controller.supervision.power_monitor import Booking, PowerMonitor
+from sail_controller.supervision.power_monitor import HELD_PERIODS, Booking, PowerMonitor
 from sail_core.refusals import Refused
 from sail_core.status import Level
 
@@ -216,3 +216,100 @@ def test_fault_a_checkpoint_that_cannot_be_written_is_an_error_until_written_aga
     assert dict(monitor.key_values())["checkpoint_failures"] == 1
     monitor.checkpoint_written()
     assert monitor.status() == (Level.OK, "ok") and not monitor.dirty
+
+
+# -- the books believe only the plant (issue 15) ---------------------------------------
+def test_a_period_longer_than_the_control_period_or_past_the_film_is_refused():
+    """Finding 1 (7 TJ from one report of 1000 s x 1e9 m^2), without ROS."""
+    monitor = announced(PowerMonitor(W_S, 10000.0))
+    book(monitor, 0, 0)
+    before = monitor.ledger.energy_j
+    for period_s, area_m2, why in (
+            (1000.0, AREA, "period_s = 1000.0 s: the plant's control period is 0.1 s"),
+            (0.1, 1e9, f"switched_area_m2 = 1000000000.0 m^2: the film's area is "
+                       f"{FILM_M2!r} m^2")):
+        got = monitor.on_applied(MS_100, period_s, area_m2, "run-a")
+        assert got == Booking("refused", warning=f"refused applied-command report: {why}")
+    assert monitor.refusals.by_reason["implausible"] == 2
+    assert monitor.ledger.energy_j == before
+    # The whole film switched is the plant's to report (eq (21) at A = pi (R_f^2 - R_h^2)).
+    assert monitor.on_applied(MS_100, 0.1, FILM_M2, "run-a").outcome == "booked"
+    assert monitor.ledger.energy_j == pytest.approx(before + W_S * FILM_M2 * 0.1, rel=1e-15)
+
+
+def test_a_period_stamped_ahead_erases_nothing():
+    """Finding 2, without ROS: an area-0 period stamped ahead of the plant is refused,
+    so the plant's own reports of those periods are booked, not 'duplicates'."""
+    monitor = announced(PowerMonitor(W_S, 10000.0))
+    book(monitor, 0, 4)
+    forged = [monitor.on_applied(k * MS_100, 0.1, 0.0, "run-a").outcome for k in (8, 9)]
+    assert forged == ["refused", "refused"]
+    assert book(monitor, 5, 9) == ["booked"] * 5
+    # Reference: eq (21) over the plant's ten periods of 0.1 s.
+    assert monitor.ledger.energy_j == pytest.approx(W_S * AREA * 1.0, rel=1e-15)
+    assert (monitor.ledger.gap_s, monitor.refusals.by_reason["not_contiguous"]) == (0.0, 2)
+
+
+def test_periods_of_an_unannounced_run_are_held_until_it_is_announced():
+    monitor = PowerMonitor(W_S, 10000.0)
+    assert [monitor.on_applied(k * MS_100, 0.1, AREA, "run-a").outcome
+            for k in range(3)] == ["held"] * 3
+    level, message = monitor.status()
+    assert level == Level.WARN and message.startswith("holding 3 applied periods of plant "
+                                                      "run run-a: not announced")
+    assert monitor.ledger.periods == 0 and dict(monitor.key_values())["periods_held"] == 3
+    released = monitor.on_description("run-a", 0.1, FILM_M2)
+    assert released == [(k * MS_100, 0.1, AREA, "run-a") for k in range(3)]
+    assert [monitor.on_applied(*r).outcome for r in released] == ["booked"] * 3
+    assert monitor.status() == (Level.OK, "ok") and not monitor.held
+
+
+def test_a_run_never_announced_is_held_to_a_bound_then_refused():
+    monitor = PowerMonitor(W_S, 10000.0)
+    monitor.held = [(k, 0.1, 0.0, "forged") for k in range(HELD_PERIODS)]
+    got = monitor.on_applied(0, 0.1, AREA, "forged-2")
+    assert got.outcome == "refused" and monitor.refusals.by_reason["unannounced"] == 1
+    assert len(monitor.held) == HELD_PERIODS
+
+
+def test_a_new_plant_run_is_booked_only_once_announced_and_the_old_one_is_then_refused():
+    monitor = announced(PowerMonitor(W_S, 10000.0))
+    book(monitor, 0, 9, "run-a")
+    assert monitor.on_applied(0, 0.1, AREA, "run-b").outcome == "held"
+    assert monitor.ledger.plant_run_id == "run-a"          # a forger cannot restart the books
+    released = monitor.on_description("run-b", 0.1, FILM_M2)
+    assert [monitor.on_applied(*r).outcome for r in released] == ["booked"]
+    late = monitor.on_applied(10 * MS_100, 0.1, AREA, "run-a")
+    assert late.outcome == "refused" and "not the plant's present run" in late.warning
+    assert (monitor.ledger.plant_runs, monitor.ledger.plant_run_id) == (2, "run-b")
+
+
+def test_a_resumed_monitor_replays_the_plant_history_exactly():
+    """The kill -9 contract (test/test_faults.py): the restarted monitor skips what its
+    checkpoint holds and books the rest, contiguous, with no gap."""
+    monitor = announced(PowerMonitor(W_S, 10000.0))
+    book(monitor, 0, 4)
+    again = resumed(monitor)
+    assert book(again, 0, 9) == ["duplicate"] * 5 + ["booked"] * 5
+    assert again.ledger.energy_j == pytest.approx(W_S * AREA * 1.0, rel=1e-15)
+    assert again.ledger.gap_s == 0.0 and again.books_session == monitor.books_session
+
+
+def test_a_second_writer_contests_the_books_until_it_leaves():
+    monitor = announced(PowerMonitor(W_S, 10000.0))
+    topic = "/reflectivity_applied"
+    assert monitor.on_writers({topic: ["/plant"], "/sail_description": ["/plant"]}) is None
+    line = monitor.on_writers({topic: ["/plant", "/forger"], "/sail_description": ["/plant"]})
+    assert line == ("books contested: 2 writers on /reflectivity_applied: /forger, /plant "
+                    "(one owner: the plant)")
+    assert monitor.status() == (Level.ERROR, line)
+    assert book(monitor, 0, 0) == ["booked"]
+    assert monitor.on_applied(MS_100, 0.1, AREA, "run-a").contested
+    # A restarted plant's old endpoint has its name: one owner.
+    assert monitor.on_writers({topic: ["/plant", "/plant"]}) is None
+    assert monitor.status() == (Level.OK, "ok")
+    # Contested since the last booking, though gone now: the next report says so.
+    monitor.on_writers({topic: ["/plant", "/forger"]})
+    monitor.on_writers({topic: ["/plant"]})
+    assert monitor.on_applied(2 * MS_100, 0.1, AREA, "run-a").contested
+    assert not monitor.on_applied(3 * MS_100, 0.1, AREA, "run-a").contested

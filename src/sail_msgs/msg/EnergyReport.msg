@@ -21,3 +21,5 @@ string books_session              # the books this report belongs to (energy_j c
                                   # session's start; kept across restarts by the checkpoint); the
                                   # monitor announces it on energy_session (latched): readers take
                                   # energy only from the announced session; at most 64 characters
+string plant_run_id               # the plant run whose period this report closes (its time line: the
+                                  # stamps restart with a new run), as in AppliedReflectivity

@@ -205,9 +205,10 @@ def applied_msg(pattern: ReflectivityPattern, start_ns: int, period_s: float,
 def energy_report_msg(booked_to_ns: int, power_w: float, energy_j: float,
                       turn_energy_j: float, switched_area_m2: float,
                       power_budget_w: float, books_contested: bool = False,
-                      books_session: str = "") -> EnergyReport:
+                      books_session: str = "", plant_run_id: str = "") -> EnergyReport:
     """The power monitor's books up to ``booked_to_ns`` as a sail_msgs/EnergyReport."""
-    msg = EnergyReport(books_contested=bool(books_contested), books_session=books_session)
+    msg = EnergyReport(books_contested=bool(books_contested), books_session=books_session,
+                       plant_run_id=plant_run_id)
     msg.header.stamp = time_msg_ns(booked_to_ns)
     msg.power_w = float(power_w)
     msg.energy_j = float(energy_j)

@@ -205,6 +205,7 @@ MAX_SESSION_CHARS = 64
 def energy_report(msg) -> tuple:
     """A sail_msgs/EnergyReport: returns ``(stamp_ns, energy_j, power_w)`` or Refused."""
     bounded_name("books_session", msg.books_session, MAX_SESSION_CHARS)
+    bounded_name("plant_run_id", msg.plant_run_id)
     t = valid_stamp_ns("header.stamp", msg.header.stamp)
     energy = in_range("energy_j", msg.energy_j, 0.0, math.inf, "J")
     power = in_range("power_w", msg.power_w, 0.0, math.inf, "W")

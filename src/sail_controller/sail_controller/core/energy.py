@@ -200,12 +200,17 @@ class ReportedEnergy:
         self.period_ns = int(period_ns)
         self.depth = int(depth)
         self._by_stamp: dict = {}            # stamp ns -> (energy J, power W), by arrival
+        self.plant_run = ""                  # the plant run whose time line the stamps are
 
-    def add(self, stamp_ns: int, energy_j: float, power_w: float) -> bool:
-        """Keep a report; False (and the first kept) if another report of this stamp said
-        otherwise: one session's books close each period once, so two different
-        reports of one stamp mean a second writer. The same report again is the
-        monitor's replay after a restart (True)."""
+    def add(self, stamp_ns: int, energy_j: float, power_w: float, plant_run: str = "") -> bool:
+        """Keep a report of plant run ``plant_run`` (a new run restarts the time line:
+        the reports of the last are dropped); False (and the first kept) if another
+        report of this stamp said otherwise: one session's books close each period of a
+        run once, so two different reports of one stamp mean a second writer. The same
+        report again is the monitor's replay after a restart (True)."""
+        if plant_run != self.plant_run:
+            self._by_stamp.clear()
+            self.plant_run = plant_run
         kept = self._by_stamp.get(stamp_ns)
         if kept is not None:
             return kept == (energy_j, power_w)

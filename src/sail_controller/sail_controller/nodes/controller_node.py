@@ -239,7 +239,8 @@ class ControllerNode(GuardedNode):
         self._check_writers()
         try:
             actions = self.supervisor.on_energy(stamp_ns, energy_j, power_w, self.wall_ns(),
-                                                msg.books_session, msg.books_contested)
+                                                msg.books_session, msg.books_contested,
+                                                msg.plant_run_id)
         except Refused as exc:
             self._refuse(exc, "energy report")
             return

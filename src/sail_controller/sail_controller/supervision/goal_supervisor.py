@@ -237,11 +237,12 @@ class GoalSupervisor:
         self._reports = {session: self._reports.get(session, ReportedEnergy(self.period_ns))}
 
     def on_energy(self, stamp_ns: int, energy_j: float, power_w: float, wall_ns: int,
-                  session: str = "", contested: bool = False) -> Actions:
+                  session: str = "", contested: bool = False, plant_run: str = "") -> Actions:
         """A (validated) EnergyReport of books ``session``: the total ``energy_j``
-        booked up to ``stamp_ns``; ``contested``: booked while the plant's reports had
-        a second writer. Raises :class:`~sail_core.refusals.Refused` (``unannounced``)
-        for a session other than the announced one."""
+        booked up to ``stamp_ns`` of plant run ``plant_run``; ``contested``: booked
+        while the plant's reports had a second writer. Raises
+        :class:`~sail_core.refusals.Refused` (``unannounced``) for a session other than
+        the announced one."""
         if self.books_session is not None and session != self.books_session:
             raise Refused("unannounced", (
                 f"books_session = {session!r}: the power monitor announced "
@@ -252,7 +253,7 @@ class GoalSupervisor:
                 del self._reports[next(iter(self._reports))]
             reports = self._reports[session] = ReportedEnergy(self.period_ns)
         out = Actions()
-        if not reports.add(stamp_ns, energy_j, power_w):
+        if not reports.add(stamp_ns, energy_j, power_w, plant_run):
             contested, why = True, (f"two different energy reports for {stamp_ns / NS:.3f} s "
                                     f"in books session {session!r}: a second writer on energy")
         else:

@@ -1,0 +1,116 @@
+"""The goal supervisor's belief in energy, without ROS (runs under test/no_ros.py):
+only the power monitor's announced books session counts, contested books and two
+different reports of one period end a goal CONTESTED, a gap in its books NO_ENERGY.
+
+Finding 3 of issue 15 (forged energy reports gave a goal result of -997 MJ) in the
+graph is test/test_forged_books.py; here the same arithmetic with exact numbers. The
+reports follow test_goal_supervisor.py's: a total booked up to each period's end.
+"""
+
+import math
+
+import pytest
+
+from goal_harness import AT_SUN, PARAMS, SETTINGS, TO_SUN, S, run_states
+from sail_controller.core.reorient_action import ErrorCode
+from sail_controller.supervision.goal_supervisor import BOOKS_CONTESTED, GoalSupervisor
+from sail_core.refusals import Refused
+from sail_core.status import Level
+
+BOOKS = "a1b2"                       # the monitor's announced books session
+
+
+def announced():
+    sup = GoalSupervisor(PARAMS, SETTINGS)
+    sup.on_books_session(BOOKS)
+    return sup
+
+
+def arrive(sup, reports):
+    """A goal over [5, 7) s, then arrived at 7 s; ``reports`` (stamp s, J, W, session,
+    contested) come after its states. Returns what the last report answered."""
+    sup.start_goal("g", TO_SUN, 0)
+    run_states(sup, 5, 6)
+    sup.on_state(7 * S, AT_SUN, 7 * S)
+    out = None
+    for t, energy_j, power_w, session, contested in reports:
+        out = sup.on_energy(t * S, energy_j, power_w, 7 * S, session, contested)
+    return out
+
+
+def test_energy_of_another_books_session_is_refused_and_never_a_result():
+    sup = announced()
+    with pytest.raises(Refused) as refused:
+        sup.on_energy(6 * S, 1e9, 0.0, 6 * S, "", False)          # the forger's
+    assert refused.value.reason == "unannounced"
+    assert "the power monitor announced 'a1b2' on energy_session" in str(refused.value)
+    out = arrive(sup, [(6, 12.0, 2.0, BOOKS, False), (7, 16.0, 4.0, BOOKS, False)])
+    (_, result), = out.results
+    # Reference: the monitor's totals, 16 - (12 - 2) = 6 J over [5, 7) s.
+    assert (result.error_code, result.energy_j) == (ErrorCode.NONE, 6.0)
+
+
+def test_reports_before_the_announcement_are_kept_for_it():
+    sup = GoalSupervisor(PARAMS, SETTINGS)
+    sup.on_energy(6 * S, 12.0, 2.0, 6 * S, BOOKS, False)
+    sup.on_energy(6 * S, 50.0, 0.0, 6 * S, "other", False)
+    assert sup.energy_between_j(5 * S, 6 * S) is None            # nothing announced yet
+    sup.on_books_session(BOOKS)
+    assert sup.energy_between_j(5 * S, 6 * S) == 2.0
+
+
+def test_a_second_different_report_of_one_period_ends_the_goal_contested():
+    """Forged with the monitor's own session, the -1 GJ attack's reports differ from
+    the monitor's of the same stamp: the first is kept, and the goal is CONTESTED."""
+    sup = announced()
+    arrive(sup, [(6, 12.0, 2.0, BOOKS, False), (6, 1e9, 0.0, BOOKS, False)])
+    assert sup.status(7 * S) == (Level.ERROR, sup.conditions[BOOKS_CONTESTED])
+    (_, result), = sup.on_energy(7 * S, 16.0, 4.0, 7 * S, BOOKS, False).results
+    assert result.error_code == ErrorCode.CONTESTED
+    assert "two different energy reports for 6.000 s" in result.error_msg
+    assert result.energy_j == 6.0                               # the first report's books
+
+
+def test_contested_books_end_the_goal_contested_at_once_and_never_none():
+    sup = announced()
+    sup.start_goal("g", TO_SUN, 0)
+    run_states(sup, 5, 6)
+    sup.on_energy(6 * S, 12.0, 2.0, 6 * S, BOOKS, False)
+    out = sup.on_energy(7 * S, 16.0, 4.0, 7 * S, BOOKS, True)
+    (_, result), = out.results
+    assert result.error_code == ErrorCode.CONTESTED and "reflectivity_applied" in \
+        result.error_msg
+    assert out.commands and out.commands[0].hold                 # the film left uniform
+    # A contested report of a period before a goal does not end it.
+    sup.on_energy(8 * S, 20.0, 4.0, 8 * S, BOOKS, False)
+    assert BOOKS_CONTESTED not in sup.conditions
+
+
+def test_a_goal_that_arrived_with_contested_books_is_contested():
+    sup = announced()
+    out = arrive(sup, [(6, 12.0, 2.0, BOOKS, True), (7, 16.0, 4.0, BOOKS, False)])
+    (_, result), = out.results
+    assert result.error_code == ErrorCode.CONTESTED and result.energy_j == 6.0
+
+
+def test_a_gap_in_the_goals_books_is_no_energy_with_what_was_booked():
+    sup = announced()
+    # Reports at 6 s and 8 s; the period ending at 7 s was never booked.
+    sup.start_goal("g", TO_SUN, 0)
+    run_states(sup, 5, 7)
+    sup.on_state(8 * S, AT_SUN, 8 * S)
+    sup.on_energy(6 * S, 12.0, 2.0, 8 * S, BOOKS, False)
+    (_, result), = sup.on_energy(8 * S, 20.0, 4.0, 8 * S, BOOKS, False).results
+    assert result.error_code == ErrorCode.NO_ENERGY
+    assert result.error_msg.startswith("the books have a gap: 1 of the goal's periods")
+    assert result.energy_j == 10.0 and math.isfinite(result.energy_j)
+
+
+def test_a_new_plant_run_restarts_the_reports_time_line_without_a_conflict():
+    """The books go on across a plant restart (test/test_faults.py's plant kill -9), and
+    the new run's stamps start at 0 again: the same stamp in a new run is no conflict."""
+    sup = announced()
+    sup.on_energy(1 * S, 5.0, 5.0, 1 * S, BOOKS, False, "run-a")
+    sup.on_energy(1 * S, 9.0, 4.0, 2 * S, BOOKS, False, "run-b")
+    assert BOOKS_CONTESTED not in sup.conditions
+    assert sup.energy_between_j(0, 1 * S) == 4.0         # the new run's: 9 - (9 - 4)
