@@ -35,6 +35,8 @@ HELD_PERIODS = 5000
 ``sail_ros_common.qos.MAX_HISTORY_DEPTH``); past it the newest are refused."""
 SESSIONS_KEPT = 8
 """Announced plant runs remembered (a run is announced once, at its plant's start)."""
+SESSION_CHARS = 64
+"""Bound on a books session id (readers refuse longer: validation.MAX_SESSION_CHARS)."""
 AREA_REL = 1e-9
 """Relative slack on the film's area: the plant's switched area is a time mean of
 panel areas whose sum rounds (its 1e-16 relative error, with a margin)."""
@@ -261,9 +263,9 @@ class PowerMonitor:
             raise ValueError(f"checkpoint {source}: turn_goal = {goal!r}: must be a hex "
                              "goal id or null") from None
         session = payload.get("books_session", self.books_session)
-        if not isinstance(session, str) or not 0 < len(session) <= 64:
+        if not isinstance(session, str) or not 0 < len(session) <= SESSION_CHARS:
             raise ValueError(f"checkpoint {source}: books_session = {session!r}: must be "
-                             "the books' id, 1 to 64 characters")
+                             f"the books' id, 1 to {SESSION_CHARS} characters")
         self.ledger, self.turn_goal, self.books_session = ledger, turn_goal, session
         self.resumed_from = (f"resumed from checkpoint {source}: {ledger.energy_j:.9g} J "
                              f"booked up to {ledger.integrated_to_ns * 1e-9:.3f} s")
