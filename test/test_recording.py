@@ -52,7 +52,7 @@ FEEDBACK_EVERY = 10        # controller parameter feedback_every (default)
 FILM_SHAPE_EVERY = 10      # plant parameter film_shape_every (default)
 # Every topic the graph publishes (README diagram) plus the nodes' own standard ones.
 GRAPH_TOPICS = {"/sail_state", "/sail_description", "/imu", "/film_shape", "/reflectivity_cmd",
-                "/reflectivity_applied", "/energy", "/clock", "/diagnostics",
+                "/reflectivity_applied", "/energy", "/energy_session", "/clock", "/diagnostics",
                 "/reorient/_action/feedback", "/reorient/_action/status", "/rosout",
                 "/parameter_events", "/sail_markers", "/tf"}
 MARKERS_PERIOD_S = 10.0    # markers node parameter markers_period_s (config/markers.yaml)
