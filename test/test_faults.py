@@ -196,31 +196,53 @@ def test_hostile_commands_are_refused_counted_and_never_applied(tmp_path):
         assert applied.width_rad == math.pi and applied.switched_area_m2 > 0.0
 
 
-def test_two_command_publishers_raise_an_error_naming_them_and_one_is_refused(tmp_path):
-    with FaultGraph(scenario(), tmp_path, nodes=("plant",)) as fg:
+def test_a_second_command_writer_holds_the_plant_safe_until_it_leaves(tmp_path):
+    # Before issue 15 the plant refused the rogue's source and said ERROR, but went on
+    # applying the first source's commands while two nodes wrote reflectivity_cmd. No
+    # hold-policy steps here (a 60 s lockstep timeout): every period is one commanded.
+    sc = scenario(plant={"lockstep_timeout_s": 60.0})
+    with FaultGraph(sc, tmp_path, nodes=("plant",)) as fg:
         qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
         first = fg.node.create_publisher(ReflectivityCommand, "reflectivity_cmd", qos)
+        fg.spin_until(lambda: first.get_subscription_count() > 0, 20.0, "the plant")
+        k = 0
+
+        def periods(n):
+            nonlocal k
+            for _ in range(n):
+                first.publish(command(k * 5 * 10**8))
+                fg.spin_until(lambda: len(fg.applied) > k, 20.0, f"period {k}")
+                k += 1
+            return [fg.applied[key] for key in sorted(fg.applied)][-n:]
+
+        def plant_status():
+            return fg.diagnostics.get("sail/plant")
+
+        alone = periods(4)
         rogue_node = rclpy.create_node("rogue", context=fg.context)
         fg.executor.add_node(rogue_node)
         rogue = rogue_node.create_publisher(ReflectivityCommand, "reflectivity_cmd", qos)
-        fg.spin_until(lambda: first.get_subscription_count() > 0
-                      and rogue.get_subscription_count() > 0, 20.0, "the plant")
-        for k in range(12):                       # the followed source runs 12 periods
-            first.publish(command(k * 5 * 10**8))
-            fg.spin_until(lambda: len(fg.applied) > k, 20.0, f"period {k}")
-            if k == 3:
-                msg = command((k + 1) * 5 * 10**8)
-                msg.source = "/rogue"
-                rogue.publish(msg)                # a second source, same instant
-                fg.spin_for(0.2)
-        fg.spin_until(lambda: fg.diagnostics.get("sail/plant")
-                      and fg.diagnostics["sail/plant"].level == b"\x02", 20.0,
-                      "the ERROR diagnostic")
-        message = fg.diagnostics["sail/plant"].message
+        fg.spin_until(lambda: plant_status() and plant_status().level == b"\x02"
+                      and "/rogue" in plant_status().message, 20.0, "the ERROR diagnostic")
+        message = plant_status().message
         assert "/fault_probe" in message and "/rogue" in message
-        assert fg.value("sail/plant", "refused_second_source") == "1"
-        assert {m.source for m in fg.applied.values()} == {"/fault_probe"}
+        msg = command(k * 5 * 10**8)
+        msg.source = "/rogue"
+        rogue.publish(msg)                        # a second source, same instant
+        fg.spin_until(lambda: fg.value("sail/plant", "refused_second_source") == "1", 20.0,
+                      "the rogue's command refused")
+        contested = periods(4)
+        fg.executor.remove_node(rogue_node)
         rogue_node.destroy_node()
+        fg.spin_until(lambda: plant_status().level != b"\x02", 20.0,
+                      "the plant to see one writer again")
+        resumed = periods(4)
+    # The probe's pattern switches half the film (switched area > 0); the safe pattern
+    # is the uniform film (area 0, source "").
+    assert [(m.source, m.switched_area_m2 > 0.0) for m in alone] == [("/fault_probe", True)] * 4
+    assert [(m.source, m.switched_area_m2) for m in contested] == [("", 0.0)] * 4
+    assert [(m.source, m.switched_area_m2 > 0.0) for m in resumed] == [("/fault_probe", True)] * 4
+    assert "writers on /reflectivity_cmd" in message
 
 
 def test_command_watchdog_holds_the_safe_pattern_and_resumes(tmp_path):

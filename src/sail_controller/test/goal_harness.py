@@ -18,6 +18,7 @@ from sail_controller.supervision.goal_supervisor import GoalSupervisor
 from sail_core.observation import SailObservation, initial_observation
 from sail_core.params import SailParameters
 from sail_core.pattern import ReflectivityPattern
+from sail_core.plausibility import AttitudeContinuity
 
 S = 1_000_000_000                    # ns per s
 PARAMS = SailParameters()
@@ -48,5 +49,11 @@ def run_states(sup, first_s, last_s, obs=TILTED):
     return [sup.on_state(t * S, obs, t * S) for t in range(first_s, last_s + 1)]
 
 
-def supervisor(settings=SETTINGS):
-    return GoalSupervisor(PARAMS, settings)
+def supervisor(settings=SETTINGS, teleports: bool = False):
+    """A supervisor; ``teleports``: the test's states jump from TILTED to AT_SUN (0.1 rad)
+    in one period, which no sail does, to end a goal at once: its continuity rule
+    (tested in test_goal_trust.py) then allows any rotation (a floor of pi rad)."""
+    sup = GoalSupervisor(PARAMS, settings)
+    if teleports:
+        sup.continuity = AttitudeContinuity(floor_rad=math.pi)
+    return sup

@@ -54,7 +54,7 @@ def test_a_goal_is_planned_on_its_first_state_and_commands_every_period():
 
 
 def test_done_waits_for_the_last_periods_energy_and_feedback_gives_the_mean_power():
-    sup = supervisor()
+    sup = supervisor(teleports=True)
     sup.start_goal("g", TO_SUN, 0)
     # The monitor's books: reports stamped at the end of each period booked, with the
     # total since its start (100 J before the goal) and the period's power 2, 4, 6, 8 W.
@@ -88,7 +88,7 @@ def test_done_waits_for_the_last_periods_energy_and_feedback_gives_the_mean_powe
 
 
 def test_a_result_whose_energy_never_comes_goes_out_with_nan_and_a_message():
-    sup = supervisor()
+    sup = supervisor(teleports=True)
     sup.start_goal("g", TO_SUN, 0)
     run_states(sup, 5, 6)
     sup.on_state(7 * S, AT_SUN, 7 * S)
@@ -200,7 +200,7 @@ def test_fault_a_plant_restart_aborts_the_goal_and_the_next_is_served_on_its_tim
 
 
 def test_fault_a_restarted_controller_serves_a_goal_from_the_plant_running_on():
-    sup = supervisor()                    # started while the plant is at 50 s
+    sup = supervisor(teleports=True)      # started while the plant is at 50 s
     assert run_states(sup, 50, 51) == [Actions(), Actions()]
     sup.start_goal("g", TO_SUN, 52 * S)
     run_states(sup, 52, 53)
@@ -213,7 +213,7 @@ def test_fault_a_restarted_controller_serves_a_goal_from_the_plant_running_on():
 
 
 def test_fault_a_restarted_power_monitor_replays_its_reports_and_the_window_is_exact():
-    sup = supervisor()
+    sup = supervisor(teleports=True)
     sup.start_goal("g", TO_SUN, 0)
     run_states(sup, 5, 9)
     sup.on_energy(6 * S, 4.0, 4.0, 9 * S)              # then the monitor dies: 7, 8 never come
@@ -257,7 +257,7 @@ def test_a_newer_goal_supersedes_the_one_in_hand_which_reports_what_it_spent():
 
 
 def test_an_ended_goal_still_awaiting_its_energy_is_not_superseded():
-    sup = supervisor()
+    sup = supervisor(teleports=True)
     sup.start_goal("ended", TO_SUN, 0)
     run_states(sup, 5, 6)
     sup.on_state(7 * S, AT_SUN, 7 * S)

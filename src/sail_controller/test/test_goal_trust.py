@@ -17,6 +17,7 @@ from sail_controller.core.goals import Goal
 from sail_controller.core.reorient_action import ErrorCode, Strategy, Target
 from sail_controller.supervision.goal_io import Command
 from sail_controller.supervision.goal_supervisor import CONTESTED
+from sail_core import attitude
 from sail_core.refusals import Refused
 from sail_core.status import Level
 
@@ -47,7 +48,7 @@ def test_a_second_sail_state_writer_ends_the_goal_contested_with_the_film_unifor
 def test_forged_arrived_states_while_contested_never_end_a_goal_none():
     # The forger's "arrived" state comes after discovery has named it: the goal in hand
     # has already ended, and a new goal ends CONTESTED at its first state.
-    sup = supervisor()
+    sup = supervisor(teleports=True)
     sup.start_goal("g", TO_SUN, 0)
     run_states(sup, 5, 6)
     sup.on_writers(FORGED, 6 * S)
@@ -73,7 +74,7 @@ def test_a_restarted_owner_whose_old_endpoint_lingers_is_one_writer():
 
 
 def test_an_arrived_goal_awaiting_its_energy_ends_contested_if_a_writer_joins():
-    sup = supervisor()
+    sup = supervisor(teleports=True)
     sup.start_goal("g", TO_SUN, 0)
     run_states(sup, 5, 6)
     sup.on_state(7 * S, AT_SUN, 7 * S)                # arrived; the last report awaited
@@ -150,3 +151,40 @@ def test_hostile_sequences_never_crash_and_never_end_none_untrusted(events):
     for result, was_contested in results:
         if result.error_code == ErrorCode.NONE:
             assert math.isfinite(result.energy_j) and not was_contested, result
+
+
+# -- plausibility: states continuous with the dynamics -----------------------------------
+def _arrived_at(start, turn_rad):
+    """The attitude at the end of a turn by ``turn_rad`` about x_N (the paper model's OM)
+    from ``start``, with no rate: what a forger says when it says "arrived"."""
+    q = attitude.multiply(start.q_despun_to_inertial,
+                          attitude.from_axis_angle([1.0, 0.0, 0.0], turn_rad))
+    return dataclasses.replace(start, q_despun_to_inertial=q, omega_despun_rad_s=np.zeros(3))
+
+
+def test_ten_forged_arrived_states_from_an_uncounted_writer_are_refused_as_implausible():
+    # The finding: ten forged "arrived" states made a goal end NONE with the sail 0.004
+    # rad into a 0.3 rad turn. Here the writer check cannot help (discovery did not name
+    # or count the forger: on_writers is never told), so continuity alone must catch it.
+    turn = Goal(Target.TURN_ANGLE, Strategy.CLOSED_LOOP, target_turn_angle_rad=0.3,
+                sector_angle_rad=math.pi)
+    arrived = _arrived_at(TILTED, 0.3)
+    # Without the continuity rule, the first forged state ends the goal NONE.
+    control = supervisor(teleports=True)
+    control.start_goal("g", turn, 0)
+    run_states(control, 5, 7)
+    control.on_state(8 * S, arrived, 8 * S)
+    assert control.goal_status == "ended" and control._ending[0].result.error_code \
+        == ErrorCode.NONE
+    sup = supervisor()
+    sup.start_goal("g", turn, 0)
+    run_states(sup, 5, 7)
+    for k in range(8, 18):              # each at the instant the controller awaits next
+        with pytest.raises(Refused, match="more than the rates allow") as refused:
+            sup.on_state(k * S, arrived, k * S)
+        sup.refuse(refused.value, "sail state", k * S)
+    assert sup.refusals.by_reason["implausible"] == 10
+    assert sup.goal_status == "active" and sup.status(17 * S)[0] == Level.WARN
+    # The plant's next state is believed, and the turn goes on from it.
+    got = sup.on_state(18 * S, TILTED, 18 * S)
+    assert got.results == [] and got.commands[0].stamp_ns == 18 * S

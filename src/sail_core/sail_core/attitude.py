@@ -28,6 +28,7 @@ __all__ = ["as_quaternion", "multiply", "multiply_components", "multiply_z_compo
            "conjugate", "normalize", "rotate", "rotate_inverse",
            "rotate_inverse_components", "to_matrix", "from_matrix", "from_axis_angle",
            "axis_angle_matrix", "rotate_vector", "rotation_angle_rad", "angle_between",
+           "rotation_between_rad",
            "angular_velocity_from_matrix_rate",
            "q_body_to_inertial", "despun_to_body_xy", "body_to_despun_xy"]
 
@@ -116,6 +117,14 @@ def conjugate(q) -> np.ndarray:
     """The inverse rotation of a unit quaternion, shape (..., 4)."""
     q = as_quaternion(q)
     return q * np.array([-1.0, -1.0, -1.0, 1.0])
+
+
+def rotation_between_rad(p, q) -> float:
+    """Angle of the rotation that takes attitude ``p`` to attitude ``q`` (unit
+    quaternions (4,) of one frame in another), rad in [0, pi]: ``2 atan2(|v|, |w|)`` of
+    ``q * conj(p)``, accurate for small angles and blind to the sign of either."""
+    x, y, z, w = multiply_components(as_quaternion(q, "q"), conjugate(as_quaternion(p, "p")))
+    return 2.0 * math.atan2(math.sqrt(x * x + y * y + z * z), abs(w))
 
 
 def normalize(q) -> np.ndarray:

@@ -11,13 +11,15 @@ supervisor), so that one set of reasons is counted on ``/diagnostics`` across th
 - ``stamp_past``: stamped earlier than the receiver's simulated time allows;
 - ``not_unit``: a quaternion that is not of unit length;
 - ``length``: an array of the wrong length, or a string longer than its bound;
-- ``second_source``: a command from a second command source (see the plant).
+- ``second_source``: a command from a second command source (see the plant);
+- ``implausible``: well-formed but not what the dynamics can do (an attitude that moved
+  more than its rates allow, :mod:`sail_core.plausibility`).
 """
 
 from __future__ import annotations
 
 REASONS = ("not_finite", "out_of_range", "frame", "stamp_future", "stamp_past", "not_unit",
-           "length", "second_source")
+           "length", "second_source", "implausible")
 
 
 class Refused(ValueError):

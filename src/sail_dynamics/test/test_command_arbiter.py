@@ -21,6 +21,7 @@ PERIOD = S // 2                             # the fault tests' 0.5 s periods
 SAFE = ReflectivityPattern.uniform(0.8)
 TURN = ReflectivityPattern(0.0, math.pi, 0.0, 0.9)     # the fault probe's command
 PROBE, ROGUE = "/fault_probe", "/rogue"
+TOPIC = "/reflectivity_cmd"
 
 
 class Plant:
@@ -37,6 +38,8 @@ class Plant:
         self.publishers = [PROBE]
 
     def advance(self):
+        # The node asks discovery for the command topic's writers before each period.
+        self.log += [n.text for n in self.arbiter.writers(TOPIC, self.publishers)]
         period = self.arbiter.period(self.now)
         self.log += [n.text for n in period.notices]
         self.applied.append((self.now, period.pattern, period.source))
@@ -101,22 +104,46 @@ def test_hostile_commands_are_counted_by_reason_and_never_applied():
     assert plant.applied == [(0, TURN, PROBE)]
 
 
-def test_a_second_source_is_refused_while_the_first_publishes():
-    # test_faults: the probe runs 12 periods; at period 4 a rogue node commands the same
-    # instant. Refused once, an ERROR naming both publishers, nothing of it applied.
+def test_a_second_writer_holds_the_safe_pattern_until_it_leaves_and_its_source_is_refused():
+    # test_faults: the probe runs 12 periods; at period 4 a rogue node joins and commands
+    # the same instant, at period 9 it has left. Its command is refused once; while it is
+    # on the topic no command is known to be the owner's: the safe pattern is held (source
+    # "") and the status is ERROR naming the topic and both writers; the probe's commands
+    # are held again once it has left. (Before issue 15, the probe's were applied all along.)
     plant = Plant()
-    plant.publishers = [PROBE, ROGUE]
     for k in range(12):
+        plant.publishers = [PROBE, ROGUE] if 4 <= k < 9 else [PROBE]
         if k == 4:
             assert not plant.command(ReflectivityPattern(1.0, 1.0, 0.1, 0.8), source=ROGUE)
+            d = plant.arbiter.diagnostic(plant.publishers)
+            assert d.level == Level.ERROR and PROBE in d.message and ROGUE in d.message
+            assert dict(d.values)["command_publishers"] == f"{PROBE}, {ROGUE}"
         assert plant.command()
+        if k == 4:
+            d = plant.arbiter.diagnostic(plant.publishers)
+            assert d.level == Level.ERROR and d.message == \
+                f"2 writers on {TOPIC}: {PROBE}, {ROGUE}; holding the safe pattern"
+            assert dict(d.values)["contested"] == "safe pattern"
     assert [t for t, _, _ in plant.applied] == [k * PERIOD for k in range(12)]
-    assert {source for _, _, source in plant.applied} == {PROBE}
-    assert all(p is TURN for _, p, _ in plant.applied)
+    assert plant.applied[:4] == [(k * PERIOD, TURN, PROBE) for k in range(4)]
+    assert plant.applied[4:9] == [(k * PERIOD, SAFE, "") for k in range(4, 9)]
+    assert plant.applied[9:] == [(k * PERIOD, TURN, PROBE) for k in range(9, 12)]
     assert plant.value("refused_second_source") == "1"
-    d = plant.arbiter.diagnostic(plant.publishers)
-    assert d.level == Level.ERROR and PROBE in d.message and ROGUE in d.message
-    assert dict(d.values)["command_publishers"] == f"{PROBE}, {ROGUE}"
+    assert plant.level() == Level.WARN and plant.value("contested") == "no"   # the refusal
+    assert f"2 writers on {TOPIC}: {PROBE}, {ROGUE}: holding the safe pattern until one is " \
+        "left" in plant.log
+    assert f"{TOPIC} has one writer again (was {PROBE}, {ROGUE}): resuming the commands" \
+        in plant.log
+
+
+def test_a_restarted_controller_whose_old_endpoint_lingers_is_one_writer():
+    # A controller killed and restarted: discovery keeps the dead one's endpoint (same
+    # name) until its lease runs out; that is one owner, and its commands are applied.
+    plant = Plant()
+    plant.publishers = [PROBE, PROBE]
+    assert plant.command() and plant.command()
+    assert plant.applied == [(0, TURN, PROBE), (PERIOD, TURN, PROBE)]
+    assert plant.level() == Level.OK
 
 
 def test_accept_multiple_sources_takes_both_and_only_warns():
@@ -124,6 +151,7 @@ def test_accept_multiple_sources_takes_both_and_only_warns():
     plant.publishers = [PROBE, ROGUE]
     assert plant.command() and plant.command(source=ROGUE)
     assert [s for _, _, s in plant.applied] == [PROBE, ROGUE]
+    assert [p for _, p, _ in plant.applied] == [TURN, TURN]      # not contested: applied
     assert plant.level() == Level.WARN
 
 

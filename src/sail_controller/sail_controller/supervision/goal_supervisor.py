@@ -37,7 +37,10 @@ One goal's life
    restarted plant). Once the plant has announced its session
    (:meth:`GoalSupervisor.on_plant_session`, its latched ``sail_description``), time
    goes back only with a new session: a state stamped behind within the same one is
-   refused (``stamp_past``) and the goal goes on.
+   refused (``stamp_past``) and the goal goes on. A state whose attitude moved more
+   than its rates allow since the last state believed
+   (:class:`~sail_core.plausibility.AttitudeContinuity`) is refused (``implausible``)
+   and the goal goes on: whoever wrote it, it was not the dynamics.
 6. It ends CONTESTED when a topic with one owner has a second writer
    (:meth:`GoalSupervisor.on_writers`: ``sail_state``, ``energy``, ``reflectivity_cmd``),
    with the film commanded uniform; while it lasts every new goal ends so at once, and
@@ -62,6 +65,7 @@ from sail_core import attitude
 from sail_core.observation import SailObservation
 from sail_core.params import SailParameters
 from sail_core.pattern import ReflectivityPattern
+from sail_core.plausibility import AttitudeContinuity
 from sail_core.refusals import RefusalCounts, Refused
 from sail_core.status import Level
 from sail_core.units import NS_PER_S as NS
@@ -113,6 +117,7 @@ class GoalSupervisor:
         self._waiting_state = None           # (stamp ns, observation, since wall ns)
         self._processed_ns = -1              # the last instant a command was sent for
         self.plant_session: Optional[str] = None     # the plant's announced run id
+        self.continuity = AttitudeContinuity()       # states believed move as rates allow
         self._processed_session: Optional[str] = None  # the session _processed_ns is of
         self._last_command: Optional[Command] = None
         self._last_state_wall_ns: Optional[int] = None
@@ -178,6 +183,8 @@ class GoalSupervisor:
 
     def on_plant_session(self, run_id: str) -> None:
         """The plant announced its simulation ``run_id`` (new at every plant start)."""
+        if run_id != self.plant_session:
+            self.continuity.reset()
         self.plant_session = run_id
 
     def on_writers(self, writers: dict, wall_ns: int) -> Actions:
@@ -262,13 +269,15 @@ class GoalSupervisor:
     def on_state(self, stamp_ns: int, obs: SailObservation, wall_ns: int) -> Actions:
         """A (validated) SailState stamped ``stamp_ns``: one control period. Raises
         :class:`~sail_core.refusals.Refused` (``stamp_past``) for a state stamped before
-        the last instant answered within one announced plant session."""
+        the last instant answered within one announced plant session, and
+        (``implausible``) for one whose attitude moved more than its rates allow."""
         if stamp_ns < self._processed_ns and self.plant_session is not None \
                 and self.plant_session == self._processed_session:
             raise Refused("stamp_past", (
                 f"header.stamp = {stamp_ns / NS:.9f} s is before the instant already "
                 f"answered, {self._processed_ns / NS:.9f} s, and the plant announced no new "
                 f"session (plant_run_id {self.plant_session!r}): not a restart"))
+        self.continuity.check(stamp_ns, obs.q_despun_to_inertial, obs.omega_despun_rad_s)
         out = Actions()
         self._last_state_wall_ns = wall_ns
         if stamp_ns < self._processed_ns:

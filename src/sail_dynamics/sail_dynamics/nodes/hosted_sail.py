@@ -29,7 +29,7 @@ from sail_msgs.msg import (
 from sail_ros_common import conversions as cv
 from sail_ros_common import qos, validation
 from sail_ros_common.diagnostics import Diagnostics
-from sail_ros_common.writers import publisher_names
+from sail_ros_common.writers import named_writers, publisher_names
 
 from ..core.models import make_plant
 from ..supervision.command_arbiter import CommandArbiter
@@ -132,6 +132,19 @@ class HostedSail:
     def _command_publishers(self) -> list:
         return publisher_names(self.node, self.sub_cmd.topic_name)
 
+    def check_writers(self) -> None:
+        """The single-writer rule on this sail's ``reflectivity_cmd``, once a period: the
+        subscription's count of matched writers first (~1 us), the writers' names from
+        discovery (~60-110 us) only when it is above one or was (discovery decides when
+        the contest ends)."""
+        topic = self.sub_cmd.topic_name
+        ask = self.arbiter.contested or self.sub_cmd.get_publisher_count() > 1
+        names = named_writers(self.node, topic) if ask else []
+        notices = self.arbiter.writers(topic, names)
+        if notices:
+            self._log(notices)
+            self.publish_diagnostics()
+
     def _log(self, notices):
         # One call site per severity: rclpy refuses a call site that changes severity.
         prefix = f"[{self.name}] " if self.name else ""
@@ -145,6 +158,7 @@ class HostedSail:
     def step(self, start_ns: int) -> "tuple[ReflectivityPattern, float, str]":
         """Integrate the period from ``start_ns``: (pattern held, switched area, source)."""
         self.ready = False
+        self.check_writers()
         period = self.arbiter.period(start_ns)
         if period.notices:
             self._log(period.notices)
@@ -160,7 +174,10 @@ class HostedSail:
         """``NS/plant`` with the arbiter's level, message and key-values; ERROR while more
         than one node publishes ``/clock`` (``clock_publishers``)."""
         node = self.node
-        d = self.arbiter.diagnostic(self._command_publishers(), node.wall_ns())
+        topic = self.sub_cmd.topic_name
+        writers = named_writers(node, topic)
+        self._log(self.arbiter.writers(topic, writers))   # current while idle too
+        d = self.arbiter.diagnostic(writers, node.wall_ns())
         level, message = d.level, d.message
         if len(clock_publishers) > 1:
             level = Level.ERROR

@@ -29,8 +29,15 @@ Safety
   (``second_source``) while the followed one is still among the command topic's
   publishers, unless ``accept_multiple_sources``; when it has left, the arbiter
   switches to the new source with a warning.
+- Contested: while the command topic has writers of more than one name
+  (:meth:`CommandArbiter.writers`, from discovery: a restarted controller and its dead
+  predecessor's lingering endpoint are one name), the safe pattern is held and the
+  status is ERROR naming the topic and the writers, unless ``accept_multiple_sources``
+  (then WARN); the commands accepted meanwhile are held again once one writer is left.
+  A sample cannot be tied to its writer (no publisher GID in Jazzy), so while two
+  write, no command is known to be the owner's.
 - The applied report names the source of the pattern held, or "" for the safe pattern
-  (before any command, lapsed, watchdog, or the ``safe`` hold policy).
+  (before any command, lapsed, watchdog, contested, or the ``safe`` hold policy).
 
 Idle
 ----
@@ -166,6 +173,8 @@ class CommandArbiter:
         self.watchdog_tripped = False
         self.source = None                    # the command source followed
         self.publishers: tuple = ()           # the command topic's publishers, last seen
+        self.contested: tuple = ()            # the writers' names while more than one
+        self.command_topic = "reflectivity_cmd"   # named in the contested messages
         self.idle = False                     # the last command: uniform, no time limit
         self._refused_wall_ns = None          # when a command was last refused
         self.refusal_warn_ns = 10_000_000_000  # WARN while a refusal is this recent
@@ -225,6 +234,28 @@ class CommandArbiter:
         self.source = source
         return notices
 
+    def writers(self, topic: str, names: Sequence[str]) -> tuple:
+        """The command ``topic``'s writers now (node names; ``[]`` when the count of
+        writers is known to be at most one). More than one name: contested, the safe
+        pattern held from the next period (not with ``accept_multiple_sources``).
+        Returns the notices of a change (begun, or over)."""
+        self.command_topic = topic
+        distinct = tuple(sorted(set(names)))
+        contested = distinct if len(distinct) > 1 and not self.accept_multiple_sources \
+            else ()
+        if contested == self.contested:
+            return ()
+        was, self.contested = self.contested, contested
+        if contested:
+            return (Notice("warn", f"{self._contested_words()}: holding the safe pattern "
+                                   "until one is left"),)
+        return (Notice("info", f"{topic} has one writer again (was {', '.join(was)}): "
+                               "resuming the commands"),)
+
+    def _contested_words(self) -> str:
+        return (f"{len(self.contested)} writers on {self.command_topic}: "
+                f"{', '.join(self.contested)}")
+
     def late(self) -> bool:
         """lockstep: the period's command did not come in time. True: advance, the hold
         policy deciding the pattern (counted); False: no command has come yet (a run
@@ -248,7 +279,7 @@ class CommandArbiter:
         if self.pattern_until_ns and now_ns >= self.pattern_until_ns:
             pattern, source = self.safe, ""   # lapsed
         notices = self._watchdog(now_ns)
-        if self.watchdog_tripped:
+        if self.watchdog_tripped or self.contested:
             pattern, source = self.safe, ""
         self.periods += 1
         return Period(pattern, source, notices)
@@ -267,12 +298,16 @@ class CommandArbiter:
 
     # -- health ----------------------------------------------------------------------
     def diagnostic(self, publishers: Sequence[str], wall_ns: int = 0) -> Diagnostic:
-        """ERROR while two command publishers are on the topic (WARN if multiple sources
-        are accepted); WARN while the watchdog holds the safe pattern, or while a refusal
-        is less than :attr:`refusal_warn_ns` old (wall time); OK otherwise, idle included.
-        ``publishers``: the command topic's publishers now. The counts keep the history."""
+        """ERROR while the topic is contested (:meth:`writers`); WARN while two command
+        publishers are on it and multiple sources are accepted, while the watchdog holds
+        the safe pattern, or while a refusal is less than :attr:`refusal_warn_ns` old
+        (wall time); OK otherwise, idle included. ``publishers``: the command topic's
+        publishers now. The counts keep the history."""
         self.publishers = tuple(publishers)
-        if len(self.publishers) > 1:
+        if self.contested:
+            level = Level.ERROR
+            message = f"{self._contested_words()}; holding the safe pattern"
+        elif len(set(self.publishers)) > 1:
             level = Level.WARN if self.accept_multiple_sources else Level.ERROR
             message = (f"{len(self.publishers)} publishers on the command topic: "
                        + ", ".join(self.publishers))
@@ -289,6 +324,7 @@ class CommandArbiter:
             ("command_source", self.source if self.source is not None else "(none)"),
             ("command_publishers", ", ".join(self.publishers)),
             ("watchdog", "safe pattern" if self.watchdog_tripped else "ok"),
+            ("contested", "safe pattern" if self.contested else "no"),
             ("idle", self.idle),
             ("periods_by_hold_policy", self.periods_by_hold_policy),
             *self.refusals.key_values()))
