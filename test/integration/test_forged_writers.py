@@ -12,6 +12,7 @@ from action_msgs.msg import GoalStatus
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
 from test_foreign_nodes import graph
 
 from foreign_nodes import Client, spin_until, turn_goal
@@ -74,6 +75,59 @@ def test_forged_arrived_states_end_the_goal_contested_not_none(probe, launch):
         spin_until(probe, ex, lambda: status.get("sail/controller", (None,))[0]
                    == DiagnosticStatus.ERROR, 10.0, "the controller's ERROR")
         assert "/forger" in status["sail/controller"][1]
+    finally:
+        forger_ex.shutdown()
+        forger.destroy_node()
+
+
+def test_a_second_clock_writer_ends_the_goal_contested_and_its_leap_ahead_is_refused(
+        probe, launch):
+    """/clock has one owner (issue 15). Before, the controller did not count /clock's
+    writers: with a forger on it the goal went on, and a forged leap 10^6 s ahead was
+    believed (every later time of the plant then a step back, refused)."""
+    states, status = [], {}
+
+    def on_diagnostics(msg):
+        for s in msg.status:
+            status[s.name] = (s.level, s.message, {kv.key: kv.value for kv in s.values})
+
+    probe.create_subscription(SailState, "sail_state", states.append, LATCHED)
+    probe.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics, 100)
+    graph(launch, probe, controller={"diagnostics_every": 1})
+    ex = probe.executor_for_test
+    client = Client(probe, ex)
+    handle = client.send(turn_goal(TURN_RAD))
+    spin_until(probe, ex, lambda: len(states) > 20, 60.0, "the turn under way")
+    forger = rclpy.create_node("clock_forger", context=probe.context)
+    forger_ex = SingleThreadedExecutor(context=probe.context)
+    forger_ex.add_node(forger)
+    try:
+        pub = forger.create_publisher(Clock, "/clock", QoSProfile(
+            depth=10, reliability=ReliabilityPolicy.RELIABLE))
+        # Matched by the readers of /clock (controller, power monitor): the goal ends on
+        # the count of writers alone, whatever the forger publishes.
+        spin_until(probe, ex, lambda: pub.get_subscription_count() >= 2, 20.0,
+                   "the forger matched")
+        leap = Clock()
+        leap.clock.sec = states[-1].header.stamp.sec + 10**6
+        pub.publish(leap)
+        forger_ex.spin_once(timeout_sec=0.0)
+        answer = client.result(handle, timeout_s=60.0)
+        assert answer.status == GoalStatus.STATUS_ABORTED
+        assert answer.result.error_code == Reorient.Result.CONTESTED, answer.result.error_msg
+        assert "writers on /clock" in answer.result.error_msg
+        assert "/clock_forger" in answer.result.error_msg and "/plant" in answer.result.error_msg
+        spin_until(probe, ex, lambda: status.get("sail/controller", (None,))[0]
+                   == DiagnosticStatus.ERROR, 10.0, "the controller's ERROR")
+        assert "/clock_forger" in status["sail/controller"][1]
+        # The leap: refused by the controller's clock guard (a step far longer than the
+        # plant's 1 s ones while two write /clock), so its time stays the plant's.
+        pub.publish(leap)
+        forger_ex.spin_once(timeout_sec=0.0)
+        spin_until(probe, ex, lambda: int(status.get("sail/controller", (0, "", {}))[2]
+                                          .get("clock_refused", "0")) >= 1, 20.0,
+                   "the leap refused")
+        assert "jumped" in status["sail/controller"][2]["clock_refused_last"]
     finally:
         forger_ex.shutdown()
         forger.destroy_node()

@@ -5,8 +5,8 @@
   (:meth:`NodeHealth.overlay`): ERROR for ``recent_ns`` of wall time after a callback
   raised, WARN after a refused ``/clock``; the counts keep the history.
 - :class:`ClockGuard` decides which ``/clock`` messages move a node's simulated time:
-  never a negative or malformed time, and a step back only from the time authority
-  (see :meth:`ClockGuard.check`).
+  never a negative or malformed time, and a step back, or a jump ahead of many of the
+  authority's steps, only from the time authority (see :meth:`ClockGuard.check`).
 """
 
 from __future__ import annotations
@@ -26,6 +26,12 @@ several nodes publish ``/clock``: a live time authority publishes at least every
 ``lockstep_timeout_s`` (2 s by default) even when idle, so a step back heard while it
 lives is another writer's; a restarted plant's first instants come after the dead
 one's silence (its endpoint outlives it by the 20 s DDS lease)."""
+
+CONTESTED_JUMP_STEPS = 10
+"""While several nodes publish ``/clock``, a jump ahead by more than this many of the
+authority's steps (the largest step believed while one node published it) is refused:
+the plant publishes ``/clock`` once a period, each one period on (lockstep and realtime),
+and a reliable reader loses none; 10 leaves room for a reader that fell a few behind."""
 
 
 class NodeHealth:
@@ -81,6 +87,7 @@ class ClockGuard:
     def __init__(self, handover_ns: int = CLOCK_HANDOVER_NS):
         self.handover_ns = handover_ns
         self.time_ns: Optional[int] = None      # the newest time believed
+        self.step_ns: Optional[int] = None      # the authority's step (see check)
         self._wall_ns: Optional[int] = None     # when it was last heard
 
     def check(self, sec: int, nanosec: int, wall_ns: int,
@@ -88,10 +95,19 @@ class ClockGuard:
         """The time of a ``/clock`` message in ns, or :class:`Refused`.
 
         Refused: a negative ``sec`` or a ``nanosec`` past 999999999 (``out_of_range``),
-        and a time before the newest believed (``stamp_past``) unless it comes from the
-        time authority: ``clock_writers()`` (the number of nodes publishing ``/clock``,
-        asked only then) is at most 1, or the clock has been silent for ``handover_ns``
-        (the authority restarted: its new run's time starts again).
+        a time before the newest believed (``stamp_past``), and one more than
+        :data:`CONTESTED_JUMP_STEPS` of the authority's steps after it
+        (``stamp_future``), unless it comes from the time authority:
+        ``clock_writers()`` (the number of nodes publishing ``/clock``, asked only for a
+        step back or a step longer than any before) is at most 1, or the clock has been
+        silent for ``handover_ns`` (the authority restarted: its new run's time starts
+        again; or this node fell far behind).
+
+        A jump ahead from the only writer is the authority's and believed. While two
+        publish, a sample cannot be tied to its writer; the authority's own steps are
+        believed (they are the steps it made alone), and a forger's leap ahead is
+        refused: believed, it would make every later time of the authority a step back,
+        refused in turn, and the node would run on the forger's time.
         """
         if sec < 0:
             raise Refused("out_of_range", f"clock.sec = {sec}: simulated time is never "
@@ -100,12 +116,27 @@ class ClockGuard:
             raise Refused("out_of_range", f"clock.nanosec = {nanosec}: must lie in "
                           "[0, 999999999]")
         t_ns = sec * NS_PER_S + nanosec
-        if self.time_ns is not None and t_ns < self.time_ns \
-                and wall_ns - self._wall_ns < self.handover_ns:
+        if self.time_ns is None:
+            self.time_ns, self._wall_ns = t_ns, wall_ns
+            return t_ns
+        step_ns = t_ns - self.time_ns
+        alive = wall_ns - self._wall_ns < self.handover_ns
+        if step_ns < 0 and alive:
             writers = clock_writers()
             if writers > 1:
                 raise Refused("stamp_past", f"/clock went back from {self.time_ns * 1e-9:.9f} s "
                               f"to {t_ns * 1e-9:.9f} s while {writers} nodes publish /clock "
                               "and the time authority is alive")
+        elif step_ns > (self.step_ns or 0):
+            writers = clock_writers()
+            if writers <= 1:
+                self.step_ns = step_ns        # the authority's
+            elif alive and self.step_ns is not None \
+                    and step_ns > CONTESTED_JUMP_STEPS * self.step_ns:
+                raise Refused("stamp_future", (
+                    f"/clock jumped {step_ns * 1e-9:.9g} s ahead of {self.time_ns * 1e-9:.9f} s "
+                    f"while {writers} nodes publish /clock: more than "
+                    f"{CONTESTED_JUMP_STEPS} of the time authority's steps "
+                    f"({self.step_ns * 1e-9:.9g} s)"))
         self.time_ns, self._wall_ns = t_ns, wall_ns
         return t_ns

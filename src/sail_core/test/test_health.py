@@ -3,7 +3,13 @@ status (sail_core.health). No ROS."""
 
 import pytest
 
-from sail_core.health import CLOCK_HANDOVER_NS, RECENT_NS, ClockGuard, NodeHealth
+from sail_core.health import (
+    CLOCK_HANDOVER_NS,
+    CONTESTED_JUMP_STEPS,
+    RECENT_NS,
+    ClockGuard,
+    NodeHealth,
+)
 from sail_core.refusals import Refused
 from sail_core.status import Level
 
@@ -11,7 +17,8 @@ NS = 1_000_000_000
 
 
 def never_asked():
-    raise AssertionError("the writer count is asked only for a step back")
+    raise AssertionError("the writer count is asked only for a step back or a step longer "
+                         "than any before")
 
 
 def test_a_negative_or_malformed_clock_is_refused_and_moves_nothing():
@@ -30,9 +37,38 @@ def test_a_step_back_is_refused_while_another_writer_is_alive():
     with pytest.raises(Refused) as info:
         guard.check(4, 0, wall_ns=NS, clock_writers=lambda: 2)
     assert info.value.reason == "stamp_past" and "2 nodes publish /clock" in str(info.value)
-    # The same instant again (a lockstep plant waiting) and forward are believed.
+    # The same instant again (a lockstep plant waiting) and forward are believed: the
+    # first step ahead asks (none was seen before), the next as long does not.
     assert guard.check(10, 0, wall_ns=2 * NS, clock_writers=never_asked) == 10 * NS
-    assert guard.check(10, 100, wall_ns=2 * NS, clock_writers=never_asked) == 10 * NS + 100
+    assert guard.check(10, 100, wall_ns=2 * NS, clock_writers=lambda: 2) == 10 * NS + 100
+    assert guard.check(10, 200, wall_ns=2 * NS, clock_writers=lambda: 1) == 10 * NS + 200
+    assert guard.step_ns == 100
+    assert guard.check(10, 300, wall_ns=2 * NS, clock_writers=never_asked) == 10 * NS + 300
+
+
+def test_a_jump_ahead_is_believed_from_the_sole_writer_and_refused_while_contested():
+    # The authority's step (0.5 s) learned while it alone publishes /clock.
+    guard = ClockGuard()
+    period = NS // 2
+    for k in range(3):
+        guard.check(k * period // NS, k * period % NS, wall_ns=k, clock_writers=lambda: 1)
+    assert guard.step_ns == period
+    # A forger joins and leaps 1000 s ahead: refused, and the authority's next step (one
+    # period after the time believed) is believed without asking.
+    with pytest.raises(Refused) as info:
+        guard.check(1001, 0, wall_ns=3, clock_writers=lambda: 2)
+    assert info.value.reason == "stamp_future" and "2 nodes publish /clock" in str(info.value)
+    assert guard.time_ns == 2 * period
+    assert guard.check(1, 500_000_000, wall_ns=4, clock_writers=never_asked) == 3 * period
+    # Up to CONTESTED_JUMP_STEPS of its steps (a reader that fell behind) is believed.
+    t = 3 * period + CONTESTED_JUMP_STEPS * period
+    assert guard.check(t // NS, t % NS, wall_ns=5, clock_writers=lambda: 2) == t
+    # The sole writer's jump ahead is the authority's: believed.
+    assert guard.check(5000, 0, wall_ns=6, clock_writers=lambda: 1) == 5000 * NS
+    # After the handover silence a jump is believed although two publish (this node was
+    # stalled, or the authority restarted far on).
+    assert guard.check(90000, 0, wall_ns=6 + CLOCK_HANDOVER_NS, clock_writers=lambda: 2) \
+        == 90000 * NS
 
 
 def test_a_step_back_of_the_sole_writer_or_after_the_handover_silence_is_believed():

@@ -14,6 +14,9 @@ validated before it moves the node's simulated time.
   with one message; a ``/clock`` that went back was believed. The node's time source is
   replaced by one that asks :class:`sail_core.health.ClockGuard` first: a refused
   ``/clock`` is counted and logged, and the node's clock does not move.
+- ``/clock`` has one owner: :meth:`GuardedNode.clock_writers` names the nodes writing it
+  while there are more than one (the guard's count; the controller ends its goal
+  CONTESTED on it, the plant says ERROR).
 """
 
 from __future__ import annotations
@@ -30,6 +33,8 @@ from rclpy.time_source import TimeSource
 from sail_core.health import ClockGuard, NodeHealth
 from sail_core.refusals import Refused
 
+from .writers import contesting_writers
+
 
 class ValidatedTimeSource(TimeSource):
     """rclpy's TimeSource, believing only what ``node``'s :class:`ClockGuard` accepts."""
@@ -42,7 +47,7 @@ class ValidatedTimeSource(TimeSource):
         node = self._guarded
         try:
             node.clock_guard.check(msg.clock.sec, msg.clock.nanosec, node.wall_ns(),
-                                   lambda: len(node.get_publishers_info_by_topic("/clock")))
+                                   lambda: len(node.clock_writers()) or 1)
         except Refused as exc:
             node.get_logger().warn(node.health.clock_refused(exc, node.wall_ns()),
                                    throttle_duration_sec=1.0)
@@ -71,6 +76,14 @@ class GuardedNode(Node):
         stock.detach_node()
         self._time_source = ValidatedTimeSource(self)
         self._time_source.attach_clock(self.get_clock())
+
+    def clock_writers(self) -> list:
+        """The nodes writing ``/clock`` (names, sorted, each once: a restarted plant and
+        its dead predecessor's lingering endpoint are one) while more than one does, else
+        ``[]`` (:func:`sail_ros_common.writers.contesting_writers`). Always ``[]``
+        without ``use_sim_time``: the node does not read /clock."""
+        subscription = self._time_source._clock_sub
+        return [] if subscription is None else contesting_writers(self, subscription)
 
     def wall_ns(self) -> int:
         """Steady wall time, ns (for the health's "recent" windows)."""

@@ -26,3 +26,15 @@ def named_writers(node: Node, topic: str) -> list:
     second owner for that moment. (A raw DDS writer that never names a node is not
     counted: defending against one takes access control, docs/threat-model.md.)"""
     return [name for name in publisher_names(node, topic) if UNNAMED not in name]
+
+
+def contesting_writers(node: Node, subscription) -> list:
+    """The names of the nodes writing ``subscription``'s topic (sorted, each once) while
+    there are more than one, else ``[]``. The subscription's count of matched writers
+    (~1 us) is asked first, the names from discovery (~60-110 us a topic) only when it is
+    above one: the check costs nothing on a hot path while the topic has one owner. (A
+    writer whose QoS does not match is not counted: its samples never arrive.)"""
+    if subscription.get_publisher_count() <= 1:
+        return []
+    names = sorted(set(named_writers(node, subscription.topic_name)))
+    return names if len(names) > 1 else []

@@ -33,7 +33,7 @@ from sail_ros_common.diagnostics import Diagnostics
 from sail_ros_common.guarded_node import GuardedNode
 from sail_ros_common.node import run
 from sail_ros_common.parameters import declare_node_parameters, declare_sail_parameters
-from sail_ros_common.writers import named_writers
+from sail_ros_common.writers import contesting_writers, named_writers
 
 from ..core.estimate import AttitudeEstimate
 from ..core.goals import Goal
@@ -172,13 +172,19 @@ class ControllerNode(GuardedNode):
         self.publish_diagnostics()
 
     def _check_writers(self) -> None:
-        """The single-writer rule: one plant on sail_state, one power monitor on energy,
-        this controller alone on reflectivity_cmd (from endpoint discovery, which knows a
-        writer before its first sample can arrive)."""
+        """The single-writer rule: one plant on sail_state and /clock, one power monitor
+        on energy, this controller alone on reflectivity_cmd (from endpoint discovery,
+        which knows a writer before its first sample can arrive). At every state: the
+        counts first (~1 us a subscription's matched writers, ~7 us the graph's count of
+        reflectivity_cmd's), the names (~60-110 us a topic) only for a topic with more
+        than one writer."""
+        command_topic = self.pub_cmd.topic_name
         self._apply(self.supervisor.on_writers({
-            topic: named_writers(self, topic) for topic in (
-                self.sub_state.topic_name, self.sub_energy.topic_name,
-                self.pub_cmd.topic_name)}, self.wall_ns()))
+            self.sub_state.topic_name: contesting_writers(self, self.sub_state),
+            self.sub_energy.topic_name: contesting_writers(self, self.sub_energy),
+            "/clock": self.clock_writers(),
+            command_topic: named_writers(self, command_topic)
+            if self.count_publishers(command_topic) > 1 else []}, self.wall_ns()))
 
     def on_state(self, state: SailState) -> None:
         self._check_writers()

@@ -42,7 +42,8 @@ One goal's life
    (:class:`~sail_core.plausibility.AttitudeContinuity`) is refused (``implausible``)
    and the goal goes on: whoever wrote it, it was not the dynamics.
 6. It ends CONTESTED when a topic with one owner has a second writer
-   (:meth:`GoalSupervisor.on_writers`: ``sail_state``, ``energy``, ``reflectivity_cmd``),
+   (:meth:`GoalSupervisor.on_writers`: ``sail_state``, ``energy``, ``reflectivity_cmd``,
+   ``/clock``),
    with the film commanded uniform; while it lasts every new goal ends so at once, and
    the status is ERROR naming the topic and its writers. A goal that ended before and
    waits for its energy report ends CONTESTED too (its report could be the second

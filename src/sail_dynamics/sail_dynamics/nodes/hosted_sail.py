@@ -29,7 +29,7 @@ from sail_msgs.msg import (
 from sail_ros_common import conversions as cv
 from sail_ros_common import qos, validation
 from sail_ros_common.diagnostics import Diagnostics
-from sail_ros_common.writers import named_writers, publisher_names
+from sail_ros_common.writers import contesting_writers, named_writers, publisher_names
 
 from ..core.models import make_plant
 from ..supervision.command_arbiter import CommandArbiter
@@ -133,14 +133,11 @@ class HostedSail:
         return publisher_names(self.node, self.sub_cmd.topic_name)
 
     def check_writers(self) -> None:
-        """The single-writer rule on this sail's ``reflectivity_cmd``, once a period: the
-        subscription's count of matched writers first (~1 us), the writers' names from
-        discovery (~60-110 us) only when it is above one or was (discovery decides when
-        the contest ends)."""
-        topic = self.sub_cmd.topic_name
-        ask = self.arbiter.contested or self.sub_cmd.get_publisher_count() > 1
-        names = named_writers(self.node, topic) if ask else []
-        notices = self.arbiter.writers(topic, names)
+        """The single-writer rule on this sail's ``reflectivity_cmd``, once a period
+        (:func:`~sail_ros_common.writers.contesting_writers`: ~1 us while one node
+        writes it)."""
+        notices = self.arbiter.writers(self.sub_cmd.topic_name,
+                                       contesting_writers(self.node, self.sub_cmd))
         if notices:
             self._log(notices)
             self.publish_diagnostics()
@@ -174,10 +171,10 @@ class HostedSail:
         """``NS/plant`` with the arbiter's level, message and key-values; ERROR while more
         than one node publishes ``/clock`` (``clock_publishers``)."""
         node = self.node
-        topic = self.sub_cmd.topic_name
-        writers = named_writers(node, topic)
-        self._log(self.arbiter.writers(topic, writers))   # current while idle too
-        d = self.arbiter.diagnostic(writers, node.wall_ns())
+        self._log(self.arbiter.writers(self.sub_cmd.topic_name,      # current when idle
+                                       contesting_writers(node, self.sub_cmd)))
+        d = self.arbiter.diagnostic(named_writers(node, self.sub_cmd.topic_name),
+                                    node.wall_ns())
         level, message = d.level, d.message
         if len(clock_publishers) > 1:
             level = Level.ERROR
