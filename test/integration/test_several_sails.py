@@ -5,14 +5,19 @@ sail's namespace, started with the shipped parameter files. Findings 2 of issue 
 The sails: the paper's model without flywheel in lockstep at a 1 s control period, each
 turning by its own angle in closed loop."""
 
+import math
+
+import rclpy
 from action_msgs.msg import GoalStatus
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rcl_interfaces.srv import GetParameters
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
 from foreign_nodes import Client, spin_until, turn_goal
 from sail_bringup.launch import NodeSpec
 from sail_bringup.paths import config_file
+from sail_msgs.msg import AppliedReflectivity, ReflectivityCommand
 
 SAILS = {"sail_a": 0.05, "sail_b": 0.08}       # namespace: turn angle, rad
 PLANT = {"model": "paper", "with_flywheel": False, "control_period_s": 1.0}
@@ -106,3 +111,71 @@ def test_a_second_plant_on_the_domain_is_an_error_naming_both(probe, launch):
                "the ERROR on sail/plant")
     message = statuses["sail/plant"].message
     assert "/plant" in message and "/intruder/plant" in message
+
+
+def _half_film(stamp_s: int) -> ReflectivityCommand:
+    """Half the film low, stamped at ``stamp_s`` (whole seconds), from /test_probe."""
+    msg = ReflectivityCommand(center_azimuth_rad=0.0, width_rad=math.pi,
+                              reflectivity_inside=0.0, reflectivity_outside=0.9,
+                              source="/test_probe")
+    msg.header.stamp.sec, msg.header.frame_id = stamp_s, "despun"
+    return msg
+
+
+def test_a_second_writer_on_one_sails_commands_holds_that_sail_safe_and_not_the_other(
+        probe, launch):
+    """Issue 15, per sail: a rogue node on sail_a/reflectivity_cmd holds sail_a's film
+    uniform (the safe pattern, source "") and says ERROR on sail_a/plant naming it;
+    sail_b, commanded by the same probe, goes on applying its commands. No hold-policy
+    steps (a 60 s lockstep timeout): every period is one the probe commanded."""
+    statuses, applied = {}, {ns: {} for ns in SAILS}
+    probe.create_subscription(DiagnosticArray, "/diagnostics", lambda m: statuses.update(
+        {s.name: s for s in m.status}), 100)
+    books = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    reliable = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
+    pubs = {}
+    for ns in SAILS:
+        probe.create_subscription(AppliedReflectivity, f"/{ns}/reflectivity_applied",
+                                  lambda m, ns=ns: applied[ns].update({m.header.stamp.sec: m}),
+                                  books)
+        pubs[ns] = probe.create_publisher(ReflectivityCommand, f"/{ns}/reflectivity_cmd",
+                                          reliable)
+    launch(plant(SAILS, lockstep_timeout_s=60.0), probe_node=probe)
+    ex = probe.executor_for_test
+    spin_until(probe, ex, lambda: all(p.get_subscription_count() for p in pubs.values()),
+               20.0, "the plant's command readers")
+    k = 0
+
+    def periods(n):
+        nonlocal k
+        for _ in range(n):
+            for pub in pubs.values():
+                pub.publish(_half_film(k))
+            spin_until(probe, ex, lambda: all(k in a for a in applied.values()), 20.0,
+                       f"period {k}")
+            k += 1
+        return {ns: [applied[ns][t] for t in range(k - n, k)] for ns in SAILS}
+
+    alone = periods(3)
+    rogue_node = rclpy.create_node("rogue", context=probe.context)
+    ex.add_node(rogue_node)
+    rogue_node.create_publisher(ReflectivityCommand, "/sail_a/reflectivity_cmd", reliable)
+    spin_until(probe, ex, lambda: "sail_a/plant" in statuses
+               and statuses["sail_a/plant"].level == DiagnosticStatus.ERROR, 20.0,
+               "the ERROR on sail_a/plant")
+    message = statuses["sail_a/plant"].message
+    contested = periods(3)
+    ex.remove_node(rogue_node)
+    rogue_node.destroy_node()
+    spin_until(probe, ex, lambda: statuses["sail_a/plant"].level != DiagnosticStatus.ERROR,
+               20.0, "sail_a's plant to see one writer again")
+    resumed = periods(3)
+    assert "writers on /sail_a/reflectivity_cmd" in message and "/rogue" in message
+    commanded = [("/test_probe", True)] * 3
+    for ns in SAILS:
+        for part in (alone, resumed):
+            assert [(m.source, m.switched_area_m2 > 0) for m in part[ns]] == commanded, ns
+    assert [(m.source, m.switched_area_m2) for m in contested["sail_a"]] == [("", 0.0)] * 3
+    assert [(m.source, m.switched_area_m2 > 0) for m in contested["sail_b"]] == commanded
+    assert statuses["sail_b/plant"].level != DiagnosticStatus.ERROR
