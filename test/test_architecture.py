@@ -137,7 +137,10 @@ SUPERVISOR_TESTS = ("src/sail_dynamics/test/test_command_arbiter.py",
                     "src/sail_controller/test/test_goal_supervisor.py",
                     "src/sail_controller/test/test_goal_supervisor_inputs.py",
                     "src/sail_controller/test/test_power_monitor.py",
-                    "src/sail_controller/test/test_laws.py")
+                    "src/sail_controller/test/test_laws.py",
+                    "src/sail_controller/test/test_goal_trust.py",
+                    "src/sail_core/test/test_plausibility.py",
+                    "src/sail_core/test/test_health.py")
 
 
 def test_the_nodes_logic_is_tested_where_ros_cannot_be_imported():
