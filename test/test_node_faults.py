@@ -110,52 +110,55 @@ def tmpfs(path: Path, size: str, read_only: bool = False):
 
 # -- /clock -------------------------------------------------------------------------
 @pytest.mark.parametrize("attack", ["negative", "back"])
-def test_a_rogue_clock_kills_no_node_and_costs_the_books_nothing(tmp_path, clean_turn, attack):
+def test_a_rogue_clock_kills_no_node_and_costs_the_books_nothing(tmp_path, attack):
     """``negative``: /clock at -1 s (rclpy's time source raised: every node died) and a
     message stamped -5 s (the recorder died on it; it is sent on a topic of its own, as
     a command from a second writer would change what the plant does);
     ``back``: /clock 20 s behind the plant's (the monitor refused real periods as 'from
-    the future', and the goal still ended NONE)."""
+    the future', and the goal still ended NONE). The rogue joins mid-turn: /clock has
+    one owner, so the goal ends CONTESTED naming it (issue 15); the attack goes on after,
+    and no node dies, every node refuses it, and the books hold every period the plant
+    applied."""
     recording = tmp_path / "rogue" / "recording.mcap"
-    sent = []
+    sent, rogue = [], []
     with FaultGraph(scenario(), tmp_path / "rogue",
                     recorder_args=["--output", str(recording)]) as fg:
-        rogue = fg.node.create_publisher(Clock, "/clock", QoSProfile(
-            depth=10, reliability=ReliabilityPolicy.RELIABLE))
         stamped = fg.node.create_publisher(SailState, "rogue_state", 10)
-        # The /clock readers: the plant, the monitor and the controller (their time
-        # sources) and the recorder.
-        fg.spin_until(lambda: rogue.get_subscription_count() >= 4, 20.0,
-                      "the rogue to be heard")
         handle = fg.send_goal()
 
         def attack_now():
             # Every 50 ms of wall time from the 20th period on.
             if len(fg.applied) < 20 or (sent and time.monotonic() - sent[-1] < 0.05):
                 return
+            if not rogue:
+                rogue.append(fg.node.create_publisher(Clock, "/clock", QoSProfile(
+                    depth=10, reliability=ReliabilityPolicy.RELIABLE)))
             sent.append(time.monotonic())
             if attack == "negative":
-                rogue.publish(Clock(clock=Time(sec=-1, nanosec=0)))
+                rogue[0].publish(Clock(clock=Time(sec=-1, nanosec=0)))
                 stamped.publish(SailState(header=Header(stamp=Time(sec=-5, nanosec=0))))
             else:
                 back_ns = max(0, max(t for _, t in fg.applied) - 20 * NS)
-                rogue.publish(Clock(clock=Time(sec=back_ns // NS, nanosec=back_ns % NS)))
+                rogue[0].publish(Clock(clock=Time(sec=back_ns // NS, nanosec=back_ns % NS)))
         result = fg.result(handle, during=attack_now)
+        # The /clock readers: the plant, the monitor and the controller (their time
+        # sources) and the recorder; each must have refused some of it.
+        fg.spin_until(lambda: attack_now() or (
+            len(sent) > 10 and rogue[0].get_subscription_count() >= 4
+            and all(int(fg.value(n, "clock_refused") or 0) > 0 for n in NODES)),
+            20.0, "every node's count of refused /clock messages")
         fg.graph.check()          # raises if any node process has exited
-        fg.spin_until(lambda: all(int(fg.value(n, "clock_refused") or 0) > 0 for n in NODES),
-                      10.0, "every node's count of refused /clock messages")
         if attack == "negative":
             fg.spin_until(lambda: int(fg.value("sail/recorder", "stamps_replaced") or 0) > 0,
                           10.0, "the recorder's count of stamps it could not log")
-        reference = fg.applied_energy_j(W_S)
+        # The books: no real period lost to the rogue. Reference (exact), eq (21) over
+        # what the plant reported applying in this run.
+        fg.spin_until(lambda: fg.reports and fg.reports[-1].energy_j == pytest.approx(
+            fg.applied_energy_j(W_S), rel=BOOKS_REL), 20.0, "the books of every period")
         codes = fg.graph.stop()
-    assert len(sent) > 10, "the attack did not land during the turn"
     assert codes == dict.fromkeys(codes, 0), codes
-    assert result.error_code == Reorient.Result.NONE, result.error_msg
-    # The books: no real period lost to the rogue. Reference 1, the clean turn;
-    # reference 2 (exact), eq (21) over what the plant reported applying in this run.
-    assert result.energy_j == pytest.approx(clean_turn.energy_j, rel=CLEAN_REL)
-    assert result.energy_j == pytest.approx(reference, rel=BOOKS_REL)
+    assert result.error_code == Reorient.Result.CONTESTED, result.error_msg
+    assert "writers on /clock" in result.error_msg and "/fault_probe" in result.error_msg
     # The recorder kept every message, the hostile ones at a loggable time.
     messages = read_mcap(recording)
     assert all(log_time >= 0 for _, log_time in messages)

@@ -47,12 +47,23 @@ class ValidatedTimeSource(TimeSource):
         node = self._guarded
         try:
             node.clock_guard.check(msg.clock.sec, msg.clock.nanosec, node.wall_ns(),
-                                   lambda: len(node.clock_writers()) or 1)
+                                   self._writer_count)
         except Refused as exc:
             node.get_logger().warn(node.health.clock_refused(exc, node.wall_ns()),
                                    throttle_duration_sec=1.0)
             return
         super().clock_callback(msg)
+
+    def _writer_count(self) -> int:
+        """/clock's writers as the guard counts them: every endpoint discovery lists,
+        named or not (a rogue's first samples can come before discovery names its new
+        endpoint); a restarted plant's dead predecessor too, until the guard's handover
+        silence. 1 while this reader has matched at most one (~1 us):
+        a sample comes only from a matched writer."""
+        node = self._guarded
+        if self._clock_sub is not None and self._clock_sub.get_publisher_count() <= 1:
+            return 1
+        return len(node.get_publishers_info_by_topic("/clock"))
 
 
 class GuardedNode(Node):
