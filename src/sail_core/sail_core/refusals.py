@@ -12,8 +12,10 @@ supervisor), so that one set of reasons is counted on ``/diagnostics`` across th
 - ``not_unit``: a quaternion that is not of unit length;
 - ``length``: an array of the wrong length, or a string longer than its bound;
 - ``second_source``: a command from a second command source (see the plant);
-- ``implausible``: in range, but not what its owner can send (an applied period longer
-  than the plant's control period, or an area past the film's: see the power monitor);
+- ``implausible``: in range, but not what its owner or the dynamics can send (an
+  applied period longer than the plant's control period, or an area past the film's:
+  see the power monitor; an attitude that moved more than its rates allow:
+  :mod:`sail_core.plausibility`);
 - ``not_contiguous``: an applied period that does not start where the plant run's last
   one ended (the books move only period by period);
 - ``unannounced``: from a session its owner has not announced on its latched topic (a

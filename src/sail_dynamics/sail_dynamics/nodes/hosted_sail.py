@@ -29,7 +29,7 @@ from sail_msgs.msg import (
 from sail_ros_common import conversions as cv
 from sail_ros_common import qos, validation
 from sail_ros_common.diagnostics import Diagnostics
-from sail_ros_common.writers import publisher_names
+from sail_ros_common.writers import contesting_writers, named_writers, publisher_names
 
 from ..core.models import make_plant
 from ..supervision.command_arbiter import CommandArbiter
@@ -132,6 +132,16 @@ class HostedSail:
     def _command_publishers(self) -> list:
         return publisher_names(self.node, self.sub_cmd.topic_name)
 
+    def check_writers(self) -> None:
+        """The single-writer rule on this sail's ``reflectivity_cmd``, once a period
+        (:func:`~sail_ros_common.writers.contesting_writers`: ~1 us while one node
+        writes it)."""
+        notices = self.arbiter.writers(self.sub_cmd.topic_name,
+                                       contesting_writers(self.node, self.sub_cmd))
+        if notices:
+            self._log(notices)
+            self.publish_diagnostics()
+
     def _log(self, notices):
         # One call site per severity: rclpy refuses a call site that changes severity.
         prefix = f"[{self.name}] " if self.name else ""
@@ -145,6 +155,7 @@ class HostedSail:
     def step(self, start_ns: int) -> "tuple[ReflectivityPattern, float, str]":
         """Integrate the period from ``start_ns``: (pattern held, switched area, source)."""
         self.ready = False
+        self.check_writers()
         period = self.arbiter.period(start_ns)
         if period.notices:
             self._log(period.notices)
@@ -160,7 +171,10 @@ class HostedSail:
         """``NS/plant`` with the arbiter's level, message and key-values; ERROR while more
         than one node publishes ``/clock`` (``clock_publishers``)."""
         node = self.node
-        d = self.arbiter.diagnostic(self._command_publishers(), node.wall_ns())
+        self._log(self.arbiter.writers(self.sub_cmd.topic_name,      # current when idle
+                                       contesting_writers(node, self.sub_cmd)))
+        d = self.arbiter.diagnostic(named_writers(node, self.sub_cmd.topic_name),
+                                    node.wall_ns())
         level, message = d.level, d.message
         if len(clock_publishers) > 1:
             level = Level.ERROR
