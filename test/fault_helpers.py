@@ -62,7 +62,13 @@ class FaultGraph:
     # -- lifecycle ------------------------------------------------------------------
     def __enter__(self):
         self.graph.start()
-        self.graph.wait_until_up(30.0, probe_node=self.node)
+        try:
+            self.graph.wait_until_up(30.0, probe_node=self.node)
+        except BaseException:
+            # A node that died at start-up must not leave the others running on the
+            # domain: the next graph on it would hear two plants.
+            self.__exit__(None, None, None)
+            raise
         return self
 
     def __exit__(self, *exc):
