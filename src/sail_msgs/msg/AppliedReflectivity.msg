@@ -17,3 +17,6 @@ float64 switched_area_m2          # film area held away from its unpowered (refl
 float64 period_s                  # length of simulated time the pattern was held, s, > 0
 string plant_run_id               # identifies the plant's simulation (new at every plant start; simulated
                                   # time restarts with it)
+
+# Bounds (sail_ros_common.validation): every string at most 255 characters (header.frame_id
+# must be the frame named above); past that the message is refused, its length named.

@@ -3,6 +3,9 @@
 # (paper eqs 3-6 under the reflectivity torque, eqs 27-29 while the sail turns).
 
 std_msgs/Header header            # stamp: simulated time; frame_id: "body" (the spinning hub + film)
+#
+# Bounds (sail_ros_common.validation): the three arrays of one length, at most 10000 samples
+# (the plant sends 401); frame_id at most 255 characters.
 
 uint8 CAUSE_NONE = 0              # no deflecting moment: the film is flat
 uint8 CAUSE_REFLECTIVITY = 1      # the reflectivity torque deflects it (eqs 3-6)

@@ -17,3 +17,6 @@ string source                     # fully qualified name of the node that issued
 
 builtin_interfaces/Time valid_until   # simulated time after which the command lapses; the plant then
                                       # holds the safe (uniform) pattern. 0 = no limit
+
+# Bounds (sail_ros_common.validation): every string at most 255 characters (header.frame_id
+# must be the frame named above); past that the message is refused, its length named.

@@ -3,6 +3,9 @@
 # the graph: the controller takes its model of the sail from here, or compares its own with it.
 
 std_msgs/Header header            # stamp: simulated time of publication; frame_id: ""
+#
+# Bounds (sail_ros_common.validation; past them the description is refused): each string
+# at most 255 characters; at most 256 entries in parameter_names, each name once.
 
 string model                      # plant model: "paper" or "multibody"
 bool has_flywheel                 # true when the compensating flywheel is on board
@@ -11,5 +14,6 @@ float64 control_period_s          # simulated time per control period, s, > 0
 float64 speed_factor              # realtime: simulated seconds per wall second, > 0; lockstep: 0
 string plant_run_id               # the plant's simulation, as in AppliedReflectivity
 
-string[] parameter_names          # every sail parameter (docs/parameters.md), in declaration order
+string[] parameter_names          # every sail parameter (docs/parameters.md), in declaration order; <= 256
 float64[] parameter_values        # their values, SI units as docs/parameters.md states; same length
+                                  # as parameter_names

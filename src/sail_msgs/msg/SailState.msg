@@ -29,3 +29,6 @@ float64 turned_angle_rad          # angle the spin axis has turned from its init
 
 float64 film_edge_angle_rad       # film deflection angle at the outer edge, rad (paper eqs 6 / 29: phi(R_f))
 float64 film_edge_deflection_m    # out-of-plane deflection of the film edge from the hub plane, m
+
+# Bounds (sail_ros_common.validation): every string at most 255 characters (header.frame_id
+# must be the frame named above); past that the message is refused, its length named.

@@ -29,6 +29,14 @@ MAX_NAME_CHARS = 255
 a ``model``), characters: RMW_TOPIC_MAX_NAME_LENGTH, the longest fully qualified name
 ROS 2 gives a topic. A longer one is refused, not kept: the plant keeps each applied
 period's source for late readers (5000 deep), so a 256 kB source was 1.3 GB."""
+MAX_PARAMETERS = 256
+"""The bound on ``SailDescription.parameter_names`` (and ``parameter_values``, of the same
+length), entries: :class:`sail_core.params.SailParameters` has a few dozen; a longer list
+is refused before it is read (a 1e6-name list was kept as the controller's description)."""
+MAX_FILM_SAMPLES = 10_000
+"""The bound on each array of ``FilmShape`` (``radius_m``, ``deflection_angle_rad``,
+``deflection_m``, all of one length), samples: the plant sends
+``sail_dynamics.core.film.DEFAULT_GRID_POINTS`` (401)."""
 
 
 # -- the pieces -------------------------------------------------------------------
@@ -90,8 +98,12 @@ def bounded_name(name: str, value: str, max_chars: int = MAX_NAME_CHARS) -> str:
 
 
 def frame(name: str, frame_id: str, allowed: tuple) -> str:
+    """``frame_id`` if one of ``allowed``, or Refused(frame) (quoting it only when it is at
+    most :data:`MAX_NAME_CHARS` long: a refusal is logged and kept on ``/diagnostics``)."""
     if frame_id not in allowed:
-        raise Refused("frame", f"{name} = {frame_id!r}: must be one of "
+        shown = (repr(frame_id) if len(frame_id) <= MAX_NAME_CHARS
+                 else f"a string of {len(frame_id)} characters")
+        raise Refused("frame", f"{name} = {shown}: must be one of "
                       + ", ".join(repr(a) for a in allowed))
     return frame_id
 
@@ -117,6 +129,13 @@ def array(name: str, values, length: int, lo: float = -math.inf, hi: float = mat
     if len(values) != length:
         raise Refused("length", f"{name} has {len(values)} elements: must have {length}")
     return [in_range(f"{name}[{i}]", v, lo, hi) for i, v in enumerate(values)]
+
+
+def bounded_length(name: str, values, max_items: int) -> int:
+    """The length of the array ``values`` if at most ``max_items``, or Refused(length)."""
+    if len(values) > max_items:
+        raise Refused("length", f"{name} has {len(values)} elements: at most {max_items}")
+    return len(values)
 
 
 # -- the messages -----------------------------------------------------------------
@@ -205,3 +224,43 @@ def energy_report(msg) -> tuple:
     power = in_range("power_w", msg.power_w, 0.0, math.inf, "W")
     in_range("turn_energy_j", msg.turn_energy_j, 0.0, math.inf, "J")
     return t, energy, power
+
+
+def sail_description(msg) -> None:
+    """A sail_msgs/SailDescription: its names bounded (:data:`MAX_NAME_CHARS`), at most
+    :data:`MAX_PARAMETERS` parameters, as many values as names, no name twice, the control
+    period finite and > 0, the speed factor finite and >= 0; or Refused. Whether the
+    names and values make a sail is :class:`sail_core.params.SailParameters`' to say."""
+    for name in ("model", "mode", "plant_run_id"):
+        bounded_name(name, getattr(msg, name))
+    names = bounded_length("parameter_names", msg.parameter_names, MAX_PARAMETERS)
+    if len(msg.parameter_values) != names:
+        raise Refused("length", f"parameter_values has {len(msg.parameter_values)} elements: "
+                      f"must have one per name of parameter_names ({names})")
+    for i, name in enumerate(msg.parameter_names):
+        bounded_name(f"parameter_names[{i}]", name)
+    if len(set(msg.parameter_names)) != names:
+        twice = sorted({n for n in msg.parameter_names if msg.parameter_names.count(n) > 1})
+        raise Refused("length", "parameter_names names " + ", ".join(twice) + " twice")
+    period = in_range("control_period_s", msg.control_period_s, 0.0, math.inf, "s")
+    if period == 0.0:
+        raise Refused("out_of_range", "control_period_s = 0.0 s: must be > 0 s")
+    in_range("speed_factor", msg.speed_factor, 0.0, math.inf)
+
+
+def film_shape(msg) -> int:
+    """A sail_msgs/FilmShape: three arrays of one length, at most :data:`MAX_FILM_SAMPLES`,
+    finite, the radii increasing; frame "body". Returns the number of samples, or
+    Refused."""
+    frame("header.frame_id", msg.header.frame_id, (frames.BODY,))
+    n = bounded_length("radius_m", msg.radius_m, MAX_FILM_SAMPLES)
+    radii = array("radius_m", msg.radius_m, n, 0.0)
+    array("deflection_angle_rad", msg.deflection_angle_rad, n)
+    array("deflection_m", msg.deflection_m, n)
+    for i in range(1, n):
+        if not radii[i] > radii[i - 1]:
+            raise Refused("out_of_range", f"radius_m[{i}] = {radii[i]!r} m: must exceed "
+                          f"radius_m[{i - 1}] = {radii[i - 1]!r} m (radii increase)")
+    for name in ("edge_angle_rad", "edge_deflection_m", "edge_deflection_ratio"):
+        finite(name, getattr(msg, name))
+    return n
