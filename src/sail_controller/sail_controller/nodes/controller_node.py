@@ -140,7 +140,11 @@ class ControllerNode(GuardedNode):
     def on_description(self, msg: SailDescription) -> None:
         """The plant's sail: the model to use, or the one to compare with."""
         try:
+            validation.sail_description(msg)
             plant_params = cv.description_parameters(msg)
+        except Refused as exc:
+            self._refuse(exc, "sail description")
+            return
         except ValueError as exc:
             self._refuse(Refused("out_of_range", str(exc)), "sail description")
             return

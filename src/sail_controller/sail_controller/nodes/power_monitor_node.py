@@ -18,7 +18,6 @@ validates, converts and publishes.
 
 from __future__ import annotations
 
-import math
 import sys
 
 from action_msgs.msg import GoalStatus, GoalStatusArray
@@ -129,7 +128,14 @@ class PowerMonitorNode(GuardedNode):
         return super().destroy_node()
 
     def on_description(self, msg: SailDescription) -> None:
-        self.speed_factor = msg.speed_factor if math.isfinite(msg.speed_factor) else 0.0
+        try:
+            validation.sail_description(msg)
+        except Refused as exc:
+            self.get_logger().warn(self.monitor.refuse(exc, "sail description",
+                                                       wall_ns=self.wall_ns()))
+            self.publish_diagnostics()
+            return
+        self.speed_factor = msg.speed_factor
 
     def on_status(self, msg: GoalStatusArray) -> None:
         self.monitor.on_status(
