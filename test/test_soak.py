@@ -1,0 +1,35 @@
+"""Graph tier, issue 15: memory stays flat over a long turn under hostile traffic (the
+short soak: 1e4 control periods, about a minute of CPU over the three nodes).
+
+``sail_bringup.soak`` stretches the closed-loop turn over 1e4 periods while a plain
+rclpy flooder process sends refused hostile messages (huge names and arrays, bad values,
+a forged writer of applied reports), and samples each node's VmRSS. After the warm-up
+(the first MAX_HISTORY_DEPTH = 5000 periods, in which the plant's books writer fills its
+history for late readers: ~2 kB a period, ~10 MB) no node may grow more than
+:data:`GROWTH_BOUND_KB`.
+
+Why that bound: it is below what one leak would cost over the 5000 measured periods, a
+kept hostile description (1e5 names: ~7 MB as Python objects) or one applied report kept
+a period (~2 kB each, the plant's own figure: ~10 MB), and above what was measured
+(plant +4 kB, controller +1.3 MB, monitor +0.8 MB: the controller's RSS swings by
+~0.9 MB as each huge message is built and freed).
+"""
+
+import pytest
+
+from sail_bringup import soak
+from sail_msgs.action import Reorient
+
+PERIODS = 10_000
+GROWTH_BOUND_KB = 4096
+
+
+@pytest.mark.slow
+def test_memory_stays_flat_over_a_long_turn_under_hostile_traffic(tmp_path):
+    report = soak.soak(PERIODS, samples=40, run_dir=tmp_path, log=lambda line: None)
+    assert [g["error_code"] for g in report["goals"]] == [Reorient.Result.NONE], \
+        report["goals"]
+    assert report["samples"][-1]["periods"] >= PERIODS
+    for name, f in report["nodes"].items():
+        assert f["warmup_periods"] == 5000
+        assert f["growth_after_warmup_kb"] < GROWTH_BOUND_KB, (name, f)
