@@ -3,7 +3,8 @@ short soak: 1e4 control periods, about a minute of CPU over the three nodes).
 
 ``sail_bringup.soak`` stretches the closed-loop turn over 1e4 periods while a plain
 rclpy flooder process sends refused hostile messages (huge names and arrays, bad values,
-a forged writer of applied reports), and samples each node's VmRSS. After the warm-up
+a forged writer of applied reports), one every 10 of the plant's states (1000 in all,
+whatever the machine's load), and samples each node's VmRSS. After the warm-up
 (the first MAX_HISTORY_DEPTH = 5000 periods, in which the plant's books writer fills its
 history for late readers: ~2 kB a period, ~10 MB) no node may grow more than
 :data:`GROWTH_BOUND_KB`.

@@ -6,8 +6,9 @@ traffic, with every node's resident memory sampled as it goes.
 The graph is the paper model's closed-loop 0.5 rad turn (the graph tests' turn), its
 control period shortened so that the turn lasts about ``--periods`` control periods
 (goals follow one another until that many are simulated). A flooder, a plain rclpy
-process of its own, sends hostile messages all along, each refused by the node that
-reads it: a ``sail_description`` with 1e5 parameter names and one with a 256 kB run id
+process of its own, sends hostile messages all along, one every
+:data:`FLOOD_EVERY_PERIODS` of the plant's states, each refused by the node that reads
+it: a ``sail_description`` with 1e5 parameter names and one with a 256 kB run id
 (controller, power monitor), ``reflectivity_applied`` reports from a forged writer with
 a 256 kB source, a 256 kB frame id and an area of 1e12 m^2 (power monitor), ``/clock``
 at -1 s and with 2e9 ns (every node), and a goal status list of 100 finished goals
@@ -37,7 +38,7 @@ import rclpy
 from action_msgs.msg import GoalInfo, GoalStatus, GoalStatusArray
 from builtin_interfaces.msg import Time
 from rclpy.action import ActionClient
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Header
@@ -66,7 +67,7 @@ STATUS_ITEMS = 100
 """Finished goals in a hostile goal status list: 1e4 of them ten times a second took the
 power monitor's whole core (rclpy builds every status as a Python object before any
 callback) and a goal ended NO_ENERGY; the soak measures memory, not that."""
-FLOOD_EVERY_S = 0.1              # wall seconds between two hostile messages
+FLOOD_EVERY_PERIODS = 10        # plant states between two hostile messages
 GOAL_TIMEOUT_S = 7200.0          # wall seconds a goal of the soak may take
 
 
@@ -116,7 +117,9 @@ def hostile_messages() -> list:
 
 def flood(topics: "list | None" = None) -> int:
     """The flooder's process: send :func:`hostile_messages` (those on ``topics``, if
-    given) in turn, one every :data:`FLOOD_EVERY_S`, until stopped (SIGTERM)."""
+    given) in turn, one every :data:`FLOOD_EVERY_PERIODS` states of the plant, until
+    stopped (SIGTERM). Paced by the plant's periods, not by wall time, so that a run of
+    N periods meets the same flood on a loaded machine as on an idle one."""
     rclpy.init()
     node = rclpy.create_node("soak_flooder")
     messages = [(t, m) for t, m in hostile_messages() if not topics or t in topics]
@@ -126,14 +129,17 @@ def flood(topics: "list | None" = None) -> int:
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
     publishers = {topic: node.create_publisher(type(msg), topic, profile)
                   for topic, msg in messages}
-    sent = 0
-    try:
-        while rclpy.ok():
-            topic, msg = messages[sent % len(messages)]
+    states = [0]
+
+    def on_state(_msg):
+        states[0] += 1
+        if states[0] % FLOOD_EVERY_PERIODS == 0:
+            topic, msg = messages[(states[0] // FLOOD_EVERY_PERIODS) % len(messages)]
             publishers[topic].publish(msg)
-            sent += 1
-            time.sleep(FLOOD_EVERY_S)
-    except KeyboardInterrupt:
+    node.create_subscription(SailState, "sail_state", on_state, qos.LATCHED)
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
         node.destroy_node()
