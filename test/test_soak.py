@@ -12,7 +12,7 @@ history for late readers: ~2 kB a period, ~10 MB) no node may grow more than
 Why that bound: it is below what one leak would cost over the 5000 measured periods, a
 kept hostile description (1e5 names: ~7 MB as Python objects) or one applied report kept
 a period (~2 kB each, the plant's own figure: ~10 MB), and above what was measured
-(plant +4 kB, controller +1.3 MB, monitor +0.8 MB: the controller's RSS swings by
+(plant +4 kB, controller +0.7 MB, monitor +1.3 MB: the controller's RSS swings by
 ~0.9 MB as each huge message is built and freed).
 """
 
