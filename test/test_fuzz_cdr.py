@@ -56,12 +56,20 @@ def clean_turn(tmp_path_factory):
 def test_raw_cdr_bytes_on_every_input_topic_kill_no_node_and_cost_the_books_nothing(
         tmp_path, clean_turn):
     with FaultGraph(dict(TURN), tmp_path / "fuzz") as fg:
-        fuzzer = subprocess.Popen([sys.executable, str(FUZZER), str(EXAMPLES)],
-                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        fg.spin_until(lambda: fuzzer.poll() is not None, FUZZ_TIMEOUT_S, "the fuzzer")
-        out, err = fuzzer.communicate()
-        assert fuzzer.returncode == 0, err[-3000:]
-        sent = json.loads(out.strip().splitlines()[-1])
+        # Its output goes to files: rcl's error messages could fill a pipe read only at
+        # the end, and the fuzzer would block.
+        out, err = tmp_path / "fuzzer.out", tmp_path / "fuzzer.err"
+        with open(out, "w") as stdout, open(err, "w") as stderr:
+            fuzzer = subprocess.Popen([sys.executable, str(FUZZER), str(EXAMPLES)],
+                                      stdout=stdout, stderr=stderr)
+            try:
+                fg.spin_until(lambda: fuzzer.poll() is not None, FUZZ_TIMEOUT_S, "the fuzzer")
+            finally:
+                if fuzzer.poll() is None:
+                    fuzzer.kill()
+                    fuzzer.wait()
+        assert fuzzer.returncode == 0, err.read_text()[-3000:]
+        sent = json.loads(out.read_text().strip().splitlines()[-1])
         fg.graph.check()                    # raises NodeDied naming the node and its log
         # The fuzzer's writers are gone once discovery shows one writer per topic again.
         fg.spin_until(lambda: all(
