@@ -23,7 +23,6 @@ validates, converts and publishes.
 
 from __future__ import annotations
 
-import math
 import sys
 
 from action_msgs.msg import GoalStatus, GoalStatusArray
@@ -40,7 +39,7 @@ from sail_ros_common.diagnostics import Diagnostics
 from sail_ros_common.guarded_node import GuardedNode
 from sail_ros_common.node import run
 from sail_ros_common.parameters import declare_node_parameters
-from sail_ros_common.writers import named_writers
+from sail_ros_common.writers import contesting_writers
 
 from ..supervision.power_monitor import CHECKPOINT_KIND, PowerMonitor
 
@@ -142,9 +141,10 @@ class PowerMonitorNode(GuardedNode):
         self.publish_diagnostics(force=True)
 
     def _check_writers(self) -> None:
-        """The single-writer rule on what the books believe (one plant)."""
+        """The single-writer rule on what the books believe (one plant): the matched
+        writers' count first, the names only for a topic with more than one."""
         line = self.monitor.on_writers({
-            sub.topic_name: named_writers(self, sub.topic_name)
+            sub.topic_name: contesting_writers(self, sub)
             for sub in (self.sub_applied, self.sub_description)})
         if line:
             self.get_logger().error(line)
@@ -153,6 +153,7 @@ class PowerMonitorNode(GuardedNode):
     def on_description(self, msg: SailDescription) -> None:
         self._check_writers()
         try:
+            validation.sail_description(msg)        # every array and string in bounds
             validation.bounded_name("plant_run_id", msg.plant_run_id)
             period_s = validation.in_range("control_period_s", msg.control_period_s,
                                            1e-9, 1e6, "s")
@@ -163,7 +164,7 @@ class PowerMonitorNode(GuardedNode):
                                                        self.wall_ns()))
             self.publish_diagnostics()
             return
-        self.speed_factor = msg.speed_factor if math.isfinite(msg.speed_factor) else 0.0
+        self.speed_factor = msg.speed_factor
         for held in self.monitor.on_description(msg.plant_run_id, period_s, area_m2):
             self._book(*held)
         self.publish_diagnostics()
