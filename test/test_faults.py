@@ -200,7 +200,8 @@ def test_a_second_command_writer_holds_the_plant_safe_until_it_leaves(tmp_path):
     # Before issue 15 the plant refused the rogue's source and said ERROR, but went on
     # applying the first source's commands while two nodes wrote reflectivity_cmd. No
     # hold-policy steps here (a 60 s lockstep timeout): every period is one commanded.
-    sc = scenario(plant={"lockstep_timeout_s": 60.0})
+    # (No controller runs; a scenario's state timeout must still exceed the lockstep's.)
+    sc = scenario(plant={"lockstep_timeout_s": 60.0}, controller={"state_timeout_s": 61.0})
     with FaultGraph(sc, tmp_path, nodes=("plant",)) as fg:
         qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
         first = fg.node.create_publisher(ReflectivityCommand, "reflectivity_cmd", qos)
@@ -332,9 +333,11 @@ def test_a_lossy_command_link_still_completes_with_exact_books(tmp_path):
                                         relay, qos)
             controller.wait_until_up(30.0, probe_node=fg.node)
             result = fg.result(fg.send_goal(), timeout_s=120.0)
+            # The books reach the end of the last applied period (its stamp is its start).
             fg.spin_until(lambda: fg.value("sail/power_monitor", "booked_to_s")
                           and float(fg.value("sail/power_monitor", "booked_to_s"))
-                          >= max(t for _, t in fg.applied) * 1e-9, 20.0, "the books")
+                          >= max(t for _, t in fg.applied) * 1e-9 + TURN["control_period_s"],
+                          20.0, "the books")
             held = int(fg.value("sail/plant", "periods_by_hold_policy") or 0)
             total = float(fg.value("sail/power_monitor", "energy_j"))
         finally:

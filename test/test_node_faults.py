@@ -175,22 +175,27 @@ def test_the_recorder_killed_mid_run_leaves_a_file_readable_to_its_last_chunk(tm
                     recorder_args=["--output", str(recording), "--flush-every-s", "0.2"]) as fg:
         handle = fg.send_goal()
 
+        def received():
+            return int(fg.value("sail/recorder", "messages") or 0)
+
         def kill_mid_turn():
-            if not killed and len(fg.applied) > 200:
-                time.sleep(0.5)                         # a chunk flushed since
+            # The recorder's status says how many messages it has taken; one it publishes
+            # later (1 s of its wall time on: STATUS_EVERY_S) comes after a flush (every
+            # 0.2 s), so the file then holds at least the first count. A contract on the
+            # recorder's own counts, not on how fast it keeps up.
+            if "taken" not in killed and received() >= 1000:
+                killed["taken"] = received()
+            if "taken" in killed and "at_ns" not in killed and received() > killed["taken"]:
                 killed["at_ns"] = max(t for _, t in fg.applied)
                 fg.graph.kill("recorder")               # SIGKILL
         result = fg.result(handle, during=kill_mid_turn)
-    assert killed, "the kill did not land mid-turn"
+    assert "at_ns" in killed, "the kill did not land mid-turn"
     assert result.error_code == Reorient.Result.NONE, result.error_msg   # the turn went on
     messages = read_mcap(recording)
-    states = [t for topic, t in messages if topic == "/sail_state"]
-    # The file holds the run up to within a few flushes of the kill: at 0.2 s of wall
-    # time between chunks, and ~100 periods a wall second, more than half the periods
-    # before the kill.
-    assert len(states) > 100 and max(states) > killed["at_ns"] / 2
+    assert len(messages) >= killed["taken"]
     counts = read_rosbags(recording.parent)
-    assert counts["/sail_state"] >= 100 and counts["/reflectivity_applied"] >= 100
+    assert sum(counts.values()) >= killed["taken"]
+    assert counts["/sail_state"] > 0 and counts["/reflectivity_applied"] > 0
 
 
 def test_a_full_disk_stops_the_recording_with_an_error_and_the_turn_goes_on(tmp_path):

@@ -44,12 +44,15 @@ def _arrived(start: SailState, last: SailState) -> SailState:
     return forged
 
 
-def test_forged_arrived_states_end_the_goal_contested_not_none(probe, launch):
+def _turn_under_way(probe, launch):
+    """The graph, a goal 20 states into its turn: ``(states, status, executor, client,
+    goal handle)``; ``status`` maps each /diagnostics name to (level, message,
+    key-values)."""
     states, status = [], {}
 
     def on_diagnostics(msg):
         for s in msg.status:
-            status[s.name] = (s.level, s.message)
+            status[s.name] = (s.level, s.message, {kv.key: kv.value for kv in s.values})
 
     probe.create_subscription(SailState, "sail_state", states.append, LATCHED)
     probe.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics, 100)
@@ -58,6 +61,11 @@ def test_forged_arrived_states_end_the_goal_contested_not_none(probe, launch):
     client = Client(probe, ex)
     handle = client.send(turn_goal(TURN_RAD))
     spin_until(probe, ex, lambda: len(states) > 20, 60.0, "the turn under way")
+    return states, status, ex, client, handle
+
+
+def test_forged_arrived_states_end_the_goal_contested_not_none(probe, launch):
+    states, status, ex, client, handle = _turn_under_way(probe, launch)
     forger = rclpy.create_node("forger", context=probe.context)
     forger_ex = SingleThreadedExecutor(context=probe.context)
     forger_ex.add_node(forger)
@@ -85,19 +93,7 @@ def test_a_second_clock_writer_ends_the_goal_contested_and_its_leap_ahead_is_ref
     """/clock has one owner (issue 15). Before, the controller did not count /clock's
     writers: with a forger on it the goal went on, and a forged leap 10^6 s ahead was
     believed (every later time of the plant then a step back, refused)."""
-    states, status = [], {}
-
-    def on_diagnostics(msg):
-        for s in msg.status:
-            status[s.name] = (s.level, s.message, {kv.key: kv.value for kv in s.values})
-
-    probe.create_subscription(SailState, "sail_state", states.append, LATCHED)
-    probe.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics, 100)
-    graph(launch, probe, controller={"diagnostics_every": 1})
-    ex = probe.executor_for_test
-    client = Client(probe, ex)
-    handle = client.send(turn_goal(TURN_RAD))
-    spin_until(probe, ex, lambda: len(states) > 20, 60.0, "the turn under way")
+    states, status, ex, client, handle = _turn_under_way(probe, launch)
     forger = rclpy.create_node("clock_forger", context=probe.context)
     forger_ex = SingleThreadedExecutor(context=probe.context)
     forger_ex.add_node(forger)

@@ -11,10 +11,14 @@ process of its own, sends hostile messages all along, one every
 it: a ``sail_description`` with 1e5 parameter names and one with a 256 kB run id
 (controller, power monitor), ``reflectivity_applied`` reports from a forged writer with
 a 256 kB source, a 256 kB frame id and an area of 1e12 m^2 (power monitor), ``/clock``
-at -1 s and with 2e9 ns (every node), and a goal status list of 100 finished goals
-(power monitor). The topics with one owner (``sail_state``, ``energy``,
-``reflectivity_cmd``) are not flooded: a second writer there ends the goal CONTESTED
-at once, by design, and a lockstep graph without a goal does not step.
+at -1 s and with 2e9 ns (every node; only with ``--topics``: :data:`NOT_BY_DEFAULT`),
+and a goal status list of 100 finished goals
+(power monitor). The flooder takes the plant's node name, so that the single-writer
+rule (which counts writers by name) lets its messages through to the validators: the
+worst case for memory, which only access control could prevent. ``sail_state``,
+``energy`` and ``reflectivity_cmd`` are not flooded (their owners' messages would then
+be refused as implausible or contested, and a lockstep graph without a goal does not
+step).
 
 RSS (``VmRSS`` of ``/proc/PID/status``) of the plant, the controller and the power
 monitor is sampled ``--samples`` times; the report gives, per node, RSS at the start,
@@ -68,6 +72,14 @@ STATUS_ITEMS = 100
 power monitor's whole core (rclpy builds every status as a Python object before any
 callback) and a goal ended NO_ENERGY; the soak measures memory, not that."""
 FLOOD_EVERY_PERIODS = 10        # plant states between two hostile messages
+IMPERSONATED = "plant"
+"""The flooder's node name: the owner's (see :func:`flood`)."""
+NOT_BY_DEFAULT = ("/clock",)
+"""Flooded only when named in ``--topics``: every node's ClockGuard counts /clock's
+endpoints, not names, so a second writer there contests time whatever its name, and a
+reader that lags more than 10 of the plant's steps behind then believes no tick until
+the writer leaves (docs/threat-model.md); the rogue-clock tests of
+test/test_node_faults.py cover /clock."""
 GOAL_TIMEOUT_S = 7200.0          # wall seconds a goal of the soak may take
 
 
@@ -121,8 +133,14 @@ def flood(topics: "list | None" = None) -> int:
     stopped (SIGTERM). Paced by the plant's periods, not by wall time, so that a run of
     N periods meets the same flood on a loaded machine as on an idle one."""
     rclpy.init()
-    node = rclpy.create_node("soak_flooder")
-    messages = [(t, m) for t, m in hostile_messages() if not topics or t in topics]
+    # Named as the plant, the owner of the topics it floods: the single-writer rule
+    # counts writers by name (a restarted plant and its lingering endpoint are one), so
+    # only access control could keep this writer out, and every hostile message reaches
+    # the validators, the worst case for memory. A writer of another name would end the
+    # goal CONTESTED at once (by design: test_forged_writers.py, test_forged_books.py).
+    node = rclpy.create_node(IMPERSONATED)
+    messages = [(t, m) for t, m in hostile_messages()
+                if (t in topics if topics else t not in NOT_BY_DEFAULT)]
     # Transient local: the latched readers (sail_description) match it too; depth 1: the
     # flooder's own memory stays that of one message a topic.
     profile = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -214,7 +232,8 @@ def soak(periods: int, samples: int = 50, run_dir: "Path | None" = None,
     node.destroy_node()
     rclpy.shutdown(context=context)
     return {"periods": periods, "control_period_s": sc.control_period_s,
-            "flood": (topics or sorted({t for t, _ in hostile_messages()})) if with_flood
+            "flood": (topics or sorted({t for t, _ in hostile_messages()
+                                        if t not in NOT_BY_DEFAULT})) if with_flood
             else [], "goals": results, "samples": rows,
             "cpu_s": {k: round(v, 1) for k, v in cpu.items()},
             "wall_s": round(time.monotonic() - wall0, 1), "nodes": figures(rows, periods)}

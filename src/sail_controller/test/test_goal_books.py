@@ -11,7 +11,7 @@ import math
 
 import pytest
 
-from goal_harness import AT_SUN, PARAMS, SETTINGS, TO_SUN, S, run_states
+from goal_harness import AT_SUN, PARAMS, SETTINGS, TO_SUN, S, run_states, supervisor
 from sail_controller.core.reorient_action import ErrorCode
 from sail_controller.supervision.goal_supervisor import BOOKS_CONTESTED, GoalSupervisor
 from sail_core.refusals import Refused
@@ -21,7 +21,9 @@ BOOKS = "a1b2"                       # the monitor's announced books session
 
 
 def announced():
-    sup = GoalSupervisor(PARAMS, SETTINGS)
+    """A supervisor that heard the monitor announce BOOKS; the goal below jumps to the
+    sun in one period (the harness's teleporting states)."""
+    sup = supervisor(teleports=True)
     sup.on_books_session(BOOKS)
     return sup
 
@@ -114,3 +116,23 @@ def test_a_new_plant_run_restarts_the_reports_time_line_without_a_conflict():
     sup.on_energy(1 * S, 9.0, 4.0, 2 * S, BOOKS, False, "run-b")
     assert BOOKS_CONTESTED not in sup.conditions
     assert sup.energy_between_j(0, 1 * S) == 4.0         # the new run's: 9 - (9 - 4)
+
+
+def test_the_newest_report_is_the_largest_stamp_kept():
+    # ReportedEnergy.latest_ns (the feedback's energy) follows the largest stamp as
+    # reports come, in any order, starts again with a new plant run, and survives the
+    # eviction of the oldest reports (a replay past its depth).
+    from sail_controller.core.energy import ReportedEnergy
+
+    reports = ReportedEnergy(S, depth=3)
+    assert reports.latest_ns(-1) == -1
+    for t in (2, 5, 3):
+        reports.add(t * S, float(t), 1.0, "run-a")
+    assert reports.latest_ns(-1) == 5 * S
+    reports.add(1 * S, 1.0, 1.0, "run-a")             # 2 s is evicted: 5 s stays newest
+    assert reports.latest_ns(-1) == 5 * S
+    for t in (4, 0, 6):
+        reports.add(t * S, float(t), 1.0, "run-a")   # 5 s evicted by arrival order
+    assert reports.latest_ns(-1) == 6 * S
+    reports.add(1 * S, 9.0, 1.0, "run-b")             # a new run's time line
+    assert reports.latest_ns(-1) == 1 * S

@@ -308,8 +308,44 @@ def test_a_second_writer_contests_the_books_until_it_leaves():
     # A restarted plant's old endpoint has its name: one owner.
     assert monitor.on_writers({topic: ["/plant", "/plant"]}) is None
     assert monitor.status() == (Level.OK, "ok")
-    # Contested since the last booking, though gone now: the next report says so.
+    # A contest in which no report came (the plant idle between goals) leaves the books
+    # as they were: the next report is not contested (a goal after it is not CONTESTED).
     monitor.on_writers({topic: ["/plant", "/forger"]})
     monitor.on_writers({topic: ["/plant"]})
-    assert monitor.on_applied(2 * MS_100, 0.1, AREA, "run-a").contested
+    assert not monitor.on_applied(2 * MS_100, 0.1, AREA, "run-a").contested
+    # A refused report changed nothing, nor does one held while contested until its run
+    # is announced: then its booking is contested.
+    monitor.on_writers({topic: ["/plant", "/forger"]})
+    assert monitor.on_applied(9 * MS_100, 0.1, AREA, "run-a").outcome == "refused"
+    assert monitor.on_applied(0, 0.1, AREA, "run-b").outcome == "held"
+    monitor.on_writers({topic: ["/plant"]})
     assert not monitor.on_applied(3 * MS_100, 0.1, AREA, "run-a").contested
+    released = monitor.on_description("run-b", 0.1, 1e4)
+    assert [monitor.on_applied(*h).contested for h in released] == [True]
+
+
+def test_a_new_run_announced_while_the_books_are_contested_is_not_believed():
+    # The raw-CDR fuzz (test/test_fuzz_cdr.py) mutated the plant's description into one
+    # of another run: believed, it made the plant's own periods those of an older run,
+    # refused, and the books stopped (the goal after the fuzz ended NO_ENERGY).
+    monitor = announced(PowerMonitor(W_S, 10000.0))
+    monitor.on_writers({"/sail_description": ["/fuzzer", "/plant"]})
+    with pytest.raises(Refused) as refused:
+        monitor.on_description("run-forged", 0.1, 1e4)
+    assert refused.value.reason == "unannounced" and "contested" in str(refused.value)
+    monitor.on_description("run-a", 0.1, 1e4)         # the plant's own again: no change
+    monitor.on_writers({"/sail_description": ["/plant"]})
+    assert book(monitor, 0, 0) == ["booked"]
+
+
+def test_an_announcement_alone_does_not_stop_the_plants_books():
+    # A mutated description of another run, believed before discovery named its writer
+    # (the raw-CDR fuzz), made the plant's own periods "an older run's" and stopped the
+    # books (the goal after the fuzz ended NO_ENERGY). The books follow a newer run only
+    # once its periods come (a real restart sends them from t = 0).
+    monitor = announced(PowerMonitor(W_S, 10000.0))
+    assert book(monitor, 0, 1) == ["booked", "booked"]
+    monitor.on_description("run-forged", 0.1, 1e4)
+    assert book(monitor, 2, 3) == ["booked", "booked"]             # run-a goes on
+    assert monitor.on_applied(0, 0.1, AREA, "run-forged").outcome in ("booked", "gap")
+    assert monitor.on_applied(4 * MS_100, 0.1, AREA, "run-a").outcome == "refused"

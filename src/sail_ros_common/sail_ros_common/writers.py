@@ -6,6 +6,8 @@ Jazzy's message info carries no publisher GID, so a sample cannot be tied to its
 the count is what a node can judge by.
 """
 
+import time
+
 from rclpy.node import Node
 
 
@@ -34,7 +36,21 @@ def contesting_writers(node: Node, subscription) -> list:
     (~1 us) is asked first, the names from discovery (~60-110 us a topic) only when it is
     above one: the check costs nothing on a hot path while the topic has one owner. (A
     writer whose QoS does not match is not counted: its samples never arrive.)"""
-    if subscription.get_publisher_count() <= 1:
+    count = subscription.get_publisher_count()
+    if count <= 1:
         return []
-    names = sorted(set(named_writers(node, subscription.topic_name)))
+    # Several writers of one name (a restarted owner's lingering endpoint, or one that
+    # takes the owner's name) would make every call ask discovery: its answer is kept
+    # while the count stays and for at most NAMES_KEPT_S.
+    now = time.monotonic()
+    kept = _names_kept.get(id(subscription))
+    if kept is None or kept[0] != count or now - kept[1] > NAMES_KEPT_S:
+        kept = (count, now, sorted(set(named_writers(node, subscription.topic_name))))
+        _names_kept[id(subscription)] = kept
+    names = kept[2]
     return names if len(names) > 1 else []
+
+
+NAMES_KEPT_S = 1.0
+"""Wall seconds the names of a topic's writers are kept while their count stays."""
+_names_kept: dict = {}

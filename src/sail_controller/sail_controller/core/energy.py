@@ -200,6 +200,7 @@ class ReportedEnergy:
         self.period_ns = int(period_ns)
         self.depth = int(depth)
         self._by_stamp: dict = {}            # stamp ns -> (energy J, power W), by arrival
+        self._newest_ns: "int | None" = None  # the largest stamp kept (not the last come)
         self.plant_run = ""                  # the plant run whose time line the stamps are
 
     def add(self, stamp_ns: int, energy_j: float, power_w: float, plant_run: str = "") -> bool:
@@ -210,18 +211,25 @@ class ReportedEnergy:
         report again is the monitor's replay after a restart (True)."""
         if plant_run != self.plant_run:
             self._by_stamp.clear()
+            self._newest_ns = None
             self.plant_run = plant_run
         kept = self._by_stamp.get(stamp_ns)
         if kept is not None:
             return kept == (energy_j, power_w)
         self._by_stamp[stamp_ns] = (energy_j, power_w)
+        if self._newest_ns is None or stamp_ns > self._newest_ns:
+            self._newest_ns = stamp_ns
         while len(self._by_stamp) > self.depth:
             del self._by_stamp[next(iter(self._by_stamp))]
         return True
 
     def latest_ns(self, default: int) -> int:
-        """The newest report's stamp, ns, or ``default`` if there is none."""
-        return max(self._by_stamp, default=default)
+        """The newest report's stamp, ns, or ``default`` if there is none (kept as reports
+        come: the feedback asks at every ``feedback_every`` periods, and a scan of up to
+        ``depth`` reports each time made a long goal's cost grow with its square)."""
+        if self._newest_ns is not None and self._newest_ns not in self._by_stamp:
+            self._newest_ns = max(self._by_stamp, default=None)   # evicted (a long replay)
+        return default if self._newest_ns is None else self._newest_ns
 
     def between_j(self, start_ns: int, end_ns: int) -> "float | None":
         """Energy booked over [start_ns, end_ns), J; None while a report is missing."""

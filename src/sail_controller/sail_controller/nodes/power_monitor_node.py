@@ -158,6 +158,7 @@ class PowerMonitorNode(GuardedNode):
             period_s = validation.in_range("control_period_s", msg.control_period_s,
                                            1e-9, 1e6, "s")
             area_m2 = optics.film_area_m2(cv.description_parameters(msg))
+            released = self.monitor.on_description(msg.plant_run_id, period_s, area_m2)
         except ValueError as exc:       # Refused, or the sail's ParameterError
             refused = exc if isinstance(exc, Refused) else Refused("out_of_range", str(exc))
             self.get_logger().warn(self.monitor.refuse(refused, "sail description",
@@ -165,7 +166,7 @@ class PowerMonitorNode(GuardedNode):
             self.publish_diagnostics()
             return
         self.speed_factor = msg.speed_factor
-        for held in self.monitor.on_description(msg.plant_run_id, period_s, area_m2):
+        for held in released:
             self._book(*held)
         self.publish_diagnostics()
 

@@ -116,14 +116,30 @@ class PowerMonitor:
         self.held: list = []                        # (start ns, period s, area, run id)
         self._following: Optional[str] = None       # the run whose periods this process books
         self.contested = ""                         # why the books are contested now, or ""
-        self._contested_unreported = False          # contested since the last booking
+        self._contested_unreported = False          # periods held while contested, released
+        self._held_contested: set = set()           # runs with periods held while contested
 
     # -- the plant's announcement and the writers ----------------------------------
     def on_description(self, run_id: str, control_period_s: float,
                        film_area_m2: float) -> list:
         """The plant announced its run ``run_id`` (its ``sail_description``): it is the
         run booked from now on. Returns the held periods to pass to :meth:`on_applied`
-        again, oldest first."""
+        again, oldest first.
+
+        Raises
+        ------
+        Refused
+            ``unannounced``, for a run not announced before, while the books are
+            contested: a second writer's announcement would stop the plant's books (its
+            periods then of an older run). The plant announces its run once, at its
+            start, so a plant that starts during a contest is believed only from its
+            next start (its periods are held meanwhile, WARN).
+        """
+        if self.contested:
+            if run_id not in self.sessions:
+                raise Refused("unannounced", (
+                    f"plant run {run_id!r} announced while the books are contested "
+                    f"({self.contested}): not believed"))
         if run_id not in self.sessions:
             self.sessions[run_id] = PlantSession(run_id, round(control_period_s * NS_PER_S),
                                                  film_area_m2)
@@ -132,6 +148,9 @@ class PowerMonitor:
         self.newest_run = run_id
         released = [h for h in self.held if h[3] in self.sessions]
         self.held = [h for h in self.held if h[3] not in self.sessions]
+        if any(run_id in self._held_contested for _, _, _, run_id in released):
+            self._contested_unreported = True       # they came while contested
+        self._held_contested -= {h[3] for h in released}
         return sorted(released, key=lambda h: h[0])
 
     def on_writers(self, writers: dict) -> "str | None":
@@ -143,7 +162,6 @@ class PowerMonitor:
                             for topic, names in sorted(contested.items()))
         if message:
             message = "books contested: " + message + " (one owner: the plant)"
-            self._contested_unreported = True
         changed = message != self.contested
         self.contested = message
         return message if changed and message else None
@@ -153,7 +171,10 @@ class PowerMonitor:
                    plant_run_id: str, wall_ns: int = 0) -> Booking:
         """Book one (validated) AppliedReflectivity period of the plant run
         ``plant_run_id`` (``wall_ns``: when it came, for the status), if it is plausible
-        (:meth:`_implausible`); hold it while its run is not announced."""
+        (:meth:`_implausible`); hold it while its run is not announced. A booking while
+        the books are contested is marked so, and so is the booking of periods held
+        while they were, when their run is announced. A refused report changed nothing,
+        and a contest in which no report came marks nothing."""
         session = self.sessions.get(plant_run_id)
         if session is None:
             if len(self.held) >= HELD_PERIODS:
@@ -161,6 +182,8 @@ class PowerMonitor:
                     f"plant_run_id {plant_run_id!r} was never announced on sail_description "
                     f"and {HELD_PERIODS} periods wait already")), wall_ns)
             self.held.append((start_ns, period_s, switched_area_m2, plant_run_id))
+            if self.contested:
+                self._held_contested.add(plant_run_id)
             return Booking("held")
         why = self._implausible(session, start_ns, period_s, switched_area_m2)
         if why is not None:
@@ -190,12 +213,14 @@ class PowerMonitor:
     def _implausible(self, session: PlantSession, start_ns: int, period_s: float,
                      area_m2: float) -> "Refused | None":
         """Why a period of the announced run ``session`` cannot be the plant's, or None:
-        another run than the newest announced, a length other than its control period,
+        a run neither booked now nor the newest announced (the books follow the newest
+        once its periods come, so an announcement alone, a forger's, stops nothing),
+        a length other than its control period,
         more than the film's area switched, or a start other than the end of the books
         (once this process books the run: the first period after a start or a resume
         may follow a gap, which is booked and reported)."""
         run = session.run_id
-        if run != self.newest_run:
+        if run != self.newest_run and run != self.ledger.plant_run_id:
             return Refused("unannounced", f"plant_run_id {run!r} is not the plant's present "
                            f"run ({self.newest_run!r}, announced since)")
         if round(period_s * NS_PER_S) != session.period_ns:
