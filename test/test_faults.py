@@ -128,7 +128,6 @@ def test_plant_kill_9_and_restart_aborts_the_goal_and_keeps_the_books(tmp_path):
         fg.spin_until(lambda: len(fg.applied) > 100, 30.0, "the turn to be under way")
         fg.graph.kill("plant")
         first_run = next(iter(fg.applied))[0]
-        booked_before = fg.applied_energy_j(W_S, first_run)
         fg.graph.restart("plant")
         result = fg.result(handle, timeout_s=60.0)
         assert result.error_code == Reorient.Result.ABORTED
@@ -141,6 +140,10 @@ def test_plant_kill_9_and_restart_aborts_the_goal_and_keeps_the_books(tmp_path):
         fg.spin_for(0.5)
         last = fg.reports[-1]
         upto_ns = last.header.stamp.sec * 10**9 + last.header.stamp.nanosec
+        # The first run's reports as the probe has them now, not at the kill: a probe
+        # that lagged then still had periods the plant had published (and the monitor
+        # booked) on their way (it was 38 periods behind in one run).
+        booked_before = fg.applied_energy_j(W_S, first_run)
     second_run = (runs - {first_run}).pop()
     assert len(runs) == 2
     # Conservation of the books across the restart: the monitor's total is the first
