@@ -11,10 +11,9 @@ import numpy as np
 
 from sail_controller.core.goals import Goal, plan
 from sail_core.params import SailParameters
-from sail_core.pattern import ReflectivityPattern
 from sail_dynamics.core.models import make_plant
 
-from .closed_loop import Flown, fly_goal
+from .closed_loop import Flown, fly_goal, starting_observation
 
 INERTIA_SPREAD = 0.10
 REFLECTIVITY_SPREAD = 0.05
@@ -103,10 +102,8 @@ def check_goal(campaign: Campaign) -> None:
     raises :class:`~sail_controller.core.reorient_action.GoalError` before any starts."""
     nominal = SailParameters.from_mapping(campaign.parameters)
     plant = make_plant(campaign.model, nominal, campaign.with_flywheel)
-    state = plant.initial_state()
-    safe = ReflectivityPattern.uniform(nominal.reflectivity_high)
-    plan(Goal(**campaign.goal), plant.observe(state, 0.0, plant.film_shape(state, safe)[1]),
-         nominal, campaign.control_period_s, campaign.arrive_tol_rad, campaign.rate_tol_rad_s)
+    plan(Goal(**campaign.goal), starting_observation(plant), nominal,
+         campaign.control_period_s, campaign.arrive_tol_rad, campaign.rate_tol_rad_s)
 
 
 def case_sail(d: dict, nominal: SailParameters) -> SailParameters:

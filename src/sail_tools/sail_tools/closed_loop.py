@@ -29,6 +29,14 @@ class Flown:
     sector_angle_rad: float
 
 
+def starting_observation(plant):
+    """The plant's observation of its initial state at t = 0, the film at its unpowered
+    level: what the first period of :func:`fly_goal` sees, and plans on."""
+    state = plant.initial_state()
+    film = plant.film_shape(state, ReflectivityPattern.uniform(plant.params.reflectivity_high))
+    return plant.observe(state, 0.0, film[1])
+
+
 def fly_goal(plant, goal: Goal, control_period_s: float, arrive_tol_rad: float = 1e-3,
              rate_tol_rad_s: float = 1e-5, max_turn_s: float = MAX_TURN_S,
              controller_params=None, latency_periods: int = 0, sense=None) -> Flown:

@@ -14,11 +14,10 @@ import sys
 from sail_controller.core import goals, sectors
 from sail_controller.core.reorient_action import Strategy, Target
 from sail_core.params import SailParameters
-from sail_core.pattern import ReflectivityPattern
 from sail_dynamics.core import optimal
 from sail_dynamics.core.models import make_plant
 
-from .closed_loop import fly_goal
+from .closed_loop import fly_goal, starting_observation
 
 CASES = (
     ("paper", False, (0.1, 0.5, 1.0, 1.2), (0.1, 0.5, 1.0, 1.2)),
@@ -38,9 +37,7 @@ CONTROL_PERIOD_S = 1.0
 def turn_target_axis(plant, turn_rad: float):
     """The inertial target of z_B for a turn of ``turn_rad`` about the paper's OM (eq 9)
     from the plant's initial state (as a TURN_ANGLE goal plans it), shape (3,)."""
-    state = plant.initial_state()
-    film = plant.film_shape(state, ReflectivityPattern.uniform(plant.params.reflectivity_high))
-    obs = plant.observe(state, 0.0, film[1])
+    obs = starting_observation(plant)
     goal = goals.Goal(Target.TURN_ANGLE, Strategy.MINIMUM_TIME, target_turn_angle_rad=turn_rad,
                       sector_angle_rad=math.pi)
     return goals.TARGETS[Target.TURN_ANGLE](goal, obs, plant.params).axis_inertial
@@ -79,10 +76,8 @@ def _least_energy(plant, target, sector, allowance_s):
     the plant (its time is the allowance to the profile's 1e-4, the test's bound); a
     full :func:`.optimal.least_energy_within` nests that shooting in a second one, which
     takes minutes a turn on the 3-D film."""
-    state = plant.initial_state()
-    film = plant.film_shape(state, ReflectivityPattern.uniform(plant.params.reflectivity_high))
-    obs = plant.observe(state, 0.0, film[1])
-    plan = sectors.turn_model(plant.params, obs, target, sector).within_time(allowance_s)
+    plan = sectors.turn_model(plant.params, starting_observation(plant), target,
+                              sector).within_time(allowance_s)
     return optimal.coast_turn(plant, target, sector, float(plan.accelerate_s))
 
 

@@ -22,10 +22,8 @@ from sail_controller.core.goals import Goal, plan
 from sail_controller.core.laws import ClosedLoopTurn
 from sail_core import attitude
 from sail_core.params import SailParameters
-from sail_core.pattern import ReflectivityPattern
 from sail_dynamics.core.multibody import MultibodyModel, PatternBatch
 from sail_dynamics.core.multibody_batch import DispersedBatch
-from sail_dynamics.core.multibody_state import MultibodyState
 
 from .campaign import (
     MAX_LATENCY_PERIODS,
@@ -36,7 +34,7 @@ from .campaign import (
     dispersed_case,
     run_case,
 )
-from .closed_loop import MAX_TURN_S, Flown
+from .closed_loop import MAX_TURN_S, Flown, starting_observation
 
 NOISE_BLOCK_PERIODS = 256
 """Each case's gyro noise is drawn this many periods at a time: one generator call per
@@ -80,23 +78,19 @@ def run_batch(campaign: Campaign, indices) -> list:
     bias = np.array([d["rate_bias_rad_s"] for d in cases])
     noise = _Noise([d["noise_seed"] for d in cases])
     sun = batch.sun_direction_inertial
-    safe = ReflectivityPattern.uniform(nominal.reflectivity_high)
 
     # The first period: each case's plan on what it sees, as fly_goal makes it.
     seen_w = _seen_rates(batch, states, bias, noise.draw())
     laws, sectors = [], []
     for i, model in enumerate(models):
-        state_i = _column(states, i)
-        obs = model.observe(state_i, 0.0, model.film_shape(state_i, safe)[1])
-        obs = _with_rates(obs, seen_w[i])
+        obs = _with_rates(starting_observation(model), seen_w[i])   # column i's start
         chosen = plan(goal, obs, nominal, period_s, campaign.arrive_tol_rad,
                       campaign.rate_tol_rad_s)
         laws.append(chosen.law)
         sectors.append(chosen.sector_angle_rad)
     flown_alone = [k for k, law in enumerate(laws) if not isinstance(law, ClosedLoopTurn)]
     groups = _groups(laws)
-    sector_width = np.array([law.sector_angle_rad if isinstance(law, ClosedLoopTurn) else 0.0
-                             for law in laws])
+    sector_width = np.array(sectors)
 
     n = len(indices)
     latency = np.array([d["latency_periods"] for d in cases])
@@ -158,11 +152,6 @@ def _seen_rates(batch, states, bias, noise) -> np.ndarray:
     w[:, :2] += bias
     w[:, :2] += noise
     return w
-
-
-def _column(states, i: int) -> MultibodyState:
-    """Sail ``i`` of a batch state, as one sail's state."""
-    return MultibodyState._from_components([float(c[i]) for c in states._components()])
 
 
 def _with_rates(obs, rates):
