@@ -73,3 +73,23 @@ def launch(tmp_path):
     yield _start
     for graph in graphs:
         graph.stop()
+
+
+LOG_TAIL_LINES = 25
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    """A failed graph test shows the last lines of each node's log (its ``tmp_path``'s
+    ``**/logs/*.log``): the CI output is all there is of a failure on a clean machine,
+    and the nodes' own words (an ERROR, a refusal, a traceback) say what the probe could
+    not see."""
+    outcome = yield
+    report = outcome.get_result()
+    tmp_path = getattr(item, "funcargs", {}).get("tmp_path")
+    if not report.failed or tmp_path is None:
+        return
+    for log in sorted(tmp_path.glob("**/logs/*.log")):
+        lines = log.read_text(errors="replace").splitlines()[-LOG_TAIL_LINES:]
+        report.sections.append((f"node log {log.relative_to(tmp_path)} "
+                                f"(last {len(lines)} lines)", "\n".join(lines)))
