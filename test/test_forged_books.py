@@ -80,6 +80,20 @@ def plant_energy_j(heard: set, forged: set, before_ns: int) -> float:
                if t < before_ns)
 
 
+def forged_periods_booked_j(reports, heard: set, forged: set) -> list:
+    """The plant's energy of each period the monitor booked from a forged report, J: its
+    report closing the period says power 0 (the forger's area) while the plant's own
+    report of that period switched film. A forger that lags the monitor sends its
+    'ahead' reports for the very periods the monitor books next: first come, they are
+    booked, and nothing can tell them from the plant's (rclpy names no message's
+    writer); the plant's then are conflicts, which the monitor must say."""
+    plant_area_m2 = {t: area for _, t, _, area in heard - forged}
+    power_at_end_w = {stamp_ns(r): r.power_w for r in reports}
+    return [W_S * plant_area_m2[t] * period_s for _, t, period_s, _ in forged
+            if plant_area_m2.get(t, 0.0) > 0.0
+            and power_at_end_w.get(t + round(period_s * 1e9)) == 0.0]
+
+
 def forge_applied_during_turn(tmp_path, forge):
     """Run the turn with the forger's writer on ``reflectivity_applied`` matched before
     the goal; each time the plant has applied 3 more periods (the first just after the
@@ -114,10 +128,13 @@ def forge_applied_during_turn(tmp_path, forge):
         last_ns = max(t for _, t, _, _ in heard - forged) + PERIOD_NS
         values, booked_ns = fg.spin_until(caught_up, 20.0, "the monitor to book the last period")
         reference = plant_energy_j(heard, forged, booked_ns)
+        fg.spin_until(lambda: any(stamp_ns(r) >= booked_ns for r in fg.reports), 20.0,
+                      "the monitor's report of its last period")
         fg.graph.check()
         forger.destroy_node()
+        taken_j = forged_periods_booked_j(fg.reports, heard, forged)
     assert sent, "the forgery did not land during the turn"
-    return result, float(values["energy_j"]), reference, values
+    return result, float(values["energy_j"]), reference, values, taken_j
 
 
 def test_one_forged_applied_report_of_1000_s_and_1e9_m2_is_refused(tmp_path):
@@ -129,7 +146,7 @@ def test_one_forged_applied_report_of_1000_s_and_1e9_m2_is_refused(tmp_path):
         pub.publish(msg)
         return [msg]
 
-    result, books_j, reference, values = forge_applied_during_turn(tmp_path, forge)
+    result, books_j, reference, values, _ = forge_applied_during_turn(tmp_path, forge)
     # Reference: eq (21) over the plant's own reports (7 TJ was the forger's).
     assert books_j == pytest.approx(reference, rel=BOOKS_REL), (books_j, reference)
     assert int(values["refused_implausible"]) >= 1
@@ -139,21 +156,37 @@ def test_one_forged_applied_report_of_1000_s_and_1e9_m2_is_refused(tmp_path):
     assert math.isnan(result.energy_j) or 0.0 <= result.energy_j <= books_j
 
 
-def test_area_0_reports_stamped_ahead_of_the_plant_erase_no_energy(tmp_path):
+@pytest.mark.parametrize("ahead", [(3, 4), (1,)], ids=["3_and_4_ahead", "the_next"])
+def test_area_0_reports_stamped_ahead_of_the_plant_erase_no_energy_unsaid(tmp_path, ahead):
     """Finding 2: area-0 reports stamped 3 and 4 periods ahead of the plant (within the
     monitor's 2 s stamp window), again every 3 periods: booked first, they made the
-    plant's real reports of those periods duplicates. Each is refused now: it does not
-    start where the plant run's last period ended."""
+    plant's real reports of those periods duplicates. Ahead of the monitor's books, each
+    is refused now: it does not start where the plant run's last period ended.
+
+    The race (the project's CI on 50b03ba, 42 % of the turn's energy gone, nothing said):
+    the forger (this process) saw the plant's reports three periods late, so its 'ahead'
+    reports were of exactly the periods the monitor booked next. No check of a report's
+    content can tell them from the plant's; the plant's own reports of those periods are
+    then ``conflicting`` (refused, counted, ERROR, the next report contested). So the
+    books are the plant's own, less only the periods the forger took, each said. The
+    case ``the_next`` forges the period after the last the plant reported, so that the
+    race is run every time, not only when this process lags."""
     def forge(pub, latest_ns, run_id):
-        msgs = [applied(latest_ns + k * PERIOD_NS, PERIOD_S, 0.0, run_id) for k in (3, 4)]
+        msgs = [applied(latest_ns + k * PERIOD_NS, PERIOD_S, 0.0, run_id) for k in ahead]
         for msg in msgs:
             pub.publish(msg)
         return msgs
 
-    result, books_j, reference, values = forge_applied_during_turn(tmp_path, forge)
-    assert books_j == pytest.approx(reference, rel=BOOKS_REL), (books_j, reference)
+    result, books_j, reference, values, taken_j = forge_applied_during_turn(tmp_path, forge)
+    # Reference: eq (21) over the plant's own reports, less those the forger took.
+    assert books_j == pytest.approx(reference - math.fsum(taken_j), rel=BOOKS_REL), \
+        (books_j, reference, taken_j)
+    assert int(values["periods_conflicting"]) >= len(taken_j)
+    assert int(values["refused_conflicting"]) >= len(taken_j)
+    assert int(values["refused_not_contiguous"]) + len(taken_j) >= 1
+    if ahead == (1,):
+        assert taken_j, "no forged report of the next period was booked: the race not run"
     assert float(values["gap_s"]) == 0.0
-    assert int(values["refused_not_contiguous"]) >= 1
     assert result.error_code == Reorient.Result.CONTESTED, result.error_msg
     assert "reflectivity_applied" in result.error_msg or "books" in result.error_msg
     assert math.isnan(result.energy_j) or 0.0 <= result.energy_j <= books_j

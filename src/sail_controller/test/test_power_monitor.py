@@ -250,6 +250,32 @@ def test_a_period_stamped_ahead_erases_nothing():
     assert (monitor.ledger.gap_s, monitor.refusals.by_reason["not_contiguous"]) == (0.0, 2)
 
 
+def test_a_forged_report_of_the_next_period_is_a_conflict_said_loudly():
+    """Finding 2's race (the project's CI on 50b03ba: 42 % of a turn's energy gone): a
+    forger that lags three periods sends its area-0 'ahead' reports for exactly the
+    periods the monitor books next. Booked first, they made the plant's own reports of
+    those periods silent duplicates. The books cannot tell which report is the plant's,
+    but a second report of a booked period that says otherwise is now refused as
+    ``conflicting``: ERROR, and the next report is ``books_contested``."""
+    monitor = announced(PowerMonitor(W_S, 10000.0))
+    book(monitor, 0, 4)
+    assert monitor.on_applied(5 * MS_100, 0.1, 0.0, "run-a", wall_ns=S).outcome == "booked"
+    plant = monitor.on_applied(5 * MS_100, 0.1, AREA, "run-a", wall_ns=S)
+    assert plant.outcome == "refused" and "booked already" in plant.warning
+    assert monitor.refusals.by_reason["conflicting"] == 1
+    assert monitor.ledger.conflicts == 1
+    level, line = monitor.status(wall_ns=S)
+    assert level == Level.ERROR and "0.500000000 s differ" in line
+    assert monitor.on_applied(6 * MS_100, 0.1, AREA, "run-a", wall_ns=S).contested
+    # Reference: eq (21) over the plant's periods 0-4 and 6 (period 5 is the forger's 0).
+    assert monitor.ledger.energy_j == pytest.approx(W_S * AREA * 0.6, rel=1e-15)
+    # A replay that says the same is a duplicate, never a conflict (the kill -9 contract).
+    assert book(monitor, 0, 4) == ["duplicate"] * 5
+    assert monitor.ledger.conflicts == 1
+    # Conflicts are in the checkpoint.
+    assert resumed(monitor).ledger.conflicts == 1
+
+
 def test_periods_of_an_unannounced_run_are_held_until_it_is_announced():
     monitor = PowerMonitor(W_S, 10000.0)
     assert [monitor.on_applied(k * MS_100, 0.1, AREA, "run-a").outcome

@@ -88,8 +88,11 @@ def test_energy_books():
                 assert bad_number or overflow or start < before
                 continue
             end = start + round(period_s * 1e9)
-            if outcome == "duplicate":
+            if outcome in ("duplicate", "conflict"):
                 assert end <= before
+                # A conflict: a booked period's start, reported again otherwise.
+                assert (outcome == "conflict") == (
+                    start in booked and booked[start] != 7.0 * area * period_s)
             else:
                 assert start >= before and start not in booked
                 booked[start] = 7.0 * area * period_s

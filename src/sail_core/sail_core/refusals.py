@@ -18,6 +18,8 @@ supervisor), so that one set of reasons is counted on ``/diagnostics`` across th
   :mod:`sail_core.plausibility`);
 - ``not_contiguous``: an applied period that does not start where the plant run's last
   one ended (the books move only period by period);
+- ``conflicting``: a second report of a period already booked that says otherwise (two
+  writers: one of the two is not the owner's, and the receiver cannot tell which);
 - ``unannounced``: from a session its owner has not announced on its latched topic (a
   plant run missing from ``sail_description``, an energy report of another books
   session).
@@ -26,7 +28,7 @@ supervisor), so that one set of reasons is counted on ``/diagnostics`` across th
 from __future__ import annotations
 
 REASONS = ("not_finite", "out_of_range", "frame", "stamp_future", "stamp_past", "not_unit",
-           "length", "second_source", "implausible", "not_contiguous", "unannounced")
+           "length", "second_source", "implausible", "not_contiguous", "conflicting", "unannounced")
 
 
 class Refused(ValueError):

@@ -70,8 +70,11 @@ class EnergyLedger:
         self.plant_run_id = ""       # the plant simulation booked; time restarts with a new one
         self.plant_runs = 0          # how many plant simulations the books span
         # The recent periods booked, (start ns, J): a turn heard of after its first
-        # periods were booked opens its books from its start all the same.
+        # periods were booked opens its books from its start all the same, and a second
+        # report of one of them that says otherwise is a conflict (not a replay).
         self._recent: deque = deque(maxlen=self.RECENT_PERIODS)
+        self._recent_j: dict = {}    # start ns -> J of the periods in _recent
+        self.conflicts = 0           # second reports of a booked period that said otherwise
 
     @property
     def energy_j(self) -> float:
@@ -86,22 +89,29 @@ class EnergyLedger:
         ``period_s`` with ``switched_area_m2`` held switched.
 
         Returns ``"booked"``; ``"duplicate"`` for a period wholly within what is already
-        booked (a replay of the plant's history after a restart: not booked twice); or
-        ``"gap"`` when it starts after the end of the books, so that simulated time in
-        between was never reported (booked, and the gap is added to ``gap_s``). Raises
-        ValueError for bad numbers or a period that straddles the end of the books.
+        booked (a replay of the plant's history after a restart: not booked twice);
+        ``"conflict"`` for a second report of a recent booked period (same start) whose
+        energy differs from the first's (not booked: one of the two is not the plant's,
+        and the books cannot tell which); or ``"gap"`` when it starts after the end of
+        the books, so that simulated time in between was never reported (booked, and the
+        gap is added to ``gap_s``). Raises ValueError for bad numbers or a period that
+        straddles the end of the books.
         """
         for name, v in (("period_s", period_s), ("switched_area_m2", switched_area_m2)):
             if not (math.isfinite(v) and v >= 0.0):
                 raise ValueError(f"{name} = {v!r}: must be a finite number >= 0")
         end_ns = start_ns + round(period_s * 1e9)
         if end_ns <= self.integrated_to_ns:
+            booked_j = self._recent_j.get(start_ns)
+            if booked_j is not None and booked_j != self._energy_j(switched_area_m2, period_s):
+                self.conflicts += 1
+                return "conflict"
             self.duplicates += 1
             return "duplicate"
         if start_ns < self.integrated_to_ns:
             raise ValueError(f"period [{start_ns}, {end_ns}) ns straddles the end of the "
                              f"books at {self.integrated_to_ns} ns")
-        energy = optics.switching_power_w(self.w_s, switched_area_m2) * period_s
+        energy = self._energy_j(switched_area_m2, period_s)
         if not math.isfinite(self._total.total + energy):
             raise ValueError(f"switched_area_m2 = {switched_area_m2!r} over {period_s!r} s: "
                              "the energy would overflow the books")
@@ -110,7 +120,10 @@ class EnergyLedger:
             self.gap_s += (start_ns - self.integrated_to_ns) * 1e-9
             outcome = "gap"
         self._total.add(energy)
+        if len(self._recent) == self._recent.maxlen:
+            del self._recent_j[self._recent[0][0]]
         self._recent.append((start_ns, energy))
+        self._recent_j[start_ns] = energy
         if self.turn_active and self.turn_start_ns is not None and start_ns >= self.turn_start_ns:
             self._turn.add(energy)
         self.power_w = optics.switching_power_w(self.w_s, switched_area_m2)
@@ -118,6 +131,10 @@ class EnergyLedger:
         self.integrated_to_ns = end_ns
         self.periods += 1
         return outcome
+
+    def _energy_j(self, switched_area_m2: float, period_s: float) -> float:
+        """Eq (21) over one period: w_s * A * dt, J."""
+        return optics.switching_power_w(self.w_s, switched_area_m2) * period_s
 
     def new_plant_run(self, run_id: str) -> bool:
         """Follow the plant simulation ``run_id``; True if it is a new one after another
@@ -129,6 +146,7 @@ class EnergyLedger:
         self.plant_runs += 1
         if restarted:
             self._recent.clear()
+            self._recent_j.clear()
             self.integrated_to_ns = 0
             self.turn_start_ns = 0 if self.turn_active else self.turn_start_ns
         return restarted
@@ -150,7 +168,7 @@ class EnergyLedger:
     # -- checkpoint ------------------------------------------------------------------
     _FIELDS = ("turn_start_ns", "turn_active", "power_w", "switched_area_m2",
                "integrated_to_ns", "periods", "duplicates", "gap_s", "plant_run_id",
-               "plant_runs")
+               "plant_runs", "conflicts")
 
     def to_dict(self) -> dict:
         """Everything needed to resume the books exactly (JSON-serialisable)."""
@@ -171,6 +189,7 @@ class EnergyLedger:
                 setattr(ledger, name, float(d[name]))
             for name in ("integrated_to_ns", "periods", "duplicates", "plant_runs"):
                 setattr(ledger, name, int(d[name]))
+            ledger.conflicts = int(d.get("conflicts", 0))   # checkpoints before it: none
             ledger.plant_run_id = str(d["plant_run_id"])
             ledger._total = _Sum(*map(float, d["total"]))
             ledger._turn = _Sum(*map(float, d["turn"]))

@@ -105,6 +105,8 @@ class PowerMonitor:
         self.warn_ns = 10_000_000_000               # a refusal or gap counts this long
         self._refused_wall_ns: Optional[int] = None
         self._gap_wall_ns: Optional[int] = None
+        self._conflict_wall_ns: Optional[int] = None
+        self._conflict = ""                         # the last conflict's line
         self._turn_gap_from_s = 0.0                 # the ledger's gap_s when the turn opened
         self.checkpoint_error = ""                  # why the last checkpoint write failed
         self.checkpoint_failures = 0
@@ -198,6 +200,8 @@ class PowerMonitor:
         except ValueError as exc:        # straddles the books: cannot be booked exactly
             return self._refused(Refused("out_of_range", str(exc)), wall_ns)
         self._following = plant_run_id
+        if booking.outcome == "conflict":
+            return self._conflicting(start_ns, period_s, switched_area_m2, wall_ns)
         if booking.outcome == "duplicate":
             return booking
         self._contested_unreported = False
@@ -236,6 +240,22 @@ class PowerMonitor:
                 f"header.stamp = {start_ns / NS_PER_S:.9f} s: the plant run's last period "
                 f"ended at {ledger.integrated_to_ns / NS_PER_S:.9f} s"))
         return None
+
+    def _conflicting(self, start_ns: int, period_s: float, area_m2: float,
+                     wall_ns: int) -> Booking:
+        """A second report of a booked period said otherwise: two writers, one not the
+        plant, and no way to tell which (rclpy names no message's writer). The first
+        stays booked; the next report says ``books_contested`` (so a goal ends
+        CONTESTED), and the status is an ERROR for ``warn_ns``: the books may hold a
+        forger's period, and say so, even when discovery never named its writer."""
+        self._contested_unreported = True
+        self._conflict_wall_ns = wall_ns
+        self._conflict = (f"two reports of the period at {start_ns / NS_PER_S:.9f} s "
+                          "differ: the books may hold a second writer's")
+        return self._refused(Refused("conflicting", (
+            f"header.stamp = {start_ns / NS_PER_S:.9f} s, switched_area_m2 = {area_m2!r} "
+            f"m^2 over {period_s!r} s: that period is booked already, and its first "
+            "report said otherwise (kept; the books are marked contested)")), wall_ns)
 
     def _refused(self, exc: Refused, wall_ns: int) -> Booking:
         return Booking("refused", warning=self.refuse(exc, APPLIED, wall_ns))
@@ -311,7 +331,8 @@ class PowerMonitor:
     def status(self, wall_ns: int = 0) -> "tuple[Level, str]":
         """For a present condition only (the counts keep the history): ERROR while the
         books are contested, while the power is over budget, while the turn in progress
-        has a gap in its books, or for ``warn_ns`` after a gap, while the checkpoint
+        has a gap in its books, or for ``warn_ns`` after a gap or a conflict (two reports
+        of one period that differ), while the checkpoint
         cannot be written; WARN while periods are held, and for ``warn_ns`` after a
         refusal; OK otherwise."""
         ledger = self.ledger
@@ -324,6 +345,8 @@ class PowerMonitor:
             return Level.ERROR, f"the turn's books have a gap of {turn_gap_s:.3f} s"
         if self._recent(self._gap_wall_ns, wall_ns):
             return Level.ERROR, f"books have a gap of {ledger.gap_s:.3f} s"
+        if self._recent(self._conflict_wall_ns, wall_ns):
+            return Level.ERROR, self._conflict
         if self.checkpoint_error:
             return Level.ERROR, f"cannot write the checkpoint {self.checkpoint_error}"
         if self.held:
@@ -357,6 +380,7 @@ class PowerMonitor:
                 ("booked_to_s", f"{ledger.integrated_to_ns * 1e-9:.9f}"),
                 ("periods_booked", ledger.periods),
                 ("periods_replayed", ledger.duplicates),
+                ("periods_conflicting", ledger.conflicts),
                 ("gap_s", f"{ledger.gap_s:.9g}"),
                 ("resumed", self.resumed_from or "no"),
                 ("checkpoint_failures", self.checkpoint_failures),
