@@ -75,7 +75,7 @@ def launch(tmp_path):
         graph.stop()
 
 
-LOG_TAIL_LINES = 25
+LOG_TAIL_LINES = 40
 
 
 @pytest.hookimpl(hookwrapper=True)

@@ -35,6 +35,7 @@ class FaultGraph:
             nodes = (*nodes, "recorder")
         specs = [s for s in graph_specs(self.sc, files, recorder_args) if s.name in nodes]
         self.graph = Graph(specs, log_dir=run_dir / "logs")
+        self.run_dir = run_dir
         self.context = rclpy.Context()
         rclpy.init(context=self.context)
         self.node = rclpy.create_node("fault_probe", context=self.context)
@@ -64,6 +65,7 @@ class FaultGraph:
         self.graph.start()
         try:
             self.graph.wait_until_up(30.0, probe_node=self.node)
+            self.wait_plant_announced()
         except BaseException:
             # A node that died at start-up must not leave the others running on the
             # domain: the next graph on it would hear two plants.
@@ -71,12 +73,43 @@ class FaultGraph:
             raise
         return self
 
+    ANNOUNCED_KEYS = {"controller": ("sail/controller", "plant_run_id"),
+                      "power_monitor": ("sail/power_monitor", "plant_announced")}
+
+    def wait_plant_announced(self, timeout_s: float = 30.0) -> None:
+        """With the plant in the graph: wait until the controller and the power monitor
+        (those in it) say they believe the plant's run. A node's name is seen before its
+        endpoints are matched: a goal sent then waited for the plant's sail_description
+        past its state timeout under load (NO_STATE 'stalled at 0.000 s'), and a hostile
+        writer made before it came had the monitor refuse the plant's announcement."""
+        names = {spec.name for spec in self.graph.specs if not spec.namespace}
+        if "plant" not in names:
+            return
+        wanted = [self.ANNOUNCED_KEYS[n] for n in sorted(names) if n in self.ANNOUNCED_KEYS]
+        self.spin_until(lambda: all(self.value(*key) for key in wanted), timeout_s,
+                        "the controller and the power monitor to hear the plant's run")
+
     def __exit__(self, *exc):
+        self._write_last_statuses()
         self.graph.stop()
         self.executor.shutdown()
         self.node.destroy_node()
         rclpy.shutdown(context=self.context)
         return False
+
+    def _write_last_statuses(self) -> None:
+        """The last /diagnostics status of each node, as this probe heard it, into
+        ``logs/probe_statuses.log`` (test/conftest.py shows the logs of a failed test:
+        a node's counts say what its log does not, a held period or a refusal)."""
+        lines = []
+        for name, status in sorted(self.diagnostics.items()):
+            lines.append(f"{name}: level {int.from_bytes(status.level, 'little')} "
+                         f"{status.message!r}")
+            lines += [f"    {kv.key} = {kv.value[:200]}" for kv in status.values
+                      if kv.value not in ("0", "", "no")]
+        path = self.run_dir / "logs" / "probe_statuses.log"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text("\n".join(lines) + "\n")
 
     def spin_for(self, seconds: float) -> None:
         end = time.monotonic() + seconds
@@ -112,6 +145,22 @@ class FaultGraph:
         controller leaves the graph); ``during()`` is called while waiting."""
         return wait_for_result(self.executor, self.client, handle, timeout_s=timeout_s,
                                during=during)
+
+    def wait_books_settled(self, timeout_s: float = 20.0) -> None:
+        """Wait until the power monitor's books and this probe's applied reports end at
+        the same instant: the end of the last period the plant reported, of the run the
+        monitor books. A reference summed from the probe's reports before that is short
+        of the monitor's (the probe lags: one period short of a goal's energy in a
+        fresh-clone CI), and the monitor's total taken before it is short of the probe's."""
+        def settled():
+            booked_s, run = (self.value("sail/power_monitor", k)
+                             for k in ("booked_to_s", "plant_run_id"))
+            ends = [t + round(m.period_s * 1e9) for (r, t), m in self.applied.items()
+                    if r == run]
+            return booked_s is not None and ends \
+                and round(float(booked_s) * 1e9) == max(ends)
+        self.spin_until(settled, timeout_s,
+                        "the monitor's books and the probe's applied reports to end together")
 
     def applied_energy_j(self, switching_power_w_m2: float, run_id=None,
                          before_ns=None) -> float:

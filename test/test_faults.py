@@ -336,11 +336,7 @@ def test_a_lossy_command_link_still_completes_with_exact_books(tmp_path):
                                         relay, qos)
             controller.wait_until_up(30.0, probe_node=fg.node)
             result = fg.result(fg.send_goal(), timeout_s=120.0)
-            # The books reach the end of the last applied period (its stamp is its start).
-            fg.spin_until(lambda: fg.value("sail/power_monitor", "booked_to_s")
-                          and float(fg.value("sail/power_monitor", "booked_to_s"))
-                          >= max(t for _, t in fg.applied) * 1e-9 + TURN["control_period_s"],
-                          20.0, "the books")
+            fg.wait_books_settled()
             held = int(fg.value("sail/plant", "periods_by_hold_policy") or 0)
             total = float(fg.value("sail/power_monitor", "energy_j"))
         finally:

@@ -21,6 +21,8 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Header
 
 from fault_helpers import FaultGraph
+from sail_bringup.launch import Graph
+from sail_bringup.run_scenario import graph_specs, write_parameter_files
 from sail_msgs.action import Reorient
 from sail_msgs.msg import AppliedReflectivity, ReflectivityCommand, SailDescription, SailState
 from sail_ros_common import qos
@@ -99,4 +101,38 @@ def test_strings_and_arrays_past_their_bounds_are_refused_by_name_and_cost_nothi
         codes = fg.graph.stop()
     assert codes == dict.fromkeys(codes, 0), codes
     assert result.error_code == Reorient.Result.NONE, result.error_msg
+    assert result.energy_j == pytest.approx(reference, rel=BOOKS_REL)
+
+
+def test_a_plant_that_starts_during_a_contest_is_believed_once_it_is_over(tmp_path):
+    """A neighbour's writer on sail_description when the plant starts: the plant's first
+    (latched, once) description came while the monitor counted two writers, was refused
+    'announced while contested', and was never heard again: every period was held and
+    every goal ended NO_ENERGY (this file's first test, under load in CI). Once the
+    neighbour leaves, the monitor reads the latched topic again and believes the plant."""
+    monitor = "sail/power_monitor"
+    with FaultGraph(dict(TURN), tmp_path / "late", nodes=("power_monitor", "controller")) as fg:
+        neighbour = fg.node.create_publisher(SailDescription, "sail_description",
+                                             HOSTILE_WRITER)
+        files = write_parameter_files(fg.sc, tmp_path / "plant")
+        plant = Graph([s for s in graph_specs(fg.sc, files) if s.name == "plant"],
+                      log_dir=tmp_path / "late" / "logs_plant").start()
+        try:
+            plant.wait_until_up(30.0, probe_node=fg.node)
+            fg.spin_until(lambda: "announced while the books are contested"
+                          in (fg.value(monitor, "refused_last") or ""), 20.0,
+                          "the monitor to refuse the plant's announcement while contested")
+            fg.node.destroy_publisher(neighbour)
+            run = fg.spin_until(lambda: fg.value(monitor, "plant_announced"), 20.0,
+                                "the monitor to believe the plant once the neighbour left")
+            result = fg.result(fg.send_goal())
+            fg.wait_books_settled()
+            reference = fg.applied_energy_j(W_S)
+            plant.check()
+            fg.graph.check()
+        finally:
+            plant.stop()
+    assert run == next(iter(fg.applied))[0]
+    assert result.error_code == Reorient.Result.NONE, result.error_msg
+    # Reference: eq (21) over the plant's own applied reports.
     assert result.energy_j == pytest.approx(reference, rel=BOOKS_REL)

@@ -364,6 +364,28 @@ def test_a_new_run_announced_while_the_books_are_contested_is_not_believed():
     assert book(monitor, 0, 0) == ["booked"]
 
 
+def test_a_plant_announced_during_a_contest_is_read_again_once_it_is_over():
+    """test_hostile_bounds under load: the probe's writer on sail_description was
+    discovered before the plant's first description came, which was refused as
+    'announced while contested' and never heard again (latched, once): the plant's run
+    was locked out of the books, every period held, the goal NO_ENERGY. Once one writer
+    is left the node reads the latched topic again."""
+    monitor = PowerMonitor(W_S, 10000.0)
+    monitor.on_writers({"/sail_description": ["/fault_probe", "/plant"]})
+    with pytest.raises(Refused):
+        monitor.on_description("run-a", 0.1, FILM_M2)
+    assert monitor.on_applied(0, 0.1, AREA, "run-a").outcome == "held"
+    assert not monitor.reread_due                     # contested still
+    monitor.on_writers({"/sail_description": ["/plant"]})
+    assert monitor.reread_due
+    monitor.reread()
+    assert not monitor.reread_due
+    # The latched description, read again, is believed and the held period is booked.
+    released = monitor.on_description("run-a", 0.1, FILM_M2)
+    assert [monitor.on_applied(*h).outcome for h in released] == ["booked"]
+    assert dict(monitor.key_values())["plant_announced"] == "run-a"
+
+
 def test_an_announcement_alone_does_not_stop_the_plants_books():
     # A mutated description of another run, believed before discovery named its writer
     # (the raw-CDR fuzz), made the plant's own periods "an older run's" and stopped the

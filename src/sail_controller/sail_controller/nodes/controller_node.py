@@ -357,6 +357,7 @@ class ControllerNode(GuardedNode):
             ("goal", self.supervisor.goal_status), ("states", self.states),
             ("last_command_s", f"{max(self.supervisor.processed_ns, 0) / NS:.9f}"),
             ("attitude_source", self.cfg["attitude_source"]),
+            ("plant_run_id", self.supervisor.plant_session or ""),
             ("states_late", self.states_late),
             ("estimates_late", self.supervisor.estimates_late),
             *self.supervisor.refusals.key_values()], periodic)

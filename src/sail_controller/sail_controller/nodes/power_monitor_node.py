@@ -95,8 +95,7 @@ class PowerMonitorNode(GuardedNode):
         self.create_subscription(GoalStatusArray, f"{self.cfg['action_name']}/_action/status",
                                  self.on_status, qos.LATCHED)
         self.speed_factor = 0.0               # the plant's, from its sail_description
-        self.sub_description = self.create_subscription(
-            SailDescription, "sail_description", self.on_description, qos.LATCHED)
+        self.sub_description = self._subscribe_description()
         if path:
             self.create_timer(self.cfg["checkpoint_every_s"], self.save, clock=self.steady)
         # The status also goes out once a wall second, so an idle graph's is current.
@@ -138,7 +137,19 @@ class PowerMonitorNode(GuardedNode):
 
     def _check_writers_and_report(self) -> None:
         self._check_writers()
+        if self.monitor.reread_due:
+            # Not from a callback of the subscription itself (on_description checks the
+            # writers too): here, once a wall second.
+            self.destroy_subscription(self.sub_description)
+            self.sub_description = self._subscribe_description()
+            self.monitor.reread()
+            self.get_logger().info("sail_description has one writer again: reading the "
+                                   "plant's announcement again")
         self.publish_diagnostics(force=True)
+
+    def _subscribe_description(self):
+        return self.create_subscription(SailDescription, "sail_description",
+                                        self.on_description, qos.LATCHED)
 
     def _check_writers(self) -> None:
         """The single-writer rule on what the books believe (one plant): the matched

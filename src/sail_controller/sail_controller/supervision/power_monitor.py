@@ -120,6 +120,7 @@ class PowerMonitor:
         self.contested = ""                         # why the books are contested now, or ""
         self._contested_unreported = False          # periods held while contested, released
         self._held_contested: set = set()           # runs with periods held while contested
+        self.announcement_refused = False           # a run's announcement refused while contested
 
     # -- the plant's announcement and the writers ----------------------------------
     def on_description(self, run_id: str, control_period_s: float,
@@ -135,13 +136,18 @@ class PowerMonitor:
             contested: a second writer's announcement would stop the plant's books (its
             periods then of an older run). The plant announces its run once, at its
             start, so a plant that starts during a contest is believed only from its
-            next start (its periods are held meanwhile, WARN).
+            next start (its periods are held meanwhile, WARN), or once the contest is
+            over: :attr:`reread_due` then asks the node to read the latched topic again,
+            whose one writer left is the plant. (A plant whose first announcement came
+            just after a neighbour's writer was discovered was locked out of the books
+            for good: every goal then ended NO_ENERGY.)
         """
         if self.contested:
             if run_id not in self.sessions:
+                self.announcement_refused = True
                 raise Refused("unannounced", (
                     f"plant run {run_id!r} announced while the books are contested "
-                    f"({self.contested}): not believed"))
+                    f"({self.contested}): not believed until one writer is left"))
         if run_id not in self.sessions:
             self.sessions[run_id] = PlantSession(run_id, round(control_period_s * NS_PER_S),
                                                  film_area_m2)
@@ -154,6 +160,17 @@ class PowerMonitor:
             self._contested_unreported = True       # they came while contested
         self._held_contested -= {h[3] for h in released}
         return sorted(released, key=lambda h: h[0])
+
+    @property
+    def reread_due(self) -> bool:
+        """An announcement was refused during a contest that is now over: read the plant's
+        latched ``sail_description`` again (:meth:`reread`) to believe its run."""
+        return self.announcement_refused and not self.contested
+
+    def reread(self) -> None:
+        """The node subscribed to ``sail_description`` again (its latched sample comes
+        anew from the one writer left)."""
+        self.announcement_refused = False
 
     def on_writers(self, writers: dict) -> "str | None":
         """The nodes discovery shows writing each topic the books believe
@@ -385,6 +402,7 @@ class PowerMonitor:
                 ("resumed", self.resumed_from or "no"),
                 ("checkpoint_failures", self.checkpoint_failures),
                 ("plant_run_id", ledger.plant_run_id),
+                ("plant_announced", self.newest_run or ""),
                 ("plant_runs", ledger.plant_runs),
                 ("periods_held", len(self.held)),
                 ("books_session", self.books_session),
