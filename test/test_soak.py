@@ -14,6 +14,12 @@ kept hostile description (1e5 names: ~7 MB as Python objects) or one applied rep
 a period (~2 kB each, the plant's own figure: ~10 MB), and above what was measured
 (plant +4 kB, controller +0.7 MB, monitor +1.3 MB: the controller's RSS swings by
 ~0.9 MB as each huge message is built and freed).
+
+The monitor grew +51 MB here after the books rules (issue15-books), from one line: its
+refusal of a sail_description kept the exception in a second name, so each refused
+1e5-name description stayed in a reference cycle (the exception's traceback holds the
+frame that holds it) until one of the collector's rare full passes; +1.3 MB once fixed
+(``python -m sail_bringup.soak --periods 10000 --samples 40``: 102.2 -> 103.5 MB).
 """
 
 import pytest
@@ -26,12 +32,6 @@ GROWTH_BOUND_KB = 4096
 
 
 @pytest.mark.slow
-@pytest.mark.skip(reason=(
-    "known defect, not fixed: since the power monitor's books rules (issue15-books) the "
-    "monitor grows ~43 MB after the warm-up under this flood (1e4 periods; flat, +12 kB, "
-    "without it), most likely its keep-all reflectivity_applied reader keeping a 256 kB "
-    "buffer in each history slot a hostile report has used (the monitor lags more, so "
-    "more slots); see the stop note and docs/threat-model.md"))
 def test_memory_stays_flat_over_a_long_turn_under_hostile_traffic(tmp_path):
     report = soak.soak(PERIODS, samples=40, run_dir=tmp_path, log=lambda line: None)
     assert [g["error_code"] for g in report["goals"]] == [Reorient.Result.NONE], \

@@ -171,9 +171,13 @@ class PowerMonitorNode(GuardedNode):
             area_m2 = optics.film_area_m2(cv.description_parameters(msg))
             released = self.monitor.on_description(msg.plant_run_id, period_s, area_m2)
         except ValueError as exc:       # Refused, or the sail's ParameterError
-            refused = exc if isinstance(exc, Refused) else Refused("out_of_range", str(exc))
-            self.get_logger().warn(self.monitor.refuse(refused, "sail description",
-                                                       self.wall_ns()))
+            # No name but ``exc`` may hold the exception past this block: its traceback
+            # holds this frame, whose locals would hold it again (a cycle only the
+            # collector's rare full passes free, each with its message: a flood of
+            # 1e5-name descriptions grew the monitor ~1 MB a message, test_soak).
+            self.get_logger().warn(self.monitor.refuse(
+                exc if isinstance(exc, Refused) else Refused("out_of_range", str(exc)),
+                "sail description", self.wall_ns()))
             self.publish_diagnostics()
             return
         self.speed_factor = msg.speed_factor
