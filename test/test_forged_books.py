@@ -167,7 +167,7 @@ def test_area_0_reports_stamped_ahead_of_the_plant_erase_no_energy_unsaid(tmp_pa
     the forger (this process) saw the plant's reports three periods late, so its 'ahead'
     reports were of exactly the periods the monitor booked next. No check of a report's
     content can tell them from the plant's; the plant's own reports of those periods are
-    then ``conflicting`` (refused, counted, ERROR, the next report contested). So the
+    then ``conflicting`` (refused, counted, ERROR on /diagnostics). So the
     books are the plant's own, less only the periods the forger took, each said. The
     case ``the_next`` forges the period after the last the plant reported, so that the
     race is run every time, not only when this process lags."""

@@ -1,7 +1,10 @@
 """The power monitor's logic without ROS (runs under test/no_ros.py): the books of the
 applied periods, plant runs, turn books from the action status, checkpoint and resume,
 and the status level, with exact outputs. The DDS fault tests' branches
-(test/test_faults.py) are marked "fault:"."""
+(test/test_faults.py) are marked "fault:".
+
+This file is long because each rule of the books (supervision/power_monitor.py) has its
+finding here, with the numbers that found it."""
 
 import json
 import math
@@ -37,6 +40,12 @@ def resumed(monitor):
     for session in monitor.sessions.values():
         again.on_description(session.run_id, session.period_ns / S, session.film_area_m2)
     return again
+
+
+def book_held(monitor, held):
+    """Book a released held entry as the node does (its last field: came while contested)."""
+    *period, came_contested = held
+    return monitor.on_applied(*period, came_contested=came_contested)
 
 
 def book(monitor, first, last, run="run-a", area=AREA):
@@ -256,7 +265,7 @@ def test_a_forged_report_of_the_next_period_is_a_conflict_said_loudly():
     periods the monitor books next. Booked first, they made the plant's own reports of
     those periods silent duplicates. The books cannot tell which report is the plant's,
     but a second report of a booked period that says otherwise is now refused as
-    ``conflicting``: ERROR, and the next report is ``books_contested``."""
+    ``conflicting``: counted, and an ERROR on /diagnostics."""
     monitor = announced(PowerMonitor(W_S, 10000.0))
     book(monitor, 0, 4)
     assert monitor.on_applied(5 * MS_100, 0.1, 0.0, "run-a", wall_ns=S).outcome == "booked"
@@ -266,7 +275,8 @@ def test_a_forged_report_of_the_next_period_is_a_conflict_said_loudly():
     assert monitor.ledger.conflicts == 1
     level, line = monitor.status(wall_ns=S)
     assert level == Level.ERROR and "0.500000000 s differ" in line
-    assert monitor.on_applied(6 * MS_100, 0.1, AREA, "run-a", wall_ns=S).contested
+    # No later report is marked for it: the next may be another goal's.
+    assert not monitor.on_applied(6 * MS_100, 0.1, AREA, "run-a", wall_ns=S).contested
     # Reference: eq (21) over the plant's periods 0-4 and 6 (period 5 is the forger's 0).
     assert monitor.ledger.energy_j == pytest.approx(W_S * AREA * 0.6, rel=1e-15)
     # A replay that says the same is a duplicate, never a conflict (the kill -9 contract).
@@ -274,6 +284,21 @@ def test_a_forged_report_of_the_next_period_is_a_conflict_said_loudly():
     assert monitor.ledger.conflicts == 1
     # Conflicts are in the checkpoint.
     assert resumed(monitor).ledger.conflicts == 1
+
+
+def test_only_the_period_that_continues_the_books_passes_a_lagging_clock():
+    """The plant kill -9 test in the project's CI: the restarted plant's old /clock
+    endpoint lingered, the monitor's clock lagged its reports, and the one report that
+    continued the books was refused as from the future: every later one was then not
+    contiguous, and the goal NO_ENERGY. The node skips the stamp window for exactly the
+    period where the books end (of the run it books), nothing else."""
+    monitor = announced(PowerMonitor(W_S, 10000.0))
+    assert not monitor.continues_books(0, "run-a")        # before the first booking
+    book(monitor, 0, 4)
+    assert monitor.continues_books(5 * MS_100, "run-a")
+    assert not monitor.continues_books(6 * MS_100, "run-a")      # a gap: the window holds
+    assert not monitor.continues_books(4 * MS_100, "run-a")      # a replay
+    assert not monitor.continues_books(5 * MS_100, "run-b")      # another run
 
 
 def test_periods_of_an_unannounced_run_are_held_until_it_is_announced():
@@ -285,14 +310,14 @@ def test_periods_of_an_unannounced_run_are_held_until_it_is_announced():
                                                       "run run-a: not announced")
     assert monitor.ledger.periods == 0 and dict(monitor.key_values())["periods_held"] == 3
     released = monitor.on_description("run-a", 0.1, FILM_M2)
-    assert released == [(k * MS_100, 0.1, AREA, "run-a") for k in range(3)]
-    assert [monitor.on_applied(*r).outcome for r in released] == ["booked"] * 3
+    assert released == [(k * MS_100, 0.1, AREA, "run-a", False) for k in range(3)]
+    assert [book_held(monitor, r).outcome for r in released] == ["booked"] * 3
     assert monitor.status() == (Level.OK, "ok") and not monitor.held
 
 
 def test_a_run_never_announced_is_held_to_a_bound_then_refused():
     monitor = PowerMonitor(W_S, 10000.0)
-    monitor.held = [(k, 0.1, 0.0, "forged") for k in range(HELD_PERIODS)]
+    monitor.held = [(k, 0.1, 0.0, "forged", False) for k in range(HELD_PERIODS)]
     got = monitor.on_applied(0, 0.1, AREA, "forged-2")
     assert got.outcome == "refused" and monitor.refusals.by_reason["unannounced"] == 1
     assert len(monitor.held) == HELD_PERIODS
@@ -304,7 +329,7 @@ def test_a_new_plant_run_is_booked_only_once_announced_and_the_old_one_is_then_r
     assert monitor.on_applied(0, 0.1, AREA, "run-b").outcome == "held"
     assert monitor.ledger.plant_run_id == "run-a"          # a forger cannot restart the books
     released = monitor.on_description("run-b", 0.1, FILM_M2)
-    assert [monitor.on_applied(*r).outcome for r in released] == ["booked"]
+    assert [book_held(monitor, r).outcome for r in released] == ["booked"]
     late = monitor.on_applied(10 * MS_100, 0.1, AREA, "run-a")
     assert late.outcome == "refused" and "not the plant's present run" in late.warning
     assert (monitor.ledger.plant_runs, monitor.ledger.plant_run_id) == (2, "run-b")
@@ -347,7 +372,7 @@ def test_a_second_writer_contests_the_books_until_it_leaves():
     monitor.on_writers({topic: ["/plant"]})
     assert not monitor.on_applied(3 * MS_100, 0.1, AREA, "run-a").contested
     released = monitor.on_description("run-b", 0.1, 1e4)
-    assert [monitor.on_applied(*h).contested for h in released] == [True]
+    assert [book_held(monitor, h).contested for h in released] == [True]
 
 
 def test_a_new_run_announced_while_the_books_are_contested_is_not_believed():
@@ -382,7 +407,7 @@ def test_a_plant_announced_during_a_contest_is_read_again_once_it_is_over():
     assert not monitor.reread_due
     # The latched description, read again, is believed and the held period is booked.
     released = monitor.on_description("run-a", 0.1, FILM_M2)
-    assert [monitor.on_applied(*h).outcome for h in released] == ["booked"]
+    assert [book_held(monitor, h).outcome for h in released] == ["booked"]
     assert dict(monitor.key_values())["plant_announced"] == "run-a"
 
 

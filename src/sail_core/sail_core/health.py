@@ -27,6 +27,11 @@ several nodes publish ``/clock``: a live time authority publishes at least every
 lives is another writer's; a restarted plant's first instants come after the dead
 one's silence (its endpoint outlives it by the 20 s DDS lease)."""
 
+CONTESTED_LEAP_NS = 60 * NS_PER_S
+"""While several nodes publish ``/clock`` and the authority has made no step yet (an idle
+lockstep plant publishes its one time again), a jump ahead of more than this (simulated
+ns) is refused: the raw-CDR fuzz's 2147483647.5 s, sent to an idle graph, was believed
+by the controller, whose every later time of the plant was then a step back."""
 CONTESTED_JUMP_STEPS = 10
 """While several nodes publish ``/clock``, a jump ahead by more than this many of the
 authority's steps (the largest step believed while one node published it) is refused:
@@ -131,12 +136,14 @@ class ClockGuard:
             writers = clock_writers()
             if writers <= 1:
                 self.step_ns = step_ns        # the authority's
-            elif alive and self.step_ns is not None \
-                    and step_ns > CONTESTED_JUMP_STEPS * self.step_ns:
+            elif alive and step_ns > (CONTESTED_JUMP_STEPS * self.step_ns
+                                      if self.step_ns else CONTESTED_LEAP_NS):
                 raise Refused("stamp_future", (
                     f"/clock jumped {step_ns * 1e-9:.9g} s ahead of {self.time_ns * 1e-9:.9f} s "
                     f"while {writers} nodes publish /clock: more than "
-                    f"{CONTESTED_JUMP_STEPS} of the time authority's steps "
-                    f"({self.step_ns * 1e-9:.9g} s)"))
+                    + (f"{CONTESTED_JUMP_STEPS} of the time authority's steps "
+                       f"({self.step_ns * 1e-9:.9g} s)" if self.step_ns else
+                       f"{CONTESTED_LEAP_NS * 1e-9:.9g} s before the authority's step is "
+                       "known")))
         self.time_ns, self._wall_ns = t_ns, wall_ns
         return t_ns

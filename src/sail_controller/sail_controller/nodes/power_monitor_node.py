@@ -54,7 +54,8 @@ NODE_PARAMETERS = (
      "start-up if present ('' = no checkpoint).", None),
     ("checkpoint_every_s", 0.5, "Wall seconds between checkpoints, s.", (0.01, 3600.0)),
     ("max_stamp_skew_s", 2.0, "Applied periods stamped more than this after the monitor's "
-     "simulated time are refused (once a clock has come), s.", (0.0, 1e6)),
+     "simulated time are refused (once a clock has come), but for the one that starts "
+     "where the books end, s.", (0.0, 1e6)),
     ("max_latency_s", 0.5, "A realtime plant's reports may lead this monitor's /clock by "
      "this much wall time: the stamp window widens by the simulated time that passes in "
      "it (the plant's speed factor, from sail_description, times this), s.", (0.0, 60.0)),
@@ -193,10 +194,11 @@ class PowerMonitorNode(GuardedNode):
     def on_applied(self, msg: AppliedReflectivity) -> None:
         try:
             start_ns, period_s, area_m2 = validation.applied_period(msg)
-            ahead_ns = round(self.cfg["max_stamp_skew_s"] * NS) \
-                + wall_to_sim_ns(self.cfg["max_latency_s"], self.speed_factor)
-            validation.history_stamp_not_ahead("header.stamp", start_ns,
-                                               self.get_clock().now().nanoseconds, ahead_ns)
+            if not self.monitor.continues_books(start_ns, msg.plant_run_id):
+                ahead_ns = round(self.cfg["max_stamp_skew_s"] * NS) \
+                    + wall_to_sim_ns(self.cfg["max_latency_s"], self.speed_factor)
+                validation.history_stamp_not_ahead(
+                    "header.stamp", start_ns, self.get_clock().now().nanoseconds, ahead_ns)
         except Refused as exc:
             self.get_logger().warn(self.monitor.refuse(exc, wall_ns=self.wall_ns()))
             self.publish_diagnostics()
@@ -204,9 +206,12 @@ class PowerMonitorNode(GuardedNode):
         self._check_writers()
         self._book(start_ns, period_s, area_m2, msg.plant_run_id)
 
-    def _book(self, start_ns: int, period_s: float, area_m2: float, run_id: str) -> None:
-        """Book one validated period; publish the report it is due."""
-        booking = self.monitor.on_applied(start_ns, period_s, area_m2, run_id, self.wall_ns())
+    def _book(self, start_ns: int, period_s: float, area_m2: float, run_id: str,
+              came_contested: bool = False) -> None:
+        """Book one validated period (``came_contested``: a released held period that
+        came during a contest); publish the report it is due."""
+        booking = self.monitor.on_applied(start_ns, period_s, area_m2, run_id, self.wall_ns(),
+                                          came_contested)
         for line in booking.errors:
             self.get_logger().error(line)
         if booking.warning:

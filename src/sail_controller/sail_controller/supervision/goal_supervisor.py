@@ -108,7 +108,6 @@ class _Goal:
     energy_wall_ns: int = 0              # when the last energy report came
     result: Optional[GoalResult] = None
     energy_window: tuple = (0, 0)        # [start, end) ns of the periods it spent
-    plant_run: Optional[str] = None      # the plant run those periods are of
     energy_deadline_wall_ns: int = 0
 
 
@@ -490,7 +489,6 @@ class GoalSupervisor:
             self._finish(g, out)
             return
         g.energy_window = (g.start_ns, window_end_ns)
-        g.plant_run = self._processed_session
         g.energy_deadline_wall_ns = wall_ns + (round(self.settings.energy_wait_s * NS)
                                                if wait else 0)
         self._ending.append(g)
@@ -519,7 +517,7 @@ class GoalSupervisor:
 
     def _finish_ready(self, wall_ns: int, out: Actions) -> None:
         for g in list(self._ending):
-            energy_j = self._energy_of(g)
+            energy_j = self.energy.between_j(*g.energy_window)
             if energy_j is None and wall_ns < g.energy_deadline_wall_ns:
                 continue
             if g.result.error_code == ErrorCode.NO_ENERGY:
@@ -540,16 +538,6 @@ class GoalSupervisor:
                 g.result.error_msg = _joined(g.result.error_msg, NO_ENERGY_REPORT)
             self._ending.remove(g)
             self._finish(g, out)
-
-    def _energy_of(self, g: _Goal) -> "float | None":
-        """What the books hold of ``g``'s energy window, J; None while a report is
-        missing, and while the reports are of another plant run than the goal's: each
-        run's time line starts again at 0, so another run's totals at the same stamps
-        are not the goal's (they were its result when the power monitor had not booked
-        the new run)."""
-        if g.plant_run is not None and self.energy.plant_run != g.plant_run:
-            return None
-        return self.energy.between_j(*g.energy_window)
 
     @staticmethod
     def _finish(g: _Goal, out: Actions) -> None:

@@ -1,4 +1,8 @@
-"""The power monitor's logic: the energy books of the film switching (eq 21), the turn
+"""This file is long because what the books believe is one set of rules over one state
+(the announced runs, the held periods, the contest, the conflicts, the checkpoint):
+split, each part would need the others' state.
+
+The power monitor's logic: the energy books of the film switching (eq 21), the turn
 books opened and closed by the Reorient action's status, the checkpoint, the status.
 
 No ROS: the power monitor node validates each message (stamps, ranges), hands the
@@ -115,11 +119,9 @@ class PowerMonitor:
         self.books_session = uuid.uuid4().hex
         self.sessions: dict = {}                    # run id -> PlantSession, oldest first
         self.newest_run: Optional[str] = None       # the last plant run announced
-        self.held: list = []                        # (start ns, period s, area, run id)
+        self.held: list = []        # (start ns, period s, area, run id, came while contested)
         self._following: Optional[str] = None       # the run whose periods this process books
         self.contested = ""                         # why the books are contested now, or ""
-        self._contested_unreported = False          # periods held while contested, released
-        self._held_contested: set = set()           # runs with periods held while contested
         self.announcement_refused = False           # a run's announcement refused while contested
 
     # -- the plant's announcement and the writers ----------------------------------
@@ -156,9 +158,6 @@ class PowerMonitor:
         self.newest_run = run_id
         released = [h for h in self.held if h[3] in self.sessions]
         self.held = [h for h in self.held if h[3] not in self.sessions]
-        if any(run_id in self._held_contested for _, _, _, run_id in released):
-            self._contested_unreported = True       # they came while contested
-        self._held_contested -= {h[3] for h in released}
         return sorted(released, key=lambda h: h[0])
 
     @property
@@ -187,28 +186,28 @@ class PowerMonitor:
 
     # -- inputs -------------------------------------------------------------------
     def on_applied(self, start_ns: int, period_s: float, switched_area_m2: float,
-                   plant_run_id: str, wall_ns: int = 0) -> Booking:
+                   plant_run_id: str, wall_ns: int = 0, came_contested: bool = False
+                   ) -> Booking:
         """Book one (validated) AppliedReflectivity period of the plant run
         ``plant_run_id`` (``wall_ns``: when it came, for the status), if it is plausible
         (:meth:`_implausible`); hold it while its run is not announced. A booking while
-        the books are contested is marked so, and so is the booking of periods held
-        while they were, when their run is announced. A refused report changed nothing,
-        and a contest in which no report came marks nothing."""
+        the books are contested is marked so, and so is one that ``came_contested`` (a
+        held period, released when its run is announced, that came during a contest:
+        each held entry says so of itself). A refused report changed nothing, and a
+        contest in which no report came marks nothing."""
         session = self.sessions.get(plant_run_id)
         if session is None:
             if len(self.held) >= HELD_PERIODS:
                 return self._refused(Refused("unannounced", (
                     f"plant_run_id {plant_run_id!r} was never announced on sail_description "
                     f"and {HELD_PERIODS} periods wait already")), wall_ns)
-            self.held.append((start_ns, period_s, switched_area_m2, plant_run_id))
-            if self.contested:
-                self._held_contested.add(plant_run_id)
+            self.held.append((start_ns, period_s, switched_area_m2, plant_run_id,
+                              came_contested or bool(self.contested)))
             return Booking("held")
         why = self._implausible(session, start_ns, period_s, switched_area_m2)
         if why is not None:
             return self._refused(why, wall_ns)
-        booking = Booking("booked", contested=bool(self.contested)
-                          or self._contested_unreported)
+        booking = Booking("booked", contested=bool(self.contested) or came_contested)
         if self.ledger.new_plant_run(plant_run_id):
             booking.errors.append(f"a new plant simulation ({plant_run_id}): the plant "
                                   f"restarted; the books go on from {self.ledger.energy_j:.9g} J")
@@ -221,7 +220,6 @@ class PowerMonitor:
             return self._conflicting(start_ns, period_s, switched_area_m2, wall_ns)
         if booking.outcome == "duplicate":
             return booking
-        self._contested_unreported = False
         self.dirty = True
         if booking.outcome == "gap":
             self._gap_wall_ns = wall_ns
@@ -262,17 +260,32 @@ class PowerMonitor:
                      wall_ns: int) -> Booking:
         """A second report of a booked period said otherwise: two writers, one not the
         plant, and no way to tell which (rclpy names no message's writer). The first
-        stays booked; the next report says ``books_contested`` (so a goal ends
-        CONTESTED), and the status is an ERROR for ``warn_ns``: the books may hold a
-        forger's period, and say so, even when discovery never named its writer."""
-        self._contested_unreported = True
+        stays booked, the second is refused ``conflicting`` and counted, and the status
+        is an ERROR for ``warn_ns``: the books may hold a forger's period, and say so,
+        even when discovery never named its writer. No later report is marked for it
+        (the next may come much later, in another goal, which it would make CONTESTED:
+        the goal after the raw-CDR fuzz did); the writer itself contests the books while
+        discovery shows it (:meth:`on_writers`)."""
         self._conflict_wall_ns = wall_ns
         self._conflict = (f"two reports of the period at {start_ns / NS_PER_S:.9f} s "
                           "differ: the books may hold a second writer's")
         return self._refused(Refused("conflicting", (
             f"header.stamp = {start_ns / NS_PER_S:.9f} s, switched_area_m2 = {area_m2!r} "
             f"m^2 over {period_s!r} s: that period is booked already, and its first "
-            "report said otherwise (kept; the books are marked contested)")), wall_ns)
+            "report said otherwise (kept)")), wall_ns)
+
+    def continues_books(self, start_ns: int, plant_run_id: str) -> bool:
+        """A period that starts exactly where this process's books of the run end: the
+        plant's next, whatever this monitor's clock says. The stamp window (the node's
+        ``max_stamp_skew_s``) guards the books against a period far ahead only where a
+        gap may be booked, the first after a start or a resume; applied to the next
+        period it lost the plant's own report of it whenever this monitor's /clock lagged
+        (a plant killed and restarted: its old /clock endpoint lingered, the new run's
+        clock was refused as a step back for a while), and with it every later period
+        (not contiguous): the goal after ended NO_ENERGY (the project's CI)."""
+        ledger = self.ledger
+        return (self._following == plant_run_id == ledger.plant_run_id
+                and start_ns == ledger.integrated_to_ns)
 
     def _refused(self, exc: Refused, wall_ns: int) -> Booking:
         return Booking("refused", warning=self.refuse(exc, APPLIED, wall_ns))
