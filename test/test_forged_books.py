@@ -170,7 +170,8 @@ def test_area_0_reports_stamped_ahead_of_the_plant_erase_no_energy_unsaid(tmp_pa
     then ``conflicting`` (refused, counted, ERROR on /diagnostics). So the
     books are the plant's own, less only the periods the forger took, each said. The
     case ``the_next`` forges the period after the last the plant reported, so that the
-    race is run every time, not only when this process lags."""
+    two reports of one period meet every time (in either order), not only when this
+    process lags."""
     def forge(pub, latest_ns, run_id):
         msgs = [applied(latest_ns + k * PERIOD_NS, PERIOD_S, 0.0, run_id) for k in ahead]
         for msg in msgs:
@@ -183,9 +184,13 @@ def test_area_0_reports_stamped_ahead_of_the_plant_erase_no_energy_unsaid(tmp_pa
         (books_j, reference, taken_j)
     assert int(values["periods_conflicting"]) >= len(taken_j)
     assert int(values["refused_conflicting"]) >= len(taken_j)
-    assert int(values["refused_not_contiguous"]) + len(taken_j) >= 1
+    # Each forged report is refused (not contiguous, ahead of the books) or meets the
+    # plant's report of its period: whichever came second is the conflict.
+    assert int(values["refused_not_contiguous"]) + int(values["refused_conflicting"]) >= 1
     if ahead == (1,):
-        assert taken_j, "no forged report of the next period was booked: the race not run"
+        # Forged for the very period the plant reports next: the forger wins the race or
+        # loses it (a fresh-clone CI: lost every time), a conflict either way.
+        assert int(values["periods_conflicting"]) >= 1, values
     assert float(values["gap_s"]) == 0.0
     assert result.error_code == Reorient.Result.CONTESTED, result.error_msg
     assert "reflectivity_applied" in result.error_msg or "books" in result.error_msg

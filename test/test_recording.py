@@ -244,10 +244,16 @@ def test_counts_and_values_match_the_runs_result(recorded, decoded):
     books = {t_ns(m["header"]["stamp"]): m["turn_energy_j"] for _, m in decoded["/energy"]}
     assert books[end] == pytest.approx(recorded["energy_j"], rel=EXACT_REL)
 
-    # One command per period, plus the uniform film commanded at the end.
-    cmds = [t_ns(m["header"]["stamp"]) for _, m in decoded["/reflectivity_cmd"]
+    # One command per period, plus the uniform film commanded at the end. A command may
+    # be sent again for the state the plant published again while it waited for it
+    # (lockstep_timeout_s: a fresh-clone CI recorded the first one twice): the same
+    # command, never a second one for a period.
+    sent = [(t_ns(m["header"]["stamp"]), m) for _, m in decoded["/reflectivity_cmd"]
             if t_ns(m["header"]["stamp"]) <= end]
-    assert cmds == list(range(start, end + period, period))
+    by_stamp = {}
+    for stamp, m in sent:
+        assert by_stamp.setdefault(stamp, m) == m, stamp
+    assert sorted(by_stamp) == list(range(start, end + period, period))
 
     # Every state of the turn, once each (a state re-published before the first command
     # has the stamp 0); the final rate is the result's.

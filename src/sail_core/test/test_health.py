@@ -90,6 +90,20 @@ def test_a_leap_while_contested_is_refused_before_the_authority_made_a_step():
     t = CONTESTED_LEAP_NS
     assert guard.check(t // NS, 0, wall_ns=3, clock_writers=lambda: 2) == t    # at the bound
     assert guard.check(0, 500_000_000, wall_ns=4, clock_writers=lambda: 1) == NS // 2
+    # A realtime plant heard late while a stopped plant's endpoint lingers: its time
+    # jumps, and goes on from there: believed one tick late (test_realtime_at_speed).
+    guard = ClockGuard()
+    guard.check(0, 0, wall_ns=0, clock_writers=never_asked)
+    with pytest.raises(Refused):
+        guard.check(147, 0, wall_ns=1, clock_writers=lambda: 2)
+    assert guard.check(148, 0, wall_ns=2, clock_writers=lambda: 2) == 148 * NS
+    # The fuzz's lone leaps, and a repeat of one, are not a time going on.
+    guard = ClockGuard()
+    guard.check(0, 0, wall_ns=0, clock_writers=never_asked)
+    for sec in (2**31 - 1, 2**31 - 1, 10**6, 2**31 - 1):
+        with pytest.raises(Refused):
+            guard.check(sec, 500_000_000, wall_ns=1, clock_writers=lambda: 2)
+    assert guard.time_ns == 0
     # The sole writer's first step is the authority's, however long (a clock at an epoch).
     guard = ClockGuard()
     guard.check(0, 0, wall_ns=0, clock_writers=never_asked)
