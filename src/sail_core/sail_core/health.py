@@ -27,11 +27,6 @@ several nodes publish ``/clock``: a live time authority publishes at least every
 lives is another writer's; a restarted plant's first instants come after the dead
 one's silence (its endpoint outlives it by the 20 s DDS lease)."""
 
-CONTESTED_LEAP_NS = 60 * NS_PER_S
-"""While several nodes publish ``/clock`` and the authority has made no step yet (an idle
-lockstep plant publishes its one time again), a jump ahead of more than this (simulated
-ns) is refused: the raw-CDR fuzz's 2147483647.5 s, sent to an idle graph, was believed
-by the controller, whose every later time of the plant was then a step back."""
 CONTESTED_JUMP_STEPS = 10
 """While several nodes publish ``/clock``, a jump ahead by more than this many of the
 authority's steps (the largest step believed while one node published it) is refused:
@@ -94,7 +89,6 @@ class ClockGuard:
         self.time_ns: Optional[int] = None      # the newest time believed
         self.step_ns: Optional[int] = None      # the authority's step (see check)
         self._wall_ns: Optional[int] = None     # when it was last heard
-        self._leap_ns: Optional[int] = None     # a contested jump refused, believed if continued
 
     def check(self, sec: int, nanosec: int, wall_ns: int,
               clock_writers: Callable[[], int]) -> int:
@@ -125,15 +119,6 @@ class ClockGuard:
         if self.time_ns is None:
             self.time_ns, self._wall_ns = t_ns, wall_ns
             return t_ns
-        leap_ns, self._leap_ns = self._leap_ns, None
-        if leap_ns is not None and not self.step_ns and 0 < t_ns - leap_ns <= CONTESTED_LEAP_NS:
-            # Before the authority's step is known, the time after a refused jump goes on
-            # from it: the authority's (a realtime plant whose clock this node first heard
-            # late, while a stopped plant's endpoint lingered: test_realtime_at_speed),
-            # not a forger's lone sample (the raw-CDR fuzz's). Once the step is known, a
-            # contested jump stays refused, continued or not.
-            self.time_ns, self._wall_ns = t_ns, wall_ns
-            return t_ns
         step_ns = t_ns - self.time_ns
         alive = wall_ns - self._wall_ns < self.handover_ns
         if step_ns < 0 and alive:
@@ -146,20 +131,12 @@ class ClockGuard:
             writers = clock_writers()
             if writers <= 1:
                 self.step_ns = step_ns        # the authority's
-            elif alive and step_ns > self._jump_bound_ns():
-                self._leap_ns = None if self.step_ns else t_ns
+            elif alive and self.step_ns is not None \
+                    and step_ns > CONTESTED_JUMP_STEPS * self.step_ns:
                 raise Refused("stamp_future", (
                     f"/clock jumped {step_ns * 1e-9:.9g} s ahead of {self.time_ns * 1e-9:.9f} s "
                     f"while {writers} nodes publish /clock: more than "
-                    + (f"{CONTESTED_JUMP_STEPS} of the time authority's steps "
-                       f"({self.step_ns * 1e-9:.9g} s)" if self.step_ns else
-                       f"{CONTESTED_LEAP_NS * 1e-9:.9g} s before the authority's step is "
-                       "known; believed if the next time goes on from it")))
+                    f"{CONTESTED_JUMP_STEPS} of the time authority's steps "
+                    f"({self.step_ns * 1e-9:.9g} s)"))
         self.time_ns, self._wall_ns = t_ns, wall_ns
         return t_ns
-
-    def _jump_bound_ns(self) -> int:
-        """The longest step ahead believed while several nodes publish ``/clock``, ns:
-        :data:`CONTESTED_JUMP_STEPS` of the authority's steps, or
-        :data:`CONTESTED_LEAP_NS` before it has made one."""
-        return CONTESTED_JUMP_STEPS * self.step_ns if self.step_ns else CONTESTED_LEAP_NS

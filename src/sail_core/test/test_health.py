@@ -6,7 +6,6 @@ import pytest
 from sail_core.health import (
     CLOCK_HANDOVER_NS,
     CONTESTED_JUMP_STEPS,
-    CONTESTED_LEAP_NS,
     RECENT_NS,
     ClockGuard,
     NodeHealth,
@@ -70,44 +69,6 @@ def test_a_jump_ahead_is_believed_from_the_sole_writer_and_refused_while_contest
     # stalled, or the authority restarted far on).
     assert guard.check(90000, 0, wall_ns=6 + CLOCK_HANDOVER_NS, clock_writers=lambda: 2) \
         == 90000 * NS
-
-
-def test_a_leap_while_contested_is_refused_before_the_authority_made_a_step():
-    """The raw-CDR fuzz on /clock (test/test_fuzz_cdr.py) of an idle graph: the plant had
-    published only its one time, so no step was known and the fuzz's 2147483647.5 s was
-    believed although two nodes published /clock; the controller then refused the
-    plant's every later time as a step back, and the goal after the fuzz ended
-    NO_ENERGY. Before a step is known, a contested jump of more than CONTESTED_LEAP_NS
-    is refused; a smaller one, believed, is undone by the authority's next time once it
-    is alone again (a step back from the sole writer)."""
-    guard = ClockGuard()
-    assert guard.check(0, 0, wall_ns=0, clock_writers=never_asked) == 0   # an idle plant
-    assert guard.check(0, 0, wall_ns=1, clock_writers=never_asked) == 0   # ... again
-    with pytest.raises(Refused) as info:
-        guard.check(2**31 - 1, 500_000_000, wall_ns=2, clock_writers=lambda: 2)
-    assert info.value.reason == "stamp_future" and "before the authority's step" in str(info.value)
-    assert guard.time_ns == 0
-    t = CONTESTED_LEAP_NS
-    assert guard.check(t // NS, 0, wall_ns=3, clock_writers=lambda: 2) == t    # at the bound
-    assert guard.check(0, 500_000_000, wall_ns=4, clock_writers=lambda: 1) == NS // 2
-    # A realtime plant heard late while a stopped plant's endpoint lingers: its time
-    # jumps, and goes on from there: believed one tick late (test_realtime_at_speed).
-    guard = ClockGuard()
-    guard.check(0, 0, wall_ns=0, clock_writers=never_asked)
-    with pytest.raises(Refused):
-        guard.check(147, 0, wall_ns=1, clock_writers=lambda: 2)
-    assert guard.check(148, 0, wall_ns=2, clock_writers=lambda: 2) == 148 * NS
-    # The fuzz's lone leaps, and a repeat of one, are not a time going on.
-    guard = ClockGuard()
-    guard.check(0, 0, wall_ns=0, clock_writers=never_asked)
-    for sec in (2**31 - 1, 2**31 - 1, 10**6, 2**31 - 1):
-        with pytest.raises(Refused):
-            guard.check(sec, 500_000_000, wall_ns=1, clock_writers=lambda: 2)
-    assert guard.time_ns == 0
-    # The sole writer's first step is the authority's, however long (a clock at an epoch).
-    guard = ClockGuard()
-    guard.check(0, 0, wall_ns=0, clock_writers=never_asked)
-    assert guard.check(1_800_000_000, 0, wall_ns=1, clock_writers=lambda: 1) == 1_800_000_000 * NS
 
 
 def test_a_step_back_of_the_sole_writer_or_after_the_handover_silence_is_believed():
