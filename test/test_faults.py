@@ -22,7 +22,7 @@ from fault_helpers import FaultGraph
 from sail_bringup.launch import Graph
 from sail_bringup.run_scenario import graph_specs, write_parameter_files
 from sail_msgs.action import Reorient
-from sail_msgs.msg import ReflectivityCommand
+from sail_msgs.msg import ReflectivityCommand, SailState
 
 W_S = 7.0                        # the paper's switching_power_w_m2, W/m^2
 ENERGY_REL = 1e-3                # a crash costs no energy: within 0.1 % of the clean run
@@ -295,6 +295,8 @@ def test_a_stalled_plant_clock_ends_the_goal_and_the_graph_recovers(tmp_path):
     # 25.500 s"; helper C: 3 of 11).
     sc = scenario(controller={"state_timeout_s": 1.5}, plant={"lockstep_timeout_s": 0.5})
     with FaultGraph(sc, tmp_path) as fg:
+        states = []
+        fg.node.create_subscription(SailState, "sail_state", states.append, 10)
         handle = fg.send_goal()
         fg.spin_until(lambda: len(fg.applied) > 50, 30.0, "the turn to be under way")
         plant = fg.graph.procs["plant"]
@@ -309,6 +311,11 @@ def test_a_stalled_plant_clock_ends_the_goal_and_the_graph_recovers(tmp_path):
         assert result.error_code == Reorient.Result.NO_STATE
         assert "no sail state" in result.error_msg and "stalled" in result.error_msg
         assert stalled_s < 1.5 + 2.0 + 1.0      # the timeout, the check period, slack
+        # The second goal goes to a live plant: one that publishes its states again (a
+        # goal sent as it woke, its backlog of the stop still being worked through, saw
+        # no state for 2.5 s in a loaded fresh-clone CI: NO_STATE).
+        heard = len(states)
+        fg.spin_until(lambda: len(states) >= heard + 2, 20.0, "the plant's states again")
         again = fg.result(fg.send_goal())
     assert again.error_code == Reorient.Result.NONE, again.error_msg
 

@@ -19,7 +19,10 @@ The monitor grew +51 MB here after the books rules (issue15-books), from one lin
 refusal of a sail_description kept the exception in a second name, so each refused
 1e5-name description stayed in a reference cycle (the exception's traceback holds the
 frame that holds it) until one of the collector's rare full passes; +1.3 MB once fixed
-(``python -m sail_bringup.soak --periods 10000 --samples 40``: 102.2 -> 103.5 MB).
+(``python -m sail_bringup.soak --periods 10000 --samples 40``: 102.2 -> 103.5 MB). In a
+loaded fresh-clone CI the monitor's keep-all reader lags more and held +4.46 MB at the
+end: the bound is 6 MB, still below one kept description (~7 MB) or one kept report a
+period (~10 MB).
 """
 
 import pytest
@@ -28,7 +31,7 @@ from sail_bringup import soak
 from sail_msgs.action import Reorient
 
 PERIODS = 10_000
-GROWTH_BOUND_KB = 4096
+GROWTH_BOUND_KB = 6144
 
 
 @pytest.mark.slow
