@@ -23,9 +23,13 @@ from std_msgs.msg import Header
 from fault_helpers import FaultGraph
 from sail_bringup.launch import Graph
 from sail_bringup.run_scenario import graph_specs, write_parameter_files
+from sail_controller.core.goals import Goal
+from sail_core.params import SailParameters
+from sail_dynamics.core.models import make_plant
 from sail_msgs.action import Reorient
 from sail_msgs.msg import AppliedReflectivity, ReflectivityCommand, SailDescription, SailState
 from sail_ros_common import qos
+from sail_tools.closed_loop import fly_goal
 
 W_S = 7.0                        # the paper's switching_power_w_m2, W/m^2
 BOOKS_REL = 1e-9
@@ -136,3 +140,55 @@ def test_a_plant_that_starts_during_a_contest_is_believed_once_it_is_over(tmp_pa
     assert result.error_code == Reorient.Result.NONE, result.error_msg
     # Reference: eq (21) over the plant's own applied reports.
     assert result.energy_j == pytest.approx(reference, rel=BOOKS_REL)
+
+
+def test_a_forged_description_changes_neither_the_controllers_plant_run_nor_its_model(
+        tmp_path):
+    """A neighbour's well-formed sail_description of another run and half the film
+    radius, while the plant runs: on main the controller believed it (its plant_run_id
+    became the forger's; with model_source: plant it planned the turn with the forged
+    film). Now it is refused ('announced while 2 writers on sail_description'), the
+    controller says ERROR naming the topic while the neighbour writes, and the turn after
+    it left is the plant's own."""
+    controller = "sail/controller"
+    spec = dict(TURN, controller={"arrive_tol_rad": 2e-3, "rate_tol_rad_s": 2e-5})
+    with FaultGraph(spec, tmp_path / "forged") as fg:
+        seen = []
+        fg.node.create_subscription(SailDescription, "sail_description", seen.append,
+                                    qos.LATCHED)
+        plant = fg.spin_until(lambda: seen and seen[0], 10.0, "the plant's description")
+        names = list(plant.parameter_names)
+        values = list(plant.parameter_values)
+        values[names.index("film_radius_m")] *= 0.5
+        forged = SailDescription(
+            header=plant.header, model=plant.model, has_flywheel=plant.has_flywheel,
+            mode=plant.mode, control_period_s=plant.control_period_s,
+            speed_factor=plant.speed_factor, plant_run_id="f00dfeed",
+            parameter_names=names, parameter_values=values)
+        writer = fg.node.create_publisher(SailDescription, "sail_description", HOSTILE_WRITER)
+        writer.publish(forged)
+        refused = fg.spin_until(
+            lambda: "'f00dfeed' announced while" in (fg.value(controller, "refused_last")
+                                                     or "") and fg.value(controller,
+                                                                         "refused_last"),
+            20.0, "the controller to refuse the forged description")
+        fg.spin_until(lambda: "writers on /sail_description" in
+                      fg.diagnostics[controller].message, 20.0,
+                      "the controller to say ERROR naming sail_description")
+        assert fg.value(controller, "plant_run_id") == plant.plant_run_id
+        fg.node.destroy_publisher(writer)
+        fg.spin_until(lambda: len(fg.node.get_publishers_info_by_topic("sail_description"))
+                      <= 1, 30.0, "the neighbour to leave discovery")
+        result = fg.result(fg.send_goal())
+        fg.graph.check()
+    assert "2 writers on /sail_description" in refused, refused
+    assert fg.value(controller, "plant_run_id") == plant.plant_run_id
+    assert result.error_code == Reorient.Result.NONE, result.error_msg
+    # Reference: the same goal flown on the plant's own sail by the ROS-free loop (the
+    # graph's law, test_graph_turns.py): the same periods to the last one.
+    sc = fg.sc
+    flown = fly_goal(make_plant(sc.model, SailParameters.from_mapping(sc.parameters),
+                                sc.with_flywheel),
+                     Goal(**sc.goal_fields()), sc.control_period_s,
+                     sc.controller["arrive_tol_rad"], sc.controller["rate_tol_rad_s"])
+    assert result.turn_time_s == pytest.approx(flown.time_s, abs=1e-9)

@@ -136,3 +136,26 @@ def test_the_newest_report_is_the_largest_stamp_kept():
     assert reports.latest_ns(-1) == 6 * S
     reports.add(1 * S, 9.0, 1.0, "run-b")             # a new run's time line
     assert reports.latest_ns(-1) == 1 * S
+
+
+@pytest.mark.parametrize("books_run", ["run-a", "run-b"])
+def test_a_goal_takes_energy_only_from_reports_of_its_own_plant_run(books_run):
+    """A goal of plant run run-b (announced on sail_description) whose books came only
+    from run-a (a monitor that had not booked the new run: test/test_faults.py's plant
+    kill -9, the second goal) took run-a's totals at the same stamps as its energy, and
+    ended NONE. Each run's time line starts at 0: another run's reports are not the
+    goal's, so it ends NO_ENERGY once the wait for its own is over."""
+    sup = announced()
+    sup.on_plant_session("run-b")
+    sup.start_goal("g", TO_SUN, 0)
+    run_states(sup, 5, 6)
+    sup.on_state(7 * S, AT_SUN, 7 * S)
+    late_ns = 7 * S + round(SETTINGS.energy_wait_s * S) + S    # past the energy wait
+    sup.on_energy(6 * S, 12.0, 2.0, 7 * S, BOOKS, False, books_run)
+    (_, result), = sup.on_energy(7 * S, 16.0, 4.0, late_ns, BOOKS, False, books_run).results
+    if books_run == "run-b":
+        # Reference: the run's own totals, 16 - (12 - 2) = 6 J over [5, 7) s.
+        assert (result.error_code, result.energy_j) == (ErrorCode.NONE, 6.0)
+    else:
+        assert result.error_code == ErrorCode.NO_ENERGY, result.error_msg
+        assert math.isnan(result.energy_j)

@@ -188,3 +188,25 @@ def test_ten_forged_arrived_states_from_an_uncounted_writer_are_refused_as_impla
     # The plant's next state is believed, and the turn goes on from it.
     got = sup.on_state(18 * S, TILTED, 18 * S)
     assert got.results == [] and got.commands[0].stamp_ns == 18 * S
+
+
+def test_the_plants_announcement_is_believed_as_the_power_monitor_believes_it():
+    """A forged sail_description (the raw-CDR fuzz's run 'f00dfeed') was believed by the
+    controller, whose plant_session then decided what a restart is and, with
+    model_source: plant, the model it planned with. One that would change what is
+    believed is refused while the topic has a second writer (an unnamed one counts: it
+    may be anyone's), and read again once one writer is left."""
+    sup = supervisor()
+    gate = sup.announcement
+    gate.check("plant run 'run-a'", True, "")            # one writer: believed
+    gate.check("plant run 'run-a'", False, "2 writers on /sail_description: /f, /plant")
+    with pytest.raises(Refused) as refused:                # the same again: nothing changes
+        gate.check("plant run 'f00dfeed'", True, "2 writers on /sail_description: /f, /plant")
+    assert refused.value.reason == "unannounced"
+    assert "plant run 'f00dfeed' announced while 2 writers on /sail_description" \
+        in str(refused.value)
+    assert not gate.reread_due("2 writers on /sail_description: /f, /plant")
+    assert gate.reread_due("")                             # the forger left: read again
+    gate.reread()
+    assert not gate.reread_due("")
+

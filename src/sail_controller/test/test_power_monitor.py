@@ -403,7 +403,7 @@ def test_a_plant_announced_during_a_contest_is_read_again_once_it_is_over():
     assert not monitor.reread_due                     # contested still
     monitor.on_writers({"/sail_description": ["/plant"]})
     assert monitor.reread_due
-    monitor.reread()
+    monitor.announcement.reread()
     assert not monitor.reread_due
     # The latched description, read again, is believed and the held period is booked.
     released = monitor.on_description("run-a", 0.1, FILM_M2)
@@ -422,3 +422,21 @@ def test_an_announcement_alone_does_not_stop_the_plants_books():
     assert book(monitor, 2, 3) == ["booked", "booked"]             # run-a goes on
     assert monitor.on_applied(0, 0.1, AREA, "run-forged").outcome in ("booked", "gap")
     assert monitor.on_applied(4 * MS_100, 0.1, AREA, "run-a").outcome == "refused"
+
+
+def test_an_announcement_beside_a_writer_not_yet_named_is_read_again_once_it_is_named():
+    """Discovery shows a writer's endpoint before its node's name: the books' contest
+    does not count it (a restarted plant is not a second owner for that moment), and a
+    forged run announced from it was believed. The announcement is refused while an
+    unnamed writer is beside the plant's, and read again a second later."""
+    monitor = announced(PowerMonitor(W_S, 10000.0))
+    writers = ["/sail/plant", "_NODE_NAMESPACE_UNKNOWN_/_NODE_NAME_UNKNOWN_"]
+    monitor.on_writers({"/sail_description": ["/sail/plant"]})   # named: one writer
+    with pytest.raises(Refused) as refused:
+        monitor.on_description("run-b", 0.1, FILM_M2, writers)
+    assert refused.value.reason == "unannounced"
+    assert dict(monitor.key_values())["plant_announced"] == "run-a"
+    assert monitor.reread_due
+    monitor.announcement.reread()
+    assert monitor.on_description("run-b", 0.1, FILM_M2, []) == []
+    assert dict(monitor.key_values())["plant_announced"] == "run-b"

@@ -145,6 +145,16 @@ class GuardedNode(Node):
             msg_type, topic, self.guard(callback, f"subscription {topic}"), qos_profile,
             **kwargs)
 
+    def subscribe_again(self, subscription):
+        """A new subscription in place of ``subscription`` (its type, topic as given, guarded
+        callback, QoS and group): a latched topic's samples come anew. Not from that
+        subscription's own callback."""
+        again = (subscription.msg_type, subscription.topic, subscription.callback,
+                 subscription.qos_profile)
+        group = subscription.callback_group
+        self.destroy_subscription(subscription)
+        return super().create_subscription(*again, callback_group=group)
+
     def create_timer(self, timer_period_sec, callback, *args, **kwargs):
         return super().create_timer(timer_period_sec,
                                     self.guard(callback, f"timer {_name(callback)}"),

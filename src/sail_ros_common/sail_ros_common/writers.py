@@ -51,6 +51,19 @@ def contesting_writers(node: Node, subscription) -> list:
     return names if len(names) > 1 else []
 
 
+def doubtful_writers(node: Node, subscription) -> list:
+    """The names of the nodes writing ``subscription``'s topic (sorted, each once) while
+    there are more than one, a writer whose node discovery has not named yet counting as
+    one more (:data:`UNNAMED`), else ``[]``. For a latched announcement, believed once:
+    an unnamed writer may be anyone's, and the owner's is read again once it is named
+    (a restarted owner's a moment after its start). Asks discovery for the names each
+    time the count is above one: not for a hot path."""
+    if subscription.get_publisher_count() <= 1:
+        return []
+    names = sorted(set(publisher_names(node, subscription.topic_name)))
+    return names if len(names) > 1 else []
+
+
 NAMES_KEPT_S = 1.0
 """Wall seconds the names of a topic's writers are kept while their count stays."""
 _names_kept: dict = {}

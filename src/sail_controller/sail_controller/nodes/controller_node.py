@@ -35,12 +35,13 @@ from sail_ros_common.diagnostics import Diagnostics
 from sail_ros_common.guarded_node import GuardedNode
 from sail_ros_common.node import run
 from sail_ros_common.parameters import declare_node_parameters, declare_sail_parameters
-from sail_ros_common.writers import contesting_writers, named_writers
+from sail_ros_common.writers import contesting_writers, doubtful_writers, named_writers
 
 from ..core.estimate import AttitudeEstimate
 from ..core.goals import Goal
 from ..core.model import MODEL_PARAMETER_NAMES
 from ..core.reorient_action import ErrorCode
+from ..supervision.announcement import writers_contest
 from ..supervision.goal_io import Actions, Command, Feedback, GoalResult, SupervisorSettings
 from ..supervision.goal_supervisor import GoalSupervisor
 from .controller_parameters import NODE_PARAMETERS, SETTABLE
@@ -71,8 +72,8 @@ class ControllerNode(GuardedNode):
                                                   qos.LATCHED)
         self.description = None              # the plant's SailDescription, once it came
         self._configured = params
-        self.create_subscription(SailDescription, "sail_description", self.on_description,
-                                 qos.LATCHED)
+        self.sub_description = self.create_subscription(
+            SailDescription, "sail_description", self.on_description, qos.LATCHED)
         # The monitor keeps its recent reports for late joiners: a report published before
         # this reader matched (discovery can lag seconds behind the node names) still comes.
         self.sub_energy = self.create_subscription(EnergyReport, "energy", self.on_energy,
@@ -142,10 +143,15 @@ class ControllerNode(GuardedNode):
         return CancelResponse.ACCEPT
 
     def on_description(self, msg: SailDescription) -> None:
-        """The plant's sail: the model to use, or the one to compare with."""
+        """The plant's sail: the model to use, or the one to compare with. One that would
+        change the run or the model is refused while the topic has a second writer (a
+        forged run, a forged film: the monitor's rule), and read again once it has one."""
         try:
             validation.sail_description(msg)
             plant_params = cv.description_parameters(msg)
+            self.supervisor.announcement.check(
+                f"plant run {msg.plant_run_id!r}", msg != self.description,
+                self._description_contest())
         except Refused as exc:
             self._refuse(exc, "sail description")
             return
@@ -179,17 +185,24 @@ class ControllerNode(GuardedNode):
                 self.get_logger().error(message)
         self.publish_diagnostics()
 
+    def _description_contest(self) -> str:
+        """Why the plant's announcement cannot be believed now (a writer not yet named
+        counts: a restarted plant's is read again once it is), or ""."""
+        return writers_contest(self.sub_description.topic_name,
+                               doubtful_writers(self, self.sub_description))
+
     def _check_writers(self) -> None:
-        """The single-writer rule: one plant on sail_state and /clock, one power monitor
-        on energy and energy_session, this controller alone on reflectivity_cmd (from
-        endpoint discovery, which knows a writer before its first sample can arrive).
-        At every state: the
+        """The single-writer rule: one plant on sail_state, sail_description and /clock,
+        one power monitor on energy and energy_session, this controller alone on
+        reflectivity_cmd (from endpoint discovery, which knows a writer before its first
+        sample can arrive). At every state: the
         counts first (~1 us a subscription's matched writers, ~7 us the graph's count of
         reflectivity_cmd's), the names (~60-110 us a topic) only for a topic with more
         than one writer."""
         command_topic = self.pub_cmd.topic_name
         self._apply(self.supervisor.on_writers({
             self.sub_state.topic_name: contesting_writers(self, self.sub_state),
+            self.sub_description.topic_name: contesting_writers(self, self.sub_description),
             self.sub_energy.topic_name: contesting_writers(self, self.sub_energy),
             self.sub_session.topic_name: contesting_writers(self, self.sub_session),
             "/clock": self.clock_writers(),
@@ -273,8 +286,15 @@ class ControllerNode(GuardedNode):
         self._apply(self.supervisor.tick(self.wall_ns()))
 
     def _tick_and_report(self) -> None:
-        """Once a wall second: the timeouts, and the status (current when idle too)."""
+        """Once a wall second: the timeouts, the plant's announcement read again once a
+        contest that refused it is over (not from its subscription's own callback), and
+        the status (current when idle too)."""
         self._tick()
+        if self.supervisor.announcement.reread_due(self._description_contest()):
+            self.sub_description = self.subscribe_again(self.sub_description)
+            self.supervisor.announcement.reread()
+            self.get_logger().info("sail_description has one writer again: reading the "
+                                   "plant's announcement again")
         self.publish_diagnostics(periodic=True)
 
     async def execute(self, handle):

@@ -39,7 +39,7 @@ from sail_ros_common.diagnostics import Diagnostics
 from sail_ros_common.guarded_node import GuardedNode
 from sail_ros_common.node import run
 from sail_ros_common.parameters import declare_node_parameters
-from sail_ros_common.writers import contesting_writers
+from sail_ros_common.writers import contesting_writers, doubtful_writers
 
 from ..supervision.power_monitor import CHECKPOINT_KIND, PowerMonitor
 
@@ -96,7 +96,8 @@ class PowerMonitorNode(GuardedNode):
         self.create_subscription(GoalStatusArray, f"{self.cfg['action_name']}/_action/status",
                                  self.on_status, qos.LATCHED)
         self.speed_factor = 0.0               # the plant's, from its sail_description
-        self.sub_description = self._subscribe_description()
+        self.sub_description = self.create_subscription(
+            SailDescription, "sail_description", self.on_description, qos.LATCHED)
         if path:
             self.create_timer(self.cfg["checkpoint_every_s"], self.save, clock=self.steady)
         # The status also goes out once a wall second, so an idle graph's is current.
@@ -141,16 +142,11 @@ class PowerMonitorNode(GuardedNode):
         if self.monitor.reread_due:
             # Not from a callback of the subscription itself (on_description checks the
             # writers too): here, once a wall second.
-            self.destroy_subscription(self.sub_description)
-            self.sub_description = self._subscribe_description()
-            self.monitor.reread()
+            self.sub_description = self.subscribe_again(self.sub_description)
+            self.monitor.announcement.reread()
             self.get_logger().info("sail_description has one writer again: reading the "
                                    "plant's announcement again")
         self.publish_diagnostics(force=True)
-
-    def _subscribe_description(self):
-        return self.create_subscription(SailDescription, "sail_description",
-                                        self.on_description, qos.LATCHED)
 
     def _check_writers(self) -> None:
         """The single-writer rule on what the books believe (one plant): the matched
@@ -170,7 +166,8 @@ class PowerMonitorNode(GuardedNode):
             period_s = validation.in_range("control_period_s", msg.control_period_s,
                                            1e-9, 1e6, "s")
             area_m2 = optics.film_area_m2(cv.description_parameters(msg))
-            released = self.monitor.on_description(msg.plant_run_id, period_s, area_m2)
+            released = self.monitor.on_description(
+                msg.plant_run_id, period_s, area_m2, doubtful_writers(self, self.sub_description))
         except ValueError as exc:       # Refused, or the sail's ParameterError
             # No name but ``exc`` may hold the exception past this block: its traceback
             # holds this frame, whose locals would hold it again (a cycle only the

@@ -35,15 +35,18 @@ One goal's life
    ``estimate_timeout_s`` for its estimate (NO_STATE); no energy report for
    ``energy_timeout_s`` (NO_ENERGY); the plant's simulated time going back (ABORTED: a
    restarted plant). Once the plant has announced its session
-   (:meth:`GoalSupervisor.on_plant_session`, its latched ``sail_description``), time
-   goes back only with a new session: a state stamped behind within the same one is
-   refused (``stamp_past``) and the goal goes on. A state whose attitude moved more
+   (:meth:`GoalSupervisor.on_plant_session`, its latched ``sail_description``, believed
+   as the power monitor believes it: one that would change the run or the model is
+   refused while the topic has a second writer, and read again once it has one,
+   :attr:`GoalSupervisor.announcement`), time goes back only with a new session: a
+   state stamped behind within the same one is refused (``stamp_past``) and the goal
+   goes on. A state whose attitude moved more
    than its rates allow since the last state believed
    (:class:`~sail_core.plausibility.AttitudeContinuity`) is refused (``implausible``)
    and the goal goes on: whoever wrote it, it was not the dynamics.
 6. It ends CONTESTED when a topic with one owner has a second writer
-   (:meth:`GoalSupervisor.on_writers`: ``sail_state``, ``energy``, ``reflectivity_cmd``,
-   ``/clock``),
+   (:meth:`GoalSupervisor.on_writers`: ``sail_state``, ``sail_description``, ``energy``,
+   ``reflectivity_cmd``, ``/clock``),
    with the film commanded uniform; while it lasts every new goal ends so at once, and
    the status is ERROR naming the topic and its writers. A goal that ended before and
    waits for its energy report ends CONTESTED too (its report could be the second
@@ -81,6 +84,7 @@ from ..core.estimate import AttitudeEstimate, EstimateBuffer, observation_with_e
 from ..core.goals import Goal, plan
 from ..core.laws import ControlLaw, Decision
 from ..core.reorient_action import ErrorCode, GoalError
+from .announcement import Announcement
 from .goal_io import Actions, Command, Feedback, GoalResult, SupervisorSettings
 
 NO_ENERGY_REPORT = "no energy report from the power monitor for the goal's periods"
@@ -108,6 +112,7 @@ class _Goal:
     energy_wall_ns: int = 0              # when the last energy report came
     result: Optional[GoalResult] = None
     energy_window: tuple = (0, 0)        # [start, end) ns of the periods it spent
+    plant_run: Optional[str] = None      # the plant run those periods are of
     energy_deadline_wall_ns: int = 0
 
 
@@ -128,6 +133,7 @@ class GoalSupervisor:
         self._waiting_state = None           # (stamp ns, observation, since wall ns)
         self._processed_ns = -1              # the last instant a command was sent for
         self.plant_session: Optional[str] = None     # the plant's announced run id
+        self.announcement = Announcement()           # the plant's, on sail_description
         self.continuity = AttitudeContinuity()       # states believed move as rates allow
         self._processed_session: Optional[str] = None  # the session _processed_ns is of
         self._last_command: Optional[Command] = None
@@ -489,6 +495,7 @@ class GoalSupervisor:
             self._finish(g, out)
             return
         g.energy_window = (g.start_ns, window_end_ns)
+        g.plant_run = self._processed_session
         g.energy_deadline_wall_ns = wall_ns + (round(self.settings.energy_wait_s * NS)
                                                if wait else 0)
         self._ending.append(g)
@@ -517,7 +524,7 @@ class GoalSupervisor:
 
     def _finish_ready(self, wall_ns: int, out: Actions) -> None:
         for g in list(self._ending):
-            energy_j = self.energy.between_j(*g.energy_window)
+            energy_j = self._energy_of(g)
             if energy_j is None and wall_ns < g.energy_deadline_wall_ns:
                 continue
             if g.result.error_code == ErrorCode.NO_ENERGY:
@@ -538,6 +545,16 @@ class GoalSupervisor:
                 g.result.error_msg = _joined(g.result.error_msg, NO_ENERGY_REPORT)
             self._ending.remove(g)
             self._finish(g, out)
+
+    def _energy_of(self, g: _Goal) -> "float | None":
+        """What the books hold of ``g``'s energy window, J; None while a report is
+        missing, and while the reports are of another plant run than the goal's: each
+        run's time line starts again at 0, so another run's totals at the same stamps
+        are not the goal's (they were its result when the power monitor had not booked
+        the new run)."""
+        if g.plant_run is not None and self.energy.plant_run != g.plant_run:
+            return None
+        return self.energy.between_j(*g.energy_window)
 
     @staticmethod
     def _finish(g: _Goal, out: Actions) -> None:

@@ -31,6 +31,7 @@ from sail_core.status import Level
 from sail_core.units import NS_PER_S
 
 from ..core.energy import EnergyLedger
+from .announcement import Announcement, writers_contest
 
 CHECKPOINT_KIND = "sail_power_monitor"
 APPLIED = "applied-command report"
@@ -122,14 +123,17 @@ class PowerMonitor:
         self.held: list = []        # (start ns, period s, area, run id, came while contested)
         self._following: Optional[str] = None       # the run whose periods this process books
         self.contested = ""                         # why the books are contested now, or ""
-        self.announcement_refused = False           # a run's announcement refused while contested
+        self.announcement = Announcement()          # the plant's, on sail_description
 
     # -- the plant's announcement and the writers ----------------------------------
     def on_description(self, run_id: str, control_period_s: float,
-                       film_area_m2: float) -> list:
+                       film_area_m2: float, writers=()) -> list:
         """The plant announced its run ``run_id`` (its ``sail_description``): it is the
-        run booked from now on. Returns the held periods to pass to :meth:`on_applied`
-        again, oldest first.
+        run booked from now on. ``writers``: the names of ``sail_description``'s writers
+        while discovery shows more than one, a writer whose node it has not named yet
+        among them (a neighbour's, or a restarted plant's while its name is not known: its
+        announcement is read again a second later). Returns the held periods to pass to
+        :meth:`on_applied` again, oldest first.
 
         Raises
         ------
@@ -144,12 +148,9 @@ class PowerMonitor:
             just after a neighbour's writer was discovered was locked out of the books
             for good: every goal then ended NO_ENERGY.)
         """
-        if self.contested:
-            if run_id not in self.sessions:
-                self.announcement_refused = True
-                raise Refused("unannounced", (
-                    f"plant run {run_id!r} announced while the books are contested "
-                    f"({self.contested}): not believed until one writer is left"))
+        contested = writers_contest("sail_description", writers) or self.contested
+        self.announcement.check(f"plant run {run_id!r}", run_id not in self.sessions,
+                                contested and f"the books are contested ({contested})")
         if run_id not in self.sessions:
             self.sessions[run_id] = PlantSession(run_id, round(control_period_s * NS_PER_S),
                                                  film_area_m2)
@@ -163,13 +164,8 @@ class PowerMonitor:
     @property
     def reread_due(self) -> bool:
         """An announcement was refused during a contest that is now over: read the plant's
-        latched ``sail_description`` again (:meth:`reread`) to believe its run."""
-        return self.announcement_refused and not self.contested
-
-    def reread(self) -> None:
-        """The node subscribed to ``sail_description`` again (its latched sample comes
-        anew from the one writer left)."""
-        self.announcement_refused = False
+        latched ``sail_description`` again (``announcement.reread()``) to believe its run."""
+        return self.announcement.reread_due(self.contested)
 
     def on_writers(self, writers: dict) -> "str | None":
         """The nodes discovery shows writing each topic the books believe
