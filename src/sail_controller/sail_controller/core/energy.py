@@ -10,7 +10,6 @@ periods, independent of how often anything is published. Sums are compensated
 from __future__ import annotations
 
 import math
-from collections import deque
 from dataclasses import dataclass
 
 from sail_core import optics
@@ -69,11 +68,11 @@ class EnergyLedger:
         self.gap_s = 0.0             # simulated time never reported to the books, s
         self.plant_run_id = ""       # the plant simulation booked; time restarts with a new one
         self.plant_runs = 0          # how many plant simulations the books span
-        # The recent periods booked, (start ns, J): a turn heard of after its first
+        # The recent periods booked, start ns -> J, oldest first (booked periods start
+        # where the books end, so each start once): a turn heard of after its first
         # periods were booked opens its books from its start all the same, and a second
         # report of one of them that says otherwise is a conflict (not a replay).
-        self._recent: deque = deque(maxlen=self.RECENT_PERIODS)
-        self._recent_j: dict = {}    # start ns -> J of the periods in _recent
+        self._recent: dict = {}
         self.conflicts = 0           # second reports of a booked period that said otherwise
 
     @property
@@ -102,7 +101,7 @@ class EnergyLedger:
                 raise ValueError(f"{name} = {v!r}: must be a finite number >= 0")
         end_ns = start_ns + round(period_s * 1e9)
         if end_ns <= self.integrated_to_ns:
-            booked_j = self._recent_j.get(start_ns)
+            booked_j = self._recent.get(start_ns)
             if booked_j is not None and booked_j != self._energy_j(switched_area_m2, period_s):
                 self.conflicts += 1
                 return "conflict"
@@ -120,10 +119,9 @@ class EnergyLedger:
             self.gap_s += (start_ns - self.integrated_to_ns) * 1e-9
             outcome = "gap"
         self._total.add(energy)
-        if len(self._recent) == self._recent.maxlen:
-            del self._recent_j[self._recent[0][0]]
-        self._recent.append((start_ns, energy))
-        self._recent_j[start_ns] = energy
+        self._recent[start_ns] = energy
+        if len(self._recent) > self.RECENT_PERIODS:
+            del self._recent[next(iter(self._recent))]
         if self.turn_active and self.turn_start_ns is not None and start_ns >= self.turn_start_ns:
             self._turn.add(energy)
         self.power_w = optics.switching_power_w(self.w_s, switched_area_m2)
@@ -146,7 +144,6 @@ class EnergyLedger:
         self.plant_runs += 1
         if restarted:
             self._recent.clear()
-            self._recent_j.clear()
             self.integrated_to_ns = 0
             self.turn_start_ns = 0 if self.turn_active else self.turn_start_ns
         return restarted
@@ -155,7 +152,7 @@ class EnergyLedger:
         """Open the books of a new turn from simulated time ``start_ns``: the periods
         already booked that start there or later are the turn's."""
         self._turn = _Sum()
-        for period_start_ns, energy in self._recent:
+        for period_start_ns, energy in self._recent.items():
             if period_start_ns >= start_ns:
                 self._turn.add(energy)
         self.turn_start_ns = start_ns

@@ -249,8 +249,7 @@ class PowerMonitor:
             return Refused("implausible", f"switched_area_m2 = {area_m2!r} m^2: the film's "
                            f"area is {session.film_area_m2!r} m^2")
         ledger = self.ledger
-        if self._following == run and ledger.plant_run_id == run \
-                and start_ns > ledger.integrated_to_ns:
+        if self._books_run(run) and start_ns > ledger.integrated_to_ns:
             return Refused("not_contiguous", (
                 f"header.stamp = {start_ns / NS_PER_S:.9f} s: the plant run's last period "
                 f"ended at {ledger.integrated_to_ns / NS_PER_S:.9f} s"))
@@ -283,9 +282,11 @@ class PowerMonitor:
         (a plant killed and restarted: its old /clock endpoint lingered, the new run's
         clock was refused as a step back for a while), and with it every later period
         (not contiguous): the goal after ended NO_ENERGY (the project's CI)."""
-        ledger = self.ledger
-        return (self._following == plant_run_id == ledger.plant_run_id
-                and start_ns == ledger.integrated_to_ns)
+        return self._books_run(plant_run_id) and start_ns == self.ledger.integrated_to_ns
+
+    def _books_run(self, run_id: str) -> bool:
+        """This process books the run ``run_id`` now: where its books end is known."""
+        return self._following == run_id == self.ledger.plant_run_id
 
     def _refused(self, exc: Refused, wall_ns: int) -> Booking:
         return Booking("refused", warning=self.refuse(exc, APPLIED, wall_ns))
