@@ -99,7 +99,9 @@ def forge_applied_during_turn(tmp_path, forge):
     the goal; each time the plant has applied 3 more periods (the first just after the
     goal came), ``forge(pub, latest_start_ns, run_id)`` publishes and returns what it
     sent. Returns (result, the monitor's energy_j, the plant's own energy up to the end of
-    its books, the monitor's status: energy_j and booked_to_s of one status)."""
+    its books, the monitor's status: energy_j and booked_to_s of one status, the plant's
+    energy of the forged periods booked, and the starts of the forged periods whose
+    plant report says otherwise)."""
     with FaultGraph(dict(TURN), tmp_path) as fg:
         heard, forged = set(), set()
         fg.node.create_subscription(AppliedReflectivity, "reflectivity_applied",
@@ -133,8 +135,10 @@ def forge_applied_during_turn(tmp_path, forge):
         fg.graph.check()
         forger.destroy_node()
         taken_j = forged_periods_booked_j(fg.reports, heard, forged)
+        plant_area_m2 = {t: area for _, t, _, area in heard - forged}
+        differ = [t for _, t, _, area in forged if plant_area_m2.get(t, area) != area]
     assert sent, "the forgery did not land during the turn"
-    return result, float(values["energy_j"]), reference, values, taken_j
+    return result, float(values["energy_j"]), reference, values, taken_j, differ
 
 
 def test_one_forged_applied_report_of_1000_s_and_1e9_m2_is_refused(tmp_path):
@@ -146,7 +150,7 @@ def test_one_forged_applied_report_of_1000_s_and_1e9_m2_is_refused(tmp_path):
         pub.publish(msg)
         return [msg]
 
-    result, books_j, reference, values, _ = forge_applied_during_turn(tmp_path, forge)
+    result, books_j, reference, values, _, _ = forge_applied_during_turn(tmp_path, forge)
     # Reference: eq (21) over the plant's own reports (7 TJ was the forger's).
     assert books_j == pytest.approx(reference, rel=BOOKS_REL), (books_j, reference)
     assert int(values["refused_implausible"]) >= 1
@@ -178,16 +182,22 @@ def test_area_0_reports_stamped_ahead_of_the_plant_erase_no_energy_unsaid(tmp_pa
             pub.publish(msg)
         return msgs
 
-    result, books_j, reference, values, taken_j = forge_applied_during_turn(tmp_path, forge)
+    result, books_j, reference, values, taken_j, differ = forge_applied_during_turn(
+        tmp_path, forge)
     # Reference: eq (21) over the plant's own reports, less those the forger took.
     assert books_j == pytest.approx(reference - math.fsum(taken_j), rel=BOOKS_REL), \
         (books_j, reference, taken_j)
     assert int(values["periods_conflicting"]) >= len(taken_j)
     assert int(values["refused_conflicting"]) >= len(taken_j)
-    # Each forged report is refused (not contiguous, ahead of the books) or meets the
-    # plant's report of its period: whichever came second is the conflict.
-    assert int(values["refused_not_contiguous"]) + int(values["refused_conflicting"]) >= 1
-    if ahead == (1,):
+    # Each forged report of a period whose plant report says otherwise is refused (not
+    # contiguous, ahead of the books) or meets that report: whichever came second is the
+    # conflict. (Under load the goal ended CONTESTED at its first period, the plant
+    # then applied the uniform film, area 0: its report equalled the forged one, a
+    # replay, nothing to refuse or take.)
+    if differ:
+        assert int(values["refused_not_contiguous"]) + int(values["refused_conflicting"]) \
+            >= 1, values
+    if ahead == (1,) and differ:
         # Forged for the very period the plant reports next: the forger wins the race or
         # loses it (a fresh-clone CI: lost every time), a conflict either way.
         assert int(values["periods_conflicting"]) >= 1, values

@@ -11,7 +11,12 @@ import math
 
 import pytest
 
-from sail_controller.supervision.power_monitor import HELD_PERIODS, Booking, PowerMonitor
+from sail_controller.supervision.power_monitor import (
+    HELD_PERIODS,
+    RESYNC_PERIODS,
+    Booking,
+    PowerMonitor,
+)
 from sail_core.refusals import Refused
 from sail_core.status import Level
 
@@ -440,3 +445,40 @@ def test_an_announcement_beside_a_writer_not_yet_named_is_read_again_once_it_is_
     monitor.announcement.reread()
     assert monitor.on_description("run-b", 0.1, FILM_M2, []) == []
     assert dict(monitor.key_values())["plant_announced"] == "run-b"
+
+
+def test_after_a_lost_period_the_books_go_on_once_enough_contiguous_periods_follow():
+    """A real period lost (a monitor stalled past the plant's 5000 kept periods): on
+    main every later period was refused not_contiguous until the monitor restarted, and
+    every goal after ended NO_ENERGY. Once RESYNC_PERIODS contiguous periods of the run
+    follow, the books go on from the first of them: the time between is a gap (ERROR)."""
+    monitor = announced(PowerMonitor(W_S, 10000.0))
+    assert book(monitor, 0, 4) == ["booked"] * 5
+    k = RESYNC_PERIODS
+    # Periods 5 and 6 lost; 7 .. 7 + k - 2 are refused, the k-th books them all.
+    assert book(monitor, 7, 7 + k - 2) == ["refused"] * (k - 1)
+    got = monitor.on_applied((7 + k - 1) * MS_100, 0.1, AREA, "run-a")
+    assert got.outcome == "gap" and got.report_due
+    assert got.errors[0].startswith(f"{k} contiguous periods of plant run 'run-a' from "
+                                    "0.700 s, 0.200 s past the end of the books")
+    assert book(monitor, 7 + k, 7 + k) == ["booked"]
+    # Reference: eq (21) over every period the plant reported, 5 + k + 1 of 0.1 s.
+    assert monitor.ledger.energy_j == pytest.approx(W_S * AREA * 0.1 * (5 + k + 1),
+                                                    rel=1e-14)
+    assert monitor.ledger.gap_s == pytest.approx(0.2, abs=1e-12)
+    assert monitor.status()[0] == Level.ERROR
+
+
+def test_periods_ahead_that_the_plants_next_one_follows_are_not_a_loss():
+    """Fewer than RESYNC_PERIODS contiguous periods ahead, then the plant's next: the
+    books go on from their own end, the ones ahead stay refused (a forger's, or the
+    plant's own history arriving out of order)."""
+    monitor = announced(PowerMonitor(W_S, 10000.0))
+    book(monitor, 0, 4)
+    ahead = RESYNC_PERIODS - 1
+    assert book(monitor, 8, 8 + ahead - 1) == ["refused"] * ahead
+    assert book(monitor, 5, 5) == ["booked"]
+    # The chain was dropped: one more ahead does not book it.
+    assert book(monitor, 8 + ahead, 8 + ahead) == ["refused"]
+    assert monitor.ledger.gap_s == 0.0
+    assert monitor.ledger.energy_j == pytest.approx(W_S * AREA * 0.6, rel=1e-14)

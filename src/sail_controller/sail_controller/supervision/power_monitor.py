@@ -42,6 +42,13 @@ SESSIONS_KEPT = 8
 """Announced plant runs remembered (a run is announced once, at its plant's start)."""
 SESSION_CHARS = 64
 """Bound on a books session id (readers refuse longer: validation.MAX_SESSION_CHARS)."""
+RESYNC_PERIODS = 10
+"""Contiguous periods of the booked run past the end of the books (each refused
+``not_contiguous``) after which the books go on from the first of them: a real period
+was lost (a monitor stalled past the plant's kept history), and without this every later
+period was refused until the monitor restarted. The time between is a gap, booked and
+an ERROR. A forger could force one only with as many contiguous periods within the
+monitor's stamp window, each refused first, the books contested while it is discovered."""
 AREA_REL = 1e-9
 """Relative slack on the film's area: the plant's switched area is a time mean of
 panel areas whose sum rounds (its 1e-16 relative error, with a margin)."""
@@ -124,6 +131,7 @@ class PowerMonitor:
         self._following: Optional[str] = None       # the run whose periods this process books
         self.contested = ""                         # why the books are contested now, or ""
         self.announcement = Announcement()          # the plant's, on sail_description
+        self._after_gap: list = []   # contiguous periods past the books' end (_after_a_loss)
 
     # -- the plant's announcement and the writers ----------------------------------
     def on_description(self, run_id: str, control_period_s: float,
@@ -202,7 +210,43 @@ class PowerMonitor:
             return Booking("held")
         why = self._implausible(session, start_ns, period_s, switched_area_m2)
         if why is not None:
-            return self._refused(why, wall_ns)
+            refused = self._refused(why, wall_ns)
+            if why.reason == "not_contiguous":
+                return self._after_a_loss((start_ns, period_s, switched_area_m2,
+                                           plant_run_id, came_contested), refused, wall_ns)
+            return refused
+        return self._book(start_ns, period_s, switched_area_m2, plant_run_id, wall_ns,
+                          came_contested)
+
+    def _after_a_loss(self, period: tuple, refused: Booking, wall_ns: int) -> Booking:
+        """``period`` (start ns, period s, area, run, came contested), refused ``refused``
+        as not contiguous, is kept with the contiguous ones before it; the
+        :data:`RESYNC_PERIODS`-th in a row books them all, the first after a gap."""
+        chain = self._after_gap
+        last = chain[-1] if chain else None
+        if last is None or last[0] + round(last[1] * NS_PER_S) != period[0] \
+                or last[3] != period[3]:
+            chain = self._after_gap = []
+        chain.append(period)
+        if len(chain) < RESYNC_PERIODS:
+            return refused
+        self._after_gap = []
+        lost_s = (chain[0][0] - self.ledger.integrated_to_ns) / NS_PER_S
+        bookings = [self._book(*p[:4], wall_ns, p[4]) for p in chain]
+        booking = Booking("gap" if any(b.outcome == "gap" for b in bookings) else "refused",
+                          contested=any(b.contested for b in bookings),
+                          warning="; ".join(b.warning for b in bookings if b.warning))
+        booking.errors = [
+            f"{RESYNC_PERIODS} contiguous periods of plant run {period[3]!r} from "
+            f"{chain[0][0] / NS_PER_S:.3f} s, {lost_s:.3f} s past the end of the books: "
+            "a lost period; the books go on from them (each refused not_contiguous "
+            "first, now booked)"] + [e for b in bookings for e in b.errors]
+        return booking
+
+    def _book(self, start_ns: int, period_s: float, switched_area_m2: float,
+              plant_run_id: str, wall_ns: int, came_contested: bool) -> Booking:
+        """Book a plausible period (see :meth:`on_applied`)."""
+        self._after_gap = []
         booking = Booking("booked", contested=bool(self.contested) or came_contested)
         if self.ledger.new_plant_run(plant_run_id):
             booking.errors.append(f"a new plant simulation ({plant_run_id}): the plant "
