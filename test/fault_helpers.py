@@ -4,6 +4,7 @@ nodes and then check what the graph did."""
 
 from __future__ import annotations
 
+import contextlib
 import time
 
 import rclpy
@@ -88,6 +89,22 @@ class FaultGraph:
         wanted = [self.ANNOUNCED_KEYS[n] for n in sorted(names) if n in self.ANNOUNCED_KEYS]
         self.spin_until(lambda: all(self.value(*key) for key in wanted), timeout_s,
                         "the controller and the power monitor to hear the plant's run")
+
+    @contextlib.contextmanager
+    def apart(self, name: str, remap=None):
+        """The scenario's node ``name`` started on its own, beside the graph (its files
+        and ``logs`` in ``run_dir/name``, shown for a failed test), its topics remapped
+        by ``remap``; yields its Graph once it is up, checks it has not died, stops it."""
+        files = write_parameter_files(self.sc, self.run_dir / name)
+        spec = next(s for s in graph_specs(self.sc, files) if s.name == name)
+        spec.remap = dict(spec.remap or {}, **(remap or {}))
+        graph = Graph([spec], log_dir=self.run_dir / name / "logs").start()
+        try:
+            graph.wait_until_up(30.0, probe_node=self.node)
+            yield graph
+            graph.check()
+        finally:
+            graph.stop()
 
     def __exit__(self, *exc):
         self._write_last_statuses()

@@ -11,6 +11,7 @@ import math
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Imu
 
 from graph_helpers import spin_until
 from sail_bringup.launch import NodeSpec
@@ -118,3 +119,44 @@ def test_an_energy_report_before_the_first_clock_is_not_refused(probe, launch):
         raise AssertionError(f"the controller never refused the far report: {status}")
     assert f"{far_s:.9f} s is from the future" in status["refused_last"], status
     assert status["refused_stamp_future"] == "1", status
+
+
+def test_states_and_estimates_before_the_first_clock_are_dropped_not_refused(probe, launch):
+    """A realtime turn at 100x (test_realtime_at_speed, under load): the estimator's
+    estimates reached the controller before the plant's /clock did, and 217 were refused
+    'from the future: simulated time is 0'. Before the first /clock a stamp cannot be
+    judged: such states and estimates are dropped and counted (``before_clock``), not
+    refused. Once the clock is heard, the window holds again."""
+    status = controller_status(probe)
+    launch(NodeSpec("sail_controller", "controller", "controller", parameters={
+        **CONTROLLER.parameters, "attitude_source": "estimate"}), probe_node=probe)
+    reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+    state = probe.create_publisher(SailState, "sail_state", reliable)
+    estimate = probe.create_publisher(Imu, "attitude_estimate", reliable)
+    clock = probe.create_publisher(Clock, "/clock", 10)
+
+    def imu(stamp_s):
+        msg = Imu()
+        msg.header.frame_id = "despun"
+        msg.header.stamp = _state(stamp_s).header.stamp
+        msg.orientation.w = 1.0
+        return msg
+
+    for _ in range(100):
+        state.publish(_state(EARLY_S))
+        estimate.publish(imu(EARLY_S))
+        if spin_until(probe, lambda: int(status.get("before_clock", 0)) >= 2, 0.1):
+            break
+    else:
+        raise AssertionError(f"the early inputs never reached the controller: {status}")
+    assert status["refused_total"] == "0", status
+    far_s = CLOCK_S + PERIOD_S + SKEW_S + 1.0
+    for _ in range(100):
+        clock.publish(Clock(clock=_state(CLOCK_S).header.stamp))
+        spin_until(probe, lambda: False, 0.05)
+        estimate.publish(imu(far_s))
+        if spin_until(probe, lambda: int(status.get("refused_total", 0)) > 0, 0.2):
+            break
+    else:
+        raise AssertionError(f"the controller never refused the far estimate: {status}")
+    assert f"{far_s:.9f} s is from the future" in status["refused_last"], status

@@ -19,8 +19,6 @@ from builtin_interfaces.msg import Time
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from fault_helpers import FaultGraph
-from sail_bringup.launch import Graph
-from sail_bringup.run_scenario import graph_specs, write_parameter_files
 from sail_msgs.action import Reorient
 from sail_msgs.msg import ReflectivityCommand, SailState
 
@@ -325,29 +323,21 @@ def test_a_lossy_command_link_still_completes_with_exact_books(tmp_path):
     # lockstep plant's hold policy covers the lost periods.
     sc = scenario(plant={"lockstep_timeout_s": 0.05})
     with FaultGraph(sc, tmp_path, nodes=("plant", "power_monitor")) as fg:
-        # The controller, started apart with its command topic remapped onto the relay.
-        files = write_parameter_files(fg.sc, tmp_path / "ctl")
-        ctl = next(s for s in graph_specs(fg.sc, files) if s.name == "controller")
-        ctl.remap = {"reflectivity_cmd": "reflectivity_cmd_lossy"}
-        controller = Graph([ctl], log_dir=tmp_path / "logs_ctl").start()
-        try:
-            qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
-            out = fg.node.create_publisher(ReflectivityCommand, "reflectivity_cmd", qos)
-            seen = []
+        qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
+        out = fg.node.create_publisher(ReflectivityCommand, "reflectivity_cmd", qos)
+        seen = []
 
-            def relay(msg):
-                seen.append(msg)
-                if len(seen) % 3:
-                    out.publish(msg)
-            fg.node.create_subscription(ReflectivityCommand, "reflectivity_cmd_lossy",
-                                        relay, qos)
-            controller.wait_until_up(30.0, probe_node=fg.node)
+        def relay(msg):
+            seen.append(msg)
+            if len(seen) % 3:
+                out.publish(msg)
+        fg.node.create_subscription(ReflectivityCommand, "reflectivity_cmd_lossy", relay, qos)
+        # The controller, started apart with its command topic remapped onto the relay.
+        with fg.apart("controller", {"reflectivity_cmd": "reflectivity_cmd_lossy"}):
             result = fg.result(fg.send_goal(), timeout_s=120.0)
             fg.wait_books_settled()
             held = int(fg.value("sail/plant", "periods_by_hold_policy") or 0)
             total = float(fg.value("sail/power_monitor", "energy_j"))
-        finally:
-            controller.stop()
     assert result.error_code == Reorient.Result.NONE, result.error_msg
     assert held > 0                                   # commands really were lost
     # The books are those of what was applied, lost commands or not.

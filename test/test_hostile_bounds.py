@@ -21,8 +21,6 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Header
 
 from fault_helpers import FaultGraph
-from sail_bringup.launch import Graph
-from sail_bringup.run_scenario import graph_specs, write_parameter_files
 from sail_controller.core.goals import Goal
 from sail_core.params import SailParameters
 from sail_dynamics.core.models import make_plant
@@ -118,11 +116,7 @@ def test_a_plant_that_starts_during_a_contest_is_believed_once_it_is_over(tmp_pa
     with FaultGraph(dict(TURN), tmp_path / "late", nodes=("power_monitor", "controller")) as fg:
         neighbour = fg.node.create_publisher(SailDescription, "sail_description",
                                              HOSTILE_WRITER)
-        files = write_parameter_files(fg.sc, tmp_path / "plant")
-        plant = Graph([s for s in graph_specs(fg.sc, files) if s.name == "plant"],
-                      log_dir=tmp_path / "late" / "logs_plant").start()
-        try:
-            plant.wait_until_up(30.0, probe_node=fg.node)
+        with fg.apart("plant"):
             fg.spin_until(lambda: "announced while the books are contested"
                           in (fg.value(monitor, "refused_last") or ""), 20.0,
                           "the monitor to refuse the plant's announcement while contested")
@@ -132,10 +126,7 @@ def test_a_plant_that_starts_during_a_contest_is_believed_once_it_is_over(tmp_pa
             result = fg.result(fg.send_goal())
             fg.wait_books_settled()
             reference = fg.applied_energy_j(W_S)
-            plant.check()
             fg.graph.check()
-        finally:
-            plant.stop()
     assert run == next(iter(fg.applied))[0]
     assert result.error_code == Reorient.Result.NONE, result.error_msg
     # Reference: eq (21) over the plant's own applied reports.

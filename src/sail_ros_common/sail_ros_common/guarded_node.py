@@ -88,6 +88,13 @@ class GuardedNode(Node):
         self._time_source = ValidatedTimeSource(self)
         self._time_source.attach_clock(self.get_clock())
 
+    @property
+    def clock_started(self) -> bool:
+        """Time has begun for this node: it reads the system clock (no ``use_sim_time``),
+        or it has believed a first ``/clock``. Before that its simulated time reads 0
+        and a stamp cannot be judged by it."""
+        return self._time_source._clock_sub is None or self.clock_guard.time_ns is not None
+
     def clock_writers(self) -> list:
         """The nodes writing ``/clock`` (names, sorted, each once: a restarted plant and
         its dead predecessor's lingering endpoint are one) while more than one does, else

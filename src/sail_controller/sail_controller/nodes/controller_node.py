@@ -62,6 +62,7 @@ class ControllerNode(GuardedNode):
         self.last_state = None
         self.states = 0
         self.states_late = 0                 # stale states dropped between goals
+        self.before_clock = 0                # states and estimates before the first /clock
         self._energy_timer = None
         self.diagnostics = Diagnostics(self, "controller", "sail_controller")
         self.create_timer(TICK_S, self._tick_and_report, clock=self.steady)
@@ -209,6 +210,18 @@ class ControllerNode(GuardedNode):
             command_topic: named_writers(self, command_topic)
             if self.count_publishers(command_topic) > 1 else []}, self.wall_ns()))
 
+    def _before_clock(self, exc: Refused) -> bool:
+        """``exc`` refused a stamp ahead of this node's time before any /clock was
+        believed: there was nothing to judge it by (the time reads 0; the plant's /clock
+        and its state come on two topics, matched in either order). Dropped and counted,
+        not refused: a realtime turn at 100x had 217 estimates refused 'from the future'
+        while discovery matched /clock."""
+        if exc.reason != "stamp_future" or self.clock_started:
+            return False
+        self.before_clock += 1
+        self.get_logger().info("waiting for the first /clock", throttle_duration_sec=5.0)
+        return True
+
     def on_state(self, state: SailState) -> None:
         self._check_writers()
         if self.cfg["model_source"] == "plant" and self.description is None:
@@ -224,7 +237,8 @@ class ControllerNode(GuardedNode):
                 # late, not bad, and are dropped.
                 self.states_late += 1
                 return
-            self._refuse(exc, "sail state")
+            if not self._before_clock(exc):
+                self._refuse(exc, "sail state")
             return
         self.states += 1
         if self.states % self.cfg["diagnostics_every"] == 0:
@@ -247,7 +261,8 @@ class ControllerNode(GuardedNode):
                                         cv.vector(msg.angular_velocity))
             actions = self.supervisor.on_estimate(estimate, self.wall_ns())
         except Refused as exc:
-            self._refuse(exc, "attitude estimate")
+            if not self._before_clock(exc):
+                self._refuse(exc, "attitude estimate")
             return
         self._apply(actions)
 
@@ -378,7 +393,7 @@ class ControllerNode(GuardedNode):
             ("last_command_s", f"{max(self.supervisor.processed_ns, 0) / NS:.9f}"),
             ("attitude_source", self.cfg["attitude_source"]),
             ("plant_run_id", self.supervisor.plant_session or ""),
-            ("states_late", self.states_late),
+            ("states_late", self.states_late), ("before_clock", self.before_clock),
             ("estimates_late", self.supervisor.estimates_late),
             *self.supervisor.refusals.key_values()], periodic)
 
