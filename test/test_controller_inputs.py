@@ -83,6 +83,21 @@ def test_a_state_one_period_ahead_of_the_clock_is_taken_and_more_is_refused(prob
     assert outcome(CLOCK_S + PERIOD_S + SKEW_S + 1.0) == "refused"  # beyond the window
 
 
+def refused_once_clocked(probe, status: dict, clock, send) -> None:
+    """Once the controller hears /clock at CLOCK_S, ``send(t_s)`` of an input stamped
+    beyond the window is refused 'from the future' again (the window holds)."""
+    far_s = CLOCK_S + PERIOD_S + SKEW_S + 1.0
+    for _ in range(100):
+        clock.publish(Clock(clock=_state(CLOCK_S).header.stamp))
+        spin_until(probe, lambda: False, 0.05)
+        send(far_s)
+        if spin_until(probe, lambda: int(status.get("refused_total", 0)) > 0, 0.2):
+            break
+    else:
+        raise AssertionError(f"the controller never refused the far input: {status}")
+    assert f"{far_s:.9f} s is from the future" in status["refused_last"], status
+
+
 def test_an_energy_report_before_the_first_clock_is_not_refused(probe, launch):
     """The power monitor's books are kept for late readers, so its reports can reach a
     controller that has not yet heard ``/clock`` (its simulated time reads 0): there is
@@ -108,16 +123,7 @@ def test_an_energy_report_before_the_first_clock_is_not_refused(probe, launch):
     launch(CONTROLLER, probe_node=probe)
     # The same writer's later reports come after it in order: the first refusal heard is
     # of a report after the clock, far beyond the window (not of the early one).
-    far_s = CLOCK_S + PERIOD_S + SKEW_S + 1.0
-    for _ in range(100):
-        clock.publish(Clock(clock=_state(CLOCK_S).header.stamp))
-        spin_until(probe, lambda: False, 0.05)
-        energy.publish(report(far_s))
-        if spin_until(probe, lambda: int(status.get("refused_total", 0)) > 0, 0.2):
-            break
-    else:
-        raise AssertionError(f"the controller never refused the far report: {status}")
-    assert f"{far_s:.9f} s is from the future" in status["refused_last"], status
+    refused_once_clocked(probe, status, clock, lambda t_s: energy.publish(report(t_s)))
     assert status["refused_stamp_future"] == "1", status
 
 
@@ -150,13 +156,4 @@ def test_states_and_estimates_before_the_first_clock_are_dropped_not_refused(pro
     else:
         raise AssertionError(f"the early inputs never reached the controller: {status}")
     assert status["refused_total"] == "0", status
-    far_s = CLOCK_S + PERIOD_S + SKEW_S + 1.0
-    for _ in range(100):
-        clock.publish(Clock(clock=_state(CLOCK_S).header.stamp))
-        spin_until(probe, lambda: False, 0.05)
-        estimate.publish(imu(far_s))
-        if spin_until(probe, lambda: int(status.get("refused_total", 0)) > 0, 0.2):
-            break
-    else:
-        raise AssertionError(f"the controller never refused the far estimate: {status}")
-    assert f"{far_s:.9f} s is from the future" in status["refused_last"], status
+    refused_once_clocked(probe, status, clock, lambda t_s: estimate.publish(imu(t_s)))
