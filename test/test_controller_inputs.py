@@ -61,17 +61,19 @@ def test_a_state_one_period_ahead_of_the_clock_is_taken_and_more_is_refused(prob
     launch(CONTROLLER, probe_node=probe)
 
     def counts():
-        return int(status.get("states", 0)), int(status.get("refused_stamp_future", 0))
+        return tuple(int(status.get(k, 0))
+                     for k in ("states", "refused_stamp_future", "before_clock"))
 
     def outcome(stamp_s):
         """Publish one state and spin until the controller has taken or refused it."""
         before = counts()
         states.publish(_state(stamp_s))
         assert spin_until(probe, lambda: counts() != before, 10.0), status
-        return "taken" if counts()[0] > before[0] else "refused"
+        return ("taken", "refused", "before the clock")[
+            [a > b for a, b in zip(counts(), before)].index(True)]
 
-    # Until the controller has the clock, a state at the clock's instant is refused as
-    # from the future (its clock reads 0); then it is taken.
+    # Until the controller has the clock, a state at the clock's instant is dropped (its
+    # clock reads 0: nothing to judge the stamp by); then it is taken.
     for _ in range(100):
         clock.publish(Clock(clock=_state(CLOCK_S).header.stamp))
         spin_until(probe, lambda: False, 0.05)
