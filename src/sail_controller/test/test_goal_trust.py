@@ -210,3 +210,17 @@ def test_the_plants_announcement_is_believed_as_the_power_monitor_believes_it():
     gate.reread()
     assert not gate.reread_due("")
 
+
+
+def test_a_plant_whose_period_or_sail_differs_is_an_error_while_it_does():
+    sup = supervisor()
+    own = sup.params
+    other = dataclasses.replace(own, film_radius_m=20.0)
+    lines = sup.on_plant_description("run-a", 2.0, other, own, ["film_radius_m"], True)
+    assert lines == [
+        "the plant's control period is 2.0 s, the controller's control_period_s 1.0 s",
+        "the controller's model of the sail differs from the plant's: film_radius_m = "
+        f"{own.film_radius_m!r} here, 20.0 at the plant (the plant's is used)"]
+    assert sup.params == other and sup.status(0)[0] == Level.ERROR
+    assert sup.on_plant_description("run-a", 1.0, other, other, ["film_radius_m"], True) == []
+    assert sup.status(0)[0] == Level.OK

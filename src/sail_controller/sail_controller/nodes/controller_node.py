@@ -160,30 +160,12 @@ class ControllerNode(GuardedNode):
             self._refuse(Refused("out_of_range", str(exc)), "sail description")
             return
         self.description = msg
-        self.supervisor.on_plant_session(msg.plant_run_id)
-        conditions = self.supervisor.conditions
-        conditions.pop("control_period", None)
-        if msg.control_period_s != self.cfg["control_period_s"]:
-            conditions["control_period"] = (
-                f"the plant's control period is {msg.control_period_s!r} s, the controller's "
-                f"control_period_s {self.cfg['control_period_s']!r} s")
-        if self.cfg["model_source"] == "plant":
-            compared = [n for n in MODEL_PARAMETER_NAMES if n in _overridden(self)]
-            self.supervisor.params = plant_params
-        else:
-            compared = list(MODEL_PARAMETER_NAMES)
-        differ = [f"{n} = {getattr(self._configured, n)!r} here, {getattr(plant_params, n)!r} "
-                  "at the plant" for n in compared
-                  if getattr(self._configured, n) != getattr(plant_params, n)]
-        conditions.pop("model", None)
-        if differ:
-            conditions["model"] = ("the controller's model of the sail differs from the "
-                                   "plant's: " + "; ".join(differ)
-                                   + (" (the plant's is used)"
-                                      if self.cfg["model_source"] == "plant" else ""))
-        for message in (conditions.get("control_period"), conditions.get("model")):
-            if message:
-                self.get_logger().error(message)
+        use_plant = self.cfg["model_source"] == "plant"
+        compared = [n for n in MODEL_PARAMETER_NAMES if n in _overridden(self) or not use_plant]
+        for line in self.supervisor.on_plant_description(
+                msg.plant_run_id, msg.control_period_s, plant_params, self._configured,
+                compared, use_plant):
+            self.get_logger().error(line)
         self.publish_diagnostics()
 
     def _description_contest(self) -> str:

@@ -203,6 +203,33 @@ class GoalSupervisor:
         self._waiting_state = None
         return out
 
+    def on_plant_description(self, run_id: str, control_period_s: float,
+                             plant_params: SailParameters, configured: SailParameters,
+                             compared, use_plant: bool) -> list:
+        """The plant's (believed) ``sail_description``: its run, control period and sail
+        ``plant_params``, planned with if ``use_plant`` (the node's ``model_source:
+        plant``); the parameters named in ``compared`` are compared with the controller's
+        ``configured`` ones. A period or a model that differs is an ERROR condition while
+        it lasts; returns its lines to log."""
+        self.on_plant_session(run_id)
+        conditions = self.conditions
+        conditions.pop("control_period", None)
+        if control_period_s != self.settings.control_period_s:
+            conditions["control_period"] = (
+                f"the plant's control period is {control_period_s!r} s, the controller's "
+                f"control_period_s {self.settings.control_period_s!r} s")
+        if use_plant:
+            self.params = plant_params
+        differ = [f"{n} = {getattr(configured, n)!r} here, {getattr(plant_params, n)!r} "
+                  "at the plant" for n in compared
+                  if getattr(configured, n) != getattr(plant_params, n)]
+        conditions.pop("model", None)
+        if differ:
+            conditions["model"] = ("the controller's model of the sail differs from the "
+                                   "plant's: " + "; ".join(differ)
+                                   + (" (the plant's is used)" if use_plant else ""))
+        return [m for m in (conditions.get("control_period"), conditions.get("model")) if m]
+
     def on_plant_session(self, run_id: str) -> None:
         """The plant announced its simulation ``run_id`` (new at every plant start)."""
         if run_id != self.plant_session:
