@@ -11,7 +11,7 @@ import math
 
 import pytest
 
-from goal_harness import AT_SUN, PARAMS, SETTINGS, TO_SUN, S, run_states, supervisor
+from goal_harness import AT_SUN, PARAMS, SETTINGS, TILTED, TO_SUN, S, run_states, supervisor
 from sail_controller.core.reorient_action import ErrorCode
 from sail_controller.supervision.goal_supervisor import BOOKS_CONTESTED, GoalSupervisor
 from sail_core.refusals import Refused
@@ -159,3 +159,28 @@ def test_a_goal_takes_energy_only_from_reports_of_its_own_plant_run(books_run):
     else:
         assert result.error_code == ErrorCode.NO_ENERGY, result.error_msg
         assert math.isnan(result.energy_j)
+
+
+def test_reports_no_goal_needs_are_forgotten_and_a_long_goal_keeps_its_own():
+    """The 10^5-period soak: the controller grew 35 MB, ~16 MB of it every energy report
+    kept (up to 10^5). Between goals only the newest RECENT are kept; a goal keeps the
+    reports of its own periods however many, and its energy is exact."""
+    from sail_controller.core.energy import ReportedEnergy
+
+    recent = ReportedEnergy.RECENT
+    sup = announced()
+    for k in range(1, 3 * recent):                    # idle: 1 J a period
+        sup.on_energy(k * S, float(k), 1.0, k * S, BOOKS)
+    assert len(sup.energy) == recent
+    first = 3 * recent
+    sup.start_goal("g", TO_SUN, first * S)
+    periods = recent + 500
+    for k in range(first, first + periods):
+        sup.on_state(k * S, TILTED, k * S)
+        sup.on_energy(k * S, float(k), 1.0, k * S, BOOKS)
+    assert len(sup.energy) == periods                  # its own reports, all of them
+    end = first + periods
+    sup.on_state(end * S, AT_SUN, end * S)             # arrived
+    (_, result), = sup.on_energy(end * S, float(end), 1.0, end * S, BOOKS).results
+    # Reference: 1 J in each of the goal's periods, [first, end) s.
+    assert (result.error_code, result.energy_j) == (ErrorCode.NONE, float(periods))

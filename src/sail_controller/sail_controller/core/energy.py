@@ -208,9 +208,16 @@ class ReportedEnergy:
     A report is stamped at the end of the period it books, so the energy over
     [start, end) is the report at ``end`` less the total at ``start``; that total is the
     first period's report less that period's energy (its power is constant, eq 21).
-    At most ``depth`` reports are kept (the oldest go first): memory stays bounded, and a
-    goal still finds the reports of its own periods.
+    At most ``depth`` reports are kept (the oldest go first), and beyond the newest
+    :attr:`RECENT` only those a goal still needs (:meth:`forget_before`): memory stays
+    flat between goals, and a goal finds the reports of its own periods.
     """
+
+    RECENT = 5000
+    """Reports kept whatever their stamps (a replay of the monitor's kept history, 5000
+    periods, is still told from a second writer's): ~0.8 MB. Kept beyond them before
+    this: every report up to ``depth`` = 10^5, ~16 MB, the controller's growth over a
+    10^5-period soak."""
 
     def __init__(self, period_ns: int, depth: int = 100_000):
         self.period_ns = int(period_ns)
@@ -238,6 +245,20 @@ class ReportedEnergy:
         while len(self._by_stamp) > self.depth:
             del self._by_stamp[next(iter(self._by_stamp))]
         return True
+
+    def __len__(self) -> int:
+        return len(self._by_stamp)
+
+    def forget_before(self, floor_ns: "int | None") -> None:
+        """Drop the earliest-come reports beyond the newest :attr:`RECENT` while they are
+        stamped before ``floor_ns`` (None: no goal needs any: all of them). Reports come
+        nearly in stamp order, so the first one kept stops the scan."""
+        by_stamp = self._by_stamp
+        while len(by_stamp) > self.RECENT:
+            oldest = next(iter(by_stamp))
+            if floor_ns is not None and oldest >= floor_ns:
+                return
+            del by_stamp[oldest]
 
     def latest_ns(self, default: int) -> int:
         """The newest report's stamp, ns, or ``default`` if there is none (kept as reports

@@ -294,7 +294,9 @@ class GoalSupervisor:
                 del self._reports[next(iter(self._reports))]
             reports = self._reports[session] = ReportedEnergy(self.period_ns)
         out = Actions()
-        if not reports.add(stamp_ns, energy_j, power_w, plant_run):
+        added = reports.add(stamp_ns, energy_j, power_w, plant_run)
+        reports.forget_before(self._reports_needed_from_ns())
+        if not added:
             contested, why = True, (f"two different energy reports for {stamp_ns / NS:.3f} s "
                                     f"in books session {session!r}: a second writer on energy")
         else:
@@ -311,6 +313,15 @@ class GoalSupervisor:
             self.conditions.pop(BOOKS_CONTESTED, None)
         self._finish_ready(wall_ns, out)
         return out
+
+    def _reports_needed_from_ns(self) -> "int | None":
+        """The earliest stamp a goal may still need a report of: the start of the active
+        goal's periods and of each ended one awaiting its energy (None: no goal needs
+        any; one not started yet starts at a state to come, after the recent ones)."""
+        starts = [g.energy_window[0] for g in self._ending]
+        if self._active is not None and self._active.start_ns is not None:
+            starts.append(self._active.start_ns)
+        return min(starts, default=None)
 
     def _books_contested(self, message: str, stamp_ns: int, wall_ns: int,
                          out: Actions) -> None:
