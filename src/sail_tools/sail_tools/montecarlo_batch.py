@@ -1,7 +1,8 @@
 """A Monte Carlo campaign's cases flown together on the batch core: the 3-D model's
 dispersed sails stepped as one batch (:class:`sail_dynamics.core.multibody_batch.DispersedBatch`)
 and the closed-loop law deciding for all of them at once
-(``ClosedLoopTurn.decide_batch``).
+(``ClosedLoopTurn.decide_batch``, which keeps each case's torque estimate between
+periods: one law object per group of cases, called with the same cases every period).
 
 It flies what :func:`.campaign.run_case` flies, case by case: the same dispersions
 (:func:`.campaign.dispersed_case`), the same gyro bias and noise (each case's own
@@ -109,7 +110,7 @@ def run_batch(campaign: Campaign, indices) -> list:
         center, uniform = np.zeros(n), np.ones(n, bool)
         finished = np.zeros(n, bool)
         for law, members in groups:
-            d = law.decide_batch(rotation[members], seen_w[members], h[members], sun)
+            d = law.decide_batch(rotation[members], seen_w[members], h[members], sun, t)
             center[members], uniform[members] = d.center_azimuth_rad, d.uniform
             finished[members] = d.done
         ending = ~done & (finished | (t >= MAX_TURN_S))

@@ -85,3 +85,40 @@ def test_the_batch_core_flies_each_case_as_the_case_by_case_loop():
         for key in ("final_error_rad", "final_rate_rad_s"):
             assert row[key] == pytest.approx(alone[key], rel=1e-9, abs=1e-15)
     assert len({row["latency_periods"] for row in batch}) > 1, "the latencies should differ"
+
+
+def test_every_dispersed_case_ends_near_its_own_sails_minimum_time():
+    """Issue 14's finding: with a 3 % braking margin on the model's torque, every sail
+    whose torque over inertia fell short of it passed the target and came back (7 of
+    20 demo cases took 4300-92 000 s). Six cases of a 0.3 rad flywheel turn (seed 2:
+    torque over inertia 0.83 to 1.15 of the model's, latencies 1 to 3) flown by the
+    campaign's batch core. Reference: each case's own sail's minimum-time turn, the
+    closed-form profile planned on its true parameters (sectors.planned_turn, checked
+    against shooting on the plant in test_optimal_references.py), within the issue's
+    3 %."""
+    from sail_controller.core import sectors
+    from sail_controller.core.goals import TARGETS, Goal
+    from sail_dynamics.core.models import make_plant
+    from sail_tools.closed_loop import starting_observation
+    from sail_tools.montecarlo_batch import run_batch
+
+    campaign = montecarlo.Campaign(
+        "multibody", True, {"target_type": int(Target.TURN_ANGLE),
+                            "strategy": int(Strategy.MINIMUM_TIME),
+                            "target_turn_angle_rad": 0.3, "sector_angle_rad": math.pi},
+        1.0, {}, 1e-3, 1e-5, seed=2)
+    nominal = SailParameters()
+    shortfalls = []
+    for row in run_batch(campaign, range(6)):
+        sail = montecarlo.case_sail(montecarlo.dispersed_case(campaign, row["case"]), nominal)
+        shortfalls.append((sail.reflectivity_high - sail.reflectivity_low)
+                          / (nominal.reflectivity_high - nominal.reflectivity_low)
+                          * nominal.sail_inertia_kg_m2 / sail.sail_inertia_kg_m2)
+        start = starting_observation(make_plant("multibody", sail, True))
+        goal = Goal(**campaign.goal)
+        target = TARGETS[Target.TURN_ANGLE](goal, start, sail).axis_inertial
+        best_s = sectors.planned_turn(sail, start, target, math.pi,
+                                      Strategy.MINIMUM_TIME).estimated_time_s
+        assert row["success"], row
+        assert row["time_s"] == pytest.approx(best_s, rel=0.03), (row, shortfalls[-1])
+    assert min(shortfalls) < 0.9 < 1.1 < max(shortfalls), shortfalls

@@ -7,8 +7,10 @@ integrates the plant (eq 7 for the paper's model) period by period and bisects t
 switch instant until the sail stops on the target; the profile never integrates the
 plant, it inverts C(x) = integral g cos^n(theta(s)) ds in closed form."""
 
+import dataclasses
 import math
 
+import numpy as np
 import pytest
 
 from sail_controller.core import goals, sectors
@@ -17,6 +19,7 @@ from sail_core.params import SailParameters
 from sail_core.pattern import ReflectivityPattern
 from sail_dynamics.core import optimal
 from sail_dynamics.core.models import make_plant
+from sail_tools.campaign import RATE_NOISE_SIGMA_RAD_S, _DispersedPlant
 from sail_tools.closed_loop import fly_goal
 
 PARAMS = SailParameters()
@@ -116,3 +119,40 @@ def test_least_time_in_budget_keeps_to_the_budget_near_the_plan():
     assert got.done and got.final_error_rad <= 1e-3 and got.final_rate_rad_s <= 1e-5
     assert got.energy_j <= budget
     assert got.time_s == pytest.approx(plan.estimated_time_s, rel=LAW_VS_OPTIMUM_REL)
+
+
+# A demo sail 22 % weaker than the controller's model (issue 14's campaign found
+# every sail short of the braking margin, 0.97, took 4300-92 000 s against 3268 s).
+WEAK_SAIL = SailParameters.from_mapping({
+    **{key: 1.1 * getattr(PARAMS, key) for key in (
+        "inertia_spin_kg_m2", "inertia_transverse_kg_m2", "sail_inertia_kg_m2")},
+    "reflectivity_low": PARAMS.reflectivity_low + 0.1})
+
+
+def test_demo_on_a_weaker_sail_than_the_model_stops_within_3_percent_of_its_optimum():
+    """The demo's goal (3-D model, flywheel, 1 rad, lambda = pi) flown by the controller
+    that keeps the nominal model on a sail with 10 % more inertia and a contrast of 0.6
+    against 0.7 (torque over inertia 0.78 of the model's), its commands 3 periods late,
+    its rates through the campaign's gyro (bias and white noise). Reference: the
+    minimum-time turn of that sail shot on its own plant (optimal.minimum_time_turn),
+    within the issue's 3 %. Before the law estimated the torque, it was 1.18 rad off
+    the target after twice that time (without latency and noise it took 98 313 s)."""
+    weak = make_plant("multibody", WEAK_SAIL, True)
+    state = weak.initial_state()
+    film = weak.film_shape(state, ReflectivityPattern.uniform(WEAK_SAIL.reflectivity_high))[1]
+    goal = goals.Goal(Target.TURN_ANGLE, Strategy.MINIMUM_TIME, target_turn_angle_rad=1.0,
+                      sector_angle_rad=math.pi)
+    target = goals.TARGETS[Target.TURN_ANGLE](goal, weak.observe(state, 0.0, film),
+                                              WEAK_SAIL).axis_inertial
+    ref = optimal.minimum_time_turn(weak, target, math.pi)
+    noise, bias = np.random.default_rng(14), np.array([1e-7, -1e-7, 0.0])
+
+    def gyro(obs):
+        rate = np.asarray(obs.omega_despun_rad_s, float) + bias
+        rate[:2] += noise.normal(0.0, RATE_NOISE_SIGMA_RAD_S, 2)
+        return dataclasses.replace(obs, omega_despun_rad_s=rate)
+
+    got = fly_goal(_DispersedPlant(weak, PARAMS), goal, 1.0, controller_params=PARAMS,
+                   latency_periods=3, sense=gyro, max_turn_s=2.0 * ref.time_s)
+    assert got.done and got.final_error_rad <= 2e-3 and got.final_rate_rad_s <= 2e-5
+    assert got.time_s == pytest.approx(ref.time_s, rel=LAW_VS_OPTIMUM_REL)

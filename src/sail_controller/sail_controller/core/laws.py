@@ -23,6 +23,10 @@ The laws
 ``Strategy.PAPER_OPEN_LOOP`` takes the first or the second by whether the flywheel is on
 board; ``CLOSED_LOOP``, ``MINIMUM_TIME``, ``MINIMUM_ENERGY`` and
 ``LEAST_TIME_IN_BUDGET`` the third, with the plan of their aim.
+
+This file is long because the closed loop decides for one goal (``decide``) and for a
+campaign's N cases (``decide_batch``) with the same operations, and the two must be read
+side by side (src/sail_tools/test/test_batch_law.py holds them equal).
 """
 
 from __future__ import annotations
@@ -44,13 +48,15 @@ from .model import SUN_EXPONENT, torque_at_normal_n_m, transverse_inertia_kg_m2
 from .profile import COS_FLOOR, Arc, braking_speed_rad_s
 from .reorient_action import ErrorCode, GoalError, Phase, Strategy
 from .sectors import spin_momentum_n_m_s
+from .torque_estimate import HOLD_PERIODS, TorqueRatioEstimate
 
 AXIS_MIN_NORM = 1e-12
 """|z x z_target| below this: the target is the present axis or its opposite."""
 
 BRAKING_MARGIN = 0.97
-"""The closed loop brakes as if the sector gave this fraction of the model's torque: the
-3-D film's torque ripples with the panels, and a real sail is not its model."""
+"""The closed loop brakes as if the sector gave this fraction of the torque it estimates
+(:mod:`.torque_estimate`): the 3-D film's torque ripples with the panels, the estimate
+has noise, and a command may reach the film a few periods late."""
 
 
 @dataclass(frozen=True)
@@ -233,23 +239,33 @@ class ClosedLoopTurn:
 
     The braking speed is the energy integral of the torque along the arc to the target
     (:func:`.profile.braking_speed_rad_s`: its cos^n fall-off with the sun angle
-    included), at ``braking_margin`` of the model's torque. The cruise rate is the
+    included), at ``braking_margin`` of the torque the sail is seen to give: the
+    model's times the ratio rho that :class:`.torque_estimate.TorqueRatioEstimate`
+    takes from the rate changes of the periods the sector was held (1 until it has
+    seen any; bounded), so that a sail weaker than its model still stops on the
+    target instead of passing it. The cruise rate is the
     plan's (:func:`.sectors.planned_turn`): the peak rate (unlimited but for
     ``max_sail_rate_rad_s``) for MINIMUM_TIME, the slowest that meets the allowance for
     MINIMUM_ENERGY, the fastest the budget pays for for LEAST_TIME_IN_BUDGET. The
     torque, which can only lie in the film plane, is commanded along the film-plane part
-    of H_d - H at full sector while that part exceeds one period's impulse at the
-    present sun angle; else the film is left uniform (coast, no power). For a free body
+    of H_d - H at full sector while that part exceeds one period's impulse (rho times
+    the model's) at the present sun angle; else the film is left uniform (coast, no
+    power). For a free body
     this flies bang-coast-bang onto the braking curve; for the spinning body without
     flywheel (h >> I_t omega_t) it steers the momentum and the axis precesses after it.
     Done when e <= ``arrive_tol_rad`` and |omega_t| <= ``rate_tol_rad_s``.
+
+    The law keeps the estimate between periods: :meth:`decide` must see each period's
+    observation once, in order (the controller calls it once per new state), and
+    :meth:`decide_batch` the same N cases every period.
     """
 
     def __init__(self, params: SailParameters, target_axis_inertial, sector_angle_rad: float,
                  control_period_s: float, arrive_tol_rad: float = 1e-3,
                  rate_tol_rad_s: float = 1e-5, cruise_rate_rad_s: float = math.inf,
                  model: str = "multibody", has_flywheel: bool = False,
-                 braking_margin: float = BRAKING_MARGIN):
+                 braking_margin: float = BRAKING_MARGIN,
+                 estimate_hold_periods: int = HOLD_PERIODS):
         t = np.asarray(target_axis_inertial, dtype=float)
         n = float(np.linalg.norm(t))
         if not (math.isfinite(n) and n > 0.0):
@@ -266,7 +282,12 @@ class ClosedLoopTurn:
         self.torque_n_m = torque_at_normal_n_m(params, sector_angle_rad, model)
         self.exponent = SUN_EXPONENT[model]
         self.braking_gain_rad_s2 = braking_margin * self.torque_n_m / self.inertia_kg_m2
+        """The braking gain of the model's sail, rad/s^2; the law brakes on rho times it."""
         self.uniform = ReflectivityPattern.uniform(params.reflectivity_high)
+        self.estimate_hold_periods = estimate_hold_periods
+        self.estimate = TorqueRatioEstimate(1, self.torque_n_m, control_period_s,
+                                            estimate_hold_periods)
+        self._batch_estimate: Optional[TorqueRatioEstimate] = None
 
     def decide(self, obs: SailObservation) -> Decision:
         z, target = obs.spin_axis, self.target_axis_inertial
@@ -275,9 +296,14 @@ class ClosedLoopTurn:
         inertia_kg_m2 = self.inertia_kg_m2
         h_n_m_s = spin_momentum_n_m_s(obs)
         uniform = self.uniform
+        momentum_n_m_s = h_n_m_s * z + inertia_kg_m2 * omega_t_rad_s
+        cos_n = max(obs.cos_sun_angle, COS_FLOOR) ** self.exponent
+        ratio = float(self.estimate.observe(obs.time_s, momentum_n_m_s[None],
+                                            np.array([cos_n]))[0])
 
         if error_rad <= self.arrive_tol_rad \
                 and np.linalg.norm(omega_t_rad_s) <= self.rate_tol_rad_s:
+            self.estimate.commanded(np.zeros((1, 3)))
             return Decision(uniform, Phase.HOLD, error_rad, True)
 
         axis = np.cross(z, target)
@@ -287,32 +313,50 @@ class ClosedLoopTurn:
         to_go = Arc.from_end(target, z, obs.sun_direction_inertial, self.exponent)
         ahead_rad = max(error_rad - max(closing_rad_s, 0.0) * self.control_period_s, 0.0)
         speed_rad_s = min(self.cruise_rate_rad_s, float(braking_speed_rad_s(
-            to_go, self.braking_gain_rad_s2, ahead_rad)))
+            to_go, ratio * self.braking_gain_rad_s2, ahead_rad)))
 
-        momentum_n_m_s = h_n_m_s * z + inertia_kg_m2 * omega_t_rad_s
         wanted_n_m_s = h_n_m_s * target + inertia_kg_m2 * speed_rad_s * e_hat
         error_n_m_s = wanted_n_m_s - momentum_n_m_s
         in_plane_n_m_s = error_n_m_s - np.dot(error_n_m_s, z) * z
-        cos_now = max(obs.cos_sun_angle, COS_FLOOR)
-        impulse_n_m_s = self.torque_n_m * cos_now ** self.exponent * self.control_period_s
-        if np.linalg.norm(in_plane_n_m_s) <= impulse_n_m_s:
+        impulse_n_m_s = ratio * self.torque_n_m * cos_n * self.control_period_s
+        in_plane_norm = float(np.linalg.norm(in_plane_n_m_s))
+        if in_plane_norm <= impulse_n_m_s:
+            self.estimate.commanded(np.zeros((1, 3)))
             return Decision(uniform, Phase.COAST, error_rad)
         phase = Phase.ACCELERATE if np.dot(in_plane_n_m_s, e_hat) >= 0.0 else Phase.BRAKE
-        return Decision(pattern_for_torque(in_plane_n_m_s, obs, self.sector_angle_rad,
-                                           self.params), phase, error_rad)
+        pattern = pattern_for_torque(in_plane_n_m_s, obs, self.sector_angle_rad, self.params)
+        self.estimate.commanded(np.zeros((1, 3)) if pattern.is_uniform
+                                else (in_plane_n_m_s / in_plane_norm)[None])
+        return Decision(pattern, phase, error_rad)
 
     def decide_batch(self, rotation, omega_despun_rad_s, spin_momentum_n_m_s,
-                     sun_direction_inertial) -> DecisionBatch:
+                     sun_direction_inertial, time_s) -> DecisionBatch:
         """:meth:`decide` for N cases of one campaign at once, the same operations on
         arrays: ``rotation`` (N, 3, 3) N -> I, ``omega_despun_rad_s`` (N, 3),
         ``spin_momentum_n_m_s`` (N,) (h, :func:`.sectors.spin_momentum_n_m_s`), the sun
-        (3,) in I. Row sums stand for the single case's BLAS dots, so a value may
-        differ in its last bits (src/sail_tools/test/test_batch_law.py: equal to
-        1e-12 over flown turns)."""
+        (3,) in I, ``time_s`` the time of the observations, s (scalar or (N,)). Each
+        case has its own torque estimate, kept by this law between calls: the same N
+        cases, in the same order, every period (a different N raises ValueError).
+        Row sums stand for the single case's BLAS dots, so a value may differ in its
+        last bits (src/sail_tools/test/test_batch_law.py: equal to 1e-12 over flown
+        turns)."""
         z = rotation[:, :, 2]
+        n = z.shape[0]
+        if self._batch_estimate is None:
+            self._batch_estimate = TorqueRatioEstimate(n, self.torque_n_m,
+                                                       self.control_period_s,
+                                                       self.estimate_hold_periods)
+        elif self._batch_estimate.cases != n:
+            raise ValueError(f"rotation holds {n} cases: this law's batch has "
+                             f"{self._batch_estimate.cases}")
         target = self.target_axis_inertial
         error_rad = attitude.angle_between(z, np.broadcast_to(target, z.shape))
         omega_t = np.einsum("nij,nj->ni", rotation, omega_despun_rad_s)
+        h = np.asarray(spin_momentum_n_m_s, dtype=float)[:, None]
+        momentum_n_m_s = h * z + self.inertia_kg_m2 * omega_t
+        cos_n = np.maximum(z @ np.asarray(sun_direction_inertial, float),
+                           COS_FLOOR) ** self.exponent
+        ratio = self._batch_estimate.observe(time_s, momentum_n_m_s, cos_n)
         done = (error_rad <= self.arrive_tol_rad) \
             & (np.linalg.norm(omega_t, axis=1) <= self.rate_tol_rad_s)
         axis = np.cross(z, target)
@@ -325,16 +369,17 @@ class ClosedLoopTurn:
                              self.exponent)
         ahead = np.maximum(error_rad - np.maximum(closing, 0.0) * self.control_period_s, 0.0)
         speed = np.minimum(self.cruise_rate_rad_s, braking_speed_rad_s(
-            to_go, self.braking_gain_rad_s2, ahead))
-        h = np.asarray(spin_momentum_n_m_s, dtype=float)[:, None]
+            to_go, ratio * self.braking_gain_rad_s2, ahead))
         error_n_m_s = (h * target + self.inertia_kg_m2 * speed[:, None] * e_hat
-                       - (h * z + self.inertia_kg_m2 * omega_t))
+                       - momentum_n_m_s)
         in_plane = error_n_m_s - np.sum(error_n_m_s * z, axis=1)[:, None] * z
-        cos_now = np.maximum(z @ np.asarray(sun_direction_inertial, float), COS_FLOOR)
-        impulse = self.torque_n_m * cos_now ** self.exponent * self.control_period_s
+        impulse = ratio * self.torque_n_m * cos_n * self.control_period_s
         despun = np.einsum("nji,nj->ni", rotation, in_plane)
         flat = np.hypot(despun[:, 0], despun[:, 1]) == 0.0
-        uniform = done | (np.linalg.norm(in_plane, axis=1) <= impulse) | flat
+        in_plane_norm = np.linalg.norm(in_plane, axis=1)
+        uniform = done | (in_plane_norm <= impulse) | flat
+        self._batch_estimate.commanded(np.where(
+            uniform[:, None], 0.0, in_plane / np.where(uniform, 1.0, in_plane_norm)[:, None]))
         # sector_center_for_torque_azimuth, on arrays: remainder(azimuth + pi/2, 2 pi).
         shifted = np.arctan2(despun[:, 1], despun[:, 0]) + 0.5 * math.pi
         center = shifted - 2.0 * math.pi * np.round(shifted / (2.0 * math.pi))
