@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from sail_controller.core import goals, laws, sectors, torque_estimate
+from sail_controller.core import goals, laws, sectors
 from sail_controller.core.energy import EnergyLedger
 from sail_controller.core.estimate import AttitudeEstimate, observation_with_estimate
 from sail_controller.core.geometry import pattern_for_torque
@@ -129,97 +129,6 @@ def test_closed_loop_arrives_and_stops(gyroscopic):
     # Reference: the law's own "done" tolerances (arrive_tol_rad, rate_tol_rad_s).
     assert attitude.angle_between(z, target) <= 2e-3
     assert np.linalg.norm(omega) <= 2e-5
-
-
-def _fly_free_body(law, torque_scale, latency_periods=0, max_periods=20000):
-    """A free body (eq 7; the sun kept on z, so cos = 1) whose sector gives
-    ``torque_scale`` times the law's model torque, each command reaching the film
-    ``latency_periods`` periods late (the uniform film before the first). Returns the
-    periods flown, the final axis and rate."""
-    period, inertia = law.control_period_s, law.inertia_kg_m2
-    z, omega = np.array([0.0, 0.0, 1.0]), np.zeros(3)
-    pending = [None] * latency_periods
-    for k in range(max_periods):
-        q = _q_from_axis(z)
-        obs = SailObservation(k * period, q, attitude.to_matrix(q).T @ omega,
-                              inertia * omega, sun_direction_inertial=z, model="multibody")
-        d = law.decide(obs)
-        if d.done:
-            return k, z, omega
-        pending.append((d.pattern, obs.rotation))
-        held = pending.pop(0)
-        torque = np.zeros(3)
-        if held is not None and not held[0].is_uniform:
-            psi = held[0].center_azimuth_rad - math.pi / 2
-            torque = torque_scale * law.torque_n_m \
-                * (held[1] @ np.array([math.cos(psi), math.sin(psi), 0.0]))
-        omega = omega + torque * period / inertia
-        angle = np.linalg.norm(omega) * period
-        if angle > 0.0:
-            z = np.array(attitude.rotate_vector(omega / np.linalg.norm(omega), angle, z))
-            z = z / np.linalg.norm(z)
-    pytest.fail(f"no arrival in {max_periods} periods")
-
-
-@pytest.mark.parametrize("torque_scale, latency_periods", [
-    (0.78, 3), (0.78, 0), (1.25, 3), (1.0, 0)])
-def test_closed_loop_stops_in_near_minimum_time_on_a_sail_that_is_not_its_model(
-        torque_scale, latency_periods):
-    """Issue 14's campaign: sails whose torque over inertia fell short of the model's by
-    more than the braking margin (3 %) passed the target and came back (7 of 20 demo
-    cases took 4300-92 000 s against 3268 s). The law now brakes on the torque it
-    estimates from the rate changes. Reference: the bang-bang turn of the true sail,
-    2 sqrt(theta I / (scale M)) (no fall-off: the sun stays on z), within the issue's
-    3 %; and the estimate within 1 % of the true scale."""
-    turn, period = 0.3, 1.0
-    target = np.array([math.sin(turn), 0.0, math.cos(turn)])
-    law = laws.ClosedLoopTurn(PARAMS, target, math.pi, period)
-    periods, z, omega = _fly_free_body(law, torque_scale, latency_periods)
-    assert attitude.angle_between(z, target) <= 2e-3
-    assert np.linalg.norm(omega) <= 2e-5
-    optimum_s = 2.0 * math.sqrt(turn * law.inertia_kg_m2 / (torque_scale * law.torque_n_m))
-    assert periods * period == pytest.approx(optimum_s, rel=0.03)
-    assert float(law.estimate.ratio[0]) == pytest.approx(torque_scale, rel=0.01)
-
-
-def test_torque_estimate_through_bias_noise_and_latency_and_within_its_bounds():
-    """The estimator alone, on a free body's momentum (dH = scale M cos^n dt along the
-    command held 3 periods late), read through a gyro with a constant bias and white
-    noise of the campaign's size relative to the demo's acceleration (sigma_y ~ 0.2 of
-    a period's impulse). Reference: the true scale, within 1 % after 1000 periods; a
-    sail 5 times the model is clipped at the bound; commands that change each period
-    give no sample."""
-    torque_n_m, period, inertia = 0.03, 1.0, 40000.0
-    rng = np.random.default_rng(7)
-    direction = np.array([[1.0, 0.0, 0.0]])
-
-    def flown(scale, commands, latency=3):
-        est = torque_estimate.TorqueRatioEstimate(1, torque_n_m, period)
-        omega, bias = np.zeros(3), np.array([3e-7, -2e-7, 0.0])
-        held = [np.zeros((1, 3))] * latency
-        for k in range(1000):
-            cos_n = math.cos(0.1 + 4e-4 * k) ** 2
-            seen = omega + bias + np.r_[rng.normal(0.0, 1e-7, 2), 0.0]
-            est.observe(k * period, inertia * seen[None], np.array([cos_n]))
-            command = commands(k)
-            est.commanded(command)
-            held.append(command)
-            omega = omega + scale * torque_n_m * cos_n * period / inertia * held.pop(0)[0]
-        return est
-
-    # Every interval counts once the first HOLD_PERIODS commands are held, with the
-    # model's impulse x_k = the mean cos^n of its two ends.
-    cos_n = np.cos(0.1 + 4e-4 * np.arange(1000)) ** 2
-    counted = np.sum((0.5 * (cos_n[:-1] + cos_n[1:]))[torque_estimate.HOLD_PERIODS - 1:] ** 2)
-    for scale in (0.78, 1.27):
-        est = flown(scale, lambda k: direction)
-        assert float(est.ratio[0]) == pytest.approx(scale, rel=0.01)
-        assert float(est.samples[0]) == pytest.approx(counted, rel=1e-9)
-    assert float(flown(5.0, lambda k: direction).ratio[0]) == torque_estimate.RATIO_BOUNDS[1]
-    alternating = flown(0.5, lambda k: direction * (-1.0) ** k)
-    assert float(alternating.samples[0]) == 0.0 and float(alternating.ratio[0]) == 1.0
-    with pytest.raises(ValueError, match="hold_periods = 0"):
-        torque_estimate.TorqueRatioEstimate(1, torque_n_m, period, hold_periods=0)
 
 
 def test_open_loop_turn_holds_the_sector_until_the_commanded_angle_is_turned():

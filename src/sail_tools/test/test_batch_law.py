@@ -25,13 +25,15 @@ WEAK_SAIL = {**{key: 1.1 * getattr(SailParameters(), key) for key in (
 inertia), so that its torque estimate parts from the nominal sail's."""
 
 
-def _goal(turn_rad):
-    return Goal(Target.TURN_ANGLE, Strategy.MINIMUM_TIME, target_turn_angle_rad=turn_rad,
-                sector_angle_rad=math.pi)
+def _goal(turn_rad, allowance_s=0.0):
+    """Minimum time, or with ``allowance_s`` > 0 minimum energy within it (a coast)."""
+    return Goal(Target.TURN_ANGLE, Strategy.MINIMUM_ENERGY if allowance_s > 0.0
+                else Strategy.MINIMUM_TIME, target_turn_angle_rad=turn_rad,
+                sector_angle_rad=math.pi, time_allowance_s=allowance_s)
 
 
-def flown_turn(model, with_flywheel, turn_rad, periods, sail=None):
-    """The observations of a minimum-time turn flown by the single-case law (1 s
+def flown_turn(model, with_flywheel, turn_rad, periods, sail=None, allowance_s=0.0):
+    """The observations of a turn (:func:`_goal`) flown by the single-case law (1 s
     periods) on the nominal sail or on ``sail`` (parameters of the plant; the
     controller keeps the nominal model), with its decisions."""
     params = SailParameters()
@@ -45,7 +47,7 @@ def flown_turn(model, with_flywheel, turn_rad, periods, sail=None):
     for k in range(periods):
         obs = plant.observe(state, float(k), plant.film_shape(state, safe)[1])
         if law is None:
-            law = plan(_goal(turn_rad), obs, params, 1.0, 1e-3, 1e-5).law
+            law = plan(_goal(turn_rad, allowance_s), obs, params, 1.0, 1e-3, 1e-5).law
         decision = law.decide(obs)
         observations.append(obs)
         decisions.append(decision)
@@ -55,14 +57,16 @@ def flown_turn(model, with_flywheel, turn_rad, periods, sail=None):
     return law, observations, decisions
 
 
-@pytest.mark.parametrize("model, with_flywheel, turn_rad, periods", [
-    ("multibody", True, 1.0, 4000),     # the demo's turn, to its arrival (3268 s; 3688 s)
-    ("paper", False, 0.3, 900),         # eq (7): h = 0, cos^3
+@pytest.mark.parametrize("model, with_flywheel, turn_rad, periods, allowance_s", [
+    ("multibody", True, 1.0, 4000, 0.0),    # the demo's turn, to its arrival (3269 s; 3692 s)
+    ("multibody", True, 0.5, 4000, 3000.0),  # the deadline's: a coast, with its band
+    ("paper", False, 0.3, 900, 0.0),         # eq (7): h = 0, cos^3
 ])
-def test_the_batch_law_decides_as_the_flight_law(model, with_flywheel, turn_rad, periods):
+def test_the_batch_law_decides_as_the_flight_law(model, with_flywheel, turn_rad, periods,
+                                                 allowance_s):
     """Two cases in one batch, the nominal sail and a weaker one, period by period: each
-    row decides as its own single-case law, with its own torque estimate."""
-    flights = [flown_turn(model, with_flywheel, turn_rad, periods, sail)
+    row decides as its own single-case law, with its own torque estimate and coast."""
+    flights = [flown_turn(model, with_flywheel, turn_rad, periods, sail, allowance_s)
                for sail in (None, WEAK_SAIL)]
     for _, _, decisions in flights:
         assert decisions[-1].done, "the turn should arrive and stop"
@@ -71,7 +75,8 @@ def test_the_batch_law_decides_as_the_flight_law(model, with_flywheel, turn_rad,
     ratios = [float(law.estimate.ratio[0]) for law, _, _ in flights]
     assert ratios[1] < 0.9 < ratios[0], f"the estimates should part: {ratios}"
     first = flights[0][1][0]
-    batch_law = plan(_goal(turn_rad), first, SailParameters(), 1.0, 1e-3, 1e-5).law
+    batch_law = plan(_goal(turn_rad, allowance_s), first, SailParameters(), 1.0, 1e-3,
+                     1e-5).law
     length = max(len(obs) for _, obs, _ in flights)
     for k in range(length):
         rows = [obs[min(k, len(obs) - 1)] for _, obs, _ in flights]

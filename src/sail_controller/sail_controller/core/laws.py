@@ -58,6 +58,17 @@ BRAKING_MARGIN = 0.97
 (:mod:`.torque_estimate`): the 3-D film's torque ripples with the panels, the estimate
 has noise, and a command may reach the film a few periods late."""
 
+COAST_BAND_PERIODS = float(HOLD_PERIODS)
+"""A closed loop coasting at its cruise rate starts the sector again only when the
+momentum error exceeds this many periods' impulses; while it holds the sector, and
+once the braking curve is within this many impulses' speed of the cruise rate, one
+impulse. A command reaches the film up to 3 periods late in the campaigns: the ones
+still on their way when the law stops asking land after it and throw the error past
+a one-impulse band, and the law chattered between accelerating and braking through
+the coast (the deadline's 0.5 rad turn at 3 periods of latency: 8.67 MJ against
+2.63 MJ on time). On the braking curve a wider band would let the speed ride above
+the curve into the final approach (+7 % on the paper model's 0.3 rad turn)."""
+
 
 @dataclass(frozen=True)
 class Decision:
@@ -250,7 +261,9 @@ class ClosedLoopTurn:
     torque, which can only lie in the film plane, is commanded along the film-plane part
     of H_d - H at full sector while that part exceeds one period's impulse (rho times
     the model's) at the present sun angle; else the film is left uniform (coast, no
-    power). For a free body
+    power); coasting at the cruise rate, it starts again only when the part exceeds
+    ``coast_band_periods`` impulses (a band that the commands still on their way when
+    the coast began do not cross). For a free body
     this flies bang-coast-bang onto the braking curve; for the spinning body without
     flywheel (h >> I_t omega_t) it steers the momentum and the axis precesses after it.
     Done when e <= ``arrive_tol_rad`` and |omega_t| <= ``rate_tol_rad_s``.
@@ -265,7 +278,8 @@ class ClosedLoopTurn:
                  rate_tol_rad_s: float = 1e-5, cruise_rate_rad_s: float = math.inf,
                  model: str = "multibody", has_flywheel: bool = False,
                  braking_margin: float = BRAKING_MARGIN,
-                 estimate_hold_periods: int = HOLD_PERIODS):
+                 estimate_hold_periods: int = HOLD_PERIODS,
+                 coast_band_periods: float = COAST_BAND_PERIODS):
         t = np.asarray(target_axis_inertial, dtype=float)
         n = float(np.linalg.norm(t))
         if not (math.isfinite(n) and n > 0.0):
@@ -273,6 +287,8 @@ class ClosedLoopTurn:
                              "vector")
         if not 0.0 < braking_margin <= 1.0:
             raise ValueError(f"braking_margin = {braking_margin!r}: must lie in (0, 1]")
+        if not coast_band_periods >= 1.0:
+            raise ValueError(f"coast_band_periods = {coast_band_periods!r}: must be >= 1")
         self.params, self.sector_angle_rad = params, sector_angle_rad
         self.control_period_s = control_period_s
         self.target_axis_inertial = t / n
@@ -287,7 +303,10 @@ class ClosedLoopTurn:
         self.estimate_hold_periods = estimate_hold_periods
         self.estimate = TorqueRatioEstimate(1, self.torque_n_m, control_period_s,
                                             estimate_hold_periods)
+        self.coast_band_periods = float(coast_band_periods)
+        self._coasting = False
         self._batch_estimate: Optional[TorqueRatioEstimate] = None
+        self._batch_coasting: Optional[np.ndarray] = None
 
     def decide(self, obs: SailObservation) -> Decision:
         z, target = obs.spin_axis, self.target_axis_inertial
@@ -312,15 +331,21 @@ class ClosedLoopTurn:
         closing_rad_s = float(np.dot(omega_t_rad_s, e_hat))
         to_go = Arc.from_end(target, z, obs.sun_direction_inertial, self.exponent)
         ahead_rad = max(error_rad - max(closing_rad_s, 0.0) * self.control_period_s, 0.0)
-        speed_rad_s = min(self.cruise_rate_rad_s, float(braking_speed_rad_s(
-            to_go, ratio * self.braking_gain_rad_s2, ahead_rad)))
+        braking_rad_s = float(braking_speed_rad_s(to_go, ratio * self.braking_gain_rad_s2,
+                                                  ahead_rad))
+        speed_rad_s = min(self.cruise_rate_rad_s, braking_rad_s)
 
         wanted_n_m_s = h_n_m_s * target + inertia_kg_m2 * speed_rad_s * e_hat
         error_n_m_s = wanted_n_m_s - momentum_n_m_s
         in_plane_n_m_s = error_n_m_s - np.dot(error_n_m_s, z) * z
         impulse_n_m_s = ratio * self.torque_n_m * cos_n * self.control_period_s
         in_plane_norm = float(np.linalg.norm(in_plane_n_m_s))
-        if in_plane_norm <= impulse_n_m_s:
+        # Cruising: a band's overspeed above the cruise stays below the braking curve.
+        cruising = self.cruise_rate_rad_s + self.coast_band_periods * impulse_n_m_s \
+            / inertia_kg_m2 < braking_rad_s
+        band = self.coast_band_periods if self._coasting and cruising else 1.0
+        self._coasting = in_plane_norm <= band * impulse_n_m_s
+        if self._coasting:
             self.estimate.commanded(np.zeros((1, 3)))
             return Decision(uniform, Phase.COAST, error_rad)
         phase = Phase.ACCELERATE if np.dot(in_plane_n_m_s, e_hat) >= 0.0 else Phase.BRAKE
@@ -346,6 +371,7 @@ class ClosedLoopTurn:
             self._batch_estimate = TorqueRatioEstimate(n, self.torque_n_m,
                                                        self.control_period_s,
                                                        self.estimate_hold_periods)
+            self._batch_coasting = np.zeros(n, bool)
         elif self._batch_estimate.cases != n:
             raise ValueError(f"rotation holds {n} cases: this law's batch has "
                              f"{self._batch_estimate.cases}")
@@ -368,8 +394,8 @@ class ClosedLoopTurn:
         to_go = Arc.from_end(np.broadcast_to(target, z.shape), z, sun_direction_inertial,
                              self.exponent)
         ahead = np.maximum(error_rad - np.maximum(closing, 0.0) * self.control_period_s, 0.0)
-        speed = np.minimum(self.cruise_rate_rad_s, braking_speed_rad_s(
-            to_go, ratio * self.braking_gain_rad_s2, ahead))
+        braking = braking_speed_rad_s(to_go, ratio * self.braking_gain_rad_s2, ahead)
+        speed = np.minimum(self.cruise_rate_rad_s, braking)
         error_n_m_s = (h * target + self.inertia_kg_m2 * speed[:, None] * e_hat
                        - momentum_n_m_s)
         in_plane = error_n_m_s - np.sum(error_n_m_s * z, axis=1)[:, None] * z
@@ -377,14 +403,19 @@ class ClosedLoopTurn:
         despun = np.einsum("nji,nj->ni", rotation, in_plane)
         flat = np.hypot(despun[:, 0], despun[:, 1]) == 0.0
         in_plane_norm = np.linalg.norm(in_plane, axis=1)
-        uniform = done | (in_plane_norm <= impulse) | flat
+        cruising = self.cruise_rate_rad_s + self.coast_band_periods * impulse \
+            / self.inertia_kg_m2 < braking
+        coast = in_plane_norm <= np.where(self._batch_coasting & cruising,
+                                          self.coast_band_periods, 1.0) * impulse
+        self._batch_coasting = coast
+        uniform = done | coast | flat
         self._batch_estimate.commanded(np.where(
             uniform[:, None], 0.0, in_plane / np.where(uniform, 1.0, in_plane_norm)[:, None]))
         # sector_center_for_torque_azimuth, on arrays: remainder(azimuth + pi/2, 2 pi).
         shifted = np.arctan2(despun[:, 1], despun[:, 0]) + 0.5 * math.pi
         center = shifted - 2.0 * math.pi * np.round(shifted / (2.0 * math.pi))
         phase = np.where(done, Phase.HOLD, np.where(
-            np.linalg.norm(in_plane, axis=1) <= impulse, Phase.COAST,
+            coast, Phase.COAST,
             np.where(np.sum(in_plane * e_hat, axis=1) >= 0.0, Phase.ACCELERATE,
                      Phase.BRAKE)))
         return DecisionBatch(center, uniform, phase, error_rad, done)
