@@ -7,6 +7,7 @@ graph is test/test_forged_books.py; here the same arithmetic with exact numbers.
 reports follow test_goal_supervisor.py's: a total booked up to each period's end.
 """
 
+import dataclasses
 import math
 
 import pytest
@@ -14,6 +15,7 @@ import pytest
 from goal_harness import AT_SUN, PARAMS, SETTINGS, TILTED, TO_SUN, S, run_states, supervisor
 from sail_controller.core.reorient_action import ErrorCode
 from sail_controller.supervision.goal_supervisor import BOOKS_CONTESTED, GoalSupervisor
+from sail_core.plausibility import AttitudeContinuity
 from sail_core.refusals import Refused
 from sail_core.status import Level
 
@@ -181,6 +183,25 @@ def test_reports_no_goal_needs_are_forgotten_and_a_long_goal_keeps_its_own():
     assert len(sup.energy) == periods                  # its own reports, all of them
     end = first + periods
     sup.on_state(end * S, AT_SUN, end * S)             # arrived
+    (_, result), = sup.on_energy(end * S, float(end), 1.0, end * S, BOOKS).results
+    # Reference: 1 J in each of the goal's periods, [first, end) s.
+    assert (result.error_code, result.energy_j) == (ErrorCode.NONE, float(periods))
+
+
+def test_a_goal_longer_than_1e5_periods_gets_its_energy():
+    """The 10^5-period soak's one goal ended NO_ENERGY: the controller kept at most 10^5
+    reports, and the goal's first was evicted before its result. The reports kept reach
+    the longest goal (max_goal_duration_s) and the recent ones."""
+    sup = GoalSupervisor(PARAMS, dataclasses.replace(SETTINGS, max_goal_duration_s=2e5))
+    sup.on_books_session(BOOKS)
+    sup.continuity = AttitudeContinuity(floor_rad=math.pi)        # teleporting states
+    first, periods = 10, 100_050
+    sup.start_goal("g", TO_SUN, first * S)
+    sup.on_state(first * S, TILTED, first * S)
+    end = first + periods
+    for k in range(first + 1, end):
+        sup.on_energy(k * S, float(k), 1.0, first * S, BOOKS)
+    sup.on_state(end * S, AT_SUN, end * S)                          # arrived
     (_, result), = sup.on_energy(end * S, float(end), 1.0, end * S, BOOKS).results
     # Reference: 1 J in each of the goal's periods, [first, end) s.
     assert (result.error_code, result.energy_j) == (ErrorCode.NONE, float(periods))

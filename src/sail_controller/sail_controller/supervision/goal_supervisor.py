@@ -65,6 +65,7 @@ hold for its periods, the error and rate of the last observation it used (NaN: u
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from typing import Hashable, Optional
 
@@ -144,6 +145,19 @@ class GoalSupervisor:
         """Change tolerances or timeouts (names of :class:`SupervisorSettings`)."""
         self.settings = dataclasses.replace(self.settings, **values)
         self.estimates.tolerance_ns = round(self.settings.estimate_tolerance_s * NS)
+        for reports in self._reports.values():
+            reports.depth = self._reports_depth()
+
+    def _reports_depth(self) -> int:
+        """Reports kept at most: the longest goal's periods and the recent ones. A fixed
+        10^5 made a goal longer than that end NO_ENERGY (its first report evicted: the
+        10^5-period soak's one goal); what is kept beyond the recent ones is only what a
+        goal needs (:meth:`_reports_needed_from_ns`), ~160 B a report."""
+        longest = self.settings.max_goal_duration_s * NS / self.period_ns
+        return ReportedEnergy.RECENT + (math.ceil(longest) if math.isfinite(longest) else 0)
+
+    def _new_reports(self) -> ReportedEnergy:
+        return ReportedEnergy(self.period_ns, self._reports_depth())
 
     # -- what the node reports ----------------------------------------------------
     @property
@@ -182,7 +196,7 @@ class GoalSupervisor:
     @property
     def energy(self) -> ReportedEnergy:
         """The reports of the announced books session (none before the announcement)."""
-        return self._reports.get(self.books_session) or ReportedEnergy(self.period_ns)
+        return self._reports.get(self.books_session) or self._new_reports()
 
     def energy_between_j(self, start_ns: int, end_ns: int) -> "float | None":
         """Energy booked by the power monitor over [start_ns, end_ns), J (None while a
@@ -275,7 +289,7 @@ class GoalSupervisor:
         ``energy_session``): energy is taken from its reports alone, and totals of
         another session (a monitor restarted without its checkpoint) are dropped."""
         self.books_session = session
-        self._reports = {session: self._reports.get(session, ReportedEnergy(self.period_ns))}
+        self._reports = {session: self._reports.get(session) or self._new_reports()}
 
     def on_energy(self, stamp_ns: int, energy_j: float, power_w: float, wall_ns: int,
                   session: str = "", contested: bool = False, plant_run: str = "") -> Actions:
@@ -292,7 +306,7 @@ class GoalSupervisor:
         if reports is None:
             while len(self._reports) >= SESSIONS_KEPT:
                 del self._reports[next(iter(self._reports))]
-            reports = self._reports[session] = ReportedEnergy(self.period_ns)
+            reports = self._reports[session] = self._new_reports()
         out = Actions()
         added = reports.add(stamp_ns, energy_j, power_w, plant_run)
         reports.forget_before(self._reports_needed_from_ns())
