@@ -15,6 +15,7 @@ from sail_controller.supervision.goal_io import (
     SupervisorSettings,
 )
 from sail_controller.supervision.goal_supervisor import GoalSupervisor
+from sail_core import attitude
 from sail_core.observation import SailObservation, initial_observation
 from sail_core.params import SailParameters
 from sail_core.pattern import ReflectivityPattern
@@ -59,3 +60,13 @@ def supervisor(settings=SETTINGS, teleports: bool = False):
     if teleports:
         sup.continuity = AttitudeContinuity(floor_rad=math.pi)
     return sup
+
+
+def q_from_axis(z):
+    """A quaternion [x, y, z, w] whose z axis is the unit vector z (shortest arc): the
+    laws' tests' free bodies."""
+    z = np.asarray(z, float) / np.linalg.norm(z)
+    axis = np.cross([0.0, 0.0, 1.0], z)
+    if np.linalg.norm(axis) < 1e-15:
+        return np.array([0.0, 0.0, 0.0, 1.0])
+    return attitude.from_axis_angle(axis, math.atan2(np.linalg.norm(axis), z[2]))

@@ -8,21 +8,13 @@ import math
 import numpy as np
 import pytest
 
+from goal_harness import q_from_axis
 from sail_controller.core import laws, torque_estimate
 from sail_core import attitude
 from sail_core.observation import SailObservation
 from sail_core.params import SailParameters
 
 PARAMS = SailParameters()
-
-
-def _q_from_axis(z):
-    """A quaternion [x, y, z, w] whose z axis is the unit vector z (shortest arc)."""
-    z = np.asarray(z, float) / np.linalg.norm(z)
-    axis = np.cross([0.0, 0.0, 1.0], z)
-    if np.linalg.norm(axis) < 1e-15:
-        return np.array([0.0, 0.0, 0.0, 1.0])
-    return attitude.from_axis_angle(axis, math.atan2(np.linalg.norm(axis), z[2]))
 
 
 def _fly_free_body(law, torque_scale, latency_periods=0, max_periods=20000):
@@ -34,7 +26,7 @@ def _fly_free_body(law, torque_scale, latency_periods=0, max_periods=20000):
     z, omega = np.array([0.0, 0.0, 1.0]), np.zeros(3)
     pending = [None] * latency_periods
     for k in range(max_periods):
-        q = _q_from_axis(z)
+        q = q_from_axis(z)
         obs = SailObservation(k * period, q, attitude.to_matrix(q).T @ omega,
                               inertia * omega, sun_direction_inertial=z, model="multibody")
         d = law.decide(obs)

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
+from goal_harness import q_from_axis
 from sail_controller.core import goals, laws, sectors
 from sail_controller.core.energy import EnergyLedger
 from sail_controller.core.estimate import AttitudeEstimate, observation_with_estimate
@@ -22,15 +23,6 @@ from sail_core.params import SailParameters
 PARAMS = SailParameters()
 ROUND_OFF = 1e-15            # a few ulps of numbers of order 1
 AT_REST = SailObservation(0.0, np.array([0.0, 0.0, 0.0, 1.0]), np.zeros(3), np.zeros(3))
-
-
-def _q_from_axis(z):
-    """A quaternion [x, y, z, w] whose z axis is the unit vector z (shortest arc)."""
-    z = np.asarray(z, float) / np.linalg.norm(z)
-    axis = np.cross([0.0, 0.0, 1.0], z)
-    if np.linalg.norm(axis) < 1e-15:
-        return np.array([0.0, 0.0, 0.0, 1.0])
-    return attitude.from_axis_angle(axis, math.atan2(np.linalg.norm(axis), z[2]))
 
 
 def _torque_of(pattern, rot):
@@ -106,7 +98,7 @@ def test_closed_loop_arrives_and_stops(gyroscopic):
     z, omega = np.array([0.0, 0.0, 1.0]), np.zeros(3)
     for k in range(200000):
         momentum = h * z + inertia * omega
-        q = _q_from_axis(z)
+        q = q_from_axis(z)
         obs = SailObservation(k * period, q, attitude.to_matrix(q).T @ omega, momentum,
                               sun_direction_inertial=z, model="multibody")
         d = law.decide(obs)
@@ -139,7 +131,7 @@ def test_open_loop_turn_holds_the_sector_until_the_commanded_angle_is_turned():
     first = law.decide(AT_REST)
     assert (first.phase, first.done, first.remaining_error_rad) == (Phase.ACCELERATE, False, 0.5)
     beyond = attitude.rotate_vector([1.0, 0.0, 0.0], 0.5 + 1e-9, [0.0, 0.0, 1.0])
-    there = SailObservation(1.0, _q_from_axis(beyond), np.zeros(3), np.zeros(3))
+    there = SailObservation(1.0, q_from_axis(beyond), np.zeros(3), np.zeros(3))
     last = law.decide(there)
     assert (last.phase, last.done, last.remaining_error_rad) == (Phase.HOLD, True, 0.0)
     assert last.pattern.is_uniform
