@@ -22,8 +22,9 @@ from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 
 from fault_helpers import FaultGraph
-from sail_controller.core.goals import Goal, plan
+from sail_controller.core.goals import plan
 from sail_controller.core.reorient_action import ErrorCode, GoalError
+from sail_controller.nodes.controller_node import goal_of
 from sail_core.params import SailParameters
 from sail_msgs.action import Reorient
 from sail_msgs.msg import SailState
@@ -73,19 +74,6 @@ def goals(draw):
     msg.target_spin_axis.x, msg.target_spin_axis.y, msg.target_spin_axis.z = axis
     msg.time_allowance.sec, msg.time_allowance.nanosec = allowance
     return msg
-
-
-def goal_of(msg) -> Goal:
-    """The goal's numbers as the core takes them (the controller node's conversion)."""
-    allowance = msg.time_allowance
-    return Goal(target_type=msg.target_type, strategy=msg.strategy,
-                target_sun_angle_rad=msg.target_sun_angle_rad,
-                target_spin_axis=(msg.target_spin_axis.x, msg.target_spin_axis.y,
-                                  msg.target_spin_axis.z),
-                target_turn_angle_rad=msg.target_turn_angle_rad,
-                sector_angle_rad=msg.sector_angle_rad,
-                time_allowance_s=allowance.sec + allowance.nanosec * 1e-9,
-                energy_budget_j=msg.energy_budget_j)
 
 
 def core_verdict(sc, msg, state):

@@ -194,10 +194,9 @@ class ControllerNode(GuardedNode):
 
     def _before_clock(self, exc: Refused) -> bool:
         """``exc`` refused a stamp ahead of this node's time before any /clock was
-        believed: there was nothing to judge it by (the time reads 0; the plant's /clock
-        and its state come on two topics, matched in either order). Dropped and counted,
-        not refused: a realtime turn at 100x had 217 estimates refused 'from the future'
-        while discovery matched /clock."""
+        believed: nothing to judge it by (the time reads 0; /clock and the state come on
+        two topics, matched in either order). Dropped and counted, not refused (a 100x
+        realtime turn had 217 estimates refused while discovery matched /clock)."""
         if exc.reason != "stamp_future" or self.clock_started:
             return False
         self.before_clock += 1
@@ -295,19 +294,10 @@ class ControllerNode(GuardedNode):
         self.publish_diagnostics(periodic=True)
 
     async def execute(self, handle):
-        req = handle.request
-        goal = Goal(
-            target_type=req.target_type, strategy=req.strategy,
-            target_sun_angle_rad=req.target_sun_angle_rad,
-            target_spin_axis=(req.target_spin_axis.x, req.target_spin_axis.y,
-                              req.target_spin_axis.z),
-            target_turn_angle_rad=req.target_turn_angle_rad,
-            sector_angle_rad=req.sector_angle_rad,
-            time_allowance_s=req.time_allowance.sec + req.time_allowance.nanosec * 1e-9,
-            energy_budget_j=req.energy_budget_j)
         goal_id, future = _goal_id(handle), Future()
         self.goals[goal_id] = (handle, future)
-        self._apply(self.supervisor.start_goal(goal_id, goal, self.wall_ns()))
+        self._apply(self.supervisor.start_goal(goal_id, goal_of(handle.request),
+                                               self.wall_ns()))
         if handle.is_cancel_requested:
             self.supervisor.request_cancel(goal_id, self.wall_ns())
         if self.last_state is not None:
@@ -383,6 +373,19 @@ class ControllerNode(GuardedNode):
 def _overridden(node: Node) -> set:
     """Names of the parameters given to ``node`` from outside (a parameter file, -p)."""
     return set(getattr(node, "_parameter_overrides", {}))
+
+
+def goal_of(req: Reorient.Goal) -> Goal:
+    """A Reorient goal request's numbers as the core takes them (SI units)."""
+    return Goal(
+        target_type=req.target_type, strategy=req.strategy,
+        target_sun_angle_rad=req.target_sun_angle_rad,
+        target_spin_axis=(req.target_spin_axis.x, req.target_spin_axis.y,
+                          req.target_spin_axis.z),
+        target_turn_angle_rad=req.target_turn_angle_rad,
+        sector_angle_rad=req.sector_angle_rad,
+        time_allowance_s=req.time_allowance.sec + req.time_allowance.nanosec * 1e-9,
+        energy_budget_j=req.energy_budget_j)
 
 
 def _goal_id(handle) -> bytes:

@@ -196,7 +196,8 @@ class GoalSupervisor:
     @property
     def energy(self) -> ReportedEnergy:
         """The reports of the announced books session (none before the announcement)."""
-        return self._reports.get(self.books_session) or self._new_reports()
+        reports = self._reports.get(self.books_session)
+        return self._new_reports() if reports is None else reports
 
     def energy_between_j(self, start_ns: int, end_ns: int) -> "float | None":
         """Energy booked by the power monitor over [start_ns, end_ns), J (None while a
@@ -289,7 +290,8 @@ class GoalSupervisor:
         ``energy_session``): energy is taken from its reports alone, and totals of
         another session (a monitor restarted without its checkpoint) are dropped."""
         self.books_session = session
-        self._reports = {session: self._reports.get(session) or self._new_reports()}
+        reports = self._reports.get(session)
+        self._reports = {session: self._new_reports() if reports is None else reports}
 
     def on_energy(self, stamp_ns: int, energy_j: float, power_w: float, wall_ns: int,
                   session: str = "", contested: bool = False, plant_run: str = "") -> Actions:

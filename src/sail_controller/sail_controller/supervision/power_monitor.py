@@ -233,8 +233,8 @@ class PowerMonitor:
         self._after_gap = []
         lost_s = (chain[0][0] - self.ledger.integrated_to_ns) / NS_PER_S
         bookings = [self._book(*p[:4], wall_ns, p[4]) for p in chain]
-        booking = Booking("gap" if any(b.outcome == "gap" for b in bookings) else "refused",
-                          contested=any(b.contested for b in bookings),
+        # The first starts past the books' end: a gap, booked (nothing can refuse it).
+        booking = Booking("gap", contested=any(b.contested for b in bookings),
                           warning="; ".join(b.warning for b in bookings if b.warning))
         booking.errors = [
             f"{RESYNC_PERIODS} contiguous periods of plant run {period[3]!r} from "
