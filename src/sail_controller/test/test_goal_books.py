@@ -126,7 +126,7 @@ def test_the_newest_report_is_the_largest_stamp_kept():
     # eviction of the oldest reports (a replay past its depth).
     from sail_controller.core.energy import ReportedEnergy
 
-    reports = ReportedEnergy(S, depth=3)
+    reports = ReportedEnergy(S, recent=3)
     assert reports.latest_ns(-1) == -1
     for t in (2, 5, 3):
         reports.add(t * S, float(t), 1.0, "run-a")
@@ -163,10 +163,13 @@ def test_a_goal_takes_energy_only_from_reports_of_its_own_plant_run(books_run):
         assert math.isnan(result.energy_j)
 
 
-def test_reports_no_goal_needs_are_forgotten_and_a_long_goal_keeps_its_own():
-    """The 10^5-period soak: the controller grew 35 MB, ~16 MB of it every energy report
-    kept (up to 10^5). Between goals only the newest RECENT are kept; a goal keeps the
-    reports of its own periods however many, and its energy is exact."""
+@pytest.mark.parametrize("lost", [None, 7])
+def test_a_long_goal_keeps_no_more_reports_than_the_recent_ones_and_its_books_are_exact(lost):
+    """The 10^5-period soak: the controller grew 35 MB, ~16 MB of it the energy reports of
+    its one goal, all kept (stop 21 kept every report of the active goal's periods).
+    Only the newest RECENT are kept, goal or not; what a goal needs of the others (its
+    first period's report, how many of its periods were booked) is folded in as they
+    go: its energy is exact, and a period lost long before its end is still a gap."""
     from sail_controller.core.energy import ReportedEnergy
 
     recent = ReportedEnergy.RECENT
@@ -176,22 +179,28 @@ def test_reports_no_goal_needs_are_forgotten_and_a_long_goal_keeps_its_own():
     assert len(sup.energy) == recent
     first = 3 * recent
     sup.start_goal("g", TO_SUN, first * S)
-    periods = recent + 500
+    periods = 2 * recent + 500
     for k in range(first, first + periods):
         sup.on_state(k * S, TILTED, k * S)
-        sup.on_energy(k * S, float(k), 1.0, k * S, BOOKS)
-    assert len(sup.energy) == periods                  # its own reports, all of them
+        if lost is None or k != first + lost:
+            sup.on_energy(k * S, float(k), 1.0, k * S, BOOKS)
+        assert len(sup.energy) <= recent
     end = first + periods
     sup.on_state(end * S, AT_SUN, end * S)             # arrived
     (_, result), = sup.on_energy(end * S, float(end), 1.0, end * S, BOOKS).results
-    # Reference: 1 J in each of the goal's periods, [first, end) s.
-    assert (result.error_code, result.energy_j) == (ErrorCode.NONE, float(periods))
+    # Reference: the reports' totals, 1 J in each of the goal's periods, [first, end) s.
+    assert result.energy_j == float(periods)
+    if lost is None:
+        assert result.error_code == ErrorCode.NONE, result.error_msg
+    else:   # one of its periods was never booked: 2 * RECENT periods before its end
+        assert result.error_code == ErrorCode.NO_ENERGY
+        assert "1 of the goal's periods were never booked" in result.error_msg
 
 
 def test_a_goal_longer_than_1e5_periods_gets_its_energy():
     """The 10^5-period soak's one goal ended NO_ENERGY: the controller kept at most 10^5
-    reports, and the goal's first was evicted before its result. The reports kept reach
-    the longest goal (max_goal_duration_s) and the recent ones."""
+    reports, and the goal's first was evicted before its result. What the goal needs of
+    its first report is kept however long it runs."""
     sup = GoalSupervisor(PARAMS, dataclasses.replace(SETTINGS, max_goal_duration_s=2e5))
     sup.on_books_session(BOOKS)
     sup.continuity = AttitudeContinuity(floor_rad=math.pi)        # teleporting states

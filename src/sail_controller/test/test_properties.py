@@ -14,6 +14,7 @@ Examples are derandomised, so CI is reproducible.
 import math
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -105,3 +106,73 @@ def test_energy_books():
 
     books_property()
     assert len(sequences) >= EXAMPLES
+
+
+def test_reported_energy_folds_what_it_forgets_exactly():
+    """A reader's reports (ReportedEnergy) kept at most ``recent`` deep, fed reports of
+    a goal's window nearly in stamp order (swapped neighbours, lost ones, replays; no
+    report later than ``recent`` newer ones: see the next test), answer as the oracle
+    that keeps all of them: the window's energy (the end's total less the start's, eq
+    21's constant power in the first period) and its lost periods."""
+    from sail_controller.core.energy import ReportedEnergy
+
+    period_ns = 100_000_000
+    report = st.tuples(st.booleans(), st.booleans(), st.booleans())   # lost, swap, replay
+
+    @PROPERTY
+    @given(st.integers(1, 8), st.integers(0, 5), st.lists(report, min_size=1, max_size=60),
+           st.integers(0, 20))
+    def check(recent, start_k, flags, after):
+        stamps = []
+        for k, (lost, swap, replay) in enumerate(flags, start=1):
+            if lost:
+                continue
+            stamps.append(k)
+            if swap and len(stamps) > 1:
+                stamps[-1], stamps[-2] = stamps[-2], stamps[-1]
+            if replay:
+                stamps.append(stamps[-1])
+        end_k = len(flags)
+        late = max((sum(1 for t in set(stamps[:i]) if t > k) for i, k in enumerate(stamps)),
+                   default=0)
+        recent = max(recent, late + 1)
+        total = {k: 3.0 * k + 0.5 * k * k for k in range(end_k + after + 1)}   # J
+        reports = ReportedEnergy(period_ns, recent=recent)
+        start_ns, end_ns = start_k * period_ns, end_k * period_ns
+        reports.watch({start_ns: None})
+        for k in stamps + list(range(end_k + 1, end_k + after + 1)):
+            if k == end_k + 1:
+                reports.watch({start_ns: end_ns})                  # the goal ended
+            power_w = (total[k] - total[k - 1]) / (period_ns / 1e9)
+            assert reports.add(k * period_ns, total[k], power_w)
+        if after == 0:
+            reports.watch({start_ns: end_ns})
+        booked = set(stamps)
+        want_missing = sum(1 for k in range(start_k + 1, end_k + 1) if k not in booked)
+        assert reports.missing_periods(start_ns, end_ns) == want_missing
+        got = reports.between_j(start_ns, end_ns)
+        if end_k <= start_k:
+            assert got == 0.0
+        elif start_k + 1 in booked and end_k in booked:
+            assert got == pytest.approx(total[end_k] - total[start_k], rel=1e-12)
+        else:
+            assert got is None
+
+    check()
+
+
+def test_a_report_older_than_the_reports_kept_is_not_counted_again():
+    """A replay of a report a reader no longer keeps (folded into a goal's window)
+    would count its period twice and hide a lost one; the reader keeps no report
+    stamped at or before one it has forgotten, so a period told that late stays lost."""
+    from sail_controller.core.energy import ReportedEnergy
+
+    S = 1_000_000_000
+    reports = ReportedEnergy(S, recent=2)
+    reports.watch({0: None})
+    for k in (1, 2, 3, 5, 6, 7, 1, 4):   # 4 lost, then told after 5 is forgotten
+        assert reports.add(k * S, float(k), 1.0)
+    reports.watch({0: 7 * S})
+    # Reference: periods 1, 2, 3, 5, 6 and 7 of (0, 7] booked once each (1 J a period);
+    # 4 never in time.
+    assert (reports.missing_periods(0, 7 * S), reports.between_j(0, 7 * S)) == (1, 7.0)

@@ -201,6 +201,29 @@ class EnergyLedger:
         return ledger
 
 
+class _Window:
+    """What :class:`ReportedEnergy` folds into a goal's window [start, end) of the reports
+    it no longer keeps: how many, the first period's, and the newest (the end's, if the
+    end's went)."""
+
+    __slots__ = ("end_ns", "first", "newest", "evicted", "newest_ns")
+
+    def __init__(self, end_ns: "int | None"):
+        self.end_ns = end_ns                  # None: the goal is still active
+        self.first = self.newest = None       # (energy J, power W) of those reports
+        self.evicted = 0                      # reports of the window no longer kept
+        self.newest_ns: "int | None" = None
+
+    def fold(self, stamp_ns: int, report: tuple, start_ns: int, period_ns: int) -> None:
+        if stamp_ns <= start_ns or (self.end_ns is not None and stamp_ns > self.end_ns):
+            return
+        self.evicted += 1
+        if self.newest_ns is None or stamp_ns > self.newest_ns:
+            self.newest_ns, self.newest = stamp_ns, report
+        if stamp_ns == start_ns + period_ns:
+            self.first = report
+
+
 class ReportedEnergy:
     """The power monitor's reports as a reader of ``energy`` keeps them: the total booked
     up to each report's stamp, and the power of the period that report closed.
@@ -208,65 +231,88 @@ class ReportedEnergy:
     A report is stamped at the end of the period it books, so the energy over
     [start, end) is the report at ``end`` less the total at ``start``; that total is the
     first period's report less that period's energy (its power is constant, eq 21).
-    At most ``depth`` reports are kept (the oldest go first), and beyond the newest
-    :attr:`RECENT` only those a goal still needs (:meth:`forget_before`): memory stays
-    flat between goals, and a goal finds the reports of its own periods.
+    Only the newest ``recent`` reports are kept (the first to come go first). A goal's
+    window is watched (:meth:`watch`): what it needs of a report no longer kept (its
+    first and last period's, and how many of its periods were booked) is folded into
+    the window as the report goes, so memory stays flat however long a goal runs.
     """
 
     RECENT = 5000
     """Reports kept whatever their stamps (a replay of the monitor's kept history, 5000
     periods, is still told from a second writer's): ~0.8 MB. Kept beyond them before
-    this: every report up to ``depth`` = 10^5, ~16 MB, the controller's growth over a
-    10^5-period soak."""
+    this: every report of the longest goal, ~16 MB over the 10^5-period soak's one."""
 
-    def __init__(self, period_ns: int, depth: int = 100_000):
+    def __init__(self, period_ns: int, recent: int = RECENT):
         self.period_ns = int(period_ns)
-        self.depth = int(depth)
+        self.recent = int(recent)
         self._by_stamp: dict = {}            # stamp ns -> (energy J, power W), by arrival
         self._newest_ns: "int | None" = None  # the largest stamp kept (not the last come)
+        self._windows: dict = {}             # start ns -> _Window of a goal watched
+        self._forgotten_ns: "int | None" = None   # the newest stamp no longer kept
         self.plant_run = ""                  # the plant run whose time line the stamps are
+
+    def watch(self, windows: dict) -> None:
+        """The windows goals still need, start ns -> end ns (None: the goal is active);
+        the others are forgotten. A window watched from its start (the goal's first
+        state, before any report of its periods) misses nothing."""
+        kept = self._windows
+        self._windows = {}
+        for start_ns, end_ns in windows.items():
+            w = kept.get(start_ns) or _Window(end_ns)
+            w.end_ns = end_ns
+            self._windows[start_ns] = w
 
     def add(self, stamp_ns: int, energy_j: float, power_w: float, plant_run: str = "") -> bool:
         """Keep a report of plant run ``plant_run`` (a new run restarts the time line:
         the reports of the last are dropped); False (and the first kept) if another
         report of this stamp said otherwise: one session's books close each period of a
         run once, so two different reports of one stamp mean a second writer. The same
-        report again is the monitor's replay after a restart (True)."""
+        report again is the monitor's replay after a restart (True). A report stamped at
+        or before one no longer kept is not kept (True): it cannot be told from a replay
+        of one already folded into a window (a period lost and told ``recent`` reports
+        late stays a gap in the books)."""
         if plant_run != self.plant_run:
             self._by_stamp.clear()
-            self._newest_ns = None
+            self._newest_ns = self._forgotten_ns = None
+            self._windows = {start: _Window(w.end_ns) for start, w in self._windows.items()}
             self.plant_run = plant_run
         kept = self._by_stamp.get(stamp_ns)
         if kept is not None:
             return kept == (energy_j, power_w)
+        if self._forgotten_ns is not None and stamp_ns <= self._forgotten_ns:
+            return True
         self._by_stamp[stamp_ns] = (energy_j, power_w)
         if self._newest_ns is None or stamp_ns > self._newest_ns:
             self._newest_ns = stamp_ns
-        while len(self._by_stamp) > self.depth:
-            del self._by_stamp[next(iter(self._by_stamp))]
+        while len(self._by_stamp) > self.recent:
+            oldest = next(iter(self._by_stamp))
+            report = self._by_stamp.pop(oldest)
+            if self._forgotten_ns is None or oldest > self._forgotten_ns:
+                self._forgotten_ns = oldest
+            for start_ns, w in self._windows.items():
+                w.fold(oldest, report, start_ns, self.period_ns)
         return True
 
     def __len__(self) -> int:
         return len(self._by_stamp)
 
-    def forget_before(self, floor_ns: "int | None") -> None:
-        """Drop the earliest-come reports beyond the newest :attr:`RECENT` while they are
-        stamped before ``floor_ns`` (None: no goal needs any: all of them). Reports come
-        nearly in stamp order, so the first one kept stops the scan."""
-        by_stamp = self._by_stamp
-        while len(by_stamp) > self.RECENT:
-            oldest = next(iter(by_stamp))
-            if floor_ns is not None and oldest >= floor_ns:
-                return
-            del by_stamp[oldest]
-
     def latest_ns(self, default: int) -> int:
         """The newest report's stamp, ns, or ``default`` if there is none (kept as reports
-        come: the feedback asks at every ``feedback_every`` periods, and a scan of up to
-        ``depth`` reports each time made a long goal's cost grow with its square)."""
+        come: the feedback asks at every ``feedback_every`` periods, and a scan of all
+        the reports each time made a long goal's cost grow with its square)."""
         if self._newest_ns is not None and self._newest_ns not in self._by_stamp:
             self._newest_ns = max(self._by_stamp, default=None)   # evicted (a long replay)
         return default if self._newest_ns is None else self._newest_ns
+
+    def _folded(self, start_ns: int, end_ns: int) -> "_Window | None":
+        """The watched window of [start_ns, end_ns), if what it folded is that window's:
+        its end was this one, or not known yet and no report folded is past it (none
+        legitimate comes a whole ``recent`` ahead)."""
+        w = self._windows.get(start_ns)
+        if w is None or w.end_ns not in (None, end_ns) \
+                or (w.newest_ns is not None and w.newest_ns > end_ns):
+            return None
+        return w
 
     def between_j(self, start_ns: int, end_ns: int) -> "float | None":
         """Energy booked over [start_ns, end_ns), J; None while a report is missing."""
@@ -274,6 +320,10 @@ class ReportedEnergy:
             return 0.0
         first = self._by_stamp.get(start_ns + self.period_ns)
         last = self._by_stamp.get(end_ns)
+        w = self._folded(start_ns, end_ns)
+        if w is not None:
+            first = first or w.first
+            last = last or (w.newest if w.newest_ns == end_ns else None)
         if first is None or last is None:
             return None
         start_total = first[0] - first[1] * self.period_ns / NS_PER_S
@@ -283,10 +333,17 @@ class ReportedEnergy:
         """How many periods of [start_ns, end_ns) have no report: a gap in the books
         (the totals at the ends then hold none of its energy)."""
         expected = (end_ns - start_ns) // self.period_ns
-        return max(0, expected - sum(1 for t in self._by_stamp if start_ns < t <= end_ns))
+        w = self._folded(start_ns, end_ns)
+        folded = 0 if w is None else w.evicted
+        return max(0, expected - folded
+                   - sum(1 for t in self._by_stamp if start_ns < t <= end_ns))
 
     def booked_end_ns(self, start_ns: int, limit_ns: int) -> "int | None":
         """The last report stamp in (start_ns, limit_ns], ns: how far the books of a
         window that starts at ``start_ns`` reach; None if none has come."""
         stamps = [t for t in self._by_stamp if start_ns < t <= limit_ns]
-        return max(stamps) if stamps else None
+        if stamps:
+            return max(stamps)
+        w = self._windows.get(start_ns)
+        folded = None if w is None else w.newest_ns
+        return folded if folded is not None and folded <= limit_ns else None

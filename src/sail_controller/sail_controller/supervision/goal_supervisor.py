@@ -65,7 +65,6 @@ hold for its periods, the error and rate of the last observation it used (NaN: u
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass
 from typing import Hashable, Optional
 
@@ -145,19 +144,9 @@ class GoalSupervisor:
         """Change tolerances or timeouts (names of :class:`SupervisorSettings`)."""
         self.settings = dataclasses.replace(self.settings, **values)
         self.estimates.tolerance_ns = round(self.settings.estimate_tolerance_s * NS)
-        for reports in self._reports.values():
-            reports.depth = self._reports_depth()
-
-    def _reports_depth(self) -> int:
-        """Reports kept at most: the longest goal's periods and the recent ones. A fixed
-        10^5 made a goal longer than that end NO_ENERGY (its first report evicted: the
-        10^5-period soak's one goal); what is kept beyond the recent ones is only what a
-        goal needs (:meth:`_reports_needed_from_ns`), ~160 B a report."""
-        longest = self.settings.max_goal_duration_s * NS / self.period_ns
-        return ReportedEnergy.RECENT + (math.ceil(longest) if math.isfinite(longest) else 0)
 
     def _new_reports(self) -> ReportedEnergy:
-        return ReportedEnergy(self.period_ns, self._reports_depth())
+        return ReportedEnergy(self.period_ns)
 
     # -- what the node reports ----------------------------------------------------
     @property
@@ -310,8 +299,8 @@ class GoalSupervisor:
                 del self._reports[next(iter(self._reports))]
             reports = self._reports[session] = self._new_reports()
         out = Actions()
+        reports.watch(self._windows_needed())
         added = reports.add(stamp_ns, energy_j, power_w, plant_run)
-        reports.forget_before(self._reports_needed_from_ns())
         if not added:
             contested, why = True, (f"two different energy reports for {stamp_ns / NS:.3f} s "
                                     f"in books session {session!r}: a second writer on energy")
@@ -330,14 +319,13 @@ class GoalSupervisor:
         self._finish_ready(wall_ns, out)
         return out
 
-    def _reports_needed_from_ns(self) -> "int | None":
-        """The earliest stamp a goal may still need a report of: the start of the active
-        goal's periods and of each ended one awaiting its energy (None: no goal needs
-        any; one not started yet starts at a state to come, after the recent ones)."""
-        starts = [g.energy_window[0] for g in self._ending]
+    def _windows_needed(self) -> dict:
+        """The energy windows goals still need, start ns -> end ns: the active goal's
+        (end None: to come) and each ended one's awaiting its energy."""
+        windows = {g.energy_window[0]: g.energy_window[1] for g in self._ending}
         if self._active is not None and self._active.start_ns is not None:
-            starts.append(self._active.start_ns)
-        return min(starts, default=None)
+            windows[self._active.start_ns] = None
+        return windows
 
     def _books_contested(self, message: str, stamp_ns: int, wall_ns: int,
                          out: Actions) -> None:
