@@ -86,6 +86,42 @@ def test_sector_choice_is_the_least_energy_that_meets_the_allowance():
     assert fastest.estimated_time_s <= times[4]
 
 
+@pytest.mark.parametrize("aim,allowance_s,budget_j", [
+    (Strategy.MINIMUM_TIME, 0.0, 0.0), (Strategy.MINIMUM_ENERGY, 3000.0, 0.0),
+    (Strategy.LEAST_TIME_IN_BUDGET, 0.0, 5e6)])
+@pytest.mark.parametrize("model,flywheel", [("paper", False), ("multibody", True),
+                                            ("multibody", False)])
+def test_the_sectors_planned_at_once_are_each_planned_alone_to_the_bit(
+        model, flywheel, aim, allowance_s, budget_j):
+    """The automatic sector choice plans its 16 sectors in one pass of the profile's
+    bisections (planning them one by one took 3 s of the deadline goal's first state,
+    in the controller's state callback); each sector's turn is the one planned alone
+    (shape () arrays against shape (16,): elementwise numpy, bit for bit)."""
+    spin_n_m_s = 0.0 if flywheel else 5e5            # the spinning film's momentum, z_B
+    start = SailObservation(0.0, AT_REST.q_despun_to_inertial, np.zeros(3),
+                            np.array([0.0, 0.0, spin_n_m_s]), model=model,
+                            has_flywheel=flywheel)
+    target = np.array([math.sin(0.5), 0.0, math.cos(0.5)])
+    together = sectors.planned_turns(PARAMS, start, target, sectors.SECTOR_CANDIDATES_RAD,
+                                     aim, allowance_s, budget_j)
+    for lam, choice in zip(sectors.SECTOR_CANDIDATES_RAD, together):
+        alone = sectors.turn_model(PARAMS, start, target, lam)
+        if choice.gyroscopic:      # a closed form, sector by sector
+            assert choice == sectors.planned_turn(PARAMS, start, target, lam, aim,
+                                                  allowance_s, budget_j)
+            continue
+        plan = {Strategy.MINIMUM_TIME: lambda: alone.minimum_time(),
+                Strategy.MINIMUM_ENERGY: lambda: alone.within_time(allowance_s),
+                Strategy.LEAST_TIME_IN_BUDGET: lambda: alone.within_torque_time(
+                    budget_j / choice.power_w)}[aim]()
+        assert (choice.estimated_time_s, choice.cruise_rate_rad_s) == \
+            (float(plan.time_s), float(plan.cruise_rate_rad_s))
+        assert choice.estimated_energy_j == choice.power_w * float(plan.torque_time_s)
+    # The spinning film without flywheel precesses (h = 5e5 N m s); the others turn.
+    gyroscope = model == "multibody" and not flywheel
+    assert [c.gyroscopic for c in together] == [gyroscope] * len(together)
+
+
 @pytest.mark.parametrize("gyroscopic", [False, True], ids=["free body", "gyroscope"])
 def test_closed_loop_arrives_and_stops(gyroscopic):
     """Free body: dH/dt = M, omega = H / I (eq 7 with cos^3 = 1: the sun is kept on z).

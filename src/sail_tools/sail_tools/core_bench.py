@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import statistics
 import sys
 import time
@@ -87,6 +88,34 @@ def multibody_benchmark(repeats: int) -> Dict[str, float]:
             "panel_count": float(params.panel_count)}
 
 
+@register("planner")
+def planner_benchmark(repeats: int) -> Dict[str, float]:
+    """Wall time of a goal's plan, which the controller makes on the goal's first state
+    (its executor answers nothing meanwhile): the deadline scenario's goal (0.5 rad, 3-D
+    film with flywheel, least energy within 3000 s, the sector chosen among 16), and
+    the same turn with the sector given (pi, minimum time). Median seconds."""
+    from sail_controller.core.goals import Goal, plan
+    from sail_controller.core.reorient_action import Strategy, Target
+    from sail_dynamics.core.models import make_plant
+
+    from .closed_loop import starting_observation
+
+    params = SailParameters()
+    start = starting_observation(make_plant("multibody", params, True))
+    goals = {
+        "plan_auto_sector_s": Goal(Target.TURN_ANGLE, Strategy.MINIMUM_ENERGY,
+                                   target_turn_angle_rad=0.5, time_allowance_s=3000.0),
+        "plan_pi_sector_s": Goal(Target.TURN_ANGLE, Strategy.MINIMUM_TIME,
+                                 target_turn_angle_rad=0.5, sector_angle_rad=math.pi),
+    }
+    figures = {}
+    for name, goal in goals.items():
+        plan(goal, start, params, 1.0, 1e-3, 1e-5)                     # warm-up
+        figures[name] = 1.0 / _median_rate(
+            lambda goal=goal: plan(goal, start, params, 1.0, 1e-3, 1e-5) and 1, repeats)
+    return figures
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description="Throughput of the sail cores.")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
@@ -103,7 +132,7 @@ def main(argv=None) -> int:
         print(json.dumps(results))
     else:
         for key, value in results.items():
-            print(f"{key:28s} {value:16,.0f}" if abs(value) >= 1.0 else f"{key:28s} {value:16.3e}")
+            print(f"{key:28s} {value:16,.0f}" if abs(value) >= 1000.0 else f"{key:28s} {value:16.4g}")
     return 0
 
 

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -49,6 +50,25 @@ class Arc:
     a: np.ndarray
     b: np.ndarray
     exponent: int
+
+    # What capacity() needs of the arc alone, once an arc (the planners' bisections
+    # ask for it ~10^5 times a plan): r^n and phi of a cos s + b sin s = r cos(s - phi),
+    # F(-phi), and the lit part pi/2 + phi (at least 0).
+    @cached_property
+    def phase_rad(self):
+        return np.arctan2(self.b, self.a)
+
+    @cached_property
+    def scale(self):
+        return np.hypot(self.a, self.b) ** self.exponent
+
+    @cached_property
+    def antiderivative_at_0(self):
+        return _antiderivative(-self.phase_rad, self.exponent)
+
+    @cached_property
+    def lit_rad(self):
+        return np.maximum(0.5 * math.pi + self.phase_rad, 0.0)
 
     @classmethod
     def from_end(cls, end_axis, toward_axis, sun, exponent: int) -> "Arc":
@@ -76,17 +96,15 @@ def capacity(arc: Arc, gain_rad_s2, x_rad):
     """``C(x) = integral_0^x g max(cos theta(s), 0)^n ds``, rad^2/s^2, for 0 <= x <= the
     arc's lit part (``a cos s + b sin s > 0``; an arc from a lit end stays lit for
     less than pi - its first zero, which :func:`lit_arc_rad` gives)."""
-    r = np.hypot(arc.a, arc.b)
-    phi = np.arctan2(arc.b, arc.a)
-    x = np.minimum(np.maximum(x_rad, 0.0), lit_arc_rad(arc))
-    return gain_rad_s2 * r ** arc.exponent * (_antiderivative(x - phi, arc.exponent)
-                                              - _antiderivative(-phi, arc.exponent))
+    x = np.minimum(np.maximum(x_rad, 0.0), arc.lit_rad)
+    return gain_rad_s2 * arc.scale * (_antiderivative(x - arc.phase_rad, arc.exponent)
+                                      - arc.antiderivative_at_0)
 
 
 def lit_arc_rad(arc: Arc):
     """How far the arc stays lit from its end, rad (pi/2 + the phase of the sun's
     component): beyond it the film faces away from the sun and gives no torque."""
-    return np.maximum(0.5 * math.pi + np.arctan2(arc.b, arc.a), 0.0)
+    return arc.lit_rad
 
 
 def braking_speed_rad_s(arc: Arc, gain_rad_s2, x_rad):

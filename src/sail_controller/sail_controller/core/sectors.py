@@ -45,12 +45,13 @@ class SectorChoice:
 
 
 def turn_model(params: SailParameters, start: SailObservation, target_axis_inertial,
-               sector_angle_rad: float) -> TurnModel:
-    """The free-body turn model of a sector from ``start`` to the target (rad/s^2 gain =
-    torque at normal incidence over the transverse inertia, rate limit
-    ``max_sail_rate_rad_s``)."""
-    gain = torque_at_normal_n_m(params, sector_angle_rad, start.model) \
-        / transverse_inertia_kg_m2(params, start.has_flywheel)
+               sector_angle_rad) -> TurnModel:
+    """The free-body turn model of a sector (or of each of an array of them) from
+    ``start`` to the target (rad/s^2 gain = torque at normal incidence over the
+    transverse inertia, rate limit ``max_sail_rate_rad_s``)."""
+    torque = np.array([torque_at_normal_n_m(params, float(lam), start.model)
+                       for lam in np.ravel(sector_angle_rad)]).reshape(np.shape(sector_angle_rad))
+    gain = torque / transverse_inertia_kg_m2(params, start.has_flywheel)
     return TurnModel.between(start.spin_axis, target_axis_inertial,
                              start.sun_direction_inertial, gain, SUN_EXPONENT[start.model],
                              params.max_sail_rate_rad_s)
@@ -67,23 +68,39 @@ def planned_turn(params: SailParameters, start: SailObservation, target_axis_ine
                  budget_j: float = 0.0) -> SectorChoice:
     """The turn the sector ``sector_angle_rad`` makes for ``aim`` (MINIMUM_TIME,
     MINIMUM_ENERGY within ``allowance_s``, LEAST_TIME_IN_BUDGET within ``budget_j``)."""
-    model = turn_model(params, start, target_axis_inertial, sector_angle_rad)
-    power_w = sector_switching_power_w(params, sector_angle_rad)
+    return planned_turns(params, start, target_axis_inertial, (sector_angle_rad,), aim,
+                         allowance_s, budget_j)[0]
+
+
+def planned_turns(params: SailParameters, start: SailObservation, target_axis_inertial,
+                  sector_angles_rad, aim: Strategy, allowance_s: float = 0.0,
+                  budget_j: float = 0.0) -> "list[SectorChoice]":
+    """:func:`planned_turn` of each of ``sector_angles_rad``, the profile's bisections
+    run once over all of them (elementwise: each equals its own plan to the bit; 16
+    sectors planned one by one took 3 s of a goal's first state)."""
+    angles = [float(lam) for lam in sector_angles_rad]
+    model = turn_model(params, start, target_axis_inertial, np.array(angles))
+    powers = [sector_switching_power_w(params, lam) for lam in angles]
     inertia = transverse_inertia_kg_m2(params, start.has_flywheel)
     h = spin_momentum_n_m_s(start)
     fastest = model.minimum_time()
-    if abs(h) > GYROSCOPIC_RATIO * inertia * float(fastest.cruise_rate_rad_s):
-        speed = float(model.gain_rad_s2) * inertia / abs(h)
-        time_s = float(precession_time_s(model.start, speed, model.angle_rad))
-        return SectorChoice(sector_angle_rad, time_s, power_w * time_s, power_w, speed, True)
     if aim == Strategy.MINIMUM_ENERGY and allowance_s > 0.0:
         plan = model.within_time(allowance_s)
     elif aim == Strategy.LEAST_TIME_IN_BUDGET and budget_j > 0.0:
-        plan = model.within_torque_time(budget_j / power_w)
+        plan = model.within_torque_time(budget_j / np.array(powers))
     else:
         plan = fastest
-    return SectorChoice(sector_angle_rad, float(plan.time_s), power_w * float(plan.torque_time_s),
-                        power_w, float(plan.cruise_rate_rad_s), False)
+    choices = []
+    for i, (lam, power_w) in enumerate(zip(angles, powers)):
+        if abs(h) > GYROSCOPIC_RATIO * inertia * float(fastest.cruise_rate_rad_s[i]):
+            speed = float(model.gain_rad_s2[i]) * inertia / abs(h)
+            time_s = float(precession_time_s(model.start, speed, model.angle_rad))
+            choices.append(SectorChoice(lam, time_s, power_w * time_s, power_w, speed, True))
+        else:
+            choices.append(SectorChoice(lam, float(plan.time_s[i]),
+                                        power_w * float(plan.torque_time_s[i]), power_w,
+                                        float(plan.cruise_rate_rad_s[i]), False))
+    return choices
 
 
 def choose_sector_angle(params: SailParameters, start: SailObservation, target_axis_inertial,
@@ -92,8 +109,8 @@ def choose_sector_angle(params: SailParameters, start: SailObservation, target_a
     """The sector that serves ``aim`` best: the fastest for MINIMUM_TIME, the least
     energy within ``allowance_s`` for MINIMUM_ENERGY, the fastest within ``budget_j``
     for LEAST_TIME_IN_BUDGET (0 = no limit); None if no candidate meets the limit."""
-    options = [planned_turn(params, start, target_axis_inertial, lam, aim, allowance_s,
-                            budget_j) for lam in candidates]
+    options = planned_turns(params, start, target_axis_inertial, candidates, aim,
+                            allowance_s, budget_j)
     feasible = [o for o in options
                 if (allowance_s <= 0.0 or o.estimated_time_s <= allowance_s)
                 and (budget_j <= 0.0 or o.estimated_energy_j <= budget_j)]
