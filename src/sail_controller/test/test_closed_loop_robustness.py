@@ -137,3 +137,57 @@ def test_torque_estimate_through_bias_noise_and_latency_and_within_its_bounds():
     assert float(alternating.samples[0]) == 0.0 and float(alternating.ratio[0]) == 1.0
     with pytest.raises(ValueError, match="hold_periods = 0"):
         torque_estimate.TorqueRatioEstimate(1, torque_n_m, period, hold_periods=0)
+
+
+@pytest.mark.parametrize("torque_scale, latency_periods", [(0.8, 0), (0.8, 3), (1.2, 3)])
+def test_a_turn_within_an_allowance_meets_it_on_a_sail_that_is_not_its_model(
+        torque_scale, latency_periods):
+    """Issue 14's deadline campaign (0.5 rad within 3000 s): 28 of 100 sails weaker than
+    the model overran the allowance by up to 2.4 %: the law cruised at the model's plan.
+    It now cruises at the plan of the sail it estimates (ClosedLoopTurn.cruise_rad_s).
+    Free body, no fall-off (the sun on z), g = M / I: the slowest cruise that meets T
+    is v = (g T - sqrt(g^2 T^2 - 4 g theta)) / 2 (bang-coast-bang, 2 v / g + (theta -
+    v^2 / g) / v = T), the model's table of it at allowances s T, the true sail's with
+    scale * g. Reference: the true sail's plan lasts exactly T; the law's turn within
+    3 % of it and not past it by more than 2 periods."""
+    turn, period = 0.3, 1.0
+    target = np.array([math.sin(turn), 0.0, math.cos(turn)])
+    probe = laws.ClosedLoopTurn(PARAMS, target, math.pi, period)
+    gain = probe.torque_n_m / probe.inertia_kg_m2
+    allowance_s = 1.5 * 2.0 * math.sqrt(turn / gain)          # 1.5 x the bang-bang time
+
+    def cruise(g, t):
+        return 0.5 * (g * t - np.sqrt(np.maximum(g * g * t * t - 4.0 * g * turn, 0.0)))
+
+    table = (laws.CRUISE_SCALES, cruise(gain, allowance_s * laws.CRUISE_SCALES))
+    law = laws.ClosedLoopTurn(PARAMS, target, math.pi, period,
+                              cruise_rate_rad_s=float(cruise(gain, allowance_s)),
+                              cruise_table=table)
+    periods, z, omega = _fly_free_body(law, torque_scale, latency_periods)
+    assert attitude.angle_between(z, target) <= 2e-3 and np.linalg.norm(omega) <= 2e-5
+    assert periods * period == pytest.approx(allowance_s, rel=0.03)
+    assert periods * period <= allowance_s + 2 * period
+    # Its cruise is the true sail's own plan (the table's interpolation: 1e-4).
+    assert float(law.cruise_rad_s(torque_scale)) == pytest.approx(
+        float(cruise(torque_scale * gain, allowance_s)), rel=1e-4)
+
+
+def test_a_goal_within_an_allowance_plans_the_models_cruise_at_each_torque_ratio():
+    """plan() of a least-energy goal within an allowance gives the law its table: at
+    ratio 1 the plan's own cruise, to the bit; the others as the sectors module plans
+    them at the scaled allowance."""
+    from sail_controller.core import goals, sectors
+    from sail_controller.core.reorient_action import Strategy, Target
+
+    start = SailObservation(0.0, q_from_axis(np.array([math.sin(0.2), 0.0, math.cos(0.2)])),
+                            np.zeros(3), np.zeros(3), model="multibody", has_flywheel=True)
+    goal = goals.Goal(Target.TURN_ANGLE, Strategy.MINIMUM_ENERGY, target_turn_angle_rad=0.5,
+                      sector_angle_rad=math.pi, time_allowance_s=3000.0)
+    law = goals.plan(goal, start, PARAMS, 1.0).law
+    scales, rates = law.cruise_table
+    assert law.cruise_rad_s(1.0) == law.cruise_rate_rad_s
+    k = 5
+    alone = sectors.turn_model(PARAMS, start, law.target_axis_inertial, math.pi).within_time(
+        3000.0 * scales[k])
+    assert rates[k] == float(alone.cruise_rate_rad_s)
+    assert np.all(np.diff(rates) <= 0.0)       # more time, a slower cruise

@@ -162,7 +162,8 @@ def _with_rates(obs, rates):
 def _law_key(law: ClosedLoopTurn) -> tuple:
     return (tuple(law.target_axis_inertial), law.sector_angle_rad, law.control_period_s,
             law.arrive_tol_rad, law.rate_tol_rad_s, law.cruise_rate_rad_s,
-            law.inertia_kg_m2, law.torque_n_m, law.exponent, law.braking_gain_rad_s2)
+            law.inertia_kg_m2, law.torque_n_m, law.exponent, law.braking_gain_rad_s2,
+            None if law.cruise_table is None else law.cruise_table[1].tobytes())
 
 
 def _groups(laws) -> list:

@@ -47,8 +47,8 @@ from .geometry import paper_turn_axis, pattern_for_torque
 from .model import SUN_EXPONENT, torque_at_normal_n_m, transverse_inertia_kg_m2
 from .profile import COS_FLOOR, Arc, braking_speed_rad_s
 from .reorient_action import ErrorCode, GoalError, Phase, Strategy
-from .sectors import spin_momentum_n_m_s
-from .torque_estimate import HOLD_PERIODS, TorqueRatioEstimate
+from .sectors import spin_momentum_n_m_s, turn_model
+from .torque_estimate import HOLD_PERIODS, RATIO_BOUNDS, TorqueRatioEstimate
 
 AXIS_MIN_NORM = 1e-12
 """|z x z_target| below this: the target is the present axis or its opposite."""
@@ -57,6 +57,12 @@ BRAKING_MARGIN = 0.97
 """The closed loop brakes as if the sector gave this fraction of the torque it estimates
 (:mod:`.torque_estimate`): the 3-D film's torque ripples with the panels, the estimate
 has noise, and a command may reach the film a few periods late."""
+
+CRUISE_SCALES = np.concatenate([np.linspace(math.sqrt(RATIO_BOUNDS[0]), 1.0, 33)[:-1],
+                                np.linspace(1.0, math.sqrt(RATIO_BOUNDS[1]), 33)])
+"""The allowances, in multiples of the goal's, at which a closed loop within a time
+allowance plans the model's cruise (:meth:`ClosedLoopTurn.cruise_rad_s`): the square
+roots of the torque ratios the estimate may take, 1 among them."""
 
 COAST_BAND_PERIODS = float(HOLD_PERIODS)
 """A closed loop coasting at its cruise rate starts the sector again only when the
@@ -279,7 +285,8 @@ class ClosedLoopTurn:
                  model: str = "multibody", has_flywheel: bool = False,
                  braking_margin: float = BRAKING_MARGIN,
                  estimate_hold_periods: int = HOLD_PERIODS,
-                 coast_band_periods: float = COAST_BAND_PERIODS):
+                 coast_band_periods: float = COAST_BAND_PERIODS,
+                 cruise_table: Optional[tuple] = None):
         t = np.asarray(target_axis_inertial, dtype=float)
         n = float(np.linalg.norm(t))
         if not (math.isfinite(n) and n > 0.0):
@@ -304,9 +311,27 @@ class ClosedLoopTurn:
         self.estimate = TorqueRatioEstimate(1, self.torque_n_m, control_period_s,
                                             estimate_hold_periods)
         self.coast_band_periods = float(coast_band_periods)
+        self.cruise_table = cruise_table
+        """None, or (s, v): the model's cruise rates v (rad/s) of the allowance times
+        each s (ascending, over the square roots of RATIO_BOUNDS): see :meth:`cruise_rad_s`."""
         self._coasting = False
         self._batch_estimate: Optional[TorqueRatioEstimate] = None
         self._batch_coasting: Optional[np.ndarray] = None
+
+    def cruise_rad_s(self, ratio):
+        """The cruise rate for a sail ``ratio`` (scalar or (N,)) times the model's torque
+        over inertia, rad/s. A plan's cruise is the model's; with a table (a goal within
+        a time allowance T) it is the ratio's sail's own plan: a sail of gain rho g flies
+        the model's motion with time scaled by 1/sqrt(rho) (v dv/ds = rho g f(s); t =
+        tau / sqrt(rho), v = sqrt(rho) u), so its slowest cruise within T is sqrt(rho)
+        times the model's within sqrt(rho) T (linear in the table's 65 allowances). A
+        sail weaker than the model otherwise overran the deadline (the campaign's 28 %
+        failures, up to 2.4 % late)."""
+        if self.cruise_table is None:
+            return self.cruise_rate_rad_s
+        scales, rates = self.cruise_table
+        root = np.sqrt(ratio)
+        return np.minimum(root * np.interp(root, scales, rates), self.params.max_sail_rate_rad_s)
 
     def decide(self, obs: SailObservation) -> Decision:
         z, target = obs.spin_axis, self.target_axis_inertial
@@ -333,7 +358,8 @@ class ClosedLoopTurn:
         ahead_rad = max(error_rad - max(closing_rad_s, 0.0) * self.control_period_s, 0.0)
         braking_rad_s = float(braking_speed_rad_s(to_go, ratio * self.braking_gain_rad_s2,
                                                   ahead_rad))
-        speed_rad_s = min(self.cruise_rate_rad_s, braking_rad_s)
+        cruise_rad_s = float(self.cruise_rad_s(ratio))
+        speed_rad_s = min(cruise_rad_s, braking_rad_s)
 
         wanted_n_m_s = h_n_m_s * target + inertia_kg_m2 * speed_rad_s * e_hat
         error_n_m_s = wanted_n_m_s - momentum_n_m_s
@@ -341,7 +367,7 @@ class ClosedLoopTurn:
         impulse_n_m_s = ratio * self.torque_n_m * cos_n * self.control_period_s
         in_plane_norm = float(np.linalg.norm(in_plane_n_m_s))
         # Cruising: a band's overspeed above the cruise stays below the braking curve.
-        cruising = self.cruise_rate_rad_s + self.coast_band_periods * impulse_n_m_s \
+        cruising = cruise_rad_s + self.coast_band_periods * impulse_n_m_s \
             / inertia_kg_m2 < braking_rad_s
         band = self.coast_band_periods if self._coasting and cruising else 1.0
         self._coasting = in_plane_norm <= band * impulse_n_m_s
@@ -395,7 +421,8 @@ class ClosedLoopTurn:
                              self.exponent)
         ahead = np.maximum(error_rad - np.maximum(closing, 0.0) * self.control_period_s, 0.0)
         braking = braking_speed_rad_s(to_go, ratio * self.braking_gain_rad_s2, ahead)
-        speed = np.minimum(self.cruise_rate_rad_s, braking)
+        cruise = self.cruise_rad_s(ratio)
+        speed = np.minimum(cruise, braking)
         error_n_m_s = (h * target + self.inertia_kg_m2 * speed[:, None] * e_hat
                        - momentum_n_m_s)
         in_plane = error_n_m_s - np.sum(error_n_m_s * z, axis=1)[:, None] * z
@@ -403,7 +430,7 @@ class ClosedLoopTurn:
         despun = np.einsum("nji,nj->ni", rotation, in_plane)
         flat = np.hypot(despun[:, 0], despun[:, 1]) == 0.0
         in_plane_norm = np.linalg.norm(in_plane, axis=1)
-        cruising = self.cruise_rate_rad_s + self.coast_band_periods * impulse \
+        cruising = cruise + self.coast_band_periods * impulse \
             / self.inertia_kg_m2 < braking
         coast = in_plane_norm <= np.where(self._batch_coasting & cruising,
                                           self.coast_band_periods, 1.0) * impulse
@@ -453,8 +480,15 @@ def closed_loop(request: LawRequest) -> ControlLaw:
             "the feedback laws cannot fly the paper's with-flywheel model (eqs 22-40: the "
             "sail's rate follows the hub's tilt, eq 25, not the torque): use "
             "STRATEGY_PAPER_OPEN_LOOP (Table 2's profile), or the multibody model"))
+    table = None
+    if request.aim == Strategy.MINIMUM_ENERGY and request.time_allowance_s > 0.0 \
+            and math.isfinite(request.cruise_rate_rad_s):
+        model = turn_model(request.params, request.start, request.target_axis_inertial,
+                           request.sector_angle_rad)
+        table = (CRUISE_SCALES, model.within_time(
+            request.time_allowance_s * CRUISE_SCALES).cruise_rate_rad_s)
     return ClosedLoopTurn(request.params, request.target_axis_inertial,
                           request.sector_angle_rad, request.control_period_s,
                           request.arrive_tol_rad, request.rate_tol_rad_s,
                           request.cruise_rate_rad_s, request.start.model,
-                          request.start.has_flywheel)
+                          request.start.has_flywheel, cruise_table=table)
