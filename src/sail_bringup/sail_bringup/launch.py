@@ -69,6 +69,29 @@ def _die_with_parent() -> None:
     _PRCTL(PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
+FAST_DDS_PROFILE = "fastdds_profiles.xml"
+"""The nodes' Fast DDS profile, in ``share/sail_bringup/config`` (see the file)."""
+_FAST_DDS_VARIABLES = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE",
+                       "RMW_FASTRTPS_USE_QOS_FROM_XML")
+
+
+def dds_environment(env: dict) -> dict:
+    """``env`` for the graph's nodes: with our Fast DDS profile (history memory
+    allocated per sample and freed with it: memory stays flat under a flood of huge
+    samples), unless it names another rmw than Fast DDS or a profile of its own (the
+    user's configuration wins)."""
+    rmw = env.get("RMW_IMPLEMENTATION") or "rmw_fastrtps_cpp"
+    if not rmw.startswith("rmw_fastrtps") or any(env.get(k) for k in _FAST_DDS_VARIABLES):
+        return env
+    from .paths import config_file
+
+    profile = config_file(FAST_DDS_PROFILE)
+    if not profile.is_file():
+        return env
+    return {**env, "FASTRTPS_DEFAULT_PROFILES_FILE": str(profile),
+            "RMW_FASTRTPS_USE_QOS_FROM_XML": "1"}
+
+
 THIS_PROCESS = "run"
 """The key of the process that started the graph in :meth:`Graph.cpu_seconds`."""
 
@@ -78,7 +101,7 @@ class Graph:
 
     def __init__(self, specs, *, env=None, log_dir: "Path | None" = None):
         self.specs = list(specs)
-        self.env = dict(os.environ if env is None else env)
+        self.env = dds_environment(dict(os.environ if env is None else env))
         self.log_dir = Path(log_dir) if log_dir else None
         self.procs: dict = {}
         self._logs = []
