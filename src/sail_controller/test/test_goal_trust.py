@@ -12,12 +12,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from goal_harness import AT_SUN, TILTED, TO_SUN, UNIFORM, S, run_states, supervisor
+from goal_harness import AT_SUN, SETTINGS, TILTED, TO_SUN, UNIFORM, S, run_states, supervisor
+from sail_controller.core.estimate import AttitudeEstimate
 from sail_controller.core.goals import Goal
 from sail_controller.core.reorient_action import ErrorCode, Strategy, Target
 from sail_controller.supervision.goal_io import Command
 from sail_controller.supervision.goal_supervisor import CONTESTED
-from sail_core import attitude
+from sail_core import attitude, frames
 from sail_core.refusals import Refused
 from sail_core.status import Level
 
@@ -224,3 +225,52 @@ def test_a_plant_whose_period_or_sail_differs_is_an_error_while_it_does():
     assert sup.params == other and sup.status(0)[0] == Level.ERROR
     assert sup.on_plant_description("run-a", 1.0, other, other, ["film_radius_m"], True) == []
     assert sup.status(0)[0] == Level.OK
+
+
+def test_estimates_heard_beside_a_second_writer_never_steer_a_goal():
+    """The raw-CDR fuzz of ``attitude_estimate`` (test/test_fuzz_cdr.py), between goals:
+    the plant's body IMU at 0 s, then the fuzzer's mutated copies, many of them valid
+    estimates (a flipped bit: here the sign of orientation.x, the tilt the other way; in
+    the graph's fuzz also the spin rate's exponent, 1.5e-5 rad/s for 1), then a goal.
+    Before, the goal's first state paired with the newest estimate, the fuzzer's, and
+    planned on it (the graph's 0.5 rad turn ran 14 000 s instead of 718 s). Heard while
+    the topic has a second writer, or up to ESTIMATE_HANDOVER_S after, an estimate is
+    refused (``second_source``) and those kept are dropped: the goal waits for the
+    plant's next estimate and is planned as if the fuzz had not been."""
+    use = dataclasses.replace(SETTINGS, use_estimate=True)
+    plants = AttitudeEstimate(0, frames.BODY, TILTED.q_body_to_inertial(),
+                              TILTED.omega_body_rad_s())
+    q = TILTED.q_body_to_inertial()
+    fuzzed = dataclasses.replace(plants, q_frame_to_inertial=q * [-1.0, 1.0, 1.0, 1.0])
+
+    def later(estimate, t_s):
+        return dataclasses.replace(estimate, stamp_ns=t_s * S)
+
+    def second_command(estimate):
+        """What a goal to the sun commands at 1 s steered on ``estimate`` (and its copy at
+        1 s): the first period's sector points the torque."""
+        sup = supervisor(use)
+        sup.on_estimate(estimate, 0)
+        sup.start_goal("g", TO_SUN, 0)
+        sup.on_state(0, TILTED, 0)
+        sup.on_estimate(later(estimate, 1), S)
+        return sup.on_state(S, dataclasses.replace(TILTED, time_s=1.0), S).commands
+
+    assert second_command(fuzzed) != second_command(plants)     # the mutation steers
+    sup = supervisor(use)
+    sup.on_estimate(plants, 0)
+    with pytest.raises(Refused) as contested:
+        sup.on_estimate(fuzzed, S, ["/fuzzer", "/plant"])
+    assert contested.value.reason == "second_source"
+    assert "2 writers on the attitude estimate's topic: /fuzzer, /plant" in str(contested.value)
+    # A sample of the fuzzer's taken after discovery counts it gone (it was queued).
+    with pytest.raises(Refused) as queued:
+        sup.on_estimate(fuzzed, S + S // 2, [])
+    assert queued.value.reason == "second_source"
+    assert "had a second writer 0.500 s ago" in str(queued.value)
+    sup.start_goal("g", TO_SUN, 3 * S)
+    assert sup.on_state(0, TILTED, 3 * S).commands == []        # nothing kept: it waits
+    assert len(sup.on_estimate(plants, 3 * S).commands) == 1    # the plant's, heard again
+    sup.on_estimate(later(plants, 1), 4 * S)
+    assert sup.on_state(S, dataclasses.replace(TILTED, time_s=1.0), 4 * S).commands \
+        == second_command(plants)

@@ -112,6 +112,10 @@ class EstimateBuffer:
         self._recent.append(estimate)
         return True
 
+    def clear(self) -> None:
+        """Forget every estimate kept (the newest state's stamp stays)."""
+        self._recent.clear()
+
     def pair(self, state_ns: int) -> "AttitudeEstimate | None":
         """The estimate for the state stamped ``state_ns``, or None (it must wait)."""
         if self._newest_state_ns is None or state_ns > self._newest_state_ns:

@@ -81,11 +81,13 @@ class ControllerNode(GuardedNode):
                                                    qos.BOOKS_READER)
         self.sub_session = self.create_subscription(String, "energy_session",
                                                     self.on_books_session, qos.LATCHED)
-        if self.supervisor.settings.use_estimate:
-            # A best-effort reader hears best-effort estimators; the reliable one keeps a
-            # reliable writer's every sample (the buffer drops the second copy).
-            for profile in (qos.RELIABLE, qos.SENSOR_READER):
-                self.create_subscription(Imu, "attitude_estimate", self.on_estimate, profile)
+        # A best-effort reader hears best-effort estimators (and matches every writer: the
+        # single-writer rule counts its); the reliable one keeps a reliable writer's every
+        # sample (the buffer drops the second copy).
+        self.sub_estimates = [self.create_subscription(Imu, "attitude_estimate",
+                                                       self.on_estimate, profile)
+                              for profile in (qos.RELIABLE, qos.SENSOR_READER)
+                              if self.supervisor.settings.use_estimate]
         # The action server's callbacks are guarded too: a request is always answered, a
         # goal whose execution raised ends ABORTED with the fault's message.
         self.server = ActionServer(
@@ -140,7 +142,7 @@ class ControllerNode(GuardedNode):
         return GoalResponse.ACCEPT
 
     def on_cancel(self, handle) -> CancelResponse:
-        self.supervisor.request_cancel(_goal_id(handle), self.wall_ns())
+        self.supervisor.request_cancel(bytes(handle.goal_id.uuid), self.wall_ns())
         return CancelResponse.ACCEPT
 
     def on_description(self, msg: SailDescription) -> None:
@@ -176,12 +178,11 @@ class ControllerNode(GuardedNode):
 
     def _check_writers(self) -> None:
         """The single-writer rule: one plant on sail_state, sail_description and /clock,
-        one power monitor on energy and energy_session, this controller alone on
-        reflectivity_cmd (from endpoint discovery, which knows a writer before its first
-        sample can arrive). At every state: the
-        counts first (~1 us a subscription's matched writers, ~7 us the graph's count of
-        reflectivity_cmd's), the names (~60-110 us a topic) only for a topic with more
-        than one writer."""
+        one power monitor on energy and energy_session, one estimator on attitude_estimate,
+        this controller alone on reflectivity_cmd (from endpoint discovery, which knows a
+        writer before its first sample can arrive). At every state: the counts first (~1
+        us a subscription's matched writers, ~7 us the graph's count of reflectivity_cmd's),
+        the names (~60-110 us a topic) only for a topic with more than one writer."""
         command_topic = self.pub_cmd.topic_name
         self._apply(self.supervisor.on_writers({
             self.sub_state.topic_name: contesting_writers(self, self.sub_state),
@@ -189,6 +190,7 @@ class ControllerNode(GuardedNode):
             self.sub_energy.topic_name: contesting_writers(self, self.sub_energy),
             self.sub_session.topic_name: contesting_writers(self, self.sub_session),
             "/clock": self.clock_writers(),
+            **{s.topic_name: contesting_writers(self, s) for s in self.sub_estimates[-1:]},
             command_topic: named_writers(self, command_topic)
             if self.count_publishers(command_topic) > 1 else []}, self.wall_ns()))
 
@@ -240,7 +242,8 @@ class ControllerNode(GuardedNode):
                                                       tuple(self.cfg["body_frame_ids"]))
             estimate = AttitudeEstimate(stamp_ns, frame, cv.quaternion(msg.orientation),
                                         cv.vector(msg.angular_velocity))
-            actions = self.supervisor.on_estimate(estimate, self.wall_ns())
+            actions = self.supervisor.on_estimate(estimate, self.wall_ns(), contesting_writers(
+                self, self.sub_estimates[-1]))
         except Refused as exc:
             if not self._before_clock(exc):
                 self._refuse(exc, "attitude estimate")
@@ -294,7 +297,7 @@ class ControllerNode(GuardedNode):
         self.publish_diagnostics(periodic=True)
 
     async def execute(self, handle):
-        goal_id, future = _goal_id(handle), Future()
+        goal_id, future = bytes(handle.goal_id.uuid), Future()
         self.goals[goal_id] = (handle, future)
         self._apply(self.supervisor.start_goal(goal_id, goal_of(handle.request),
                                                self.wall_ns()))
@@ -386,10 +389,6 @@ def goal_of(req: Reorient.Goal) -> Goal:
         sector_angle_rad=req.sector_angle_rad,
         time_allowance_s=req.time_allowance.sec + req.time_allowance.nanosec * 1e-9,
         energy_budget_j=req.energy_budget_j)
-
-
-def _goal_id(handle) -> bytes:
-    return bytes(handle.goal_id.uuid)
 
 
 def main(args=None):

@@ -46,7 +46,8 @@ One goal's life
    and the goal goes on: whoever wrote it, it was not the dynamics.
 6. It ends CONTESTED when a topic with one owner has a second writer
    (:meth:`GoalSupervisor.on_writers`: ``sail_state``, ``sail_description``, ``energy``,
-   ``reflectivity_cmd``, ``/clock``),
+   ``reflectivity_cmd``, ``/clock``, the estimate's topic; an estimate heard beside a
+   second writer is refused and those kept dropped, :meth:`GoalSupervisor.on_estimate`),
    with the film commanded uniform; while it lasts every new goal ends so at once, and
    the status is ERROR naming the topic and its writers. A goal that ended before and
    waits for its energy report ends CONTESTED too (its report could be the second
@@ -95,6 +96,10 @@ BOOKS_CONTESTED = "books_contested"
 """The key of :attr:`GoalSupervisor.conditions` while the monitor's books are contested."""
 SESSIONS_KEPT = 4
 """Books sessions whose reports are kept before one is announced."""
+ESTIMATE_HANDOVER_S = 1.0
+"""Wall seconds estimates are still refused after their topic was last seen with a second
+writer: a writer that has just left discovery can have samples in the reader's queue,
+taken after the count says it is gone."""
 
 
 @dataclass
@@ -127,6 +132,7 @@ class GoalSupervisor:
         self.books_session: Optional[str] = None    # the monitor's announced books
         self._reports: dict = {}             # books session -> ReportedEnergy, oldest first
         self.estimates = EstimateBuffer(round(settings.estimate_tolerance_s * NS))
+        self._estimates_contested_wall_ns: Optional[int] = None   # last seen, wall ns
         self.conditions: dict = {}           # name -> message of a present ERROR condition
         self._active: Optional[_Goal] = None
         self._ending: list = []              # ended goals whose energy report is awaited
@@ -343,11 +349,33 @@ class GoalSupervisor:
             self._end_between_states(g, ErrorCode.CONTESTED, message, wall_ns, out,
                                      command=g.law is not None)
 
-    def on_estimate(self, estimate: AttitudeEstimate, wall_ns: int) -> Actions:
+    def on_estimate(self, estimate: AttitudeEstimate, wall_ns: int,
+                    writers=()) -> Actions:
         """A (validated) external estimate; releases a state waiting for it. One too old
         to pair with any state to come is dropped and counted in :attr:`estimates_late`:
         not a bad input but a late one (at speed, an estimator's latency makes it miss
-        its state, which then pairs with the next estimate)."""
+        its state, which then pairs with the next estimate).
+
+        ``writers``: the nodes writing the estimate's topic while it has more than one
+        (else empty). The topic has one owner, and no sample names its writer (rclpy's
+        message info carries none): while a second writes, and for
+        :data:`ESTIMATE_HANDOVER_S` after it was last seen, every estimate is refused
+        (``second_source``), and those kept are dropped when it is seen, so that none of
+        its pairs with a state (a raw-CDR fuzz of the topic between goals left mutated
+        estimates stamped 0 s in the buffer, a spin rate of 1.5e-5 rad/s among them; the
+        next goal planned on one and turned for 14 000 s instead of 718 s)."""
+        names = sorted(set(writers))
+        if len(names) > 1:
+            self._estimates_contested_wall_ns = wall_ns
+            self.estimates.clear()
+            raise Refused("second_source", (
+                f"{len(names)} writers on the attitude estimate's topic: {', '.join(names)} "
+                "(it has one owner: no estimate is believed while it has more)"))
+        since = self._estimates_contested_wall_ns
+        if since is not None and wall_ns - since < ESTIMATE_HANDOVER_S * NS:
+            raise Refused("second_source", (
+                f"the attitude estimate's topic had a second writer {(wall_ns - since) / NS:.3f}"
+                f" s ago: estimates are believed {ESTIMATE_HANDOVER_S:g} s after it left"))
         kept = self.estimates.add(estimate)
         if kept is None:
             return Actions()
