@@ -1,5 +1,8 @@
 """A plain rclpy process that publishes hostile raw CDR bytes on a graph's input topics
-(``python test/cdr_fuzzer.py EXAMPLES``; used by test_fuzz_cdr.py).
+(``python test/cdr_fuzzer.py EXAMPLES [TOPIC...] [--ros-args -r FROM:=TO]``: every topic of
+:func:`valid_samples`, or those named, remapped as a node's are; used by test_fuzz_cdr.py).
+A topic without a reader stops it (``attitude_estimate`` has one only in a graph whose
+controller steers on an estimate): name the topics the graph reads.
 
 Hypothesis draws each sample from a valid serialisation
 (:func:`rclpy.serialization.serialize_message` of a message such as the topic's owner
@@ -11,7 +14,9 @@ a huge or boundary value, and bit flips. ``Publisher.publish(bytes)`` hands them
 It runs in a process of its own: Fast DDS delivers a sample to the readers of the
 writer's own process inside ``publish``, which then raises when they cannot deserialise
 it, so a fuzzer beside the test's probe stopped at its first bad ``energy`` sample.
-Prints ``{topic: {"sent": N, "refused_by_writer": M}}`` as JSON on its last line.
+Prints ``{topic: {"sent": N, "refused_by_writer": M}}`` as JSON on its last line, each
+topic by the name it resolved to (``/imu`` for ``attitude_estimate`` remapped as the
+scenario's estimator remaps the controller's).
 """
 
 import json
@@ -28,9 +33,11 @@ from rclpy._rclpy_pybind11 import RCLError
 from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
+from rclpy.utilities import remove_ros_args
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Header
 
+from sail_core.observation import initial_observation
 from sail_core.params import SailParameters
 from sail_msgs.msg import AppliedReflectivity, EnergyReport, ReflectivityCommand, SailState
 from sail_ros_common import conversions as cv
@@ -51,6 +58,10 @@ def valid_samples() -> dict:
     state = SailState(header=Header(stamp=head.stamp, frame_id="inertial"), model="paper",
                       spin_rate_rad_s=0.2)
     state.q_despun_to_inertial.w = 1.0
+    # The plant's body IMU at time 0, as a lockstep plant that waits for a goal's first
+    # command sends it: its stamp is the one a controller between goals believes (3.5 s
+    # would be refused as from the future, and so would almost every mutation of it).
+    estimate = cv.imu_msg(initial_observation(SailParameters(), "paper"), 0.0, 0.0)
     return {
         "reflectivity_cmd": ReflectivityCommand(
             header=despun, width_rad=3.14, reflectivity_inside=0.4,
@@ -69,6 +80,7 @@ def valid_samples() -> dict:
         "reorient/_action/status": GoalStatusArray(status_list=[
             GoalStatus(goal_info=GoalInfo(stamp=head.stamp), status=GoalStatus.STATUS_EXECUTING)
             for _ in range(2)]),
+        "attitude_estimate": estimate,
     }
 
 
@@ -103,11 +115,11 @@ def hostile_bytes(valid: bytes):
     )
 
 
-def fuzz_topic(node, topic: str, message, examples: int) -> int:
+def fuzz_topic(node, topic: str, message, examples: int) -> tuple:
     """Publish ``examples`` hostile samples of ``message``'s type on ``topic``, BATCH at a
-    time, each batch acked by every reader; return how many were sent and how many the writer
-refused. The writer is
-    reliable and transient local, so that it matches every reader (a latched one too)."""
+    time, each batch acked by every reader; return the topic's resolved name and how many
+    were sent and how many the writer refused. The writer is reliable and transient
+    local, so that it matches every reader (a latched one too)."""
     publisher = node.create_publisher(type(message), topic, QoSProfile(
         depth=BATCH, reliability=ReliabilityPolicy.RELIABLE,
         durability=DurabilityPolicy.TRANSIENT_LOCAL))
@@ -136,19 +148,21 @@ refused. The writer is
 
     send()
     publisher.wait_for_all_acked(acked)
+    name = publisher.topic_name
     node.destroy_publisher(publisher)
-    return {"sent": len(sent), "refused_by_writer": len(refused)}
+    return name, {"sent": len(sent), "refused_by_writer": len(refused)}
 
 
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
-    examples = int(argv[0])
-    topics = argv[1:] or list(valid_samples())
-    rclpy.init()
+    ours = remove_ros_args(["cdr_fuzzer", *argv])[1:]
+    examples = int(ours[0])
+    topics = ours[1:] or list(valid_samples())
+    rclpy.init(args=["cdr_fuzzer", *argv])
     node = rclpy.create_node("fuzzer")
     try:
-        sent = {topic: fuzz_topic(node, topic, valid_samples()[topic], examples)
-                for topic in topics}
+        sent = dict(fuzz_topic(node, topic, valid_samples()[topic], examples)
+                    for topic in topics)
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
