@@ -64,6 +64,24 @@ def doubtful_writers(node: Node, subscription) -> list:
     return names if len(names) > 1 else []
 
 
+def matched_writers(node: Node, subscription) -> list:
+    """The names of the nodes writing ``subscription``'s topic (sorted, each once) while
+    it has more than one matched writer and discovery does not show them to be one
+    owner, else ``[]``. Each matched writer that discovery has not listed or named yet
+    counts as one more (:data:`UNNAMED`): for samples that are kept for later (the
+    controller's estimates), a writer whose samples arrive is judged, whether discovery
+    names it yet or not. :func:`contesting_writers` kept a one-name answer for a second
+    while a raw-CDR fuzzer, not named yet, sent all its estimates (test_fuzz_cdr.py's
+    third repeat). Asks discovery each time the count is above one."""
+    count = subscription.get_publisher_count()
+    if count <= 1:
+        return []
+    names = publisher_names(node, subscription.topic_name)
+    names += [UNNAMED] * (count - len(names))
+    names = sorted(set(names))
+    return names if len(names) > 1 else []
+
+
 NAMES_KEPT_S = 1.0
 """Wall seconds the names of a topic's writers are kept while their count stays."""
 _names_kept: dict = {}

@@ -30,7 +30,7 @@ from sail_core.units import wall_to_sim_ns
 from sail_msgs.action import Reorient
 from sail_msgs.msg import EnergyReport, ReflectivityCommand, SailDescription, SailState
 from sail_ros_common import conversions as cv
-from sail_ros_common import qos, validation
+from sail_ros_common import qos, validation, writers
 from sail_ros_common.diagnostics import Diagnostics
 from sail_ros_common.guarded_node import GuardedNode
 from sail_ros_common.node import run
@@ -242,8 +242,8 @@ class ControllerNode(GuardedNode):
                                                       tuple(self.cfg["body_frame_ids"]))
             estimate = AttitudeEstimate(stamp_ns, frame, cv.quaternion(msg.orientation),
                                         cv.vector(msg.angular_velocity))
-            actions = self.supervisor.on_estimate(estimate, self.wall_ns(), contesting_writers(
-                self, self.sub_estimates[-1]))
+            actions = self.supervisor.on_estimate(
+                estimate, self.wall_ns(), writers.matched_writers(self, self.sub_estimates[-1]))
         except Refused as exc:
             if not self._before_clock(exc):
                 self._refuse(exc, "attitude estimate")

@@ -1,0 +1,42 @@
+"""The single-writer rule's inputs (sail_ros_common.writers) on a fake node: what
+discovery lists, and a subscription's count of matched writers."""
+
+from types import SimpleNamespace
+
+from sail_ros_common.writers import UNNAMED, contesting_writers, matched_writers
+
+
+class Discovery:
+    """A node whose discovery lists ``listed`` ((namespace, name) per writer)."""
+
+    def __init__(self, *listed):
+        self.listed = list(listed)
+
+    def get_publishers_info_by_topic(self, topic):
+        return [SimpleNamespace(node_namespace=ns, node_name=name) for ns, name in self.listed]
+
+
+def subscription(count, topic="/imu"):
+    return SimpleNamespace(topic_name=topic, get_publisher_count=lambda: count)
+
+
+def test_a_matched_writer_discovery_has_not_named_or_listed_yet_counts_as_a_second():
+    """test_fuzz_cdr.py's estimate fuzz, third repeat: the fuzzer's writer was matched
+    (its samples arrived) before discovery named it. contesting_writers, which leaves
+    unnamed writers out and keeps its answer for a second, said one writer all through
+    the fuzz; matched_writers says two."""
+    plant = ("/", "plant")
+    unnamed = ("/", UNNAMED)
+    sub = subscription(2)
+    assert contesting_writers(Discovery(plant, unnamed), sub) == []
+    assert matched_writers(Discovery(plant, unnamed), sub) == [f"/{UNNAMED}", "/plant"]
+    assert matched_writers(Discovery(plant), sub) == ["/plant", UNNAMED]   # not listed yet
+    assert matched_writers(Discovery(plant, ("/", "fuzzer")), sub) == ["/fuzzer", "/plant"]
+
+
+def test_one_owner_is_one_writer_for_matched_writers_too():
+    """A restarted plant's lingering endpoint beside its new one: one name, one owner;
+    and one matched writer asks discovery nothing."""
+    plant = ("/", "plant")
+    assert matched_writers(Discovery(plant, plant), subscription(2)) == []
+    assert matched_writers(None, subscription(1)) == []
