@@ -3,7 +3,7 @@ allocated per sample and freed with it). Over a 10^5-period soak under hostile t
 (``python -m sail_bringup.soak --periods 100000``) rmw_fastrtps's own policy,
 PREALLOCATED_WITH_REALLOC, left the power monitor 28 MB larger after its warm-up and the
 controller 8.8 MB (each history slot kept as large as the largest refused sample it had
-held); with the profile, +3.3 MB and -0.1 MB, flat after 2e4 periods
+held); with the profile, +3.3 MB and +0.1 MB, flat after 2e4 periods
 (docs/threat-model.md, "Memory")."""
 
 import xml.etree.ElementTree as ET
