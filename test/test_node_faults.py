@@ -3,6 +3,7 @@
 Real node processes, attacked from a plain rclpy probe and from the disk:
 
 - a rogue ``/clock`` (a negative time, times that jump back) during a turn;
+- a second estimator on a controller's ``attitude_estimate`` during a turn;
 - a negatively stamped message, which MCAP cannot log as it is;
 - the recorder killed with SIGKILL mid-run, and its disk full (ENOSPC);
 - the power monitor's checkpoint on a read-only and on a full disk;
@@ -29,9 +30,11 @@ from pathlib import Path
 import pytest
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import Quaternion
 from mcap.reader import make_reader
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Imu
 from std_msgs.msg import Float64, Header, Int64
 
 from fault_helpers import FaultGraph
@@ -165,6 +168,41 @@ def test_a_rogue_clock_kills_no_node_and_costs_the_books_nothing(tmp_path, attac
     if attack == "negative":
         assert sum(1 for topic, _ in messages if topic == "/rogue_state") >= len(sent) - 5
     assert read_rosbags(recording.parent)["/clock"] > 0
+
+
+# -- attitude_estimate ------------------------------------------------------------------
+def test_a_second_estimator_joining_mid_turn_ends_the_goal_contested(tmp_path):
+    """A controller that steers on an estimate (the scenario's ``estimator``: the plant's
+    body IMU, ``imu`` remapped onto the controller's ``attitude_estimate``) while a
+    foreign estimator, a plain rclpy publisher, joins the topic mid-turn with
+    well-formed samples (the plant's own, its orientation replaced by the identity: an
+    estimate that says the sail never turned). The estimate has one owner: the goal
+    ends CONTESTED naming the topic and the foreign node, never NONE steered on the
+    forged samples, and no node dies."""
+    sent, forger, heard = [], [], []
+    with FaultGraph(scenario(estimator=True), tmp_path / "estimate") as fg:
+        fg.node.create_subscription(Imu, "/imu", heard.append, 10)
+        handle = fg.send_goal()
+
+        def forge_now():
+            # Every 50 ms of wall time from the plant's 20th period on.
+            if len(fg.applied) < 20 or not heard or (
+                    sent and time.monotonic() - sent[-1] < 0.05):
+                return
+            if not forger:
+                forger.append(fg.node.create_publisher(Imu, "/imu", QoSProfile(
+                    depth=10, reliability=ReliabilityPolicy.RELIABLE)))
+            sample = heard[-1]
+            sample.orientation = Quaternion(x=0.0, y=0.0, z=0.0, w=1.0)
+            sent.append(time.monotonic())
+            forger[0].publish(sample)
+        result = fg.result(handle, during=forge_now)
+        fg.graph.check()          # raises if any node process has exited
+        codes = fg.graph.stop()
+    assert sent, "the forger never published"
+    assert codes == dict.fromkeys(codes, 0), codes
+    assert result.error_code == Reorient.Result.CONTESTED, result.error_msg
+    assert "writers on /imu" in result.error_msg and "/fault_probe" in result.error_msg
 
 
 # -- the recorder -----------------------------------------------------------------------
