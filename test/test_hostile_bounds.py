@@ -117,7 +117,7 @@ def test_a_plant_that_starts_during_a_contest_is_believed_once_it_is_over(tmp_pa
         neighbour = fg.node.create_publisher(SailDescription, "sail_description",
                                              HOSTILE_WRITER)
         with fg.apart("plant"):
-            fg.spin_until(lambda: "announced while the books are contested"
+            fg.spin_until(lambda: "announced while 2 writers on sail_description"
                           in (fg.value(monitor, "refused_last") or ""), 20.0,
                           "the monitor to refuse the plant's announcement while contested")
             fg.node.destroy_publisher(neighbour)

@@ -156,9 +156,10 @@ class PowerMonitor:
             just after a neighbour's writer was discovered was locked out of the books
             for good: every goal then ended NO_ENERGY.)
         """
+        # Why not believed: the announcement's own topic in doubt, else the books'.
         contested = writers_contest("sail_description", writers) or self.contested
         self.announcement.check(f"plant run {run_id!r}", run_id not in self.sessions,
-                                contested and f"the books are contested ({contested})")
+                                contested)
         if run_id not in self.sessions:
             self.sessions[run_id] = PlantSession(run_id, round(control_period_s * NS_PER_S),
                                                  film_area_m2)
