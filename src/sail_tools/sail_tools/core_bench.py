@@ -132,7 +132,8 @@ def main(argv=None) -> int:
         print(json.dumps(results))
     else:
         for key, value in results.items():
-            print(f"{key:28s} {value:16,.0f}" if abs(value) >= 1000.0 else f"{key:28s} {value:16.4g}")
+            shown = f"{value:16,.0f}" if abs(value) >= 1000.0 else f"{value:16.4g}"
+            print(f"{key:28s} {shown}")
     return 0
 
 
