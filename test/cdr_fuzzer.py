@@ -1,8 +1,11 @@
 """A plain rclpy process that publishes hostile raw CDR bytes on a graph's input topics
-(``python test/cdr_fuzzer.py EXAMPLES [TOPIC...] [--ros-args -r FROM:=TO]``: every topic of
-:func:`valid_samples`, or those named, remapped as a node's are; used by test_fuzz_cdr.py).
-A topic without a reader stops it (``attitude_estimate`` has one only in a graph whose
-controller steers on an estimate): name the topics the graph reads.
+(``python test/cdr_fuzzer.py EXAMPLES [TOPIC[=READERS]...] [--ros-args -r FROM:=TO]``:
+every topic of :func:`valid_samples`, or those named, remapped as a node's are; used by
+test_fuzz_cdr.py). Each topic's fuzz starts once its writer has matched READERS readers
+(default 1): the readers are volatile, so one matched late would miss the samples sent
+before (the power monitor, discovered after the probe's reader on a loaded machine, once
+heard none of them). A topic without a reader stops it (``attitude_estimate`` has one
+only in a graph whose controller steers on an estimate): name the topics the graph reads.
 
 Hypothesis draws each sample from a valid serialisation
 (:func:`rclpy.serialization.serialize_message` of a message such as the topic's owner
@@ -115,18 +118,20 @@ def hostile_bytes(valid: bytes):
     )
 
 
-def fuzz_topic(node, topic: str, message, examples: int) -> tuple:
+def fuzz_topic(node, topic: str, message, examples: int, readers: int = 1) -> tuple:
     """Publish ``examples`` hostile samples of ``message``'s type on ``topic``, BATCH at a
-    time, each batch acked by every reader; return the topic's resolved name and how many
-    were sent and how many the writer refused. The writer is reliable and transient
-    local, so that it matches every reader (a latched one too)."""
+    time, each batch acked by every reader, once ``readers`` readers are matched; return
+    the topic's resolved name and how many were sent and how many the writer refused.
+    The writer is reliable and transient local, so that it matches every reader (a
+    latched one too)."""
     publisher = node.create_publisher(type(message), topic, QoSProfile(
         depth=BATCH, reliability=ReliabilityPolicy.RELIABLE,
         durability=DurabilityPolicy.TRANSIENT_LOCAL))
     end = time.monotonic() + READER_TIMEOUT_S
-    while publisher.get_subscription_count() < 1:
+    while publisher.get_subscription_count() < readers:
         if time.monotonic() > end:
-            raise SystemExit(f"no reader of {topic} after {READER_TIMEOUT_S} s")
+            raise SystemExit(f"{publisher.get_subscription_count()} readers of {topic} "
+                             f"matched after {READER_TIMEOUT_S} s, not {readers}")
         time.sleep(0.05)
     acked = Duration(nanoseconds=round(ACK_TIMEOUT_S * 1e9))
     sent, refused = [], []
@@ -157,12 +162,12 @@ def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     ours = remove_ros_args(["cdr_fuzzer", *argv])[1:]
     examples = int(ours[0])
-    topics = ours[1:] or list(valid_samples())
+    topics = [arg.partition("=") for arg in ours[1:] or list(valid_samples())]
     rclpy.init(args=["cdr_fuzzer", *argv])
     node = rclpy.create_node("fuzzer")
     try:
-        sent = dict(fuzz_topic(node, topic, valid_samples()[topic], examples)
-                    for topic in topics)
+        sent = dict(fuzz_topic(node, topic, valid_samples()[topic], examples,
+                               int(readers or 1)) for topic, _, readers in topics)
     finally:
         node.destroy_node()
         rclpy.try_shutdown()

@@ -58,10 +58,15 @@ TURN = {
 }
 # The turn steered on the plant's body IMU (noise-free: runs repeat as the truth's do).
 ESTIMATOR_TURN = {**TURN, "name": "fuzz_estimate_turn", "estimator": True}
-# The first test's topics: all the fuzzer knows but the estimate, which its graph's
-# controller does not read (a topic without a reader would stop the fuzzer).
-TOPICS = ("reflectivity_cmd", "sail_state", "reflectivity_applied", "energy", "/clock",
-          "sail_description", "reorient/_action/status")
+# The first test's topics, each with the graph's nodes that read it (the performance
+# page's table): all the fuzzer knows but the estimate, which its graph's controller
+# does not read (a topic without a reader would stop the fuzzer).
+READERS = {"reflectivity_cmd": {"plant"}, "sail_state": {"controller"},
+           "reflectivity_applied": {"power_monitor"}, "energy": {"controller"},
+           "/clock": {"plant", "controller", "power_monitor"},
+           "sail_description": {"controller", "power_monitor"},
+           "reorient/_action/status": {"power_monitor"}}
+READER_TIMEOUT_S = 30.0
 
 
 def clean_result(scenario: dict, run_dir):
@@ -82,10 +87,21 @@ def clean_estimate_turn(tmp_path_factory):
     return clean_result(ESTIMATOR_TURN, tmp_path_factory.mktemp("clean_estimate"))
 
 
-def fuzz(fg: FaultGraph, run_dir: Path, args: list) -> dict:
-    """Run the fuzzer (``cdr_fuzzer.py EXAMPLES *args``) against ``fg``'s graph; return
-    what it sent per topic, once its writers have left discovery (one writer per topic
-    again: the graph's own)."""
+def fuzz(fg: FaultGraph, run_dir: Path, readers: dict, ros_args=()) -> dict:
+    """Run the fuzzer against ``fg``'s graph on each topic of ``readers`` (``{topic as
+    the fuzzer names it: (topic as the probe sees it, {nodes that read it})}``), each
+    once the probe has discovered those nodes' readers and the fuzzer's writer has
+    matched as many as the probe sees (the probe's own included); return what it sent
+    per topic, once its writers have left discovery (one writer per topic again: the
+    graph's own)."""
+    def discovered(seen_as, nodes):
+        info = fg.node.get_subscriptions_info_by_topic(seen_as)
+        return info if nodes <= {i.node_name for i in info} else None
+
+    counts = {topic: len(fg.spin_until(lambda: discovered(seen_as, nodes), READER_TIMEOUT_S,
+                                       f"the readers of {seen_as}: {sorted(nodes)}"))
+              for topic, (seen_as, nodes) in readers.items()}
+    args = [f"{t}={n}" for t, n in counts.items()] + list(ros_args)
     # Its output goes to files: rcl's error messages could fill a pipe read only at the
     # end, and the fuzzer would block.
     out, err = run_dir / "fuzzer.out", run_dir / "fuzzer.err"
@@ -114,7 +130,7 @@ def fuzz(fg: FaultGraph, run_dir: Path, args: list) -> dict:
 def test_raw_cdr_bytes_on_every_input_topic_kill_no_node_and_cost_the_books_nothing(
         tmp_path, clean_turn):
     with FaultGraph(dict(TURN), tmp_path / "fuzz") as fg:
-        fuzz(fg, tmp_path, list(TOPICS))
+        fuzz(fg, tmp_path, {t: (t, nodes) for t, nodes in READERS.items()})
         fg.applied.clear()
         result = fg.result(fg.send_goal())
         fg.graph.check()
@@ -144,8 +160,8 @@ def test_raw_cdr_bytes_on_the_attitude_estimate_kill_no_controller_and_steer_no_
     alone (the others are the first test's) while it waits for a goal."""
     controller = "sail/controller"
     with FaultGraph(dict(ESTIMATOR_TURN), tmp_path / "fuzz") as fg:
-        sent = fuzz(fg, tmp_path, ["attitude_estimate", "--ros-args",
-                                   "-r", "attitude_estimate:=imu"])
+        sent = fuzz(fg, tmp_path, {"attitude_estimate": ("/imu", {"controller"})},
+                    ["--ros-args", "-r", "attitude_estimate:=imu"])
         fg.applied.clear()
         result = fg.result(fg.send_goal())
         fg.graph.check()
