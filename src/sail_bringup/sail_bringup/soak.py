@@ -41,6 +41,7 @@ from pathlib import Path
 import rclpy
 from action_msgs.msg import GoalInfo, GoalStatus, GoalStatusArray
 from builtin_interfaces.msg import Time
+from rclpy._rclpy_pybind11 import RCLError
 from rclpy.action import ActionClient
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -153,7 +154,13 @@ def flood(topics: "list | None" = None) -> int:
         states[0] += 1
         if states[0] % FLOOD_EVERY_PERIODS == 0:
             topic, msg = messages[(states[0] // FLOOD_EVERY_PERIODS) % len(messages)]
-            publishers[topic].publish(msg)
+            try:
+                publishers[topic].publish(msg)
+            except RCLError:
+                if rclpy.ok():
+                    raise
+                # SIGTERM shut the context down between the take and this publish (the
+                # soak's end): nothing is left to flood. It printed a traceback.
     node.create_subscription(SailState, "sail_state", on_state, qos.LATCHED)
     try:
         rclpy.spin(node)
