@@ -24,26 +24,27 @@ def graph_ranges(max_wall_time_s: float) -> dict:
             "max_wall_time_s": (1.0, max_wall_time_s)}
 
 
-def check_node_section(section: str, values: dict) -> None:
+def check_node_section(section: str, values: dict, sail_base: "dict | None" = None) -> None:
     """Raise ValueError, naming the key, unless every value of a scenario's node section
     (``plant``, ``controller``, ``power_monitor``) is a parameter the node declares, of
     its declared type and in its range; the plant and the controller also take sail
-    parameters (checked by SailParameters)."""
+    parameters, checked by SailParameters together, over ``sail_base`` (the sail
+    parameters the node is also given: the scenario's ``parameters`` for the plant), as
+    the node will hold them: a hub whose two inertias are both 10 % heavier is a rigid
+    body, though either alone breaks the triangle inequality."""
     specs, sail_names = {
         "plant": (plant_node.NODE_PARAMETERS, {s.name for s in SailParameters.specs()}),
         "controller": (controller_node.NODE_PARAMETERS, set(MODEL_PARAMETER_NAMES)),
         "power_monitor": (power_monitor_node.NODE_PARAMETERS, set())}[section]
     declared = {name: (default, allowed) for name, default, _, allowed in specs}
+    sail = {}
     for key, value in values.items():
         at = f"{section}.{key}" if isinstance(key, str) and key.isidentifier() \
             else f"{section}: {brief(key)}"
         if key == "use_sim_time":
             continue
         if key in sail_names and key not in declared:
-            try:
-                SailParameters.from_mapping({key: value})
-            except ParameterError as exc:
-                raise ValueError(f"{section}: {exc}") from None
+            sail[key] = value
             continue
         if key not in declared:
             more = " and sail parameters (docs/parameters.md)" if sail_names else ""
@@ -54,6 +55,11 @@ def check_node_section(section: str, values: dict) -> None:
             raise ValueError(f"{at} = {brief(value)}: must be {_kind_name(default)}")
         try:
             check_node_parameter(key, value, allowed)
+        except ParameterError as exc:
+            raise ValueError(f"{section}: {exc}") from None
+    if sail:
+        try:
+            SailParameters.from_mapping({**(sail_base or {}), **sail})
         except ParameterError as exc:
             raise ValueError(f"{section}: {exc}") from None
 

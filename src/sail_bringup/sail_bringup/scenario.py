@@ -255,8 +255,9 @@ def scenario_from_mapping(data, path: "Path | None" = None, where: "str | None" 
     sc.power_monitor = _mapping(data, "power_monitor", where)
     sc.plant = _mapping(data, "plant", where)
     try:
-        for section in ("controller", "power_monitor", "plant"):
+        for section in ("controller", "power_monitor"):
             check_node_section(section, getattr(sc, section))
+        check_node_section("plant", sc.plant, sail_base=sc.parameters)
         check_timeouts(sc.controller, sc.plant, sc.mode)
     except ValueError as exc:
         raise ScenarioError(f"{where}: {exc}") from None

@@ -41,6 +41,29 @@ def test_a_state_timeout_above_the_lockstep_timeout_or_in_realtime_is_taken():
                            "controller": {"state_timeout_s": 1.5}})
 
 
+def test_a_plant_section_gives_the_sail_the_plant_flies_checked_as_a_whole():
+    """A sail that is not the controller's model: the plant's section gives a hub 10 %
+    heavier about every axis (both inertias), the controller keeps its own. Each inertia
+    was checked alone against the other's default, so the pair, a rigid body, was
+    refused for the triangle inequality (I_spin 20 047 > 2 x I_transverse 20 000 kg m^2,
+    the defaults: sail_core.params); the whole mapping over the scenario's parameters is
+    what the plant node holds, and what is checked now."""
+    from sail_core.params import SailParameters
+
+    nominal = SailParameters()
+    heavier = {"inertia_spin_kg_m2": 1.1 * nominal.inertia_spin_kg_m2,
+               "inertia_transverse_kg_m2": 1.1 * nominal.inertia_transverse_kg_m2}
+    sc = scenario_from_mapping({"goal": GOAL, "plant": heavier,
+                                "controller": {"model_source": "parameters"}})
+    assert {k: sc.plant_parameters()[k] for k in heavier} == heavier
+    assert "inertia_spin_kg_m2" not in sc.controller_parameters()
+    # Over the scenario's parameters: a transverse inertia given there counts.
+    scenario_from_mapping({"goal": GOAL, "plant": {"inertia_spin_kg_m2": 25000.0},
+                           "parameters": {"inertia_transverse_kg_m2": 13000.0}})
+    with pytest.raises(ScenarioError, match="plant: parameter 'inertia_spin_kg_m2'"):
+        scenario_from_mapping({"goal": GOAL, "plant": {"inertia_spin_kg_m2": 25000.0}})
+
+
 def test_an_energy_budget_reaches_the_goal():
     # LEAST_TIME_IN_BUDGET needs energy_budget_j > 0 (Reorient.action); a scenario could
     # not give it, so that strategy could not be run from a file.
