@@ -1,7 +1,9 @@
 """``./sail montecarlo SCENARIO --cases N [--seed S] [--workers W | --scheduler ADDRESS]
-[--output DIR]``: the scenario's closed-loop goal flown on N dispersed sails
+[--replay K] [--output DIR]``: the scenario's closed-loop goal flown on N dispersed sails
 (:mod:`sail_tools.montecarlo`), on local processes or a Dask cluster. Prints the
-summary as JSON and writes ``cases.csv``, ``summary.json`` and ``campaign.png``."""
+summary as JSON and writes ``cases.csv``, ``summary.json`` and ``campaign.png``;
+``--replay K`` flies K of the cases again through the node graph
+(:mod:`.montecarlo_replay`), writes ``replay.csv``, and exits 1 unless each agrees."""
 
 from __future__ import annotations
 
@@ -42,10 +44,15 @@ def main(argv=None) -> int:
     where.add_argument("--workers", type=int, default=0,
                        help="local processes (0 = all cores)")
     where.add_argument("--scheduler", help="a Dask scheduler's address, tcp://HOST:8786")
+    parser.add_argument("--replay", type=int, default=0,
+                        help="cases flown again through the node graph (0; each takes a "
+                        "graph's run: seconds to minutes)")
     parser.add_argument("--output", default=None, help="directory (runs/montecarlo-NAME)")
     args = parser.parse_args(argv)
     if not 1 <= args.cases <= MAX_CASES:
         parser.error(f"--cases = {args.cases}: must be in [1, {MAX_CASES}]")
+    if not 0 <= args.replay <= args.cases:
+        parser.error(f"--replay = {args.replay}: must be in [0, --cases = {args.cases}]")
     if args.seed < 0:
         parser.error(f"--seed = {args.seed}: must be >= 0")
     if not 0 <= args.workers <= (os.cpu_count() or 1):
@@ -71,7 +78,17 @@ def main(argv=None) -> int:
     paths = montecarlo.write(rows, out, f"{scenario.name}: {args.cases} cases, seed {args.seed}")
     result = {"scenario": scenario.name, "seed": args.seed,
               "wall_time_s": time.perf_counter() - start, **montecarlo.summary(rows), **paths}
+    if args.replay:
+        from .montecarlo_replay import replay, sample
+
+        result["replay"] = replay(scenario, campaign, sample(args.cases, args.replay), out)
     print(json.dumps(result))
+    disagree = result.get("replay", {}).get("disagree")
+    if disagree:
+        print(f"sail montecarlo: {len(disagree)} of {args.replay} cases replayed through the "
+              f"graph differ from the campaign's loop: {result['replay']['table']}",
+              file=sys.stderr)
+        return 1
     return 0
 
 

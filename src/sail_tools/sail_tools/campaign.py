@@ -128,9 +128,25 @@ def case_row(campaign: Campaign, index: int, d: dict, flown: Flown) -> dict:
             **{k: d[k] for k in COLUMNS if k in d}}
 
 
-def run_case(campaign: Campaign, index: int) -> dict:
-    """Fly case ``index``: one row of :data:`COLUMNS`."""
-    d = dispersed_case(campaign, index)
+GRAPH_INERTIAS = ("inertia_spin_kg_m2", "inertia_transverse_kg_m2", "sail_inertia_kg_m2")
+"""The dispersions of a case that the node graph flies as the campaign does: the
+plant's inertias (a scenario's ``plant:`` section; the controller keeps the model's)."""
+
+
+def graph_dispersions(d: dict, nominal: SailParameters) -> dict:
+    """Case ``d`` as the node graph can fly it: its inertias; the film's levels the
+    nominal ones (the graph's plant reflects the levels it is commanded), no command
+    latency (a lockstep plant applies a command in the period it was decided for), no
+    rate bias or noise (the graph's controller steers on the plant's true state)."""
+    return {**d, "reflectivity_high": nominal.reflectivity_high,
+            "reflectivity_low": nominal.reflectivity_low, "latency_periods": 0,
+            "rate_bias_rad_s": [0.0, 0.0], "rate_noise_rad_s": 0.0}
+
+
+def run_case(campaign: Campaign, index: int, d: "dict | None" = None) -> dict:
+    """Fly case ``index`` (its dispersions ``d``, by default :func:`dispersed_case`'s):
+    one row of :data:`COLUMNS`."""
+    d = dispersed_case(campaign, index) if d is None else d
     nominal = SailParameters.from_mapping(campaign.parameters)
     plant = _DispersedPlant(make_plant(campaign.model, case_sail(d, nominal),
                                        campaign.with_flywheel), nominal)
@@ -139,7 +155,7 @@ def run_case(campaign: Campaign, index: int) -> dict:
 
     def sense(obs):
         rate = np.asarray(obs.omega_despun_rad_s, float) + bias
-        rate[:2] += noise.normal(0.0, RATE_NOISE_SIGMA_RAD_S, 2)
+        rate[:2] += noise.normal(0.0, d.get("rate_noise_rad_s", RATE_NOISE_SIGMA_RAD_S), 2)
         return dataclasses.replace(obs, omega_despun_rad_s=rate)
 
     flown = fly_goal(plant, Goal(**campaign.goal), campaign.control_period_s,

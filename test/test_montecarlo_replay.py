@@ -1,0 +1,83 @@
+"""Graph tier, issue 14: cases of a Monte Carlo campaign flown again through the node
+graph (``./sail montecarlo SCENARIO --replay K``) equal the campaign's loop, which flies
+each case as the batch core does (src/sail_tools/test/test_montecarlo_batch.py).
+
+A case replayed is dispersed where the graph can be: the plant's inertias (its scenario
+section), the controller keeping the model's (``model_source: parameters``). References:
+the campaign's ROS-free loop (``sail_tools.campaign.run_case``) of the same case; the
+same period, energies within 1e-9 (the power monitor's compensated sum against the
+loop's plain one, as test_graph_turns.py bounds it).
+"""
+
+import csv
+import json
+
+import pytest
+
+from sail_bringup import montecarlo_cli, montecarlo_replay
+from sail_core.params import SailParameters
+
+# A 0.3 rad closed-loop turn of the paper's model in 1 s periods: ~900 periods, a few
+# seconds through the graph.
+SCENARIO = """\
+name: replay_turn
+model: paper
+control_period_s: 1.0
+controller: {arrive_tol_rad: 1.0e-3, rate_tol_rad_s: 1.0e-5}
+goal: {target: turn_angle, turn_angle_rad: 0.3, strategy: closed_loop, sector_angle_rad: pi}
+"""
+
+
+def campaign(tmp_path, *extra):
+    path = tmp_path / "replay_turn.yaml"
+    path.write_text(SCENARIO)
+    out = tmp_path / "campaign"
+    code = montecarlo_cli.main([str(path), "--cases", "6", "--seed", "3", "--workers", "1",
+                                "--replay", "2", "--output", str(out), *extra])
+    with open(out / "replay.csv") as f:
+        return code, list(csv.DictReader(f))
+
+
+def test_dispersed_cases_through_the_graph_equal_the_campaigns_loop(tmp_path, capsys):
+    code, rows = campaign(tmp_path)
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert code == 0
+    assert [int(r["case"]) for r in rows] == [0, 5] == summary["replay"]["cases"]
+    nominal = SailParameters()
+    for row in rows:
+        # The plant flew a sail that is not the controller's model.
+        assert abs(float(row["inertia_spin_kg_m2"]) / nominal.inertia_spin_kg_m2 - 1) > 1e-3
+        assert row["graph_error"] == "NONE" and row["agrees"] == "True"
+        # The same period (the loop's time is a float sum of its periods).
+        assert float(row["graph_time_s"]) == pytest.approx(float(row["loop_time_s"]),
+                                                           abs=1e-9)
+        assert float(row["graph_energy_j"]) == pytest.approx(float(row["loop_energy_j"]),
+                                                           rel=1e-9)
+    # The two sails' turns differ: the dispersion reached the plant (s, to the period).
+    assert rows[0]["graph_time_s"] != rows[1]["graph_time_s"]
+
+
+def test_a_graph_whose_law_is_not_the_campaigns_fails_the_replay(tmp_path, monkeypatch,
+                                                                 capsys):
+    """The check can fail: a controller that plans with the plant's own sail (its
+    announcement, ``model_source: plant``), not the campaign's model, flies another
+    turn; the replay says so and ``./sail montecarlo`` exits 1."""
+    real = montecarlo_replay.case_scenario
+
+    def told_the_truth(scenario, campaign_, index, d):
+        sc = real(scenario, campaign_, index, d)
+        sc.controller = {**sc.controller, "model_source": "plant"}
+        return sc
+
+    monkeypatch.setattr(montecarlo_replay, "case_scenario", told_the_truth)
+    code, rows = campaign(tmp_path)
+    assert code == 1
+    assert "differ from the campaign's loop" in capsys.readouterr().err
+    assert any(r["agrees"] == "False" for r in rows), rows
+
+
+def test_the_replayed_cases_spread_over_the_campaign():
+    assert montecarlo_replay.sample(100, 0) == []
+    assert montecarlo_replay.sample(100, 1) == [0]
+    assert montecarlo_replay.sample(100, 5) == [0, 25, 50, 74, 99]
+    assert montecarlo_replay.sample(3, 3) == [0, 1, 2]
