@@ -1,6 +1,7 @@
 """Graph tier, issue 14: cases of a Monte Carlo campaign flown again through the node
 graph (``./sail montecarlo SCENARIO --replay K``) equal the campaign's loop, which flies
-each case as the batch core does (src/sail_tools/test/test_montecarlo_batch.py).
+each case as the batch core does (src/sail_tools/test/test_montecarlo.py::
+test_the_batch_core_flies_each_case_as_the_case_by_case_loop).
 
 A case replayed is dispersed where the graph can be: the plant's inertias (its scenario
 section), the controller keeping the model's (``model_source: parameters``). References:

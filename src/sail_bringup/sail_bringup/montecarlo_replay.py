@@ -9,7 +9,7 @@ power monitor processes over DDS, lockstep) and by the campaign's ROS-free loop
 (:func:`sail_tools.campaign.run_case`). They agree when the turn ends in the same
 period and the energies differ by at most :data:`ENERGY_REL` (the power monitor's
 compensated sum against the loop's plain one: ``test/test_graph_turns.py``'s bound).
-The loop flies each case as the batch core does (``test_montecarlo_batch.py``), so a
+The loop flies each case as the batch core does (``src/sail_tools/test/test_montecarlo.py``), so a
 case that agrees ties the batch to the graph.
 """
 
