@@ -1,28 +1,46 @@
 """Graph tier: fixtures that start real node processes and a probe node over DDS.
 
-Each test session takes a DDS domain of its own, so that two suites running on one
-machine cannot hear each other, and so does each of its pytest-xdist workers (``./sail
-test`` runs two): a base from the session's process id (the workers' parent), plus the
-worker's number.
+Each test process (the session, or each of its pytest-xdist workers: ``./sail test``
+runs two) takes a DDS domain no other test process on this machine holds, so that two
+suites running at once (two CI jobs on one runner, or two checkouts) cannot hear each
+other: a domain is held by an exclusive ``flock`` on its file in
+``$TMPDIR/sail-test-domains``, which the kernel releases when the process ends, however
+it ends. The domains were once a base from the session's process id (``pid % 50``):
+two suites of that machine met on one domain, and a graph of each heard the other's
+(a controller of 2 s periods beside a plant of 0.5 s: "the forgery did not land during
+the turn").
 """
 
+import fcntl
 import os
+import tempfile
 
 import pytest
 
+DOMAINS = range(10, 230)
+"""The domains tests take (Fast DDS's limit on Linux is 232; 0-9 left to users)."""
+_held = []                       # the lock file of this process's domain, kept open
+
 
 def _domain_id() -> int:
-    """The session's domain base (10, 14, ..., 206: four workers each, all below Fast
-    DDS's limit of 232 on Linux), plus the xdist worker's number ("gw1" -> 1)."""
-    worker = os.environ.get("PYTEST_XDIST_WORKER", "")
-    session_pid = os.getppid() if worker else os.getpid()
-    base = int(os.environ.setdefault("SAIL_TEST_DOMAIN_BASE",
-                                     str(10 + (session_pid % 50) * 4)))
-    index = int(worker[2:]) if worker.startswith("gw") else 0
-    if index > 3:
-        raise pytest.UsageError("at most 4 xdist workers (-n 4): each takes a DDS domain "
-                                "of the session's four")
-    return base + index
+    """The first domain of :data:`DOMAINS`, from one that depends on the process id (so
+    that processes started together seldom try the same ones first), that no other test
+    process holds."""
+    lock_dir = os.path.join(tempfile.gettempdir(), "sail-test-domains")
+    os.makedirs(lock_dir, exist_ok=True)
+    start = os.getpid() % len(DOMAINS)
+    for k in range(len(DOMAINS)):
+        domain = DOMAINS[(start + k) % len(DOMAINS)]
+        f = open(os.path.join(lock_dir, f"{domain}.lock"), "w")
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            f.close()
+            continue
+        _held.append(f)
+        return domain
+    raise pytest.UsageError(f"every DDS domain of {DOMAINS} is held by another test "
+                            f"process ({lock_dir})")
 
 
 os.environ["ROS_DOMAIN_ID"] = str(_domain_id())

@@ -163,19 +163,28 @@ class FaultGraph:
         return wait_for_result(self.executor, self.client, handle, timeout_s=timeout_s,
                                during=during)
 
-    def wait_books_settled(self, timeout_s: float = 20.0) -> None:
-        """Wait until the power monitor's books and this probe's applied reports end at
-        the same instant: the end of the last period the plant reported, of the run the
-        monitor books. A reference summed from the probe's reports before that is short
-        of the monitor's (the probe lags: one period short of a goal's energy in a
-        fresh-clone CI), and the monitor's total taken before it is short of the probe's."""
+    def wait_books_settled(self, result, timeout_s: float = 20.0) -> None:
+        """Wait until this probe's applied reports reach the end of the goal whose
+        ``result`` came (the graph's first goal: a lockstep plant steps only for a goal,
+        so the goal starts with the first period reported and lasts ``turn_time_s``), and
+        the power monitor's books end there too, of the run the monitor books. A
+        reference summed from the probe's reports before that is short of the monitor's
+        (the probe lags: one period short of a goal's energy in a fresh-clone CI; and
+        in another, the probe's reports and the monitor's last status both stopped 33 s
+        short of a 718 s goal, equal and stale), and the monitor's total taken before it
+        is short of the probe's."""
+        turn_ns = round(result.turn_time_s * 1e9)
+
         def settled():
             booked_s, run = (self.value("sail/power_monitor", k)
                              for k in ("booked_to_s", "plant_run_id"))
-            ends = [t + round(m.period_s * 1e9) for (r, t), m in self.applied.items()
-                    if r == run]
-            return booked_s is not None and ends \
-                and round(float(booked_s) * 1e9) == max(ends)
+            periods = [(t, t + round(m.period_s * 1e9)) for (r, t), m in self.applied.items()
+                       if r == run]
+            if booked_s is None or not periods:
+                return False
+            end = max(e for _, e in periods)
+            return end - min(t for t, _ in periods) >= turn_ns \
+                and round(float(booked_s) * 1e9) == end
         self.spin_until(settled, timeout_s,
                         "the monitor's books and the probe's applied reports to end together")
 

@@ -335,7 +335,7 @@ def test_a_lossy_command_link_still_completes_with_exact_books(tmp_path):
         # The controller, started apart with its command topic remapped onto the relay.
         with fg.apart("controller", {"reflectivity_cmd": "reflectivity_cmd_lossy"}):
             result = fg.result(fg.send_goal(), timeout_s=120.0)
-            fg.wait_books_settled()
+            fg.wait_books_settled(result)
             held = int(fg.value("sail/plant", "periods_by_hold_policy") or 0)
             total = float(fg.value("sail/power_monitor", "energy_j"))
     assert result.error_code == Reorient.Result.NONE, result.error_msg

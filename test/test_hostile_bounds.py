@@ -124,7 +124,7 @@ def test_a_plant_that_starts_during_a_contest_is_believed_once_it_is_over(tmp_pa
             run = fg.spin_until(lambda: fg.value(monitor, "plant_announced"), 20.0,
                                 "the monitor to believe the plant once the neighbour left")
             result = fg.result(fg.send_goal())
-            fg.wait_books_settled()
+            fg.wait_books_settled(result)
             reference = fg.applied_energy_j(W_S)
             fg.graph.check()
     assert run == next(iter(fg.applied))[0]

@@ -273,7 +273,7 @@ def test_a_checkpoint_disk_fault_is_an_error_and_the_books_go_on(tmp_path, fault
             fg.spin_until(lambda: int(fg.value("sail/power_monitor", "checkpoint_failures")
                                       or 0) > 1, 10.0, "the monitor to retry its checkpoint")
             status = fg.diagnostics["sail/power_monitor"]
-            fg.wait_books_settled()
+            fg.wait_books_settled(result)
             reference = fg.applied_energy_j(W_S)
             if fault == "full":
                 filler.unlink()                       # room again: the retry succeeds
