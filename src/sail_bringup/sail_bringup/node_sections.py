@@ -78,6 +78,26 @@ def check_timeouts(controller: dict, plant: dict, mode: str) -> None:
                          "before its first state")
 
 
+def check_estimator_imu(controller: dict, plant: dict, estimator: bool) -> None:
+    """Raise ValueError if, with ``estimator`` (the plant's ``imu`` remapped onto the
+    controller's ``attitude_estimate``), the IMU comes too seldom for the controller: a
+    state takes an estimate stamped within ``estimate_tolerance_periods`` of it and waits
+    for one otherwise, so with ``imu_every`` periods between two IMU messages a state may
+    be ``imu_every - 1`` periods from the nearest one before it, and would wait
+    ``estimate_timeout_s`` and end the goal NO_STATE."""
+    if not estimator:
+        return
+    every = int(plant.get("imu_every", _default(plant_node.NODE_PARAMETERS, "imu_every")))
+    tolerance = float(controller.get("estimate_tolerance_periods", _default(
+        controller_node.NODE_PARAMETERS, "estimate_tolerance_periods")))
+    if every - 1 > tolerance:
+        raise ValueError(f"plant.imu_every = {every!r} with estimator: true: the controller "
+                         "steers on the plant's imu, and a state waits for an estimate "
+                         f"within controller.estimate_tolerance_periods = {tolerance!r} "
+                         f"periods of it, but the IMU comes only every {every} periods; set "
+                         f"plant.imu_every to 1 (or the tolerance to at least {every - 1})")
+
+
 def _default(specs, name: str):
     return next(default for key, default, _, _ in specs if key == name)
 

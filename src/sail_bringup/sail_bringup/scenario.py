@@ -22,10 +22,12 @@ Schema (YAML; every key optional except ``goal``; unknown keys are errors naming
       time_allowance_s: 0           # simulated s; 0 = no limit
       energy_budget_j: 0            # switching energy allowed, J; 0 = no limit
     controller: {arrive_tol_rad: 0.002, ...}   # controller node parameters
-    plant: {imu_rate_stddev_rad_s: 0.0, ...}   # plant node parameters (not model/mode/...)
+    plant: {imu_rate_stddev_rad_s: 0.0, ...}   # plant node parameters (not model/mode/...);
+                                    # imu_every: 10 unless estimator: true (then 1)
     power_monitor: {power_budget_w: 10000.0}   # power monitor node parameters
     estimator: false                # true: close the loop through sensor_msgs/Imu (the
-                                    # plant's body IMU remapped onto attitude_estimate)
+                                    # plant's body IMU remapped onto attitude_estimate;
+                                    # a plant.imu_every that would starve it is refused)
     max_wall_time_s: 600            # give up after this much wall time
 
 Numbers may be written as expressions of pi (``pi/4``, ``2*pi``); an integer is taken
@@ -59,7 +61,7 @@ from pathlib import Path
 from sail_controller.core.reorient_action import Strategy, Target, scenario_name
 from sail_core.safe_yaml import YamlFileError, brief, load_yaml_file
 
-from .node_sections import check_node_section, check_timeouts, graph_ranges
+from .node_sections import check_estimator_imu, check_node_section, check_timeouts, graph_ranges
 
 SAIL_KEYS = {"model", "with_flywheel", "parameters", "goal", "controller", "plant",
              "power_monitor", "estimator"}
@@ -74,6 +76,11 @@ STRATEGIES = {scenario_name(s): int(s) for s in Strategy}
 PLANT_RESERVED = {"model", "with_flywheel", "mode", "speed_factor", "control_period_s"}
 RUN_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.+-]{0,99}")
 """A scenario's name: one folder name (``runs/NAME-TIME``), never a path out of ``runs/``."""
+IMU_TELEMETRY_EVERY = 10
+"""The plant's ``imu_every`` in a run whose controller does not steer on the IMU
+(``estimator: false``): the IMU is telemetry there, recorded at ``film_shape_every``'s
+default rate; with ``estimator: true`` it is the plant's own default, every period.
+``plant: {imu_every: N}`` sets it."""
 MAX_WALL_TIME_S = 7 * 86400.0
 """Longest ``max_wall_time_s``, s: a week. The longest shipped scenario runs for minutes;
 past a week a run is not waited for, it is forgotten."""
@@ -147,6 +154,7 @@ class Scenario:
         return {"use_sim_time": True,
                 "model": self.model, "with_flywheel": self.with_flywheel, "mode": self.mode,
                 "speed_factor": self.speed_factor, "control_period_s": self.control_period_s,
+                **({} if self.estimator else {"imu_every": IMU_TELEMETRY_EVERY}),
                 **self.parameters, **self.plant}
 
     def controller_parameters(self) -> dict:
@@ -258,6 +266,7 @@ def scenario_from_mapping(data, path: "Path | None" = None, where: "str | None" 
         for section in ("controller", "power_monitor", "plant"):
             check_node_section(section, getattr(sc, section))
         check_timeouts(sc.controller, sc.plant, sc.mode)
+        check_estimator_imu(sc.controller, sc.plant, sc.estimator)
     except ValueError as exc:
         raise ScenarioError(f"{where}: {exc}") from None
     reserved = PLANT_RESERVED & set(sc.plant)

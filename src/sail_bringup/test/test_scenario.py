@@ -77,6 +77,14 @@ def test_an_energy_budget_reaches_the_goal():
     ({"sails": {"sail_a": {"goal": GOAL, "plant": {"hold_policy": "safe"}},
                 "sail_b": {"goal": GOAL}}}, "plant parameter hold_policy"),
     ({"sails": []}, "'sails' must be a mapping"),
+    ({"goal": GOAL, "plant": {"imu_every": 0}}, "imu_every"),
+    ({"goal": GOAL, "estimator": True, "plant": {"imu_every": 2}},
+     "plant.imu_every = 2 with estimator: true"),
+    ({"goal": GOAL, "estimator": True, "plant": {"imu_every": 5},
+      "controller": {"estimate_tolerance_periods": 3.5}},
+     "controller.estimate_tolerance_periods = 3.5"),
+    ({"sails": {"sail_a": {"goal": GOAL, "estimator": True, "plant": {"imu_every": 10}},
+                "sail_b": {"goal": GOAL}}}, "sails.sail_a: plant.imu_every = 10"),
 ])
 def test_errors_name_the_key(data, named):
     with pytest.raises(ScenarioError, match=__import__("re").escape(named)):
@@ -101,3 +109,24 @@ def test_several_sails_each_a_whole_scenario_over_the_top_level():
     assert plant["sail_b"]["model"] == "multibody"
     assert plant["sail_b"]["spin_rate_rad_s"] == 0.5 and "spin_rate_rad_s" not in plant
     assert list(sc.vehicles()) == ["sail_a", "sail_b"]
+
+
+def test_the_imu_is_telemetry_unless_the_controller_steers_on_it():
+    """``estimator: false``: imu_every is IMU_TELEMETRY_EVERY (10), unless the scenario
+    sets it; ``estimator: true``: the plant's default (every period), or a rate the
+    controller's estimate tolerance covers (a state pairs with an estimate up to
+    estimate_tolerance_periods away). Each sail of several has its own."""
+    from sail_bringup.scenario import IMU_TELEMETRY_EVERY
+
+    assert IMU_TELEMETRY_EVERY == 10
+    assert scenario_from_mapping({"goal": GOAL}).plant_parameters()["imu_every"] == 10
+    assert scenario_from_mapping({"goal": GOAL, "plant": {"imu_every": 1}}
+                                 ).plant_parameters()["imu_every"] == 1
+    assert "imu_every" not in scenario_from_mapping(
+        {"goal": GOAL, "estimator": True}).plant_parameters()
+    slow = scenario_from_mapping({"goal": GOAL, "estimator": True, "plant": {"imu_every": 5},
+                                  "controller": {"estimate_tolerance_periods": 4}})
+    assert slow.plant_parameters()["imu_every"] == 5
+    pair = scenario_from_mapping({"goal": GOAL, "sails": {
+        "sail_a": {"estimator": True}, "sail_b": {}}}).plant_parameters()
+    assert "imu_every" not in pair["sail_a"] and pair["sail_b"]["imu_every"] == 10

@@ -7,7 +7,7 @@ import time
 
 import rclpy
 from rclpy.duration import Duration
-from rclpy.exceptions import InvalidParameterValueException
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
@@ -64,7 +64,8 @@ def run(node_type, name: str, args=None) -> int:
     try:
         executor = make_executor()
         node = node_type()
-    except (ValueError, InvalidParameterValueException) as exc:
+    except (ValueError, InvalidParameterValueException, InvalidParameterTypeException) as exc:
+        # A value out of range, or of the wrong type (2.5 for an integer): one line.
         print(f"{name}: {exc}", file=sys.stderr)
         rclpy.try_shutdown()
         return 2

@@ -195,12 +195,17 @@ class HostedSail:
             self.pub_film.publish(cv.film_shape_msg(*self.film, time_s,
                                                     self.plant.params.film_radius_m))
         obs = self.plant.observe(self.state, time_s, self.film[1])
-        # The IMU costs a message per period: only when someone listens. Its noise is
-        # drawn every period all the same, so a run's noise does not depend on who listens.
-        imu = cv.imu_msg(obs, self.cfg["imu_orientation_stddev_rad"],
-                         self.cfg["imu_rate_stddev_rad_s"], self.rng)
-        if self.pub_imu.get_subscription_count() > 0:
-            self.pub_imu.publish(imu)
+        # The IMU costs a message: every imu_every periods, only when someone listens. Its
+        # noise is drawn every period all the same, so a run's noise depends neither on
+        # who listens nor on the rate.
+        cfg = self.cfg
+        due = self.arbiter.periods % cfg["imu_every"] == 0 \
+            and self.pub_imu.get_subscription_count() > 0
+        if due or cfg["imu_orientation_stddev_rad"] > 0.0 or cfg["imu_rate_stddev_rad_s"] > 0.0:
+            imu = cv.imu_msg(obs, cfg["imu_orientation_stddev_rad"],
+                             cfg["imu_rate_stddev_rad_s"], self.rng)
+            if due:
+                self.pub_imu.publish(imu)
         msg = cv.sail_state_msg(obs)
         msg.header.stamp = cv.time_msg_ns(time_ns)
         self.pub_state.publish(msg)

@@ -1,9 +1,10 @@
 """Plant node: runs sail models, owns simulated time, publishes what the sails do.
 
 Publishes ``/clock``, and for each sail it hosts ``sail_state`` (sail_msgs/SailState),
-``imu`` (sensor_msgs/Imu, body-mounted), ``film_shape`` (sail_msgs/FilmShape),
-``reflectivity_applied`` (the pattern it actually held over each period, with its
-switched area) and ``sail_description`` (latched); subscribes to ``reflectivity_cmd``.
+``imu`` (sensor_msgs/Imu, body-mounted; every ``imu_every`` periods), ``film_shape``
+(sail_msgs/FilmShape), ``reflectivity_applied`` (the pattern it actually held over each
+period, with its switched area) and ``sail_description`` (latched); subscribes to
+``reflectivity_cmd``.
 
 One sail by default, on the node's own topics. With ``sails: [sail_a, sail_b]`` it hosts
 several, each in its namespace under the node's (``sail_a/sail_state``, ...; see
@@ -62,6 +63,9 @@ NODE_PARAMETERS = (
     ("hold_policy", "hold_last", "lockstep mode: what to hold when a command is late: the "
      "last pattern, or the safe uniform film.", HOLD_POLICIES),
     ("film_shape_every", 10, "Publish film_shape every this many periods.", (1, 1000000)),
+    ("imu_every", 1, "Publish imu every this many periods (its noise is drawn every period "
+     "all the same); 1 wherever something steers on it (an estimator, the controller's "
+     "attitude_estimate).", (1, 1000000)),
     ("imu_orientation_stddev_rad", 0.0, "IMU orientation noise, 1-sigma per axis, rad "
      "(0: truth).", (0.0, 1.0)),
     ("imu_rate_stddev_rad_s", 0.0, "IMU rate noise, 1-sigma per axis, rad/s (0: truth).",
@@ -85,7 +89,7 @@ NODE_PARAMETERS = (
 )
 
 PER_SAIL = ("model", "with_flywheel", "imu_orientation_stddev_rad", "imu_rate_stddev_rad_s",
-            "imu_seed")
+            "imu_seed", "imu_every")
 """Node parameters each hosted sail may override (``NAME.model``, ...), besides the sail's
 physical parameters; the others (time, mode, thresholds) are the node's."""
 
