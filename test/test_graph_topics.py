@@ -3,6 +3,7 @@ topic the graph publishes, with sane contents."""
 
 import math
 
+import pytest
 from action_msgs.msg import GoalStatusArray
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.action import ActionClient
@@ -30,6 +31,23 @@ TOPICS = {
 }
 
 
+def small_turn(probe, also=lambda: True, why=lambda: None):
+    """A closed-loop 0.02 rad turn with the whole sector, through the graph's action; its
+    Reorient result, once it came and ``also()`` holds (else fails saying ``why()``)."""
+    client = ActionClient(probe, Reorient, "reorient")
+    assert client.wait_for_server(timeout_sec=20.0)
+    goal = Reorient.Goal(target_type=Reorient.Goal.TARGET_TURN_ANGLE,
+                         target_turn_angle_rad=0.02,
+                         strategy=Reorient.Goal.STRATEGY_CLOSED_LOOP, sector_angle_rad=math.pi)
+    sent = client.send_goal_async(goal)
+    assert spin_until(probe, sent.done, 20.0)
+    done = sent.result().get_result_async()
+    assert spin_until(probe, lambda: done.done() and also(), 120.0), why()
+    result = done.result().result
+    assert result.error_code == Reorient.Result.NONE, result.error_msg
+    return result
+
+
 def test_plain_subscriber_receives_every_topic(probe, launch):
     heard = {name: [] for name in TOPICS}
     qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
@@ -45,18 +63,7 @@ def test_plain_subscriber_receives_every_topic(probe, launch):
            NodeSpec("sail_controller", "controller", "controller",
                     parameters={**sim, "control_period_s": 1.0}),
            probe_node=probe)
-    client = ActionClient(probe, Reorient, "reorient")
-    assert client.wait_for_server(timeout_sec=20.0)
-    goal = Reorient.Goal(target_type=Reorient.Goal.TARGET_TURN_ANGLE,
-                         target_turn_angle_rad=0.02,
-                         strategy=Reorient.Goal.STRATEGY_CLOSED_LOOP, sector_angle_rad=math.pi)
-    sent = client.send_goal_async(goal)
-    assert spin_until(probe, sent.done, 20.0)
-    done = sent.result().get_result_async()
-    assert spin_until(probe, lambda: done.done() and all(heard.values()), 120.0), \
-        {k: len(v) for k, v in heard.items()}
-    result = done.result().result
-    assert result.error_code == Reorient.Result.NONE, result.error_msg
+    small_turn(probe, lambda: all(heard.values()), lambda: {k: len(v) for k, v in heard.items()})
 
     state = heard["/sail_state"][-1]
     assert state.model == "multibody" and state.has_flywheel
@@ -82,3 +89,111 @@ def test_plain_subscriber_receives_every_topic(probe, launch):
     diag = [st for array in heard["/diagnostics"] for st in array.status
             if st.name == "sail/power_monitor"][-1]
     assert diag.level == DiagnosticStatus.OK
+
+
+# The telemetry rates of the graph test below, each set here (the nodes' parameters):
+TELEMETRY_PERIOD_S = 0.5      # plant control_period_s
+IMU_EVERY = 4                 # plant imu_every: the IMU every 2.0 s of simulated time
+TF_PERIOD_S = 1.0             # markers tf_period_s (its default)
+MARKERS_PERIOD_S = 2.5        # markers markers_period_s: on the /tf grid every other array
+
+
+def test_imu_and_tf_come_at_their_rates_and_a_viewer_has_each_arrays_frames(probe, launch):
+    """A plain subscriber to /imu, /tf, /sail_markers and /sail_state, as a viewer is: the
+    IMU comes every ``imu_every`` periods; /tf every ``tf_period_s`` of simulated time and
+    at the stamp of each marker array (whose 2.5 s fall off the 1 s grid every other
+    time), each transform the state of its stamp, each stamp once."""
+    from tf2_msgs.msg import TFMessage
+    from visualization_msgs.msg import MarkerArray
+
+    heard = {"/imu": [], "/tf": [], "/sail_markers": [], "/sail_state": []}
+    qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.VOLATILE)
+    for name, kind in (("/imu", Imu), ("/tf", TFMessage), ("/sail_markers", MarkerArray),
+                       ("/sail_state", SailState)):
+        probe.create_subscription(kind, name, heard[name].append, qos)
+    sim = {"use_sim_time": True}
+    launch(NodeSpec("sail_dynamics", "plant", "plant",
+                    parameters={**sim, "model": "paper", "imu_every": IMU_EVERY,
+                                "control_period_s": TELEMETRY_PERIOD_S}),
+           NodeSpec("sail_controller", "power_monitor", "power_monitor", parameters=sim),
+           NodeSpec("sail_controller", "controller", "controller",
+                    parameters={**sim, "control_period_s": TELEMETRY_PERIOD_S}),
+           NodeSpec("sail_tools", "markers", "sail_markers",
+                    parameters={**sim, "tf_period_s": TF_PERIOD_S,
+                                "markers_period_s": MARKERS_PERIOD_S}),
+           probe_node=probe)
+    end_ns = round(small_turn(probe).turn_time_s * 1e9)
+    tf_ns, markers_ns = round(TF_PERIOD_S * 1e9), round(MARKERS_PERIOD_S * 1e9)
+
+    def newest(topic, stamp_of):
+        return max((stamp_ns(stamp_of(m)) for m in heard[topic]), default=-1)
+
+    # The markers node lags the lockstep plant (nothing waits for it): hear it to the end.
+    assert spin_until(probe, lambda: newest("/tf", lambda m: m.transforms[0].header.stamp)
+                      >= end_ns - end_ns % tf_ns and newest(
+                          "/sail_markers", lambda m: m.markers[0].header.stamp)
+                      + markers_ns > end_ns, 30.0)
+    assert end_ns > 10 * round(MARKERS_PERIOD_S * 1e9), end_ns     # enough of a turn
+
+    period_ns = round(TELEMETRY_PERIOD_S * 1e9)
+    states = {stamp_ns(s.header.stamp): s for s in heard["/sail_state"]}
+    first = min(states)               # the probe hears from the first state it matched
+    imu = sorted({stamp_ns(m.header.stamp) for m in heard["/imu"]})
+    assert imu and all(t % (IMU_EVERY * period_ns) == 0 for t in imu), imu[:5]
+    assert [b - a for a, b in zip(imu, imu[1:])] == [IMU_EVERY * period_ns] * (len(imu) - 1)
+
+    tf_stamps = [stamp_ns(m.transforms[0].header.stamp) for m in heard["/tf"]]
+    arrays = sorted({stamp_ns(a.markers[0].header.stamp) for a in heard["/sail_markers"]})
+    assert arrays and [b - a for a, b in zip(arrays, arrays[1:])] == \
+        [markers_ns] * (len(arrays) - 1)
+    # From the first /tf the probe heard (it matches the markers node's writer some time
+    # after its first states: volatile), to the end of the turn.
+    window = range(max(first, min(tf_stamps)), end_ns + 1)
+    assert window.start <= 2 * tf_ns, window
+    grid = {t for t in range(0, end_ns + 1, tf_ns) if t in window}
+    # /tf: the grid and the arrays' stamps, nothing else.
+    assert {t for t in tf_stamps if t in window} == grid | {t for t in arrays if t in window}
+    assert any(t % tf_ns for t in arrays if t in window)        # an array off the grid
+    # Each once, but for an instant the plant published again while it waited (t = 0,
+    # the end): 1.4 a second of 2 states, not one a state.
+    state_stamps = [stamp_ns(s.header.stamp) for s in heard["/sail_state"]]
+    assert {t for t in tf_stamps if tf_stamps.count(t) > 1} <= \
+        {t for t in state_stamps if state_stamps.count(t) > 1}
+    for msg in heard["/tf"]:
+        to_despun, to_body = msg.transforms
+        stamp = stamp_ns(to_despun.header.stamp)
+        if stamp not in states:
+            continue
+        state = states[stamp]
+        assert (to_despun.header.frame_id, to_despun.child_frame_id) == ("inertial", "despun")
+        assert (to_body.header.frame_id, to_body.child_frame_id) == ("despun", "body")
+        q, r = state.q_despun_to_inertial, to_despun.transform.rotation
+        assert max(abs(q.x - r.x), abs(q.y - r.y), abs(q.z - r.z), abs(q.w - r.w)) < 1e-12
+        s = to_body.transform.rotation
+        assert abs(math.remainder(2 * math.atan2(s.z, s.w) - state.spin_phase_rad,
+                                  2 * math.pi)) < 1e-12
+
+
+def _refusal(module: str, parameter: str, value: str):
+    import os
+    import subprocess
+    import sys
+
+    return subprocess.run([sys.executable, "-m", module, "--ros-args", "-p",
+                           f"{parameter}:={value}"], capture_output=True, text=True,
+                          timeout=60, env=os.environ)
+
+
+@pytest.mark.parametrize("module, parameter, value", [
+    ("sail_dynamics.nodes.plant_node", "imu_every", "0"),
+    ("sail_dynamics.nodes.plant_node", "imu_every", "2.5"),
+    ("sail_tools.nodes.markers_node", "tf_period_s", "-1.0"),
+])
+def test_a_bad_telemetry_rate_is_refused_naming_it(module, parameter, value):
+    """The node does not start: it exits 2 with one line on stderr naming the parameter
+    (sail_ros_common.node.run; a fractional number for an integer was a traceback)."""
+    done = _refusal(module, parameter, value)
+    lines = [line for line in done.stderr.splitlines() if line.strip()]
+    assert done.returncode == 2 and len(lines) == 1, done.stderr[-2000:]
+    assert parameter in lines[0], lines

@@ -50,6 +50,8 @@ SCENARIO = {
 }
 FEEDBACK_EVERY = 10        # controller parameter feedback_every (default)
 FILM_SHAPE_EVERY = 10      # plant parameter film_shape_every (default)
+IMU_EVERY = 10             # plant imu_every in a run without an estimator
+#                            (sail_bringup.scenario.IMU_TELEMETRY_EVERY)
 # Every topic the graph publishes (README diagram) plus the nodes' own standard ones.
 GRAPH_TOPICS = {"/sail_state", "/sail_description", "/imu", "/film_shape", "/reflectivity_cmd",
                 "/reflectivity_applied", "/energy", "/energy_session", "/clock", "/diagnostics",
@@ -272,6 +274,13 @@ def test_counts_and_values_match_the_runs_result(recorded, decoded):
     assert set(range(start, end, FILM_SHAPE_EVERY * period)) <= film
     clock = {t_ns(m["clock"]) for _, m in decoded["/clock"]}
     assert set(range(start + period, end + period, period)) <= clock
+    # The IMU is telemetry here (nothing steers on it): every IMU_EVERY periods from the
+    # first to the end (t = 0 may come again while the plant waits for the first command).
+    imu = sorted({t_ns(m["header"]["stamp"]) for _, m in decoded["/imu"]})
+    assert imu and imu[0] <= IMU_EVERY * period
+    assert imu == list(range(imu[0], imu[-1] + 1, IMU_EVERY * period))
+    assert imu[0] % (IMU_EVERY * period) == 0
+    assert imu[-1] > end - IMU_EVERY * period
 
     # The action's feedback after every FEEDBACK_EVERY-th command, and its status: the
     # goal succeeded (action_msgs/GoalStatus STATUS_SUCCEEDED = 4).
@@ -385,7 +394,14 @@ def test_the_markers_show_the_film_and_the_axes_of_each_state(recorded, decoded)
         direction = _vec(arrow[1]) - _vec(arrow[0])
         assert np.allclose(direction / np.linalg.norm(direction), z_b, atol=1e-12)
     assert sector_seen > 3
-    # /tf at every state: inertial -> despun is the attitude, despun -> body the spin phase.
+    # /tf at every state here (2 s periods, longer than tf_period_s: 1 s; the rate itself
+    # is test_graph_topics'): inertial -> despun is the attitude, despun -> body the spin
+    # phase.
+    # From the first the recorder heard (volatile: it may have matched the markers node's
+    # writer after the first state, which a waiting plant publishes again).
+    transformed = {t_ns(tf["transforms"][0]["header"]["stamp"]) for _, tf in decoded["/tf"]}
+    assert min(transformed) <= round(PERIOD_S * NS)
+    assert transformed >= set(range(min(transformed), stamps[-1] + 1, round(PERIOD_S * NS)))
     for _, tf in decoded["/tf"]:
         first, second = tf["transforms"]
         stamp = t_ns(first["header"]["stamp"])

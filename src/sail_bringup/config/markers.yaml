@@ -6,4 +6,5 @@ sail_markers:
   ros__parameters:
     use_sim_time: true
     markers_period_s: 10.0
+    tf_period_s: 1.0          # simulated s between two /tf (0: every state)
     target_axis: [0.0, 0.0, 0.0]

@@ -52,7 +52,6 @@ import argparse
 import importlib
 import re
 import signal
-import struct
 import sys
 import time
 from pathlib import Path
@@ -61,6 +60,7 @@ from sail_core.status import Level
 
 from . import bag
 from .bag_stream import McapSink
+from .cdr import cdr_stamp_ns
 from .ros2msg import DefinitionError, full_definition, own_definition, split_type
 
 NS = 1_000_000_000
@@ -95,15 +95,6 @@ def starts_with_stamp(type_name: str) -> bool:
         if line:
             return line.split()[0] == "std_msgs/Header"
     return False
-
-
-def cdr_stamp_ns(data: bytes) -> "int | None":
-    """The Time at the start of a CDR message (after the 4-byte encapsulation), in ns."""
-    if len(data) < 12:
-        return None
-    endian = "<" if data[1] & 1 else ">"
-    sec, nanosec = struct.unpack_from(endian + "iI", data, 4)
-    return sec * NS + nanosec
 
 
 # -- QoS ------------------------------------------------------------------------------

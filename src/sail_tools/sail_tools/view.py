@@ -27,6 +27,14 @@ from sail_dynamics.core.switching import panel_reflectivities
 
 MARKERS_PERIOD_S = 10.0
 """Simulated seconds between two marker arrays of the markers node (its default)."""
+TF_PERIOD_S = 1.0
+"""Simulated seconds between two ``/tf`` of the markers node (its default). A viewer
+interpolates between two transforms (Foxglove's 3D panel and tf2 slerp them), and the
+interpolation of a uniform spin between two phases less than half a turn apart is the
+spin itself: at the paper's 1 rad/s, 1 s is 1 rad a step, a tenth of the messages of
+one every 0.1 s period, and at a lockstep run's 20 to 1000 times real time 20 to 1000
+messages a wall second rather than 10 times that. Faster spins want a shorter period
+(the node warns past a quarter turn a step)."""
 AXIS_LENGTH_FILM_RADII = 1.6
 """Length of the unit axes (spin axis, sun line, target axis), in film radii."""
 

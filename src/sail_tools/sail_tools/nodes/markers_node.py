@@ -2,14 +2,21 @@
 
 Subscribes to the plant's ``sail_state`` and ``reflectivity_applied`` and publishes
 
-- ``/tf`` (tf2_msgs/TFMessage) at every state: ``inertial`` -> ``despun`` (the attitude
-  of N) and ``despun`` -> ``body`` (the spin phase about z_N);
+- ``/tf`` (tf2_msgs/TFMessage) every ``tf_period_s`` of simulated time (0: at every
+  state), at the stamp of every marker array, and again with an instant a waiting
+  plant publishes again: ``inertial`` -> ``despun`` (the attitude of N) and ``despun``
+  -> ``body`` (the spin phase about z_N). A viewer interpolates between two
+  (:data:`sail_tools.view.TF_PERIOD_S` says why 1 s);
 - ``sail_markers`` (visualization_msgs/MarkerArray) every ``markers_period_s`` of
   simulated time: the film's panels in ``despun``, each coloured by the reflectivity it
   holds (the pattern held from that state on, mapped at its spin phase), the hub with a
   spoke along x_B in ``body`` (frame-locked, so it turns with the spin between marker
   updates), and in ``inertial`` the spin axis, the sun line, the target axis and the
   three momentum vectors (hub + film, flywheel, total; one scale for the run).
+
+It takes both topics serialized (``raw``) and reads only their stamps
+(:func:`sail_tools.cdr.cdr_stamp_ns`); it deserializes the states and patterns it draws
+or transforms, not the other nine in ten.
 
 The view is :mod:`sail_tools.view`; this node converts and publishes. It only listens to
 the plant: nothing in the graph waits for it, so a lockstep run's results do not change
@@ -21,11 +28,13 @@ definition, same type on the wire).
 
 from __future__ import annotations
 
+import math
 import sys
 
 from builtin_interfaces.msg import Duration
 from geometry_msgs.msg import Point, Quaternion, TransformStamped
 from rclpy.qos import QoSProfile
+from rclpy.serialization import deserialize_message
 from std_msgs.msg import ColorRGBA
 from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import Marker, MarkerArray
@@ -39,8 +48,10 @@ from sail_ros_common.guarded_node import GuardedNode
 from sail_ros_common.node import run
 from sail_ros_common.parameters import declare_node_parameters, declare_sail_parameters
 
+from ..cdr import cdr_stamp_ns
 from ..view import (
     MARKERS_PERIOD_S,
+    TF_PERIOD_S,
     FilmGeometry,
     momentum_scale_m_per_n_m_s,
     reflectivity_rgb,
@@ -48,13 +59,16 @@ from ..view import (
 )
 
 NODE_PARAMETERS = (
-    ("markers_period_s", MARKERS_PERIOD_S, "Simulated seconds between two marker arrays (the /tf "
-     "goes out at every state), s.", (0.0, 1e9)),
+    ("markers_period_s", MARKERS_PERIOD_S, "Simulated seconds between two marker arrays, s.",
+     (0.0, 1e9)),
+    ("tf_period_s", TF_PERIOD_S, "Simulated seconds between two /tf messages (0: at every "
+     "state; a marker array's stamp always has one), s.", (0.0, 1e9)),
     ("target_axis", [0.0, 0.0, 0.0], "The goal's target for z_B, in the inertial frame "
      "(0, 0, 0 = none drawn).", None),
 )
 TF_QOS = QoSProfile(depth=100)      # tf2_ros's dynamic broadcaster: reliable, volatile
 KEPT_STATES = 8
+QUARTER_TURN_RAD = 0.5 * math.pi
 ARROWS = {   # name: colour (r, g, b), shaft diameter as a fraction of the film radius
     "spin_axis": ((0.2, 0.9, 0.3), 0.03), "sun_line": ((1.0, 0.85, 0.1), 0.03),
     "target_axis": ((0.1, 0.8, 0.9), 0.03),
@@ -147,36 +161,84 @@ class MarkersNode(GuardedNode):
         self.target = target if any(target) else None
         self.geometry = FilmGeometry(params.film_radius_m, params.hub_radius_m,
                                      params.panel_count)
-        self.states: dict = {}          # stamp ns -> observation, the last few
+        self.states: dict = {}          # stamp ns -> serialized state, or its observation
         self.momentum_scale = None
-        self.next_markers_ns = 0
+        self.tf_period_ns = round(self.cfg["tf_period_s"] * NS_PER_S)
+        self.markers_period_ns = round(self.cfg["markers_period_s"] * NS_PER_S)
+        self.next_tf_ns = self.next_markers_ns = 0
+        self.newest_ns = -1
+        self.transformed: set = set()   # stamps of the kept states sent on /tf
         self.pub_tf = self.create_publisher(TFMessage, "/tf", TF_QOS)
         self.pub_markers = self.create_publisher(MarkerArray, "sail_markers", qos.LATCHED)
         # Keep all: a node that falls behind the lockstep plant (nothing waits for it)
         # queues the states and patterns and draws every one, instead of losing those a
-        # keep-last reader would overwrite.
-        self.create_subscription(SailState, "sail_state", self.on_state, qos.BOOKS_READER)
+        # keep-last reader would overwrite. Serialized: only the stamps of those neither
+        # drawn nor transformed are read.
+        self.create_subscription(SailState, "sail_state", self.on_state, qos.BOOKS_READER,
+                                 raw=True)
         self.create_subscription(AppliedReflectivity, "reflectivity_applied",
-                                 self.on_applied, qos.BOOKS_READER)
+                                 self.on_applied, qos.BOOKS_READER, raw=True)
 
-    def on_state(self, msg: SailState) -> None:
-        obs = cv.observation(msg)
-        if self.momentum_scale is None:
-            self.momentum_scale = momentum_scale_m_per_n_m_s(obs, self.geometry)
-        stamp = cv.stamp_ns(msg.header.stamp)
-        self.states[stamp] = obs
-        while len(self.states) > KEPT_STATES:
-            self.states.pop(min(self.states))
-        self.pub_tf.publish(transforms(obs.q_despun_to_inertial, obs.spin_phase_rad,
-                                       msg.header.stamp))
+    def observation(self, stamp_ns: int):
+        """The kept state of ``stamp_ns``, deserialized once (None if not kept)."""
+        obs = self.states.get(stamp_ns)
+        if isinstance(obs, bytes):
+            obs = self.states[stamp_ns] = cv.observation(deserialize_message(obs, SailState))
+            if self.momentum_scale is None:
+                self.momentum_scale = momentum_scale_m_per_n_m_s(obs, self.geometry)
+                self._check_tf_period(obs.spin_rate_rad_s)
+        return obs
 
-    def on_applied(self, msg: AppliedReflectivity) -> None:
-        """The pattern held from t_k on, drawn on the state of t_k."""
-        stamp = cv.stamp_ns(msg.header.stamp)
-        obs = self.states.get(stamp)
-        if obs is None or stamp < self.next_markers_ns:
+    def _check_tf_period(self, spin_rate_rad_s: float) -> None:
+        step_rad = spin_rate_rad_s * self.cfg["tf_period_s"]
+        if step_rad > QUARTER_TURN_RAD:
+            self.get_logger().warn(
+                f"tf_period_s = {self.cfg['tf_period_s']} s turns the body {step_rad:.2f} rad "
+                f"between two /tf at the spin rate {spin_rate_rad_s} rad/s: past half a turn a "
+                f"viewer's interpolation turns it the wrong way; set tf_period_s below "
+                f"{QUARTER_TURN_RAD / spin_rate_rad_s:.3g} s")
+
+    def on_state(self, data: bytes) -> None:
+        stamp = cdr_stamp_ns(data)
+        if stamp is None:
             return
-        self.next_markers_ns = stamp + round(self.cfg["markers_period_s"] * NS_PER_S)
+        if stamp < self.newest_ns:
+            # The plant's time went back (a new simulation; one writer's states come in
+            # order, an instant published again is equal): the schedules start again.
+            self.next_tf_ns = self.next_markers_ns = 0
+            self.states.clear()
+            self.transformed.clear()
+        again = stamp == self.newest_ns
+        self.newest_ns = stamp
+        if stamp not in self.states:
+            self.states[stamp] = data
+        while len(self.states) > KEPT_STATES:
+            self.transformed.discard(oldest := min(self.states))
+            self.states.pop(oldest)
+        if stamp >= self.next_tf_ns:
+            self.next_tf_ns = stamp + self.tf_period_ns
+            self.publish_tf(stamp)
+        elif again:
+            # A waiting plant publishes its instant again for nodes that joined late: its
+            # frames go out again for a viewer that did (once a lockstep_timeout_s).
+            self.publish_tf(stamp)
+
+    def publish_tf(self, stamp_ns: int) -> None:
+        obs = self.observation(stamp_ns)
+        self.transformed.add(stamp_ns)
+        self.pub_tf.publish(transforms(obs.q_despun_to_inertial, obs.spin_phase_rad,
+                                       cv.time_msg_ns(stamp_ns)))
+
+    def on_applied(self, data: bytes) -> None:
+        """The pattern held from t_k on, drawn on the state of t_k."""
+        stamp = cdr_stamp_ns(data)
+        if stamp is None or stamp not in self.states or stamp < self.next_markers_ns:
+            return
+        self.next_markers_ns = stamp + self.markers_period_ns
+        obs = self.observation(stamp)
+        if stamp not in self.transformed:
+            self.publish_tf(stamp)          # the array's frames at its own stamp
+        msg = deserialize_message(data, AppliedReflectivity)
         frame = view_frame(obs, cv.pattern(msg), self.geometry, self.momentum_scale,
                            self.target)
         out = MarkerArray()
