@@ -140,13 +140,15 @@ SUPERVISOR_TESTS = ("src/sail_dynamics/test/test_command_arbiter.py",
                     "src/sail_controller/test/test_laws.py",
                     "src/sail_controller/test/test_goal_trust.py",
                     "src/sail_core/test/test_plausibility.py",
-                    "src/sail_core/test/test_health.py")
+                    "src/sail_core/test/test_health.py",
+                    "src/sail_tools/test/test_view_schedule.py")
 
 
 def test_the_nodes_logic_is_tested_where_ros_cannot_be_imported():
     """The plant's command arbiter, the controller's goal supervisor, the power
-    monitor's books and the laws run and pass in an interpreter in which importing
-    rclpy, a message package or sail_ros_common fails (test/no_ros.py)."""
+    monitor's books, the laws and the markers node's schedule run and pass in an
+    interpreter in which importing rclpy, a message package or sail_ros_common fails
+    (test/no_ros.py)."""
     from no_ros import run_without_ros
 
     out = run_without_ros(*(ROOT / f for f in SUPERVISOR_TESTS))

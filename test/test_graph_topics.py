@@ -155,11 +155,12 @@ def test_imu_and_tf_come_at_their_rates_and_a_viewer_has_each_arrays_frames(prob
     # /tf: the grid and the arrays' stamps, nothing else.
     assert {t for t in tf_stamps if t in window} == grid | {t for t in arrays if t in window}
     assert any(t % tf_ns for t in arrays if t in window)        # an array off the grid
-    # Each once, but for an instant the plant published again while it waited (t = 0,
-    # the end): 1.4 a second of 2 states, not one a state.
+    # Each once, but for an instant the plant published again while it waited: before
+    # the goal (t = 0, maybe before the probe's reader matched), after it, or one the
+    # probe heard twice: 1.4 a second of 2 states, not one a state.
     state_stamps = [stamp_ns(s.header.stamp) for s in heard["/sail_state"]]
     assert {t for t in tf_stamps if tf_stamps.count(t) > 1} <= \
-        {t for t in state_stamps if state_stamps.count(t) > 1}
+        {0, end_ns} | {t for t in state_stamps if state_stamps.count(t) > 1}
     for msg in heard["/tf"]:
         to_despun, to_body = msg.transforms
         stamp = stamp_ns(to_despun.header.stamp)

@@ -4,8 +4,9 @@ Subscribes to the plant's ``sail_state`` and ``reflectivity_applied`` and publis
 
 - ``/tf`` (tf2_msgs/TFMessage) every ``tf_period_s`` of simulated time (0: at every
   state), at the stamp of every marker array, and again with an instant a waiting
-  plant publishes again: ``inertial`` -> ``despun`` (the attitude of N) and ``despun``
-  -> ``body`` (the spin phase about z_N). A viewer interpolates between two
+  plant publishes again (:class:`sail_tools.view_schedule.ViewSchedule` decides):
+  ``inertial`` -> ``despun`` (the attitude of N) and ``despun`` -> ``body`` (the spin
+  phase about z_N). A viewer interpolates between two
   (:data:`sail_tools.view.TF_PERIOD_S` says why 1 s);
 - ``sail_markers`` (visualization_msgs/MarkerArray) every ``markers_period_s`` of
   simulated time: the film's panels in ``despun``, each coloured by the reflectivity it
@@ -57,6 +58,7 @@ from ..view import (
     reflectivity_rgb,
     view_frame,
 )
+from ..view_schedule import ViewSchedule
 
 NODE_PARAMETERS = (
     ("markers_period_s", MARKERS_PERIOD_S, "Simulated seconds between two marker arrays, s.",
@@ -67,7 +69,6 @@ NODE_PARAMETERS = (
      "(0, 0, 0 = none drawn).", None),
 )
 TF_QOS = QoSProfile(depth=100)      # tf2_ros's dynamic broadcaster: reliable, volatile
-KEPT_STATES = 8
 QUARTER_TURN_RAD = 0.5 * math.pi
 ARROWS = {   # name: colour (r, g, b), shaft diameter as a fraction of the film radius
     "spin_axis": ((0.2, 0.9, 0.3), 0.03), "sun_line": ((1.0, 0.85, 0.1), 0.03),
@@ -161,32 +162,26 @@ class MarkersNode(GuardedNode):
         self.target = target if any(target) else None
         self.geometry = FilmGeometry(params.film_radius_m, params.hub_radius_m,
                                      params.panel_count)
-        self.states: dict = {}          # stamp ns -> serialized state, or its observation
         self.momentum_scale = None
-        self.tf_period_ns = round(self.cfg["tf_period_s"] * NS_PER_S)
-        self.markers_period_ns = round(self.cfg["markers_period_s"] * NS_PER_S)
-        self.next_tf_ns = self.next_markers_ns = 0
-        self.newest_ns = -1
-        self.transformed: set = set()   # stamps of the kept states sent on /tf
+        self.schedule = ViewSchedule(round(self.cfg["tf_period_s"] * NS_PER_S),
+                                     round(self.cfg["markers_period_s"] * NS_PER_S),
+                                     self._decode)
         self.pub_tf = self.create_publisher(TFMessage, "/tf", TF_QOS)
         self.pub_markers = self.create_publisher(MarkerArray, "sail_markers", qos.LATCHED)
         # Keep all: a node that falls behind the lockstep plant (nothing waits for it)
         # queues the states and patterns and draws every one, instead of losing those a
-        # keep-last reader would overwrite. Serialized: only the stamps of those neither
-        # drawn nor transformed are read.
+        # keep-last reader would overwrite. Serialized: of a state neither transformed
+        # nor drawn only the stamp is read.
         self.create_subscription(SailState, "sail_state", self.on_state, qos.BOOKS_READER,
                                  raw=True)
         self.create_subscription(AppliedReflectivity, "reflectivity_applied",
                                  self.on_applied, qos.BOOKS_READER, raw=True)
 
-    def observation(self, stamp_ns: int):
-        """The kept state of ``stamp_ns``, deserialized once (None if not kept)."""
-        obs = self.states.get(stamp_ns)
-        if isinstance(obs, bytes):
-            obs = self.states[stamp_ns] = cv.observation(deserialize_message(obs, SailState))
-            if self.momentum_scale is None:
-                self.momentum_scale = momentum_scale_m_per_n_m_s(obs, self.geometry)
-                self._check_tf_period(obs.spin_rate_rad_s)
+    def _decode(self, data: bytes):
+        obs = cv.observation(deserialize_message(data, SailState))
+        if self.momentum_scale is None:
+            self.momentum_scale = momentum_scale_m_per_n_m_s(obs, self.geometry)
+            self._check_tf_period(obs.spin_rate_rad_s)
         return obs
 
     def _check_tf_period(self, spin_rate_rad_s: float) -> None:
@@ -200,44 +195,22 @@ class MarkersNode(GuardedNode):
 
     def on_state(self, data: bytes) -> None:
         stamp = cdr_stamp_ns(data)
-        if stamp is None:
-            return
-        if stamp < self.newest_ns:
-            # The plant's time went back (a new simulation; one writer's states come in
-            # order, an instant published again is equal): the schedules start again.
-            self.next_tf_ns = self.next_markers_ns = 0
-            self.states.clear()
-            self.transformed.clear()
-        again = stamp == self.newest_ns
-        self.newest_ns = stamp
-        if stamp not in self.states:
-            self.states[stamp] = data
-        while len(self.states) > KEPT_STATES:
-            self.transformed.discard(oldest := min(self.states))
-            self.states.pop(oldest)
-        if stamp >= self.next_tf_ns:
-            self.next_tf_ns = stamp + self.tf_period_ns
-            self.publish_tf(stamp)
-        elif again:
-            # A waiting plant publishes its instant again for nodes that joined late: its
-            # frames go out again for a viewer that did (once a lockstep_timeout_s).
+        if stamp is not None and self.schedule.on_state(stamp, data):
             self.publish_tf(stamp)
 
     def publish_tf(self, stamp_ns: int) -> None:
-        obs = self.observation(stamp_ns)
-        self.transformed.add(stamp_ns)
+        obs = self.schedule.transform(stamp_ns)
         self.pub_tf.publish(transforms(obs.q_despun_to_inertial, obs.spin_phase_rad,
                                        cv.time_msg_ns(stamp_ns)))
 
     def on_applied(self, data: bytes) -> None:
         """The pattern held from t_k on, drawn on the state of t_k."""
         stamp = cdr_stamp_ns(data)
-        if stamp is None or stamp not in self.states or stamp < self.next_markers_ns:
+        if stamp is None or not self.schedule.on_pattern(stamp):
             return
-        self.next_markers_ns = stamp + self.markers_period_ns
-        obs = self.observation(stamp)
-        if stamp not in self.transformed:
+        if not self.schedule.transformed(stamp):
             self.publish_tf(stamp)          # the array's frames at its own stamp
+        obs = self.schedule.state(stamp)
         msg = deserialize_message(data, AppliedReflectivity)
         frame = view_frame(obs, cv.pattern(msg), self.geometry, self.momentum_scale,
                            self.target)
