@@ -47,6 +47,10 @@ SCENARIO = {
     "control_period_s": PERIOD_S,
     "goal": {"target": "turn_angle", "turn_angle_rad": 0.1, "strategy": "closed_loop",
              "sector_angle_rad": "pi"},
+    # /tf every other state, and at each array (10 s: every other one off the 4 s grid);
+    # 4 rad a step at the spin's 1 rad/s, past what a viewer interpolates right (the node
+    # warns), but what a rate through the scenario's markers: section does is the point.
+    "markers": {"tf_period_s": 4.0},
 }
 FEEDBACK_EVERY = 10        # controller parameter feedback_every (default)
 FILM_SHAPE_EVERY = 10      # plant parameter film_shape_every (default)
@@ -58,6 +62,7 @@ GRAPH_TOPICS = {"/sail_state", "/sail_description", "/imu", "/film_shape", "/ref
                 "/reorient/_action/feedback", "/reorient/_action/status", "/rosout",
                 "/parameter_events", "/sail_markers", "/tf"}
 MARKERS_PERIOD_S = 10.0    # markers node parameter markers_period_s (config/markers.yaml)
+TF_PERIOD_S = SCENARIO["markers"]["tf_period_s"]
 EXACT_REL = 1e-12          # sums of the same float64 values, in the same order
 AREA_SUM_REL = 1e-9        # our plain sum against the monitor's compensated sum
 QOS_POLICIES = {"history": {"keep_last", "keep_all", "system_default", "unknown"},
@@ -394,14 +399,18 @@ def test_the_markers_show_the_film_and_the_axes_of_each_state(recorded, decoded)
         direction = _vec(arrow[1]) - _vec(arrow[0])
         assert np.allclose(direction / np.linalg.norm(direction), z_b, atol=1e-12)
     assert sector_seen > 3
-    # /tf at every state here (2 s periods, longer than tf_period_s: 1 s; the rate itself
-    # is test_graph_topics'): inertial -> despun is the attitude, despun -> body the spin
-    # phase.
-    # From the first the recorder heard (volatile: it may have matched the markers node's
-    # writer after the first state, which a waiting plant publishes again).
+    # /tf every TF_PERIOD_S and at each array's stamp, nothing else, from the first the
+    # recorder heard (volatile: it may have matched the markers node's writer after the
+    # first state, which a waiting plant publishes again) to the last array; inertial ->
+    # despun is the attitude, despun -> body the spin phase.
     transformed = {t_ns(tf["transforms"][0]["header"]["stamp"]) for _, tf in decoded["/tf"]}
-    assert min(transformed) <= round(PERIOD_S * NS)
-    assert transformed >= set(range(min(transformed), stamps[-1] + 1, round(PERIOD_S * NS)))
+    first, tf_ns = min(transformed), round(TF_PERIOD_S * NS)
+    assert first <= tf_ns
+    window = range(first, stamps[-1] + 1)
+    assert {t for t in transformed if t in window} == \
+        {t for t in range(0, stamps[-1] + 1, tf_ns) if t in window} | \
+        {t for t in stamps if t in window}
+    assert any(t % tf_ns for t in stamps if t in window)
     for _, tf in decoded["/tf"]:
         first, second = tf["transforms"]
         stamp = t_ns(first["header"]["stamp"])

@@ -13,6 +13,10 @@ from sail_core.params import ParameterError, SailParameters
 from sail_core.safe_yaml import brief
 from sail_dynamics.nodes import plant_node
 from sail_ros_common.parameters import check_node_parameter
+from sail_tools.nodes import markers_node
+
+MARKERS_RESERVED = {"target_axis"}
+"""Markers node parameters a scenario does not give: the target axis is the goal's."""
 
 
 def graph_ranges(max_wall_time_s: float) -> dict:
@@ -26,13 +30,15 @@ def graph_ranges(max_wall_time_s: float) -> dict:
 
 def check_node_section(section: str, values: dict) -> None:
     """Raise ValueError, naming the key, unless every value of a scenario's node section
-    (``plant``, ``controller``, ``power_monitor``) is a parameter the node declares, of
-    its declared type and in its range; the plant and the controller also take sail
-    parameters (checked by SailParameters)."""
+    (``plant``, ``controller``, ``power_monitor``, ``markers``) is a parameter the node
+    declares, of its declared type and in its range; the plant and the controller also
+    take sail parameters (checked by SailParameters)."""
     specs, sail_names = {
         "plant": (plant_node.NODE_PARAMETERS, {s.name for s in SailParameters.specs()}),
         "controller": (controller_node.NODE_PARAMETERS, set(MODEL_PARAMETER_NAMES)),
-        "power_monitor": (power_monitor_node.NODE_PARAMETERS, set())}[section]
+        "power_monitor": (power_monitor_node.NODE_PARAMETERS, set()),
+        "markers": ([p for p in markers_node.NODE_PARAMETERS if p[0] not in MARKERS_RESERVED],
+                    set())}[section]
     declared = {name: (default, allowed) for name, default, _, allowed in specs}
     for key, value in values.items():
         at = f"{section}.{key}" if isinstance(key, str) and key.isidentifier() \

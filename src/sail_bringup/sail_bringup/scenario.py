@@ -25,6 +25,7 @@ Schema (YAML; every key optional except ``goal``; unknown keys are errors naming
     plant: {imu_rate_stddev_rad_s: 0.0, ...}   # plant node parameters (not model/mode/...);
                                     # imu_every: 10 unless estimator: true (then 1)
     power_monitor: {power_budget_w: 10000.0}   # power monitor node parameters
+    markers: {tf_period_s: 1.0, markers_period_s: 10.0}   # the markers node (one sail)
     estimator: false                # true: close the loop through sensor_msgs/Imu (the
                                     # plant's body IMU remapped onto attitude_estimate;
                                     # a plant.imu_every that would starve it is refused)
@@ -46,7 +47,8 @@ controller and power monitor in its namespace)::
 
 Each sail takes the top level's model, with_flywheel, parameters, goal, controller,
 plant, power_monitor and estimator, and overrides what it gives (mappings key by key);
-mode, speed_factor, control_period_s and max_wall_time_s are the graph's. Each sail is
+mode, speed_factor, control_period_s and max_wall_time_s are the graph's (and there is
+no markers node, so no ``markers:``). Each sail is
 then a whole scenario: :meth:`Scenario.sails` holds them, and each is the single-sail
 run that sail must equal.
 """
@@ -67,7 +69,7 @@ SAIL_KEYS = {"model", "with_flywheel", "parameters", "goal", "controller", "plan
              "power_monitor", "estimator"}
 """What each of several sails may give of its own."""
 TOP_KEYS = SAIL_KEYS | {"name", "description", "mode", "speed_factor", "control_period_s",
-                        "max_wall_time_s", "sails"}
+                        "max_wall_time_s", "sails", "markers"}
 GOAL_KEYS = {"target", "turn_angle_rad", "spin_axis", "sun_angle_rad", "strategy",
              "sector_angle_rad", "time_allowance_s", "energy_budget_j"}
 # The Reorient constants under their scenario names ("turn_angle", "closed_loop").
@@ -77,10 +79,9 @@ PLANT_RESERVED = {"model", "with_flywheel", "mode", "speed_factor", "control_per
 RUN_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.+-]{0,99}")
 """A scenario's name: one folder name (``runs/NAME-TIME``), never a path out of ``runs/``."""
 IMU_TELEMETRY_EVERY = 10
-"""The plant's ``imu_every`` in a run whose controller does not steer on the IMU
-(``estimator: false``): the IMU is telemetry there, recorded at ``film_shape_every``'s
-default rate; with ``estimator: true`` it is the plant's own default, every period.
-``plant: {imu_every: N}`` sets it."""
+"""The plant's ``imu_every`` where nothing steers on the IMU (``estimator: false``):
+telemetry, at ``film_shape_every``'s default rate; with ``estimator: true`` the plant's
+default, every period. ``plant: {imu_every: N}`` sets it."""
 MAX_WALL_TIME_S = 7 * 86400.0
 """Longest ``max_wall_time_s``, s: a week. The longest shipped scenario runs for minutes;
 past a week a run is not waited for, it is forgotten."""
@@ -124,6 +125,7 @@ class Scenario:
     controller: dict = field(default_factory=dict)
     plant: dict = field(default_factory=dict)
     power_monitor: dict = field(default_factory=dict)
+    markers: dict = field(default_factory=dict)
     estimator: bool = False
     max_wall_time_s: float = 600.0
     sails: dict = field(default_factory=dict)   # several sails: {namespace: Scenario}
@@ -188,7 +190,7 @@ class Scenario:
             target = TARGETS[Target(goal.target_type)](goal, start, params).axis_inertial
         except GoalError:
             target = np.zeros(3)
-        return {"use_sim_time": True, "markers_period_s": MARKERS_PERIOD_S,
+        return {"use_sim_time": True, "markers_period_s": MARKERS_PERIOD_S, **self.markers,
                 "film_radius_m": params.film_radius_m,
                 "hub_radius_m": params.hub_radius_m, "panel_count": params.panel_count,
                 "target_axis": [float(v) for v in np.asarray(target)]}
@@ -262,8 +264,12 @@ def scenario_from_mapping(data, path: "Path | None" = None, where: "str | None" 
     sc.controller = _mapping(data, "controller", where)
     sc.power_monitor = _mapping(data, "power_monitor", where)
     sc.plant = _mapping(data, "plant", where)
+    sc.markers = _mapping(data, "markers", where)
+    if "target_axis" in sc.markers:
+        raise ScenarioError(f"{where}: markers.target_axis is the goal's (the runner draws "
+                            "the target the controller resolves from it)")
     try:
-        for section in ("controller", "power_monitor", "plant"):
+        for section in ("controller", "power_monitor", "plant", "markers"):
             check_node_section(section, getattr(sc, section))
         check_timeouts(sc.controller, sc.plant, sc.mode)
         check_estimator_imu(sc.controller, sc.plant, sc.estimator)
@@ -317,6 +323,9 @@ def _several_sails(data: dict, path, where: str, name: str) -> Scenario:
     sails = data["sails"]
     if not isinstance(sails, dict) or not sails:
         raise ScenarioError(f"{where}: 'sails' must be a mapping of namespace: settings")
+    if "markers" in data:
+        raise ScenarioError(f"{where}: 'markers' with 'sails': the markers node draws one "
+                            "sail, and a run of several has none")
     graph = {k: v for k, v in data.items() if k != "sails"}
     vehicles = {}
     for ns, own in sails.items():

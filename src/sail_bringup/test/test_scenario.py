@@ -85,6 +85,12 @@ def test_an_energy_budget_reaches_the_goal():
      "controller.estimate_tolerance_periods = 3.5"),
     ({"sails": {"sail_a": {"goal": GOAL, "estimator": True, "plant": {"imu_every": 10}},
                 "sail_b": {"goal": GOAL}}}, "sails.sail_a: plant.imu_every = 10"),
+    ({"goal": GOAL, "markers": {"tf_period_s": -1}}, "markers: parameter 'tf_period_s' = -1"),
+    ({"goal": GOAL, "markers": {"tf_period_s": "often"}}, "markers.tf_period_s"),
+    ({"goal": GOAL, "markers": {"frame_rate": 30}}, "markers.frame_rate"),
+    ({"goal": GOAL, "markers": {"target_axis": [0, 0, 1]}}, "markers.target_axis is the goal's"),
+    ({"markers": {"tf_period_s": 0.5}, "sails": {"sail_a": {"goal": GOAL}}},
+     "'markers' with 'sails'"),
 ])
 def test_errors_name_the_key(data, named):
     with pytest.raises(ScenarioError, match=__import__("re").escape(named)):
@@ -130,3 +136,18 @@ def test_the_imu_is_telemetry_unless_the_controller_steers_on_it():
     pair = scenario_from_mapping({"goal": GOAL, "sails": {
         "sail_a": {"estimator": True}, "sail_b": {}}}).plant_parameters()
     assert "imu_every" not in pair["sail_a"] and pair["sail_b"]["imu_every"] == 10
+
+
+def test_the_markers_section_sets_the_view_rates():
+    """``markers:``: the markers node's rates (its defaults otherwise: tf_period_s from the
+    node, markers_period_s 10 s, which the runner also waits on); the target axis and
+    the film's geometry stay the goal's and the sail's."""
+    from sail_tools.view import MARKERS_PERIOD_S
+
+    plain = scenario_from_mapping({"goal": GOAL}).markers_parameters()
+    assert plain["markers_period_s"] == MARKERS_PERIOD_S and "tf_period_s" not in plain
+    set_ = scenario_from_mapping({"goal": GOAL, "parameters": {"film_radius_m": 30.0},
+                                  "markers": {"tf_period_s": 0, "markers_period_s": 2}}
+                                 ).markers_parameters()
+    assert (set_["tf_period_s"], set_["markers_period_s"], set_["film_radius_m"]) == \
+        (0, 2, 30.0)

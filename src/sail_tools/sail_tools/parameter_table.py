@@ -30,6 +30,8 @@ def table() -> str:
     from sail_controller.nodes import controller_node, power_monitor_node
     from sail_dynamics.nodes import plant_node
 
+    from .nodes import markers_node
+
     lines = [
         "# Parameters",
         "",
@@ -62,7 +64,11 @@ def table() -> str:
             ("controller (`sail_controller controller`)", controller_node,
              "Also its model of the sail, the sail parameters of the same names: "
              + ", ".join(f"`{name}`" for name in MODEL_PARAMETER_NAMES) + "."),
-            ("power monitor (`sail_controller power_monitor`)", power_monitor_node, "")):
+            ("power monitor (`sail_controller power_monitor`)", power_monitor_node, ""),
+            ("markers (`sail_tools markers`)", markers_node,
+             "Also the film's geometry, the sail parameters `film_radius_m`, `hub_radius_m` "
+             "and `panel_count` (`./sail run` gives the scenario's, and the goal's "
+             "`target_axis`; a scenario's `markers:` section sets the others).")):
         lines += [f"## Node: {title}", "", *( [note, ""] if note else []),
                   "| name | default | allowed | meaning |", "|---|---|---|---|",
                   *_node_rows(module.NODE_PARAMETERS), ""]
