@@ -47,15 +47,22 @@ SCENARIO = {
     "control_period_s": PERIOD_S,
     "goal": {"target": "turn_angle", "turn_angle_rad": 0.1, "strategy": "closed_loop",
              "sector_angle_rad": "pi"},
+    # /tf every other state, and at each array (10 s: every other one off the 4 s grid);
+    # 4 rad a step at the spin's 1 rad/s, past what a viewer interpolates right (the node
+    # warns), but what a rate through the scenario's markers: section does is the point.
+    "markers": {"tf_period_s": 4.0},
 }
 FEEDBACK_EVERY = 10        # controller parameter feedback_every (default)
 FILM_SHAPE_EVERY = 10      # plant parameter film_shape_every (default)
+IMU_EVERY = 10             # plant imu_every in a run without an estimator
+#                            (sail_bringup.scenario.IMU_TELEMETRY_EVERY)
 # Every topic the graph publishes (README diagram) plus the nodes' own standard ones.
 GRAPH_TOPICS = {"/sail_state", "/sail_description", "/imu", "/film_shape", "/reflectivity_cmd",
                 "/reflectivity_applied", "/energy", "/energy_session", "/clock", "/diagnostics",
                 "/reorient/_action/feedback", "/reorient/_action/status", "/rosout",
                 "/parameter_events", "/sail_markers", "/tf"}
 MARKERS_PERIOD_S = 10.0    # markers node parameter markers_period_s (config/markers.yaml)
+TF_PERIOD_S = SCENARIO["markers"]["tf_period_s"]
 EXACT_REL = 1e-12          # sums of the same float64 values, in the same order
 AREA_SUM_REL = 1e-9        # our plain sum against the monitor's compensated sum
 QOS_POLICIES = {"history": {"keep_last", "keep_all", "system_default", "unknown"},
@@ -272,6 +279,13 @@ def test_counts_and_values_match_the_runs_result(recorded, decoded):
     assert set(range(start, end, FILM_SHAPE_EVERY * period)) <= film
     clock = {t_ns(m["clock"]) for _, m in decoded["/clock"]}
     assert set(range(start + period, end + period, period)) <= clock
+    # The IMU is telemetry here (nothing steers on it): every IMU_EVERY periods from the
+    # first to the end (t = 0 may come again while the plant waits for the first command).
+    imu = sorted({t_ns(m["header"]["stamp"]) for _, m in decoded["/imu"]})
+    assert imu and imu[0] <= IMU_EVERY * period
+    assert imu == list(range(imu[0], imu[-1] + 1, IMU_EVERY * period))
+    assert imu[0] % (IMU_EVERY * period) == 0
+    assert imu[-1] > end - IMU_EVERY * period
 
     # The action's feedback after every FEEDBACK_EVERY-th command, and its status: the
     # goal succeeded (action_msgs/GoalStatus STATUS_SUCCEEDED = 4).
@@ -385,7 +399,18 @@ def test_the_markers_show_the_film_and_the_axes_of_each_state(recorded, decoded)
         direction = _vec(arrow[1]) - _vec(arrow[0])
         assert np.allclose(direction / np.linalg.norm(direction), z_b, atol=1e-12)
     assert sector_seen > 3
-    # /tf at every state: inertial -> despun is the attitude, despun -> body the spin phase.
+    # /tf every TF_PERIOD_S and at each array's stamp, nothing else, from the first the
+    # recorder heard (volatile: it may have matched the markers node's writer after the
+    # first state, which a waiting plant publishes again) to the last array; inertial ->
+    # despun is the attitude, despun -> body the spin phase.
+    transformed = {t_ns(tf["transforms"][0]["header"]["stamp"]) for _, tf in decoded["/tf"]}
+    first, tf_ns = min(transformed), round(TF_PERIOD_S * NS)
+    assert first <= tf_ns
+    window = range(first, stamps[-1] + 1)
+    assert {t for t in transformed if t in window} == \
+        {t for t in range(0, stamps[-1] + 1, tf_ns) if t in window} | \
+        {t for t in stamps if t in window}
+    assert any(t % tf_ns for t in stamps if t in window)
     for _, tf in decoded["/tf"]:
         first, second = tf["transforms"]
         stamp = t_ns(first["header"]["stamp"])

@@ -13,6 +13,10 @@ from sail_core.params import ParameterError, SailParameters
 from sail_core.safe_yaml import brief
 from sail_dynamics.nodes import plant_node
 from sail_ros_common.parameters import check_node_parameter
+from sail_tools.nodes import markers_node
+
+MARKERS_RESERVED = {"target_axis"}
+"""Markers node parameters a scenario does not give: the target axis is the goal's."""
 
 
 def graph_ranges(max_wall_time_s: float) -> dict:
@@ -26,16 +30,18 @@ def graph_ranges(max_wall_time_s: float) -> dict:
 
 def check_node_section(section: str, values: dict, sail_base: "dict | None" = None) -> None:
     """Raise ValueError, naming the key, unless every value of a scenario's node section
-    (``plant``, ``controller``, ``power_monitor``) is a parameter the node declares, of
-    its declared type and in its range; the plant and the controller also take sail
-    parameters, checked by SailParameters together, over ``sail_base`` (the sail
-    parameters the node is also given: the scenario's ``parameters`` for the plant), as
-    the node will hold them: a hub whose two inertias are both 10 % heavier is a rigid
-    body, though either alone breaks the triangle inequality."""
+    (``plant``, ``controller``, ``power_monitor``, ``markers``) is a parameter the node
+    declares, of its declared type and in its range; the plant and the controller also
+    take sail parameters, checked by SailParameters together, over ``sail_base`` (the
+    sail parameters the node is also given: the scenario's ``parameters`` for the
+    plant), as the node will hold them: a hub whose two inertias are both 10 % heavier
+    is a rigid body, though either alone breaks the triangle inequality."""
     specs, sail_names = {
         "plant": (plant_node.NODE_PARAMETERS, {s.name for s in SailParameters.specs()}),
         "controller": (controller_node.NODE_PARAMETERS, set(MODEL_PARAMETER_NAMES)),
-        "power_monitor": (power_monitor_node.NODE_PARAMETERS, set())}[section]
+        "power_monitor": (power_monitor_node.NODE_PARAMETERS, set()),
+        "markers": ([p for p in markers_node.NODE_PARAMETERS if p[0] not in MARKERS_RESERVED],
+                    set())}[section]
     declared = {name: (default, allowed) for name, default, _, allowed in specs}
     sail = {}
     for key, value in values.items():
@@ -82,6 +88,26 @@ def check_timeouts(controller: dict, plant: dict, mode: str) -> None:
                          f"plant.lockstep_timeout_s = {lockstep_s!r} s: an idle lockstep plant "
                          "publishes its state only that often, so a goal could end NO_STATE "
                          "before its first state")
+
+
+def check_estimator_imu(controller: dict, plant: dict, estimator: bool) -> None:
+    """Raise ValueError if, with ``estimator`` (the plant's ``imu`` remapped onto the
+    controller's ``attitude_estimate``), the IMU comes too seldom for the controller: a
+    state takes an estimate stamped within ``estimate_tolerance_periods`` of it and waits
+    for one otherwise, so with ``imu_every`` periods between two IMU messages a state may
+    be ``imu_every - 1`` periods from the nearest one before it, and would wait
+    ``estimate_timeout_s`` and end the goal NO_STATE."""
+    if not estimator:
+        return
+    every = int(plant.get("imu_every", _default(plant_node.NODE_PARAMETERS, "imu_every")))
+    tolerance = float(controller.get("estimate_tolerance_periods", _default(
+        controller_node.NODE_PARAMETERS, "estimate_tolerance_periods")))
+    if every - 1 > tolerance:
+        raise ValueError(f"plant.imu_every = {every!r} with estimator: true: the controller "
+                         "steers on the plant's imu, and a state waits for an estimate "
+                         f"within controller.estimate_tolerance_periods = {tolerance!r} "
+                         f"periods of it, but the IMU comes only every {every} periods; set "
+                         f"plant.imu_every to 1 (or the tolerance to at least {every - 1})")
 
 
 def _default(specs, name: str):

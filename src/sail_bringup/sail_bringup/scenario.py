@@ -22,10 +22,13 @@ Schema (YAML; every key optional except ``goal``; unknown keys are errors naming
       time_allowance_s: 0           # simulated s; 0 = no limit
       energy_budget_j: 0            # switching energy allowed, J; 0 = no limit
     controller: {arrive_tol_rad: 0.002, ...}   # controller node parameters
-    plant: {imu_rate_stddev_rad_s: 0.0, ...}   # plant node parameters (not model/mode/...)
+    plant: {imu_rate_stddev_rad_s: 0.0, ...}   # plant node parameters (not model/mode/...);
+                                    # imu_every: 10 unless estimator: true (then 1)
     power_monitor: {power_budget_w: 10000.0}   # power monitor node parameters
+    markers: {tf_period_s: 1.0, markers_period_s: 10.0}   # the markers node (one sail)
     estimator: false                # true: close the loop through sensor_msgs/Imu (the
-                                    # plant's body IMU remapped onto attitude_estimate)
+                                    # plant's body IMU remapped onto attitude_estimate;
+                                    # a plant.imu_every that would starve it is refused)
     max_wall_time_s: 600            # give up after this much wall time
 
 Numbers may be written as expressions of pi (``pi/4``, ``2*pi``); an integer is taken
@@ -44,7 +47,8 @@ controller and power monitor in its namespace)::
 
 Each sail takes the top level's model, with_flywheel, parameters, goal, controller,
 plant, power_monitor and estimator, and overrides what it gives (mappings key by key);
-mode, speed_factor, control_period_s and max_wall_time_s are the graph's. Each sail is
+mode, speed_factor, control_period_s and max_wall_time_s are the graph's (and there is
+no markers node, so no ``markers:``). Each sail is
 then a whole scenario: :meth:`Scenario.sails` holds them, and each is the single-sail
 run that sail must equal.
 """
@@ -59,13 +63,13 @@ from pathlib import Path
 from sail_controller.core.reorient_action import Strategy, Target, scenario_name
 from sail_core.safe_yaml import YamlFileError, brief, load_yaml_file
 
-from .node_sections import check_node_section, check_timeouts, graph_ranges
+from .node_sections import check_estimator_imu, check_node_section, check_timeouts, graph_ranges
 
 SAIL_KEYS = {"model", "with_flywheel", "parameters", "goal", "controller", "plant",
              "power_monitor", "estimator"}
 """What each of several sails may give of its own."""
 TOP_KEYS = SAIL_KEYS | {"name", "description", "mode", "speed_factor", "control_period_s",
-                        "max_wall_time_s", "sails"}
+                        "max_wall_time_s", "sails", "markers"}
 GOAL_KEYS = {"target", "turn_angle_rad", "spin_axis", "sun_angle_rad", "strategy",
              "sector_angle_rad", "time_allowance_s", "energy_budget_j"}
 # The Reorient constants under their scenario names ("turn_angle", "closed_loop").
@@ -74,6 +78,10 @@ STRATEGIES = {scenario_name(s): int(s) for s in Strategy}
 PLANT_RESERVED = {"model", "with_flywheel", "mode", "speed_factor", "control_period_s"}
 RUN_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.+-]{0,99}")
 """A scenario's name: one folder name (``runs/NAME-TIME``), never a path out of ``runs/``."""
+IMU_TELEMETRY_EVERY = 10
+"""The plant's ``imu_every`` where nothing steers on the IMU (``estimator: false``):
+telemetry, at ``film_shape_every``'s default rate; with ``estimator: true`` the plant's
+default, every period. ``plant: {imu_every: N}`` sets it."""
 MAX_WALL_TIME_S = 7 * 86400.0
 """Longest ``max_wall_time_s``, s: a week. The longest shipped scenario runs for minutes;
 past a week a run is not waited for, it is forgotten."""
@@ -117,6 +125,7 @@ class Scenario:
     controller: dict = field(default_factory=dict)
     plant: dict = field(default_factory=dict)
     power_monitor: dict = field(default_factory=dict)
+    markers: dict = field(default_factory=dict)
     estimator: bool = False
     max_wall_time_s: float = 600.0
     sails: dict = field(default_factory=dict)   # several sails: {namespace: Scenario}
@@ -147,6 +156,7 @@ class Scenario:
         return {"use_sim_time": True,
                 "model": self.model, "with_flywheel": self.with_flywheel, "mode": self.mode,
                 "speed_factor": self.speed_factor, "control_period_s": self.control_period_s,
+                **({} if self.estimator else {"imu_every": IMU_TELEMETRY_EVERY}),
                 **self.parameters, **self.plant}
 
     def controller_parameters(self) -> dict:
@@ -180,7 +190,7 @@ class Scenario:
             target = TARGETS[Target(goal.target_type)](goal, start, params).axis_inertial
         except GoalError:
             target = np.zeros(3)
-        return {"use_sim_time": True, "markers_period_s": MARKERS_PERIOD_S,
+        return {"use_sim_time": True, "markers_period_s": MARKERS_PERIOD_S, **self.markers,
                 "film_radius_m": params.film_radius_m,
                 "hub_radius_m": params.hub_radius_m, "panel_count": params.panel_count,
                 "target_axis": [float(v) for v in np.asarray(target)]}
@@ -254,11 +264,16 @@ def scenario_from_mapping(data, path: "Path | None" = None, where: "str | None" 
     sc.controller = _mapping(data, "controller", where)
     sc.power_monitor = _mapping(data, "power_monitor", where)
     sc.plant = _mapping(data, "plant", where)
+    sc.markers = _mapping(data, "markers", where)
+    if "target_axis" in sc.markers:
+        raise ScenarioError(f"{where}: markers.target_axis is the goal's (the runner draws "
+                            "the target the controller resolves from it)")
     try:
-        for section in ("controller", "power_monitor"):
+        for section in ("controller", "power_monitor", "markers"):
             check_node_section(section, getattr(sc, section))
         check_node_section("plant", sc.plant, sail_base=sc.parameters)
         check_timeouts(sc.controller, sc.plant, sc.mode)
+        check_estimator_imu(sc.controller, sc.plant, sc.estimator)
     except ValueError as exc:
         raise ScenarioError(f"{where}: {exc}") from None
     reserved = PLANT_RESERVED & set(sc.plant)
@@ -309,6 +324,9 @@ def _several_sails(data: dict, path, where: str, name: str) -> Scenario:
     sails = data["sails"]
     if not isinstance(sails, dict) or not sails:
         raise ScenarioError(f"{where}: 'sails' must be a mapping of namespace: settings")
+    if "markers" in data:
+        raise ScenarioError(f"{where}: 'markers' with 'sails': the markers node draws one "
+                            "sail, and a run of several has none")
     graph = {k: v for k, v in data.items() if k != "sails"}
     vehicles = {}
     for ns, own in sails.items():
