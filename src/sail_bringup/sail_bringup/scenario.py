@@ -283,8 +283,7 @@ def scenario_from_mapping(data, path: "Path | None" = None, where: "str | None" 
     goal = data["goal"]
     if not isinstance(goal, dict):
         raise ScenarioError(f"{where}: 'goal' must be a mapping")
-    unknown = set(goal) - GOAL_KEYS
-    if unknown:
+    if unknown := set(goal) - GOAL_KEYS:
         raise ScenarioError(f"{where}: unknown goal key(s) {_names(unknown)}; allowed: "
                             f"{sorted(GOAL_KEYS)}")
     g = {"target": _choice(goal, "target", tuple(TARGETS), f"{where}: goal", None),
@@ -337,8 +336,7 @@ def _several_sails(data: dict, path, where: str, name: str) -> Scenario:
         own = own or {}
         if not isinstance(own, dict):
             raise ScenarioError(f"{at}: must be a mapping")
-        unknown = set(own) - SAIL_KEYS
-        if unknown:
+        if unknown := set(own) - SAIL_KEYS:
             raise ScenarioError(f"{at}: unknown key(s) {_names(unknown)}; a sail may give "
                                 f"{sorted(SAIL_KEYS)} (the others are the graph's)")
         merged = {**graph, "name": f"{name}/{ns}"}
