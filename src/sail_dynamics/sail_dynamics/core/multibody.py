@@ -37,7 +37,8 @@ torque kick, Yoshida composition); :mod:`.switching` maps the pattern onto the p
 once per substep for the film's mid-substep phase and owns the substep schedule. The
 switched area a step books is the time-mean of the areas the integrator mapped.
 
-Single-sail and batch steps run the same compiled kernel: one sail, or a loop over N.
+Single-sail and batch steps run the same arithmetic, bit for bit: one sail on floats, or
+N sails in vectorized loops (:mod:`.multibody_integrator`).
 """
 
 from __future__ import annotations

@@ -64,11 +64,13 @@ class MultibodyState:
         """N for a batch state, None for one sail."""
         return self.q_despun_to_inertial.shape[0] if self.q_despun_to_inertial.ndim == 2 else None
 
-    def _components(self) -> list:
-        """The 9 state scalars (floats or (N,) arrays) the integrator works on."""
+    def _components(self):
+        """The 9 state scalars (floats or (N,) arrays) the integrator works on; for a
+        state the integrator made, the (9,) or (9, N) array its fields are views of
+        (floats for one sail)."""
         flat = self.__dict__.get("_flat")
         if flat is not None:
-            return flat.tolist()
+            return flat.tolist() if flat.ndim == 1 else flat
         q = self.q_despun_to_inertial
         w = self.omega_despun_xy_rad_s
         if q.ndim == 1:
@@ -81,31 +83,47 @@ class MultibodyState:
     @classmethod
     def _from_components(cls, x) -> "MultibodyState":
         # On the stepping path: the integrator's output is finite when its input was,
-        # so the checks (and the frozen dataclass's __setattr__) are skipped. One sail's
-        # fields are views of one array of the 9 floats, built in one call.
+        # so the checks (and the frozen dataclass's __setattr__) are skipped. The fields
+        # are views of one array of the 9 components, (9,) for one sail, built in one
+        # call, or (9, N), the integrator's own output, for N ((N, k) fields as
+        # transposes: the next step reads each component contiguously).
         state = object.__new__(cls)
         fields = state.__dict__
-        if isinstance(x[0], np.ndarray):
-            # (N, k) as the transpose of a (k, N) array: one copy per component, and the
-            # next step reads each component contiguously.
-            q = np.empty((4,) + x[0].shape)
-            q[0], q[1], q[2], q[3] = x[0:4]
-            w = np.empty((2,) + x[0].shape)
-            w[0], w[1] = x[4:6]
-            fields["q_despun_to_inertial"] = q.T
-            fields["omega_despun_xy_rad_s"] = w.T
-            fields["spin_rate_rad_s"] = np.asarray(x[6], dtype=float)
-            fields["spin_phase_rad"] = np.asarray(x[7], dtype=float)
-            fields["flywheel_rate_rad_s"] = np.asarray(x[8], dtype=float)
+        if isinstance(x, np.ndarray) and x.ndim == 2:
+            flat = x
+            fields["q_despun_to_inertial"] = flat[0:4].T
+            fields["omega_despun_xy_rad_s"] = flat[4:6].T
+        elif isinstance(x[0], np.ndarray):
+            flat = np.array(x, dtype=float)
+            fields["q_despun_to_inertial"] = flat[0:4].T
+            fields["omega_despun_xy_rad_s"] = flat[4:6].T
+        else:
+            # One sail: its fields are made when first read (__getattr__); a state that
+            # is only stepped again never makes them.
+            fields["_flat"] = np.array(x, dtype=float)
             return state
-        flat = np.array(x, dtype=float)
-        fields["q_despun_to_inertial"] = flat[0:4]
-        fields["omega_despun_xy_rad_s"] = flat[4:6]
         fields["spin_rate_rad_s"] = flat[6, ...]
         fields["spin_phase_rad"] = flat[7, ...]
         fields["flywheel_rate_rad_s"] = flat[8, ...]
         fields["_flat"] = flat
         return state
+
+    def __getattr__(self, name):
+        # Called only for an attribute the instance lacks: a field of a one-sail state
+        # made by _from_components, a view of its components, kept once made.
+        part = _FIELD_PARTS.get(name)
+        flat = self.__dict__.get("_flat")
+        if part is None or flat is None:
+            raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+        value = flat[part]
+        self.__dict__[name] = value
+        return value
+
+
+_FIELD_PARTS = {"q_despun_to_inertial": slice(0, 4), "omega_despun_xy_rad_s": slice(4, 6),
+                "spin_rate_rad_s": (6, Ellipsis), "spin_phase_rad": (7, Ellipsis),
+                "flywheel_rate_rad_s": (8, Ellipsis)}
+"""Where each field of a one-sail state lies in its 9 components."""
 
 
 @dataclass(frozen=True)

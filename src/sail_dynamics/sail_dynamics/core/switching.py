@@ -41,7 +41,7 @@ import numpy as np
 from sail_core.pattern import ReflectivityPattern
 from sail_core.units import TWO_PI
 
-from .jit import jitable, sin_cos
+from .jit import in_series_range, jitable, sin_cos_or_series
 
 __all__ = ["substep_schedule", "mapping_phase_rad", "inside_panel_run", "map_pattern",
            "reflectivity_moment", "panel_reflectivities", "switched_panels",
@@ -140,20 +140,37 @@ def map_prepared(prepared, center_azimuth_rad: float, width_rad: float,
     :func:`prepare_mapping`, and its mid azimuth as the command's turned by the run's
     small offset from it, so that one mapping costs no libm call. Equal to
     :func:`map_pattern` to round-off (tested)."""
+    return map_prepared_or_series(prepared, center_azimuth_rad, width_rad, spin_phase_rad,
+                                  panel_count, True)[:3]
+
+
+@jitable
+def map_prepared_or_series(prepared, center_azimuth_rad: float, width_rad: float,
+                           spin_phase_rad: float, panel_count: int, exact):
+    """:func:`map_prepared` and whether its numbers are those of ``exact``: with
+    ``exact`` False no libm call is made (the offset's sine and cosine by their series,
+    whatever the offset; a run of another length than the two prepared ones gets no
+    moment), so that a loop of it vectorizes, and the flag says whether the result is
+    :func:`map_prepared`'s (``(moment_x_m3, moment_y_m3, inside_count, same)``; always
+    True with ``exact``)."""
     delta = TWO_PI / panel_count
     first, count = inside_panel_run(center_azimuth_rad, width_rad, spin_phase_rad,
                                     panel_count)
     cos_c, sin_c, n, moment_n, moment_n1, scale = prepared
+    same = True
     if count == n:
         magnitude = moment_n
     elif count == n + 1.0:
         magnitude = moment_n1
-    else:  # pragma: no cover - a run of another length: the definition
+    elif exact:  # pragma: no cover - a run of another length: the definition
         magnitude = scale * math.sin(0.5 * delta * count)
-    sin_o, cos_o = sin_cos((first + 0.5 * count) * delta + spin_phase_rad
-                           - center_azimuth_rad)
+    else:  # pragma: no cover
+        magnitude, same = 0.0, False
+    offset = (first + 0.5 * count) * delta + spin_phase_rad - center_azimuth_rad
+    sin_o, cos_o = sin_cos_or_series(offset, exact)
     return (magnitude * (cos_c * cos_o - sin_c * sin_o),
-            magnitude * (sin_c * cos_o + cos_c * sin_o), count)
+            magnitude * (sin_c * cos_o + cos_c * sin_o), count,
+            exact or (same and in_series_range(offset)))
 
 
 def reflectivity_moment(center_azimuth_rad, width_rad, reflectivity_inside,
