@@ -108,6 +108,7 @@ class MultibodyModel:
             panel_count=self.geometry.panel_count,
             radial_moment_m3=self.geometry.radial_moment_m3)
         self._kernel = self._model.kernel_constants()
+        self._schedule = (math.nan, 0, 0.0)   # (dt_s, n, h) of the last step's length
         self._initial_axis = self.spin_axis_inertial(self.initial_state())
 
     @property
@@ -171,7 +172,12 @@ class MultibodyModel:
             raise ValueError("state must be a single-sail MultibodyState (use step_batch)")
         if not isinstance(pattern, ReflectivityPattern):
             raise ValueError(f"pattern must be a ReflectivityPattern, got {pattern!r}")
-        n, h = switching.substep_schedule(dt_s, self.params.integration_step_s)
+        schedule = self._schedule
+        if type(dt_s) is not float or dt_s != schedule[0]:
+            # A new step length (or not a float: substep_schedule checks it each time).
+            schedule = self._schedule = (
+                dt_s, *switching.substep_schedule(dt_s, self.params.integration_step_s))
+        _, n, h = schedule
         x, inside = integrate(state._components(),
                               (pattern.center_azimuth_rad, pattern.width_rad,
                                pattern.reflectivity_inside, pattern.reflectivity_outside),

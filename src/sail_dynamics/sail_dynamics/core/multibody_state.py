@@ -62,6 +62,9 @@ class MultibodyState:
     @property
     def batch_size(self) -> "int | None":
         """N for a batch state, None for one sail."""
+        flat = self.__dict__.get("_flat")          # (9,) or (9, N): without making a field
+        if flat is not None:
+            return flat.shape[1] if flat.ndim == 2 else None
         return self.q_despun_to_inertial.shape[0] if self.q_despun_to_inertial.ndim == 2 else None
 
     def _components(self):
