@@ -297,3 +297,18 @@ def test_the_new_kernel_is_mains_compiled_kernel_to_round_off(with_flywheel):
     assert np.max(np.abs(x[4:7] - old[4:7])) <= ROUND_OFF_RATE_RAD_S
     assert abs(x[7] - old[7]) <= 4.0 * math.ulp(old[7])
     assert abs(x[8] - old[8]) <= ROUND_OFF_RATE_RAD_S
+
+
+def test_a_run_of_sails_shares_one_mapping_preparation_only_for_the_same_pattern():
+    """The batch prepares a pattern once for consecutive sails with the same one: sails
+    whose patterns differ only in a zero's sign, or alternate, come out as alone."""
+    plant = _plant()
+    n = 8
+    states = plant.initial_state(batch_size=n)
+    centre = np.array([0.0, -0.0, 0.0, 0.0, 1.5, 1.5, -0.0, 1.5])
+    patterns = PatternBatch(centre, np.full(n, 2.0), np.full(n, 0.1), np.full(n, 0.8))
+    batch = plant.step_batch(states, patterns, 1.0)
+    for i in range(n):
+        single = plant.step(_sail(states, i), _pattern(patterns, i), 1.0)
+        assert np.array_equal(np.array(batch.state._components())[:, i],
+                              _components(single.state)), i

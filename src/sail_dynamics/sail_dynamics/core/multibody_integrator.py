@@ -292,6 +292,12 @@ def _last_loop(w, h, flat, shared):
         _note_range(w, j, r)
 
 
+@compiled(inline=True)
+def _same(a, b):
+    """Whether two floats are the same number, the sign of a zero included."""
+    return a == b and math.copysign(1.0, a) == math.copysign(1.0, b)
+
+
 @compiled
 def _integrate_block(lo, hi, states, patterns, externals, has_external, n_steps, h, flat,
                      out, counts):
@@ -316,10 +322,12 @@ def _integrate_block(lo, hi, states, patterns, externals, has_external, n_steps,
                 if k != 0 and k != 1 and k != 2 and k != 14:
                     vectorized = vectorized and element(flat, k, i) == element(flat, k, lo)
         # prepare_mapping's libm calls once for a run of sails with the same pattern
-        # (the same numbers: the same operations on the same inputs).
+        # (the same numbers: the same operations on the same inputs, zeros' signs too).
         sail_key = (patterns[0, i], patterns[1, i], patterns[2, i], patterns[3, i], c[7],
                     c[8])
-        if sail_key != key:
+        if not (_same(sail_key[0], key[0]) and _same(sail_key[1], key[1])
+                and _same(sail_key[2], key[2]) and _same(sail_key[3], key[3])
+                and sail_key[4] == key[4] and _same(sail_key[5], key[5])):
             key = sail_key
             prepared = prepare_mapping(patterns[0, i], patterns[1, i], patterns[2, i],
                                        patterns[3, i], c[7], c[8])
