@@ -1,5 +1,10 @@
 """The integrator of the 3-D model (:mod:`.multibody`): the one place that integrates it.
 
+This file is long because a substep's arithmetic is written once, as stage functions
+that the one-sail kernel and the vectorised batch kernel both call: split in two files,
+the two paths could drift apart, and their being bit for bit equal is this file's
+contract (src/sail_dynamics/test/test_integrator_kernel.py).
+
 Fixed-step, 4th order: the symmetric composition of Yoshida (Phys. Lett. A 150, 1990)
 of a Strang splitting into (i) the exact torque-free flow, :func:`_drift`, and (ii) the
 torque "kick", :func:`_kick` (q, phi frozen, so M is constant and the kick is exact).
