@@ -8,12 +8,14 @@
      history slot as large as the largest sample it ever held: a neighbour's 256 kB
      strings (refused by every validator) left the power monitor 28 MB larger after
      10^5 periods, the controller 8.8 MB (docs/threat-model.md, "Memory").
-     publishMode ASYNCHRONOUS: what rmw_fastrtps uses without the XML. -->
+     publishMode SYNCHRONOUS: what rmw_fastrtps (8.4.3, the wheels') uses without the XML
+     ("Using default SYNCHRONOUS publishing mode", librmw_fastrtps_shared_cpp). A user's
+     RMW_FASTRTPS_PUBLICATION_MODE, which the XML would override, leaves this file out. -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <data_writer profile_name="sail_default_writer" is_default_profile="true">
     <qos>
       <publishMode>
-        <kind>ASYNCHRONOUS</kind>
+        <kind>SYNCHRONOUS</kind>
       </publishMode>
     </qos>
     <historyMemoryPolicy>DYNAMIC</historyMemoryPolicy>

@@ -72,7 +72,7 @@ def _die_with_parent() -> None:
 FAST_DDS_PROFILE = "fastdds_profiles.xml"
 """The nodes' Fast DDS profile, in ``share/sail_bringup/config`` (see the file)."""
 _FAST_DDS_VARIABLES = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE",
-                       "RMW_FASTRTPS_USE_QOS_FROM_XML")
+                       "RMW_FASTRTPS_USE_QOS_FROM_XML", "RMW_FASTRTPS_PUBLICATION_MODE")
 
 
 def dds_environment(env: dict) -> dict:

@@ -25,16 +25,23 @@ def test_the_nodes_get_the_installed_profile_and_keep_rmws_publication_mode():
         (entity,) = root.findall(f"{NS}{kind}")
         assert entity.get("is_default_profile") == "true"
         assert entity.find(f"{NS}historyMemoryPolicy").text == "DYNAMIC"
-    # With RMW_FASTRTPS_USE_QOS_FROM_XML the publication mode is the XML's (Fast DDS's
-    # default would be synchronous): rmw_fastrtps's default, asynchronous, is kept.
+    # With RMW_FASTRTPS_USE_QOS_FROM_XML the publication mode is the XML's: rmw_fastrtps's
+    # own default is kept, synchronous in the wheels' 8.4.3 (its library says "Using
+    # default SYNCHRONOUS publishing mode"). This file said asynchronous, believing it the
+    # default: a writer's background thread then sends each sample, and the graph's turn
+    # ran slower (test_profile's turn beside two CPU burners, 4 runs each: real-time
+    # factor 150-209 against 245-263 synchronous); a KEEP_LAST history can also overwrite
+    # what that thread has not sent yet (a fresh-clone CI's recording held 0.898 states a
+    # period, test_profile.py; not seen again in those 8 runs).
     mode = root.find(f"{NS}data_writer/{NS}qos/{NS}publishMode/{NS}kind")
-    assert mode.text == "ASYNCHRONOUS"
+    assert mode.text == "SYNCHRONOUS"
 
 
 @pytest.mark.parametrize("theirs", [
     {"FASTRTPS_DEFAULT_PROFILES_FILE": "/their/profile.xml"},
     {"FASTDDS_DEFAULT_PROFILES_FILE": "/their/profile.xml"},
     {"RMW_FASTRTPS_USE_QOS_FROM_XML": "0"},
+    {"RMW_FASTRTPS_PUBLICATION_MODE": "ASYNCHRONOUS"},
     {"RMW_IMPLEMENTATION": "rmw_cyclonedds_cpp"},
 ])
 def test_a_users_own_dds_configuration_is_left_as_it_is(theirs):
