@@ -53,26 +53,20 @@ def contesting_writers(node: Node, subscription) -> list:
 
 def doubtful_writers(node: Node, subscription) -> list:
     """The names of the nodes writing ``subscription``'s topic (sorted, each once) while
-    there are more than one, a writer whose node discovery has not named yet counting as
-    one more (:data:`UNNAMED`), else ``[]``. For a latched announcement, believed once:
-    an unnamed writer may be anyone's, and the owner's is read again once it is named
-    (a restarted owner's a moment after its start). Asks discovery for the names each
-    time the count is above one: not for a hot path."""
-    if subscription.get_publisher_count() <= 1:
-        return []
-    names = sorted(set(publisher_names(node, subscription.topic_name)))
-    return names if len(names) > 1 else []
-
-
-def matched_writers(node: Node, subscription) -> list:
-    """The names of the nodes writing ``subscription``'s topic (sorted, each once) while
     it has more than one matched writer and discovery does not show them to be one
     owner, else ``[]``. Each matched writer that discovery has not listed or named yet
-    counts as one more (:data:`UNNAMED`): for samples that are kept for later (the
-    controller's estimates), a writer whose samples arrive is judged, whether discovery
-    names it yet or not. :func:`contesting_writers` kept a one-name answer for a second
-    while a raw-CDR fuzzer, not named yet, sent all its estimates (test_fuzz_cdr.py's
-    third repeat). Asks discovery each time the count is above one."""
+    counts as one more (:data:`UNNAMED`): for what is believed once or kept for later (a
+    latched announcement, the controller's estimates) a writer whose samples arrive is
+    judged, whether discovery names it yet or not; the owner's announcement is read
+    again once one writer is left. Asks discovery each time the count is above one: not
+    for a hot path.
+
+    :func:`contesting_writers` kept a one-name answer for a second while a raw-CDR
+    fuzzer, not named yet, sent all its estimates (test_fuzz_cdr.py's third repeat); and
+    this function, counting only the writers discovery listed, let the power monitor
+    believe a fuzzed description of run 'f00dfeed' from a writer matched but not listed
+    yet: the plant's own periods were then refused for 50 s of the next turn, which
+    ended NO_ENERGY (a fresh-clone CI)."""
     count = subscription.get_publisher_count()
     if count <= 1:
         return []

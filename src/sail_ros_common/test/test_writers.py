@@ -3,7 +3,7 @@ discovery lists, and a subscription's count of matched writers."""
 
 from types import SimpleNamespace
 
-from sail_ros_common.writers import UNNAMED, contesting_writers, matched_writers
+from sail_ros_common.writers import UNNAMED, contesting_writers, doubtful_writers
 
 
 class Discovery:
@@ -24,19 +24,22 @@ def test_a_matched_writer_discovery_has_not_named_or_listed_yet_counts_as_a_seco
     """test_fuzz_cdr.py's estimate fuzz, third repeat: the fuzzer's writer was matched
     (its samples arrived) before discovery named it. contesting_writers, which leaves
     unnamed writers out and keeps its answer for a second, said one writer all through
-    the fuzz; matched_writers says two."""
+    the fuzz; doubtful_writers says two. It also says two for a writer matched but not listed by
+    discovery yet: it said one, and the power monitor believed a fuzzed description of
+    another run (test_fuzz_cdr.py's first test in a fresh-clone CI; the next turn ended
+    NO_ENERGY)."""
     plant = ("/", "plant")
     unnamed = ("/", UNNAMED)
     sub = subscription(2)
     assert contesting_writers(Discovery(plant, unnamed), sub) == []
-    assert matched_writers(Discovery(plant, unnamed), sub) == [f"/{UNNAMED}", "/plant"]
-    assert matched_writers(Discovery(plant), sub) == ["/plant", UNNAMED]   # not listed yet
-    assert matched_writers(Discovery(plant, ("/", "fuzzer")), sub) == ["/fuzzer", "/plant"]
+    assert doubtful_writers(Discovery(plant, unnamed), sub) == [f"/{UNNAMED}", "/plant"]
+    assert doubtful_writers(Discovery(plant), sub) == ["/plant", UNNAMED]   # not listed yet
+    assert doubtful_writers(Discovery(plant, ("/", "fuzzer")), sub) == ["/fuzzer", "/plant"]
 
 
-def test_one_owner_is_one_writer_for_matched_writers_too():
+def test_one_owner_is_one_writer_for_doubtful_writers_too():
     """A restarted plant's lingering endpoint beside its new one: one name, one owner;
     and one matched writer asks discovery nothing."""
     plant = ("/", "plant")
-    assert matched_writers(Discovery(plant, plant), subscription(2)) == []
-    assert matched_writers(None, subscription(1)) == []
+    assert doubtful_writers(Discovery(plant, plant), subscription(2)) == []
+    assert doubtful_writers(None, subscription(1)) == []

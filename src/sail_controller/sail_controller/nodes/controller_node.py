@@ -243,7 +243,7 @@ class ControllerNode(GuardedNode):
             estimate = AttitudeEstimate(stamp_ns, frame, cv.quaternion(msg.orientation),
                                         cv.vector(msg.angular_velocity))
             actions = self.supervisor.on_estimate(
-                estimate, self.wall_ns(), writers.matched_writers(self, self.sub_estimates[-1]))
+                estimate, self.wall_ns(), writers.doubtful_writers(self, self.sub_estimates[-1]))
         except Refused as exc:
             if not self._before_clock(exc):
                 self._refuse(exc, "attitude estimate")
