@@ -7,7 +7,7 @@ import pytest
 from action_msgs.msg import GoalStatusArray
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.action import ActionClient
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
 
@@ -52,8 +52,15 @@ def test_plain_subscriber_receives_every_topic(probe, launch):
     heard = {name: [] for name in TOPICS}
     qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.VOLATILE)
+    # The books are summed below, so they are read as README tells a reader that needs
+    # every period: keep all. A keep-last reader that falls behind drops the oldest (fresh-
+    # clone CI: depth 100 missed a quarter of the 292 applied periods beside a loaded test).
+    keep_all = QoSProfile(history=HistoryPolicy.KEEP_ALL,
+                          reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.VOLATILE)
     for name, kind in TOPICS.items():
-        probe.create_subscription(kind, name, heard[name].append, qos)
+        books = name in ("/reflectivity_applied", "/energy")
+        probe.create_subscription(kind, name, heard[name].append, keep_all if books else qos)
     sim = {"use_sim_time": True}
     launch(NodeSpec("sail_dynamics", "plant", "plant",
                     parameters={**sim, "model": "multibody", "with_flywheel": True,
@@ -76,6 +83,9 @@ def test_plain_subscriber_receives_every_topic(probe, launch):
     assert film.radius_m[0] == 5.0 and film.radius_m[-1] == 25.0     # hub and film radii, m
     applied = heard["/reflectivity_applied"]
     assert all(a.period_s == 1.0 for a in applied)
+    starts_ns = [stamp_ns(a.header.stamp) for a in applied]
+    gaps = [(a, b) for a, b in zip(starts_ns, starts_ns[1:]) if b - a != 1_000_000_000]
+    assert not gaps, f"applied periods not heard back to back (start, next start; ns): {gaps[:5]}"
     energy = heard["/energy"][-1]
     # Conservation of the books: the report's total is the sum of w_s * area * period
     # over every applied period it closes (eq 21), to rounding. It is stamped at the end
