@@ -3,8 +3,11 @@ graph (``./sail montecarlo SCENARIO --replay K``) equal the campaign's loop, whi
 each case as the batch core does (src/sail_tools/test/test_montecarlo.py::
 test_the_batch_core_flies_each_case_as_the_case_by_case_loop).
 
-A case replayed is dispersed where the graph can be: the plant's inertias (its scenario
-section), the controller keeping the model's (``model_source: parameters``). References:
+A case replayed is dispersed where the graph can be: the plant's inertias and film levels
+and the command latency (its scenario section: ``film_levels: two_state``,
+``command_latency_periods``), the controller keeping the model's sail (``model_source:
+parameters``); not the rate bias and noise (the graph's controller steers on the truth).
+References:
 the campaign's ROS-free loop (``sail_tools.campaign.run_case``) of the same case; the
 same period, energies within 1e-9 (the power monitor's compensated sum against the
 loop's plain one, as test_graph_turns.py bounds it).
@@ -29,12 +32,12 @@ goal: {target: turn_angle, turn_angle_rad: 0.3, strategy: closed_loop, sector_an
 """
 
 
-def campaign(tmp_path, *extra):
+def campaign(tmp_path, replays=2):
     path = tmp_path / "replay_turn.yaml"
     path.write_text(SCENARIO)
     out = tmp_path / "campaign"
     code = montecarlo_cli.main([str(path), "--cases", "6", "--seed", "3", "--workers", "1",
-                                "--replay", "2", "--output", str(out), *extra])
+                                "--replay", str(replays), "--output", str(out)])
     with open(out / "replay.csv") as f:
         return code, list(csv.DictReader(f))
 
@@ -46,8 +49,12 @@ def test_dispersed_cases_through_the_graph_equal_the_campaigns_loop(tmp_path, ca
     assert [int(r["case"]) for r in rows] == [0, 5] == summary["replay"]["cases"]
     nominal = SailParameters()
     for row in rows:
-        # The plant flew a sail that is not the controller's model.
+        # The plant flew a sail that is not the controller's model: its inertia, its
+        # film's levels, and 1 to 3 periods of command latency.
         assert abs(float(row["inertia_spin_kg_m2"]) / nominal.inertia_spin_kg_m2 - 1) > 1e-3
+        assert abs(float(row["reflectivity_high"]) - nominal.reflectivity_high) > 1e-4
+        assert abs(float(row["reflectivity_low"]) - nominal.reflectivity_low) > 1e-4
+        assert 1 <= int(row["latency_periods"]) <= 3
         assert row["graph_error"] == "NONE" and row["agrees"] == "True"
         # The same period (the loop's time is a float sum of its periods).
         assert float(row["graph_time_s"]) == pytest.approx(float(row["loop_time_s"]),
@@ -75,6 +82,20 @@ def test_a_graph_whose_law_is_not_the_campaigns_fails_the_replay(tmp_path, monke
     assert code == 1
     assert "differ from the campaign's loop" in capsys.readouterr().err
     assert any(r["agrees"] == "False" for r in rows), rows
+
+
+@pytest.mark.parametrize("left_out", ["command_latency_periods", "film_levels"])
+def test_a_plant_without_the_cases_latency_or_film_levels_fails_the_replay(
+        tmp_path, monkeypatch, capsys, left_out):
+    """The latency and the film's levels reach the plant and matter: a plant given the
+    case's sail but not ``left_out`` flies another turn than the campaign's loop."""
+    real = montecarlo_replay.graph_plant
+    monkeypatch.setattr(montecarlo_replay, "graph_plant",
+                        lambda d: {k: v for k, v in real(d).items() if k != left_out})
+    code, rows = campaign(tmp_path, replays=1)
+    assert code == 1
+    assert "differ from the campaign's loop" in capsys.readouterr().err
+    assert rows[0]["agrees"] == "False", rows
 
 
 def test_the_replayed_cases_spread_over_the_campaign():

@@ -2,10 +2,12 @@
 the campaign's law is the flight law (``./sail montecarlo SCENARIO --replay K``).
 
 Each case replayed is the campaign's case as the graph can fly it
-(:func:`sail_tools.campaign.graph_dispersions`: the dispersed inertias, given to the
-plant in its scenario section while the controller keeps the model's,
-``model_source: parameters``), flown twice: by a fresh graph (plant, controller and
-power monitor processes over DDS, lockstep) and by the campaign's ROS-free loop
+(:func:`sail_tools.campaign.graph_dispersions`: the dispersed inertias, film levels and
+command latency, given to the plant in its scenario section,
+:func:`sail_tools.campaign.graph_plant`, while the controller keeps the model's sail,
+``model_source: parameters``; not the rate bias and noise), flown twice: by a fresh
+graph (plant, controller and power monitor processes over DDS, lockstep) and by the
+campaign's ROS-free loop
 (:func:`sail_tools.campaign.run_case`). They agree when the turn ends in the same
 period and the energies differ by at most :data:`ENERGY_REL` (the power monitor's
 compensated sum against the loop's plain one: ``test/test_graph_turns.py``'s bound).
@@ -21,12 +23,12 @@ import os
 from pathlib import Path
 
 from sail_controller.core.model import MODEL_PARAMETER_NAMES
-from sail_core.params import SailParameters
 from sail_tools.campaign import (
-    GRAPH_INERTIAS,
+    GRAPH_SAIL,
     Campaign,
     dispersed_case,
     graph_dispersions,
+    graph_plant,
     run_case,
 )
 
@@ -37,7 +39,7 @@ ENERGY_REL = 1e-9
 """Largest relative difference of a replayed case's energy, graph against loop."""
 COLUMNS = ("case", "agrees", "graph_error", "graph_time_s", "loop_time_s", "graph_energy_j",
            "loop_energy_j", "energy_rel", "graph_final_error_rad", "loop_final_error_rad",
-           *GRAPH_INERTIAS)
+           *GRAPH_SAIL, "latency_periods")
 
 
 def sample(cases: int, replays: int) -> list:
@@ -56,7 +58,7 @@ def case_scenario(scenario: Scenario, campaign: Campaign, index: int, d: dict) -
         "with_flywheel": campaign.with_flywheel, "mode": "lockstep",
         "control_period_s": campaign.control_period_s,
         "parameters": dict(campaign.parameters), "goal": dict(scenario.goal),
-        "plant": {**scenario.plant, **{k: float(d[k]) for k in GRAPH_INERTIAS}},
+        "plant": {**scenario.plant, **graph_plant(d)},
         "controller": {**{k: v for k, v in campaign.parameters.items()
                           if k in MODEL_PARAMETER_NAMES},
                        **scenario.controller, "model_source": "parameters"},
@@ -67,8 +69,7 @@ def case_scenario(scenario: Scenario, campaign: Campaign, index: int, d: dict) -
 def replay_case(scenario: Scenario, campaign: Campaign, index: int, run_dir: Path) -> dict:
     """Case ``index`` through a fresh graph and through the loop: one row of
     :data:`COLUMNS`."""
-    nominal = SailParameters.from_mapping(campaign.parameters)
-    d = graph_dispersions(dispersed_case(campaign, index), nominal)
+    d = graph_dispersions(dispersed_case(campaign, index))
     graph = run(case_scenario(scenario, campaign, index, d), run_dir / f"case{index}",
                 Progress(enabled=False))
     loop = run_case(campaign, index, d)
@@ -84,7 +85,7 @@ def replay_case(scenario: Scenario, campaign: Campaign, index: int, run_dir: Pat
             "energy_rel": rel if math.isfinite(rel) else math.inf,
             "graph_final_error_rad": graph["final_error_rad"],
             "loop_final_error_rad": loop["final_error_rad"],
-            **{k: float(d[k]) for k in GRAPH_INERTIAS}}
+            **{k: float(d[k]) for k in GRAPH_SAIL}, "latency_periods": d["latency_periods"]}
 
 
 def replay(scenario: Scenario, campaign: Campaign, indices, directory) -> dict:

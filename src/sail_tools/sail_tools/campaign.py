@@ -11,6 +11,8 @@ import numpy as np
 
 from sail_controller.core.goals import Goal, plan
 from sail_core.params import SailParameters
+from sail_core.pattern import ReflectivityPattern
+from sail_dynamics.core.film_actuator import two_state
 from sail_dynamics.core.models import make_plant
 
 from .closed_loop import Flown, fly_goal, starting_observation
@@ -65,15 +67,28 @@ def dispersed_case(campaign: Campaign, index: int) -> dict:
 
 
 class _DispersedPlant:
-    """A plant whose film's two levels are not the controller's: a commanded level of
-    the nominal sail (its high or low reflectivity) is the plant's own level of that
-    state (the film is switched or not; what it reflects then is the plant's)."""
+    """A plant whose film's two levels are not the controller's: a two-state film
+    (:func:`sail_dynamics.core.film_actuator.two_state`, the graph's plant with
+    ``film_levels: two_state``): a commanded level of the nominal sail is the plant's
+    own level of that state (the film is switched or not; what it reflects then is the
+    plant's). Raises ValueError for a case whose levels would take a nominal level for
+    the other state."""
 
     def __init__(self, plant, nominal: SailParameters):
         self._plant, self.params = plant, plant.params
         self.name, self.has_flywheel = plant.name, plant.has_flywheel
-        self._levels = {nominal.reflectivity_high: plant.params.reflectivity_high,
-                        nominal.reflectivity_low: plant.params.reflectivity_low}
+        own = plant.params
+        self._own = lambda pattern: two_state(pattern, own.reflectivity_high,
+                                              own.reflectivity_low)
+        both = self._own(ReflectivityPattern(0.0, 1.0, nominal.reflectivity_low,
+                                             nominal.reflectivity_high))
+        if (both.reflectivity_inside, both.reflectivity_outside) \
+                != (own.reflectivity_low, own.reflectivity_high):
+            raise ValueError(
+                f"the film's levels {own.reflectivity_high!r}/{own.reflectivity_low!r} put "
+                f"a nominal level ({nominal.reflectivity_high!r}/{nominal.reflectivity_low!r})"
+                " on the other side of their midpoint: a switched cell and an unswitched one "
+                "cannot be told apart")
 
     def initial_state(self):
         return self._plant.initial_state()
@@ -86,14 +101,6 @@ class _DispersedPlant:
 
     def step(self, state, pattern, dt_s):
         return self._plant.step(state, self._own(pattern), dt_s)
-
-    def _own(self, pattern):
-        return dataclasses.replace(
-            pattern,
-            reflectivity_inside=self._levels.get(pattern.reflectivity_inside,
-                                                 pattern.reflectivity_inside),
-            reflectivity_outside=self._levels.get(pattern.reflectivity_outside,
-                                                  pattern.reflectivity_outside))
 
 
 def check_goal(campaign: Campaign) -> None:
@@ -128,19 +135,24 @@ def case_row(campaign: Campaign, index: int, d: dict, flown: Flown) -> dict:
             **{k: d[k] for k in COLUMNS if k in d}}
 
 
-GRAPH_INERTIAS = ("inertia_spin_kg_m2", "inertia_transverse_kg_m2", "sail_inertia_kg_m2")
-"""The dispersions of a case that the node graph flies as the campaign does: the
-plant's inertias (a scenario's ``plant:`` section; the controller keeps the model's)."""
+GRAPH_SAIL = ("inertia_spin_kg_m2", "inertia_transverse_kg_m2", "sail_inertia_kg_m2",
+              "reflectivity_high", "reflectivity_low")
+"""The dispersions of a case's sail that the node graph flies as the campaign does: the
+plant's inertias and film levels (a scenario's ``plant:`` section; the controller keeps
+the model's)."""
 
 
-def graph_dispersions(d: dict, nominal: SailParameters) -> dict:
-    """Case ``d`` as the node graph can fly it: its inertias; the film's levels the
-    nominal ones (the graph's plant reflects the levels it is commanded), no command
-    latency (a lockstep plant applies a command in the period it was decided for), no
+def graph_plant(d: dict) -> dict:
+    """The plant parameters that fly case ``d`` (:func:`graph_dispersions`) in the graph."""
+    return {**{k: float(d[k]) for k in GRAPH_SAIL}, "film_levels": "two_state",
+            "command_latency_periods": int(d["latency_periods"])}
+
+
+def graph_dispersions(d: dict) -> dict:
+    """Case ``d`` as the node graph can fly it: its inertias, film levels and command
+    latency (the plant's ``film_levels: two_state`` and ``command_latency_periods``), no
     rate bias or noise (the graph's controller steers on the plant's true state)."""
-    return {**d, "reflectivity_high": nominal.reflectivity_high,
-            "reflectivity_low": nominal.reflectivity_low, "latency_periods": 0,
-            "rate_bias_rad_s": [0.0, 0.0], "rate_noise_rad_s": 0.0}
+    return {**d, "rate_bias_rad_s": [0.0, 0.0], "rate_noise_rad_s": 0.0}
 
 
 def run_case(campaign: Campaign, index: int, d: "dict | None" = None) -> dict:

@@ -122,3 +122,15 @@ def test_every_dispersed_case_ends_near_its_own_sails_minimum_time():
         assert row["success"], row
         assert row["time_s"] == pytest.approx(best_s, rel=0.03), (row, shortfalls[-1])
     assert min(shortfalls) < 0.9 < 1.1 < max(shortfalls), shortfalls
+
+
+def test_a_case_whose_film_levels_hide_the_switched_state_is_refused_by_name():
+    """A two-state film (the graph's ``film_levels: two_state``) cannot fly a case whose
+    own levels put a nominal level on the other side of their midpoint: the nominal
+    0.6/0.1 film against 0.7/0.6 (midpoint 0.65 > 0.6), refused, not flown wrong."""
+    own_film = montecarlo.Campaign(**{**CAMPAIGN.__dict__, "parameters": {
+        "reflectivity_high": 0.6, "reflectivity_low": 0.1}})
+    d = {**montecarlo.dispersed_case(own_film, 0), "reflectivity_high": 0.7,
+         "reflectivity_low": 0.6}
+    with pytest.raises(ValueError, match=r"levels 0.7/0.6 put a nominal level \(0.6/0.1\)"):
+        campaign.run_case(own_film, 0, d)

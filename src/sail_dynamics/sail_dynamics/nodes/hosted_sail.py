@@ -31,6 +31,7 @@ from sail_ros_common import qos, validation
 from sail_ros_common.diagnostics import Diagnostics
 from sail_ros_common.writers import contesting_writers, named_writers, publisher_names
 
+from ..core.film_actuator import FilmActuator
 from ..core.models import make_plant
 from ..supervision.command_arbiter import CommandArbiter
 
@@ -50,6 +51,11 @@ class HostedSail:
             cfg["mode"], self.period_ns, ReflectivityPattern.uniform(params.reflectivity_high),
             round(cfg["command_timeout_s"] * NS_PER_S), cfg["hold_policy"],
             round(cfg["command_max_age_s"] * NS_PER_S), cfg["accept_multiple_sources"])
+        # Between the arbiter's pattern and the film: latency and the film's own levels.
+        self.actuator = FilmActuator(self.arbiter.safe, params.reflectivity_high,
+                                     params.reflectivity_low, cfg["command_latency_periods"],
+                                     cfg["film_levels"])
+        self.held = self.arbiter.safe        # what the film held over the last period
         self.set_timing(cfg)
         self.rng = np.random.default_rng(cfg["imu_seed"])
         self.film = self.plant.film_shape(self.state, self.arbiter.pattern)  # (cause, shape)
@@ -160,8 +166,9 @@ class HostedSail:
         if period.notices:
             self._log(period.notices)
             self.publish_diagnostics()
-        self.state, area = self.plant.step(self.state, period.pattern, self.period_ns * 1e-9)
-        return period.pattern, area, period.source
+        self.held, source = self.actuator.hold(period.pattern, period.source)
+        self.state, area = self.plant.step(self.state, self.held, self.period_ns * 1e-9)
+        return self.held, area, source
 
     def publish_applied(self, pattern, start_ns: int, area: float, source: str) -> None:
         self.pub_applied.publish(cv.applied_msg(
@@ -185,10 +192,12 @@ class HostedSail:
             cv.time_msg_ns(node.time_ns), level, message, [
                 ("time_s", f"{node.time_ns * 1e-9:.9f}"),
                 ("plant_run_id", self.run_id), ("commands_repeated", self.commands_repeated),
+                ("command_latency_periods", self.actuator.latency_periods),
+                ("film_levels", self.actuator.levels),
                 *d.values], periodic)
 
     def publish_state(self, time_ns: int, pattern: "ReflectivityPattern | None" = None):
-        pattern = pattern or self.arbiter.pattern
+        pattern = pattern or self.held
         time_s = time_ns * 1e-9
         if self.arbiter.periods % self.cfg["film_shape_every"] == 0:
             self.film = self.plant.film_shape(self.state, pattern)

@@ -18,7 +18,10 @@ Which pattern is held over each period (lockstep and realtime modes, the hold po
 lapse past ``valid_until``, the command watchdog, following one command source) and the
 ``/diagnostics`` level are decided by the ROS-free
 :class:`~sail_dynamics.supervision.command_arbiter.CommandArbiter`; the model is a
-:class:`~sail_dynamics.core.plant.Plant` of :func:`~sail_dynamics.core.models.make_plant`.
+:class:`~sail_dynamics.core.plant.Plant` of :func:`~sail_dynamics.core.models.make_plant`;
+what the film holds of the arbiter's pattern (``command_latency_periods`` periods later,
+at the sail's own levels with ``film_levels: two_state``) is a
+:class:`~sail_dynamics.core.film_actuator.FilmActuator`'s.
 This node validates each command (:mod:`sail_ros_common.validation`: frame N, finite
 numbers in range, a stamp in the arbiter's window), passes it on, steps the model and
 publishes. In lockstep the same commands give bit-identical states.
@@ -46,6 +49,7 @@ from sail_ros_common.node import run
 from sail_ros_common.parameters import declare_node_parameters, declare_sail_parameters
 from sail_ros_common.writers import publisher_names
 
+from ..core.film_actuator import LEVELS as FILM_LEVELS
 from ..core.models import MODELS
 from ..supervision.command_arbiter import HOLD_POLICIES, MODES
 from .hosted_sail import HostedSail
@@ -71,6 +75,13 @@ NODE_PARAMETERS = (
     ("imu_rate_stddev_rad_s", 0.0, "IMU rate noise, 1-sigma per axis, rad/s (0: truth).",
      (0.0, 1.0)),
     ("imu_seed", 1, "Seed of the IMU noise generator (runs repeat exactly).", (0, 2**31 - 1)),
+    ("command_latency_periods", 0, "Control periods between the period a pattern is "
+     "commanded for and the film holding it (a slow film or command bus); the safe film "
+     "until the first arrives. The books are of what the film held.", (0, 100000)),
+    ("film_levels", "commanded", "commanded: the film reflects the commanded levels; "
+     "two_state: a cell is switched or not, and reflects the sail's own reflectivity_low "
+     "or reflectivity_high (a commanded level below their midpoint is switched).",
+     FILM_LEVELS),
     ("command_timeout_s", 1.0, "Watchdog: simulated seconds without an accepted command "
      "after which the safe pattern is held, s.", (1e-3, 1e6)),
     ("command_max_age_s", 1.0, "realtime mode: oldest command stamp accepted, simulated "
@@ -89,7 +100,7 @@ NODE_PARAMETERS = (
 )
 
 PER_SAIL = ("model", "with_flywheel", "imu_orientation_stddev_rad", "imu_rate_stddev_rad_s",
-            "imu_seed", "imu_every")
+            "imu_seed", "imu_every", "command_latency_periods", "film_levels")
 """Node parameters each hosted sail may override (``NAME.model``, ...), besides the sail's
 physical parameters; the others (time, mode, thresholds) are the node's."""
 
