@@ -124,6 +124,7 @@ def test_a_rogue_clock_kills_no_node_and_costs_the_books_nothing(tmp_path, attac
     applied."""
     recording = tmp_path / "rogue" / "recording.mcap"
     sent, rogue = [], []
+    recorded = []       # the -5 s states sent while the recorder's reader was matched
     with FaultGraph(scenario(), tmp_path / "rogue",
                     recorder_args=["--output", str(recording)]) as fg:
         stamped = fg.node.create_publisher(SailState, "rogue_state", 10)
@@ -139,6 +140,8 @@ def test_a_rogue_clock_kills_no_node_and_costs_the_books_nothing(tmp_path, attac
             sent.append(time.monotonic())
             if attack == "negative":
                 rogue[0].publish(Clock(clock=Time(sec=-1, nanosec=0)))
+                if stamped.get_subscription_count() > 0:
+                    recorded.append(sent[-1])
                 stamped.publish(SailState(header=Header(stamp=Time(sec=-5, nanosec=0))))
             else:
                 back_ns = max(0, max(t for _, t in fg.applied) - 20 * NS)
@@ -148,6 +151,7 @@ def test_a_rogue_clock_kills_no_node_and_costs_the_books_nothing(tmp_path, attac
         # sources) and the recorder; each must have refused some of it.
         fg.spin_until(lambda: attack_now() or (
             len(sent) > 10 and rogue[0].get_subscription_count() >= 4
+            and (attack != "negative" or len(recorded) >= 5)
             and all(int(fg.value(n, "clock_refused") or 0) > 0 for n in NODES)),
             20.0, "every node's count of refused /clock messages")
         fg.graph.check()          # raises if any node process has exited
@@ -166,7 +170,10 @@ def test_a_rogue_clock_kills_no_node_and_costs_the_books_nothing(tmp_path, attac
     messages = read_mcap(recording)
     assert all(log_time >= 0 for _, log_time in messages)
     if attack == "negative":
-        assert sum(1 for topic, _ in messages if topic == "/rogue_state") >= len(sent) - 5
+        # Reliable from the match on: every one sent once the recorder's reader had
+        # matched (those before it are the discovery's; fresh-clone CI under load: 6 of
+        # 16 sent before the recorder had found the new topic).
+        assert sum(1 for topic, _ in messages if topic == "/rogue_state") >= len(recorded)
     assert read_rosbags(recording.parent)["/clock"] > 0
 
 
