@@ -24,7 +24,7 @@ from hypothesis import strategies as st
 from fault_helpers import FaultGraph
 from sail_controller.core.goals import plan
 from sail_controller.core.reorient_action import ErrorCode, GoalError
-from sail_controller.nodes.controller_node import goal_of
+from sail_controller.nodes.reorient_request import goal_of
 from sail_core.params import SailParameters
 from sail_msgs.action import Reorient
 from sail_msgs.msg import SailState

@@ -68,6 +68,15 @@ def test_table1_pi_through_the_graph_matches_the_paper_core(tmp_path):
     assert got["turn_time_s"] == pytest.approx(core.turn_time_s, rel=GRAPH_VS_CORE_REL)
     assert got["energy_j"] == pytest.approx(core.energy_j, rel=GRAPH_VS_CORE_REL)
     assert 0.0 <= got["turn_time_s"] - core.turn_time_s <= sc.control_period_s + 1e-9
+    # The graph flies it in schedules (issue 13: a few dozen rendezvous, not 6774).
+    # Reference: the every-period loop of the same law on the same plant core: the same
+    # period and final error to the bit, the energy to the books' rounding.
+    params = SailParameters.from_mapping(sc.parameters)
+    every = fly_goal(make_plant("paper", params, False), Goal(**sc.goal_fields()),
+                     sc.control_period_s)
+    assert got["turn_time_s"] == pytest.approx(every.time_s, abs=1e-9)
+    assert got["final_error_rad"] == every.final_error_rad
+    assert got["energy_j"] == pytest.approx(every.energy_j, rel=1e-12)
 
 
 @pytest.mark.slow

@@ -4,7 +4,12 @@ Adds to :data:`sail_tools.core_bench.BENCHMARKS`:
 
 - ``graph_rtf``: simulated seconds per wall second of the Table 1 pi turn
   (scenarios/table1_pi.yaml: paper model, 10 Hz lockstep) through the three node
-  processes, from sending the goal to its result; median of the repeats.
+  processes and the recorder, from sending the goal to its result; median of the
+  repeats. The controller commands schedules (its ``max_schedule_s``).
+- ``graph_rtf_every_period``: the same turn with a rendezvous every period (the
+  controller's ``max_schedule_s`` 0).
+- ``graph_rtf_demo``: the closed-loop flywheel demo (scenarios/closed_loop_flywheel.yaml:
+  the 3-D model, 1 s periods; its law decides every period).
 - ``realtime_pacing_error``: the plant alone in realtime mode at speed 1 for
   ``PACING_WALL_S``: |simulated time elapsed / wall time elapsed - 1|, from /clock as a
   subscriber receives it; median of the repeats.
@@ -38,19 +43,28 @@ def _graph_repeats(repeats: int) -> int:
     return max(1, math.ceil(repeats / 3))
 
 
+GRAPH_RUNS = (("graph_rtf", "table1_pi", {}),
+              ("graph_rtf_every_period", "table1_pi", {"max_schedule_s": 0.0}),
+              ("graph_rtf_demo", "closed_loop_flywheel", {}))
+"""Each graph figure: its name, scenario and controller parameters over the scenario's."""
+
+
 @core_bench.register("graph")
 def graph_benchmark(repeats: int) -> dict:
-    sc = load_scenario(scenarios_dir() / "table1_pi.yaml")
-    rtf = []
+    figures = {}
     with tempfile.TemporaryDirectory() as tmp:
-        for i in range(_graph_repeats(repeats)):
-            summary = run(sc, Path(tmp) / f"run{i}", Progress(enabled=False))
-            if summary["error"] != "NONE":
-                raise RuntimeError(f"graph benchmark run failed: {summary['error_msg']}")
-            rtf.append(summary["real_time_factor"])
+        for name, scenario, controller in GRAPH_RUNS:
+            sc = load_scenario(scenarios_dir() / f"{scenario}.yaml")
+            sc.controller = {**sc.controller, **controller}
+            rtf = []
+            for i in range(_graph_repeats(repeats)):
+                summary = run(sc, Path(tmp) / f"{name}{i}", Progress(enabled=False))
+                if summary["error"] != "NONE":
+                    raise RuntimeError(f"{name} run failed: {summary['error_msg']}")
+                rtf.append(summary["real_time_factor"])
+            figures[name] = statistics.median(rtf)
     pacing = [_pacing_error() for _ in range(_graph_repeats(repeats))]
-    return {"graph_rtf": statistics.median(rtf),
-            "realtime_pacing_error": statistics.median(pacing)}
+    return {**figures, "realtime_pacing_error": statistics.median(pacing)}
 
 
 def _pacing_error() -> float:

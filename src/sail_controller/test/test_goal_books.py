@@ -214,3 +214,23 @@ def test_a_goal_longer_than_1e5_periods_gets_its_energy():
     (_, result), = sup.on_energy(end * S, float(end), 1.0, end * S, BOOKS).results
     # Reference: 1 J in each of the goal's periods, [first, end) s.
     assert (result.error_code, result.energy_j) == (ErrorCode.NONE, float(periods))
+
+
+def test_reports_of_intervals_give_a_windows_energy_and_find_its_gaps():
+    """A schedule's books come as intervals (the report says how long, issue 13): the
+    energy of [2, 10) s from reports of [2, 6) at 3 W and [6, 10) at 1 W is 12 + 4 J
+    (eq 21 piecewise constant); without the second, the window misses 4 periods."""
+    from sail_controller.core.energy import ReportedEnergy
+
+    reports = ReportedEnergy(S)
+    assert reports.add(2 * S, 50.0, 0.0)                      # a period before the window
+    assert reports.add(6 * S, 62.0, 3.0, "", 4 * S)
+    assert reports.between_j(2 * S, 6 * S) == 12.0
+    assert reports.missing_periods(2 * S, 10 * S) == 4
+    assert reports.between_j(2 * S, 10 * S) is None
+    assert reports.add(10 * S, 66.0, 1.0, "", 4 * S)
+    assert reports.between_j(2 * S, 10 * S) == 16.0 and reports.missing_periods(2 * S, 10 * S) == 0
+    # A window that starts inside an interval cannot be split from it: not known.
+    assert reports.between_j(4 * S, 10 * S) is None
+    # The same stamp again with another length is a different report (a second writer).
+    assert not reports.add(10 * S, 66.0, 1.0, "", 2 * S)

@@ -232,6 +232,33 @@ def test_fault_a_checkpoint_that_cannot_be_written_is_an_error_until_written_aga
     assert monitor.status() == (Level.OK, "ok") and not monitor.dirty
 
 
+# -- intervals of a schedule (issue 13) --------------------------------------------------
+def test_an_interval_of_periods_books_what_its_periods_would_to_rounding():
+    """A schedule's periods of one pattern, reported as one interval of 40 periods (the
+    mean area), book eq (21) as the 40 periods one by one do (reference: the periods'
+    own sum, to 1e-15)."""
+    areas = [AREA * (1.0 + 1e-3 * math.sin(k)) for k in range(40)]
+    one_by_one = announced(PowerMonitor(W_S, 1e9))
+    for k, area in enumerate(areas):
+        assert one_by_one.on_applied(k * MS_100, 0.1, area, "run-a").outcome == "booked"
+    interval = announced(PowerMonitor(W_S, 1e9))
+    assert interval.on_applied(0, 4.0, sum(areas) / 40, "run-a").outcome == "booked"
+    assert interval.ledger.integrated_to_ns == one_by_one.ledger.integrated_to_ns == 40 * MS_100
+    assert interval.ledger.energy_j == pytest.approx(one_by_one.ledger.energy_j, rel=1e-15)
+    # The next period follows the interval; one that overlaps it is no second booking.
+    assert interval.on_applied(40 * MS_100, 0.1, AREA, "run-a").outcome == "booked"
+    assert interval.on_applied(10 * MS_100, 0.1, AREA, "run-a").outcome == "duplicate"
+
+
+@pytest.mark.parametrize("period_s", [0.15, 100.1])
+def test_an_interval_off_the_period_grid_or_longer_than_1000_periods_is_refused(period_s):
+    monitor = announced(PowerMonitor(W_S, 1e9))
+    got = monitor.on_applied(0, period_s, AREA, "run-a")
+    assert got.outcome == "refused" and "not 1 to 1000 of the plant's control periods" \
+        in got.warning
+    assert monitor.ledger.energy_j == 0.0 and monitor.ledger.integrated_to_ns == 0
+
+
 # -- the books believe only the plant (issue 15) ---------------------------------------
 def test_a_period_longer_than_the_control_period_or_past_the_film_is_refused():
     """Finding 1 (7 TJ from one report of 1000 s x 1e9 m^2), without ROS."""
@@ -239,7 +266,8 @@ def test_a_period_longer_than_the_control_period_or_past_the_film_is_refused():
     book(monitor, 0, 0)
     before = monitor.ledger.energy_j
     for period_s, area_m2, why in (
-            (1000.0, AREA, "period_s = 1000.0 s: the plant's control period is 0.1 s"),
+            (1000.0, AREA, "period_s = 1000.0 s: not 1 to 1000 of the plant's control "
+                           "periods of 0.1 s"),
             (0.1, 1e9, f"switched_area_m2 = 1000000000.0 m^2: the film's area is "
                        f"{FILM_M2!r} m^2")):
         got = monitor.on_applied(MS_100, period_s, area_m2, "run-a")

@@ -45,17 +45,20 @@ class Plant:
         self.applied.append((self.now, period.pattern, period.source))
         self.now += PERIOD
 
-    def command(self, pattern=TURN, stamp=None, until=0, source=PROBE):
-        """Offer a command; True when accepted."""
+    def command(self, pattern=TURN, stamp=None, until=0, source=PROBE, next_ns=0):
+        """Offer a command; True when accepted. A lockstep plant then steps its period
+        and every one its schedule covers."""
         try:
             accepted = self.arbiter.command(pattern, self.now if stamp is None else stamp,
-                                            until, source, lambda: self.publishers)
+                                            until, source, lambda: self.publishers, next_ns)
         except Refused as exc:
             self.log.append(self.arbiter.refuse(exc))
             return False
         self.log += [n.text for n in accepted.notices]
         if accepted.advance:
             self.advance()
+            while self.arbiter.covers(self.now):
+                self.advance()
         return True
 
     def late(self):
@@ -276,3 +279,40 @@ def test_a_refusal_warns_while_it_is_recent_then_the_status_is_ok_again():
         == Level.WARN
     late = arbiter.diagnostic([PROBE], wall_ns=3 * S + arbiter.refusal_warn_ns)
     assert late.level == Level.OK and dict(late.values)["refused_total"] == "1"
+
+
+def test_a_schedule_is_stepped_through_and_the_plant_waits_at_its_end():
+    """next_command_at 5 periods on: five periods of the pattern without another
+    command, then the wait (the hold policy's, as for any late command)."""
+    plant = Plant()
+    assert plant.command(next_ns=5 * PERIOD)
+    assert plant.applied == [(k * PERIOD, TURN, PROBE) for k in range(5)]
+    assert not plant.arbiter.covers(plant.now) and plant.value("commanded_to_s") == "2.500000000"
+    assert plant.command(SAFE, next_ns=plant.now + 2 * PERIOD)   # the next schedule
+    assert [p for _, p, _ in plant.applied[5:]] == [SAFE, SAFE] and plant.now == 7 * PERIOD
+
+
+def test_the_watchdog_counts_its_silence_from_a_schedules_last_period():
+    """A 4 s schedule with a 1 s watchdog: no trip inside it; after its end, the same
+    1 s as after a single period's command."""
+    plant = Plant()
+    assert plant.command(next_ns=8 * PERIOD)                      # 0 .. 4 s
+    assert [src for _, _, src in plant.applied] == [PROBE] * 8
+    for _ in range(4):                                            # hold_last: 4 .. 6 s
+        assert plant.late()
+    # The schedule's last period starts at 3.5 s: 4.0 and 4.5 s are within 1 s of it.
+    assert [src for _, _, src in plant.applied[8:]] == [PROBE, PROBE, "", ""]
+    assert any("no command since" in line for line in plant.log)
+
+
+@pytest.mark.parametrize("next_ns, until, why", [
+    (2001 * PERIOD, 0, "longer than max_schedule_s = 1000 s"),
+    (5 * PERIOD + 1, 0, "not a whole number of control periods (0.5 s)"),
+    (5 * PERIOD, 4 * PERIOD, "its last period starts after valid_until = 2.000000000 s"),
+])
+def test_a_schedule_too_long_off_the_grid_or_lapsing_first_is_refused_by_name(next_ns, until,
+                                                                             why):
+    plant = Plant()
+    assert not plant.command(next_ns=next_ns, until=until)
+    assert plant.applied == [] and why in plant.log[-1] and "next_command_at" in plant.log[-1]
+    assert plant.value("refused_out_of_range") == "1" and plant.arbiter.source is None

@@ -9,6 +9,8 @@ float64 energy_j                  # energy since the monitor's books began (kept
 float64 turn_energy_j             # energy since the current (or last) Reorient goal began, J, >= 0
 float64 switched_area_m2          # film area now held switched, m^2, >= 0
 float64 power_budget_w            # configured budget; power above it raises a diagnostic, W, > 0
+float64 period_s                  # length of the applied period this report closes (stamped at its end), s:
+                                  # one control period, or an interval of a schedule that held one pattern
 
 # Whether the books can be believed. The monitor believes only the plant: the applied periods
 # of the plant run announced on sail_description, each of the control period, at most the

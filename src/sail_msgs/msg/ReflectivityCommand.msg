@@ -18,5 +18,12 @@ string source                     # fully qualified name of the node that issued
 builtin_interfaces/Time valid_until   # simulated time after which the command lapses; the plant then
                                       # holds the safe (uniform) pattern. 0 = no limit
 
+builtin_interfaces/Time next_command_at   # a schedule: the plant holds this pattern period after period,
+                                          # without waiting for a command, until this simulated time; a
+                                          # lockstep plant then waits for the next command. 0 = one period
+                                          # (the every-period rendezvous). Else after the stamp by a whole
+                                          # number of control periods, at most the plant's max_schedule_s,
+                                          # and its last period starting before a non-zero valid_until
+
 # Bounds (sail_ros_common.validation): every string at most 255 characters (header.frame_id
 # must be the frame named above); past that the message is refused, its length named.

@@ -114,6 +114,18 @@ def observation(msg: SailState) -> SailObservation:
         model=msg.model, has_flywheel=msg.has_flywheel)
 
 
+def imu_noise(orientation_stddev_rad: float, rate_stddev_rad_s: float,
+              rng: "np.random.Generator | None"):
+    """One IMU sample's noise, drawn in :func:`imu_msg`'s order: (rotation vector, rad,
+    (3,) or None; rate, rad/s, (3,) or None). A period whose sample is not sent draws
+    it all the same, so the noise of a run does not depend on the rate it is sent at."""
+    dtheta = rng.normal(0.0, orientation_stddev_rad, 3) \
+        if rng is not None and orientation_stddev_rad > 0.0 else None
+    dw = rng.normal(0.0, rate_stddev_rad_s, 3) \
+        if rng is not None and rate_stddev_rad_s > 0.0 else None
+    return dtheta, dw
+
+
 def imu_msg(obs: SailObservation, orientation_stddev_rad: float, rate_stddev_rad_s: float,
             rng: "np.random.Generator | None" = None) -> Imu:
     """A body-mounted IMU: orientation of B in I and B's angular velocity in B.
@@ -126,13 +138,13 @@ def imu_msg(obs: SailObservation, orientation_stddev_rad: float, rate_stddev_rad
     """
     q = obs.q_body_to_inertial()
     w = obs.omega_body_rad_s()
-    if rng is not None and orientation_stddev_rad > 0.0:
-        dtheta = rng.normal(0.0, orientation_stddev_rad, 3)
+    dtheta, dw = imu_noise(orientation_stddev_rad, rate_stddev_rad_s, rng)
+    if dtheta is not None:
         angle = float(np.linalg.norm(dtheta))
         if angle > 0.0:
             q = attitude.multiply(q, attitude.from_axis_angle(dtheta / angle, angle))
-    if rng is not None and rate_stddev_rad_s > 0.0:
-        w = w + rng.normal(0.0, rate_stddev_rad_s, 3)
+    if dw is not None:
+        w = w + dw
     msg = Imu()
     msg.header.stamp = time_msg(obs.time_s)
     msg.header.frame_id = frames.BODY
@@ -177,14 +189,15 @@ def pattern(msg) -> ReflectivityPattern:
 
 
 def command_msg(pattern: ReflectivityPattern, stamp_time_ns: int, source: str,
-                valid_until_ns: int = 0) -> ReflectivityCommand:
+                valid_until_ns: int = 0, next_command_ns: int = 0) -> ReflectivityCommand:
     """A ReflectivityCommand for ``pattern`` from ``source``, stamped at ``stamp_time_ns``
-    (valid_until 0: no limit)."""
+    (valid_until 0: no limit; next_command_at 0: one period)."""
     msg = _set_pattern(ReflectivityCommand(), pattern)
     msg.header.stamp = time_msg_ns(stamp_time_ns)
     msg.header.frame_id = frames.DESPUN
     msg.source = source
     msg.valid_until = time_msg_ns(valid_until_ns)
+    msg.next_command_at = time_msg_ns(next_command_ns)
     return msg
 
 
@@ -205,10 +218,12 @@ def applied_msg(pattern: ReflectivityPattern, start_ns: int, period_s: float,
 def energy_report_msg(booked_to_ns: int, power_w: float, energy_j: float,
                       turn_energy_j: float, switched_area_m2: float,
                       power_budget_w: float, books_contested: bool = False,
-                      books_session: str = "", plant_run_id: str = "") -> EnergyReport:
-    """The power monitor's books up to ``booked_to_ns`` as a sail_msgs/EnergyReport."""
+                      books_session: str = "", plant_run_id: str = "",
+                      period_s: float = 0.0) -> EnergyReport:
+    """The power monitor's books up to ``booked_to_ns`` as a sail_msgs/EnergyReport, closing
+    an applied period of ``period_s``."""
     msg = EnergyReport(books_contested=bool(books_contested), books_session=books_session,
-                       plant_run_id=plant_run_id)
+                       plant_run_id=plant_run_id, period_s=float(period_s))
     msg.header.stamp = time_msg_ns(booked_to_ns)
     msg.power_w = float(power_w)
     msg.energy_j = float(energy_j)

@@ -141,11 +141,13 @@ def bounded_length(name: str, values, max_items: int) -> int:
 # -- the messages -----------------------------------------------------------------
 def reflectivity_command(msg, now_ns: int, ahead_ns: int, behind_ns: int):
     """A sail_msgs/ReflectivityCommand on ``reflectivity_cmd``: returns
-    ``(pattern, stamp_ns, valid_until_ns)`` (valid_until 0 = no limit), or Refused.
+    ``(pattern, stamp_ns, valid_until_ns, next_command_ns)`` (valid_until 0 = no limit,
+    next_command_at 0 = one period), or Refused.
 
     The pattern must be in frame N ("despun"), every number finite and in range, the
-    stamp within [now - behind, now + ahead] of the plant's simulated time, and a
-    non-zero valid_until not before the stamp.
+    stamp within [now - behind, now + ahead] of the plant's simulated time, a non-zero
+    valid_until not before the stamp and a non-zero next_command_at after it (the
+    schedule's length and grid are the plant's arbiter's to judge).
     """
     frame("header.frame_id", msg.header.frame_id, (frames.DESPUN,))
     bounded_name("source", msg.source)
@@ -155,16 +157,20 @@ def reflectivity_command(msg, now_ns: int, ahead_ns: int, behind_ns: int):
     if until and until < t:
         raise Refused("out_of_range", f"valid_until = {until * 1e-9:.9f} s is before the "
                       f"stamp {t * 1e-9:.9f} s")
+    next_ns = valid_stamp_ns("next_command_at", msg.next_command_at)
+    if next_ns and next_ns <= t:
+        raise Refused("out_of_range", f"next_command_at = {next_ns * 1e-9:.9f} s is not "
+                      f"after the stamp {t * 1e-9:.9f} s")
     finite("center_azimuth_rad", msg.center_azimuth_rad)
     in_range("width_rad", msg.width_rad, 0.0, 2.0 * math.pi, "rad")
     in_range("reflectivity_inside", msg.reflectivity_inside, 0.0, 1.0)
     in_range("reflectivity_outside", msg.reflectivity_outside, 0.0, 1.0)
     pattern = ReflectivityPattern(msg.center_azimuth_rad, msg.width_rad,
                                   msg.reflectivity_inside, msg.reflectivity_outside)
-    return pattern, t, until
+    return pattern, t, until, next_ns
 
 
-def applied_period(msg, max_period_s: float = 1000.0, max_area_m2: float = 1e9):
+def applied_period(msg, max_period_s: float = 1e6, max_area_m2: float = 1e9):
     """A sail_msgs/AppliedReflectivity on ``reflectivity_applied``: returns
     ``(start_ns, period_s, switched_area_m2)``, or Refused. Whether the period fits the
     books (in order, no overlap) is the ledger's to say."""
@@ -222,14 +228,16 @@ MAX_SESSION_CHARS = 64
 
 
 def energy_report(msg) -> tuple:
-    """A sail_msgs/EnergyReport: returns ``(stamp_ns, energy_j, power_w)`` or Refused."""
+    """A sail_msgs/EnergyReport: returns ``(stamp_ns, energy_j, power_w, period_ns)``
+    (period_s 0: a monitor that does not say, taken as one control period) or Refused."""
     bounded_name("books_session", msg.books_session, MAX_SESSION_CHARS)
     bounded_name("plant_run_id", msg.plant_run_id)
     t = valid_stamp_ns("header.stamp", msg.header.stamp)
     energy = in_range("energy_j", msg.energy_j, 0.0, math.inf, "J")
     power = in_range("power_w", msg.power_w, 0.0, math.inf, "W")
     in_range("turn_energy_j", msg.turn_energy_j, 0.0, math.inf, "J")
-    return t, energy, power
+    period_ns = round(in_range("period_s", msg.period_s, 0.0, 1e6, "s") * 1e9)
+    return t, energy, power, period_ns
 
 
 def sail_description(msg) -> None:

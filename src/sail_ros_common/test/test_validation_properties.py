@@ -104,18 +104,19 @@ def finite(*values):
 @given(center=number(-10, 10), width=number(0, 7), inside=number(-0.5, 1.5),
        outside=number(-0.5, 1.5), header_stamp=stamp(),
        until=st.one_of(st.just(Time()), stamp()), frame=frame_id("despun"),
-       now_s=st.just(NOW_S), ahead_s=st.integers(0, 2), behind_s=st.integers(0, 2))
+       now_s=st.just(NOW_S), ahead_s=st.integers(0, 2), behind_s=st.integers(0, 2),
+       next_at=st.one_of(st.just(Time()), stamp()))
 def _reflectivity_command(seen, center, width, inside, outside, header_stamp, until, frame,
-                          now_s, ahead_s, behind_s):
+                          now_s, ahead_s, behind_s, next_at):
     msg = ReflectivityCommand(center_azimuth_rad=center, width_rad=width,
                               reflectivity_inside=inside, reflectivity_outside=outside,
-                              valid_until=until)
+                              valid_until=until, next_command_at=next_at)
     msg.header.stamp, msg.header.frame_id = header_stamp, frame
     now, ahead, behind = now_s * NS, ahead_s * NS, behind_s * NS
     got = judged(seen, validation.reflectivity_command, msg, now, ahead, behind)
     if got is None:
         return
-    pattern, t, valid_until = got
+    pattern, t, valid_until, next_ns = got
     # Accepted: the oracle.
     assert frame == "despun"
     assert finite(pattern.center_azimuth_rad, pattern.width_rad,
@@ -125,6 +126,7 @@ def _reflectivity_command(seen, center, width, inside, outside, header_stamp, un
     assert header_stamp.nanosec < NS and t == t_ns(header_stamp)
     assert now - behind <= t <= now + ahead
     assert valid_until == 0 or valid_until >= t
+    assert next_ns == 0 or next_ns > t           # a schedule ends after it begins
 
 
 test_reflectivity_command_validator = counted(_reflectivity_command)
@@ -132,7 +134,7 @@ test_reflectivity_command_validator = counted(_reflectivity_command)
 
 # -- reflectivity_applied (the power monitor) ----------------------------------------
 @PROPERTY
-@given(period=number(-1, 2000), area=number(-10, 100), header_stamp=stamp(),
+@given(period=number(-1, 2e6), area=number(-10, 100), header_stamp=stamp(),
        frame=frame_id("despun"))
 def _applied_period(seen, period, area, header_stamp, frame):
     msg = AppliedReflectivity(period_s=period, switched_area_m2=area)
@@ -142,7 +144,8 @@ def _applied_period(seen, period, area, header_stamp, frame):
         return
     start, period_s, area_m2 = got
     assert frame == "despun" and start == t_ns(header_stamp) and header_stamp.nanosec < NS
-    assert finite(period_s, area_m2) and 0.0 < period_s <= 1000.0 and area_m2 >= 0.0
+    # An interval of a schedule: at most 1000 periods of the longest, 1000 s.
+    assert finite(period_s, area_m2) and 0.0 < period_s <= 1e6 and area_m2 >= 0.0
 
 
 test_applied_period_validator = counted(_applied_period)
@@ -243,15 +246,16 @@ def test_array_validator_refuses_the_wrong_length():
 # -- energy reports (the controller) -------------------------------------------------
 @PROPERTY
 @given(energy=number(-1, 1e7), power=number(-1, 1e4), turn=number(-1, 1e7),
-       header_stamp=stamp())
-def _energy_report(seen, energy, power, turn, header_stamp):
-    msg = EnergyReport(energy_j=energy, power_w=power, turn_energy_j=turn)
+       header_stamp=stamp(), period=number(-1, 2e6))
+def _energy_report(seen, energy, power, turn, header_stamp, period):
+    msg = EnergyReport(energy_j=energy, power_w=power, turn_energy_j=turn, period_s=period)
     msg.header.stamp = header_stamp
     got = judged(seen, validation.energy_report, msg)
     if got is None:
         return
-    t, e, p = got
+    t, e, p, period_ns = got
     assert finite(e, p, turn) and e >= 0.0 and p >= 0.0 and turn >= 0.0
+    assert 0.0 <= period <= 1e6 and period_ns == round(period * 1e9)
     assert t == t_ns(header_stamp) and header_stamp.nanosec < NS
 
 

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sail_controller.core.goals import Goal, plan
+from sail_controller.core.schedule import schedule_periods
 from sail_core import attitude
 from sail_core.pattern import ReflectivityPattern
 
@@ -39,19 +40,26 @@ def starting_observation(plant):
 
 def fly_goal(plant, goal: Goal, control_period_s: float, arrive_tol_rad: float = 1e-3,
              rate_tol_rad_s: float = 1e-5, max_turn_s: float = MAX_TURN_S,
-             controller_params=None, latency_periods: int = 0, sense=None) -> Flown:
+             controller_params=None, latency_periods: int = 0, sense=None,
+             max_schedule_s: float = 0.0) -> Flown:
     """Fly ``goal`` on ``plant`` from its initial state until the law is done.
 
     ``controller_params`` is the controller's model of the sail (default: the plant's
     own); ``latency_periods`` delays each command by that many control periods (the
     film uniform until the first arrives); ``sense(obs) -> obs`` is what the controller
-    sees of the truth (default: the truth). The final error and rate are the truth's."""
+    sees of the truth (default: the truth); ``max_schedule_s`` > 0: a decision holds
+    for the periods of its schedule (:func:`~sail_controller.core.schedule.
+    schedule_periods`), as the graph's controller commands it. The final error and rate
+    are the truth's."""
     params = plant.params
     model_params = params if controller_params is None else controller_params
     state, t, energy = plant.initial_state(), 0.0, 0.0
     safe = ReflectivityPattern.uniform(params.reflectivity_high)
     pending = [safe] * latency_periods
     law, sector = None, 0.0
+    period_ns = round(control_period_s * 1e9)
+    allowance_ns = round((goal.time_allowance_s if goal.time_allowance_s > 0.0
+                          else max_turn_s) * 1e9)
     while True:
         film = plant.film_shape(state, safe)[1]
         obs = plant.observe(state, t, film)
@@ -67,7 +75,10 @@ def fly_goal(plant, goal: Goal, control_period_s: float, arrive_tol_rad: float =
                 attitude.angle_between(obs.spin_axis, target)
             return Flown(bool(decision.done), t, energy, error,
                          float(np.linalg.norm(obs.omega_inertial_rad_s)), sector)
-        pending.append(decision.pattern)
-        state, area = plant.step(state, pending.pop(0), control_period_s)
-        energy += params.switching_power_w_m2 * area * control_period_s
-        t = round((t + control_period_s) * 1e9) * 1e-9
+        periods = schedule_periods(law, seen, decision, period_ns, max_schedule_s,
+                                   round(t * 1e9), allowance_ns)
+        for _ in range(periods):
+            pending.append(decision.pattern)
+            state, area = plant.step(state, pending.pop(0), control_period_s)
+            energy += params.switching_power_w_m2 * area * control_period_s
+            t = round((t + control_period_s) * 1e9) * 1e-9

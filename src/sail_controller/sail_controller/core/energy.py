@@ -203,24 +203,24 @@ class EnergyLedger:
 
 class _Window:
     """What :class:`ReportedEnergy` folds into a goal's window [start, end) of the reports
-    it no longer keeps: how many, the first period's, and the newest (the end's, if the
-    end's went)."""
+    it no longer keeps: how many control periods they closed, the first period's, and
+    the newest (the end's, if the end's went)."""
 
     __slots__ = ("end_ns", "first", "newest", "evicted", "newest_ns")
 
     def __init__(self, end_ns: "int | None"):
         self.end_ns = end_ns                  # None: the goal is still active
-        self.first = self.newest = None       # (energy J, power W) of those reports
-        self.evicted = 0                      # reports of the window no longer kept
+        self.first = self.newest = None       # (energy J, power W, length ns) of those
+        self.evicted = 0                      # periods of the window's reports no longer kept
         self.newest_ns: "int | None" = None
 
     def fold(self, stamp_ns: int, report: tuple, start_ns: int, period_ns: int) -> None:
         if stamp_ns <= start_ns or (self.end_ns is not None and stamp_ns > self.end_ns):
             return
-        self.evicted += 1
+        self.evicted += report[2] // period_ns
         if self.newest_ns is None or stamp_ns > self.newest_ns:
             self.newest_ns, self.newest = stamp_ns, report
-        if stamp_ns == start_ns + period_ns:
+        if stamp_ns - report[2] == start_ns:
             self.first = report
 
 
@@ -228,9 +228,11 @@ class ReportedEnergy:
     """The power monitor's reports as a reader of ``energy`` keeps them: the total booked
     up to each report's stamp, and the power of the period that report closed.
 
-    A report is stamped at the end of the period it books, so the energy over
+    A report is stamped at the end of the period it books (one control period, or an
+    interval of a schedule: its length is the report's), so the energy over
     [start, end) is the report at ``end`` less the total at ``start``; that total is the
-    first period's report less that period's energy (its power is constant, eq 21).
+    report of the first period (the one that starts at ``start``) less that period's
+    energy (its power is constant, eq 21).
     Only the newest ``recent`` reports are kept (the first to come go first). A goal's
     window is watched (:meth:`watch`): what it needs of a report no longer kept (its
     first and last period's, and how many of its periods were booked) is folded into
@@ -245,7 +247,7 @@ class ReportedEnergy:
     def __init__(self, period_ns: int, recent: int = RECENT):
         self.period_ns = int(period_ns)
         self.recent = int(recent)
-        self._by_stamp: dict = {}            # stamp ns -> (energy J, power W), by arrival
+        self._by_stamp: dict = {}            # stamp ns -> (energy J, power W, length ns)
         self._newest_ns: "int | None" = None  # the largest stamp kept (not the last come)
         self._windows: dict = {}             # start ns -> _Window of a goal watched
         self._forgotten_ns: "int | None" = None   # the newest stamp no longer kept
@@ -262,8 +264,10 @@ class ReportedEnergy:
             w.end_ns = end_ns
             self._windows[start_ns] = w
 
-    def add(self, stamp_ns: int, energy_j: float, power_w: float, plant_run: str = "") -> bool:
-        """Keep a report of plant run ``plant_run`` (a new run restarts the time line:
+    def add(self, stamp_ns: int, energy_j: float, power_w: float, plant_run: str = "",
+            length_ns: int = 0) -> bool:
+        """Keep a report of plant run ``plant_run`` closing a period of ``length_ns`` (0:
+        one control period) (a new run restarts the time line:
         the reports of the last are dropped); False (and the first kept) if another
         report of this stamp said otherwise: one session's books close each period of a
         run once, so two different reports of one stamp mean a second writer. The same
@@ -276,12 +280,13 @@ class ReportedEnergy:
             self._newest_ns = self._forgotten_ns = None
             self._windows = {start: _Window(w.end_ns) for start, w in self._windows.items()}
             self.plant_run = plant_run
+        report = (energy_j, power_w, int(length_ns) or self.period_ns)
         kept = self._by_stamp.get(stamp_ns)
         if kept is not None:
-            return kept == (energy_j, power_w)
+            return kept == report
         if self._forgotten_ns is not None and stamp_ns <= self._forgotten_ns:
             return True
-        self._by_stamp[stamp_ns] = (energy_j, power_w)
+        self._by_stamp[stamp_ns] = report
         if self._newest_ns is None or stamp_ns > self._newest_ns:
             self._newest_ns = stamp_ns
         while len(self._by_stamp) > self.recent:
@@ -318,7 +323,7 @@ class ReportedEnergy:
         """Energy booked over [start_ns, end_ns), J; None while a report is missing."""
         if end_ns <= start_ns:
             return 0.0
-        first = self._by_stamp.get(start_ns + self.period_ns)
+        first = self._first(start_ns, end_ns)
         last = self._by_stamp.get(end_ns)
         w = self._folded(start_ns, end_ns)
         if w is not None:
@@ -326,8 +331,19 @@ class ReportedEnergy:
             last = last or (w.newest if w.newest_ns == end_ns else None)
         if first is None or last is None:
             return None
-        start_total = first[0] - first[1] * self.period_ns / NS_PER_S
+        start_total = first[0] - first[1] * first[2] / NS_PER_S
         return last[0] - start_total
+
+    def _first(self, start_ns: int, end_ns: int) -> "tuple | None":
+        """The kept report of the period that starts at ``start_ns`` (a control period
+        long, else the interval whose report is the first in (start, end])."""
+        first = self._by_stamp.get(start_ns + self.period_ns)
+        if first is not None and first[2] == self.period_ns:
+            return first
+        stamp = min((t for t in self._by_stamp if start_ns < t <= end_ns), default=None)
+        if stamp is None or stamp - self._by_stamp[stamp][2] != start_ns:
+            return None
+        return self._by_stamp[stamp]
 
     def missing_periods(self, start_ns: int, end_ns: int) -> int:
         """How many periods of [start_ns, end_ns) have no report: a gap in the books
@@ -335,8 +351,9 @@ class ReportedEnergy:
         expected = (end_ns - start_ns) // self.period_ns
         w = self._folded(start_ns, end_ns)
         folded = 0 if w is None else w.evicted
-        return max(0, expected - folded
-                   - sum(1 for t in self._by_stamp if start_ns < t <= end_ns))
+        return max(0, expected - folded - sum(
+            report[2] // self.period_ns for t, report in self._by_stamp.items()
+            if start_ns < t <= end_ns))
 
     def booked_end_ns(self, start_ns: int, limit_ns: int) -> "int | None":
         """The last report stamp in (start_ns, limit_ns], ns: how far the books of a

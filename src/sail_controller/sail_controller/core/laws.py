@@ -173,6 +173,29 @@ def register_law(strategy: Strategy):
     return LAWS.register(Strategy(strategy))
 
 
+HORIZON_SAFETY = 2.0
+"""An open-loop law's horizon (:meth:`OpenLoopTurn.horizon_s`) assumes the sail may
+turn this many times faster than its model's torque over inertia: a dispersed sail
+(inertias +-10 %, levels +-0.05) is at most ~1.3 times its model."""
+
+
+BOUNDED_MODELS = {("paper", False), ("multibody", True)}
+"""(model, flywheel) where an open-loop profile knows its horizon: the axis' rate grows
+by at most the torque over the inertia it turns (measured over Table 1's and the 3-D
+flywheel sail's 1 rad turns: 0.49 of :data:`HORIZON_SAFETY` times it) and the angle
+turned at most at that rate. Not the paper's with-flywheel model, whose sail rate
+follows the hub's tilt (eq 25: 38 times faster), nor the 3-D sail without the
+flywheel, whose axis precesses (88 times N's rate): there the profile decides every
+period."""
+
+
+def time_to_cover_s(distance: float, rate: float, accel: float) -> float:
+    """The least time in which a quantity at ``rate`` (>= 0) whose rate grows by at most
+    ``accel`` (> 0) a second can change by ``distance`` (>= 0): the root of
+    rate t + accel t^2 / 2 = distance, s."""
+    return 2.0 * distance / (rate + math.sqrt(rate * rate + 2.0 * accel * distance))
+
+
 # --------------------------------------------------------------------------------
 class OpenLoopTurn:
     """The paper's Table 1 profile: the torque along a fixed axis (the paper's OM) until
@@ -193,10 +216,31 @@ class OpenLoopTurn:
         self.turn_angle_rad = turn_angle_rad
         self.target_axis_inertial = np.array(attitude.rotate_vector(
             self.turn_axis_inertial, turn_angle_rad, self.start_spin_axis_inertial))
+        self.accel_bound_rad_s2 = HORIZON_SAFETY * torque_at_normal_n_m(
+            params, sector_angle_rad, start.model) \
+            / transverse_inertia_kg_m2(params, start.has_flywheel)
+        """The fastest the axis' rate can grow, rad/s^2 (the torque at normal incidence
+        over the inertia it turns, times :data:`HORIZON_SAFETY`)."""
+        self.bounded = (start.model, start.has_flywheel) in BOUNDED_MODELS
 
     def turned_angle_rad(self, obs: SailObservation) -> float:
         """The angle z_B has turned since the start, rad."""
         return attitude.angle_between(self.start_spin_axis_inertial, obs.spin_axis)
+
+    def horizon_s(self, obs: SailObservation, decision: Decision) -> float:
+        """How long ``decision`` (of ``obs``) stands, s: the profile holds one sector
+        until the angle turned reaches the commanded one, and the angle cannot grow
+        faster than the axis' rate, whose own growth is bounded (eq 7: torque over
+        inertia, :attr:`accel_bound_rad_s2`); 0 (decide every period) where that does
+        not hold (:data:`BOUNDED_MODELS`). The sector follows the state only through the
+        frame N, which the paper's model holds fixed; the 3-D one turns it slowly, and
+        a schedule holds the sector of its start (src/sail_tools/test/test_schedules.py
+        checks the horizon against every period's decision)."""
+        if decision.done or not self.bounded:
+            return 0.0
+        return time_to_cover_s(decision.remaining_error_rad,
+                               float(np.linalg.norm(obs.omega_inertial_rad_s)),
+                               self.accel_bound_rad_s2)
 
     def decide(self, obs: SailObservation) -> Decision:
         remaining_rad = self.turn_angle_rad - self.turned_angle_rad(obs)
@@ -211,6 +255,16 @@ class OpenLoopFlywheelTurn(OpenLoopTurn):
     """The paper's Table 2 profile: the torque along OM while the sail's rate is below
     ``max_sail_rate_rad_s`` (eq 25, with the limit that keeps eq 29 small), then a free
     turn until the attitude has turned by ``turn_angle_rad``."""
+
+    def horizon_s(self, obs: SailObservation, decision: Decision) -> float:
+        """:meth:`OpenLoopTurn.horizon_s`, and while the sector is held, no later than
+        the rate could reach ``max_sail_rate_rad_s`` (the end of the torque)."""
+        horizon_s = super().horizon_s(obs, decision)
+        if decision.phase != Phase.CONTROL:
+            return horizon_s
+        rate_rad_s = float(np.linalg.norm(obs.omega_inertial_rad_s))
+        return min(horizon_s, (self.params.max_sail_rate_rad_s - rate_rad_s)
+                   / self.accel_bound_rad_s2)
 
     def __init__(self, params: SailParameters, start: SailObservation, *args, **kwargs):
         super().__init__(params, start, *args, **kwargs)

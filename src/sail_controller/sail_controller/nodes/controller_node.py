@@ -38,13 +38,13 @@ from sail_ros_common.parameters import declare_node_parameters, declare_sail_par
 from sail_ros_common.writers import contesting_writers, doubtful_writers, named_writers
 
 from ..core.estimate import AttitudeEstimate
-from ..core.goals import Goal
 from ..core.model import MODEL_PARAMETER_NAMES
 from ..core.reorient_action import ErrorCode
 from ..supervision.announcement import writers_contest
 from ..supervision.goal_io import Actions, Command, Feedback, GoalResult, SupervisorSettings
 from ..supervision.goal_supervisor import GoalSupervisor
 from .controller_parameters import NODE_PARAMETERS, SETTABLE
+from .reorient_request import goal_of
 
 TICK_S = 1.0                 # wall seconds between stall checks
 ENERGY_POLL_S = 0.05         # wall seconds between checks while a result waits for energy
@@ -252,10 +252,13 @@ class ControllerNode(GuardedNode):
 
     def on_energy(self, msg: EnergyReport) -> None:
         try:
-            stamp_ns, energy_j, power_w = validation.energy_report(msg)
+            stamp_ns, energy_j, power_w, period_ns = validation.energy_report(msg)
             # Reports may lag (the monitor books behind the plant), never lead by more
-            # than the period they close (stamped at its end) and the skew.
+            # than the period they close (stamped at its end: one control period, or the
+            # interval of a schedule whose first period's end the plant's /clock said) and
+            # the skew.
             now_ns, ahead_ns, _ = self._skew()
+            ahead_ns += max(period_ns - self.supervisor.period_ns, 0)
             validation.history_stamp_not_ahead("header.stamp", stamp_ns, now_ns, ahead_ns)
         except Refused as exc:
             self._refuse(exc, "energy report")
@@ -264,7 +267,7 @@ class ControllerNode(GuardedNode):
         try:
             actions = self.supervisor.on_energy(stamp_ns, energy_j, power_w, self.wall_ns(),
                                                 msg.books_session, msg.books_contested,
-                                                msg.plant_run_id)
+                                                msg.plant_run_id, period_ns)
         except Refused as exc:
             self._refuse(exc, "energy report")
             return
@@ -339,10 +342,13 @@ class ControllerNode(GuardedNode):
             self._energy_timer = None
 
     def _command_msg(self, command: Command) -> ReflectivityCommand:
+        # valid_until: command_valid_for_s after the start of its (schedule's) last period.
         valid_ns = round(self.cfg["command_valid_for_s"] * NS)
+        last_ns = command.next_ns - self.supervisor.period_ns if command.next_ns \
+            else command.stamp_ns
         return cv.command_msg(command.pattern, command.stamp_ns, self.get_fully_qualified_name(),
-                              command.stamp_ns + valid_ns if valid_ns and not command.hold
-                              else 0)
+                              last_ns + valid_ns if valid_ns and not command.hold else 0,
+                              command.next_ns)
 
     @staticmethod
     def _feedback_msg(feedback: Feedback) -> Reorient.Feedback:
@@ -376,19 +382,6 @@ class ControllerNode(GuardedNode):
 def _overridden(node: Node) -> set:
     """Names of the parameters given to ``node`` from outside (a parameter file, -p)."""
     return set(getattr(node, "_parameter_overrides", {}))
-
-
-def goal_of(req: Reorient.Goal) -> Goal:
-    """A Reorient goal request's numbers as the core takes them (SI units)."""
-    return Goal(
-        target_type=req.target_type, strategy=req.strategy,
-        target_sun_angle_rad=req.target_sun_angle_rad,
-        target_spin_axis=(req.target_spin_axis.x, req.target_spin_axis.y,
-                          req.target_spin_axis.z),
-        target_turn_angle_rad=req.target_turn_angle_rad,
-        sector_angle_rad=req.sector_angle_rad,
-        time_allowance_s=req.time_allowance.sec + req.time_allowance.nanosec * 1e-9,
-        energy_budget_j=req.energy_budget_j)
 
 
 def main(args=None):

@@ -31,8 +31,12 @@ NODE_PARAMETERS = (
      (1e-9, 1.0)),
     ("rate_tol_rad_s", 2e-5, "Closed loop: and the spin axis' rate is below this, rad/s.",
      (1e-12, 1.0)),
-    ("command_valid_for_s", 5.0, "valid_until = stamp + this, s (0: no limit).",
-     (0.0, 1e6)),
+    ("command_valid_for_s", 5.0, "valid_until = the start of the command's last period "
+     "(its stamp, or a schedule's last) + this, s (0: no limit).", (0.0, 1e6)),
+    ("max_schedule_s", 1000.0, "The longest schedule commanded: a law that knows how long "
+     "its decision stands (the paper's open-loop profiles) commands it until then, at most "
+     "this (and at most the plant's max_schedule_s), and the plant steps through it "
+     "without a rendezvous; 0 or one control period: every period, s.", (0.0, 1e6)),
     ("feedback_every", 10, "Publish action feedback every this many periods.", (1, 1000000)),
     ("energy_wait_s", 30.0, "Wall seconds to wait for the power monitor's report of the "
      "goal's last period before reporting the result, s.", (0.0, 600.0)),
@@ -57,6 +61,7 @@ NODE_PARAMETERS = (
 SETTABLE = ("arrive_tol_rad", "rate_tol_rad_s", "command_valid_for_s", "feedback_every",
             "energy_wait_s", "max_stamp_skew_s", "diagnostics_every", "state_timeout_s",
             "estimate_tolerance_periods", "estimate_timeout_s", "energy_timeout_s",
-            "cancel_wait_s", "refusal_warn_s", "max_latency_s", "max_goal_duration_s")
+            "cancel_wait_s", "refusal_warn_s", "max_latency_s", "max_goal_duration_s",
+            "max_schedule_s")
 """Thresholds, tolerances and timeouts: settable while the node runs. The others (the
 control period, the attitude source, the model of the sail) are read-only."""

@@ -220,7 +220,7 @@ class PowerMonitorNode(GuardedNode):
         self.pub_energy.publish(cv.energy_report_msg(
             ledger.integrated_to_ns, ledger.power_w, ledger.energy_j, ledger.turn_energy_j,
             ledger.switched_area_m2, self.monitor.power_budget_w, booking.contested,
-            self.monitor.books_session, ledger.plant_run_id))
+            self.monitor.books_session, ledger.plant_run_id, period_s))
         self.publish_diagnostics(periodic=True)
 
     def publish_diagnostics(self, periodic: bool = False, force: bool = False) -> None:

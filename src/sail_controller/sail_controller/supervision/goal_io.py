@@ -31,16 +31,21 @@ class SupervisorSettings:
     cancel_wait_s: float = 1.0
     refusal_warn_s: float = 10.0
     max_goal_duration_s: float = 86400.0
+    max_schedule_s: float = 0.0
 
 
 @dataclass(frozen=True)
 class Command:
     """Hold ``pattern`` (in N) from simulated time ``stamp_ns``; ``hold``: with no time
-    limit (the goal has ended: the uniform film until the next goal)."""
+    limit (the goal has ended: the uniform film until the next goal); until ``next_ns``
+    if a schedule."""
 
     pattern: ReflectivityPattern
     stamp_ns: int
     hold: bool = False
+    next_ns: int = 0
+    """A schedule: the pattern holds until this simulated time, ns, when the next
+    command comes (0: one period)."""
 
 
 @dataclass(frozen=True)

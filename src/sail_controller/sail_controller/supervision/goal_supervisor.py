@@ -18,7 +18,10 @@ One goal's life
 3. Every later state is one control period: the law decides, and the supervisor
    commands its pattern (stamped with the state's time, as lockstep requires), with
    feedback every ``feedback_every`` periods. A state of an instant already answered
-   (a waiting lockstep plant re-publishing it) gets the last command again.
+   (a waiting lockstep plant re-publishing it) gets the last command again. A law that
+   knows how long its decision stands (``horizon_periods``) is commanded a schedule of
+   that many periods (at most ``max_schedule_s``): the plant steps through it without
+   waiting, and the states inside it are telemetry, not decided on.
    With ``use_estimate``, a state is paired with the newest estimate stamped within
    ``estimate_tolerance_s`` of it (:class:`~sail_controller.core.estimate.EstimateBuffer`),
    and waits for one if none has come.
@@ -85,6 +88,7 @@ from ..core.estimate import AttitudeEstimate, EstimateBuffer, observation_with_e
 from ..core.goals import Goal, plan
 from ..core.laws import ControlLaw, Decision
 from ..core.reorient_action import ErrorCode, GoalError
+from ..core.schedule import schedule_periods
 from .announcement import Announcement
 from .goal_io import Actions, Command, Feedback, GoalResult, SupervisorSettings
 
@@ -138,6 +142,7 @@ class GoalSupervisor:
         self._ending: list = []              # ended goals whose energy report is awaited
         self._waiting_state = None           # (stamp ns, observation, since wall ns)
         self._processed_ns = -1              # the last instant a command was sent for
+        self._scheduled_to_ns = -1           # the end of the last command's schedule
         self.plant_session: Optional[str] = None     # the plant's announced run id
         self.announcement = Announcement()           # the plant's, on sail_description
         self.continuity = AttitudeContinuity()       # states believed move as rates allow
@@ -289,10 +294,12 @@ class GoalSupervisor:
         self._reports = {session: self._new_reports() if reports is None else reports}
 
     def on_energy(self, stamp_ns: int, energy_j: float, power_w: float, wall_ns: int,
-                  session: str = "", contested: bool = False, plant_run: str = "") -> Actions:
+                  session: str = "", contested: bool = False, plant_run: str = "",
+                  period_ns: int = 0) -> Actions:
         """A (validated) EnergyReport of books ``session``: the total ``energy_j``
-        booked up to ``stamp_ns`` of plant run ``plant_run``; ``contested``: booked
-        while the plant's reports had a second writer. Raises
+        booked up to ``stamp_ns`` of plant run ``plant_run``, closing an applied period
+        of ``period_ns`` (0: one control period); ``contested``: booked while the
+        plant's reports had a second writer. Raises
         :class:`~sail_core.refusals.Refused` (``unannounced``) for a session other than
         the announced one."""
         if self.books_session is not None and session != self.books_session:
@@ -306,7 +313,7 @@ class GoalSupervisor:
             reports = self._reports[session] = self._new_reports()
         out = Actions()
         reports.watch(self._windows_needed())
-        added = reports.add(stamp_ns, energy_j, power_w, plant_run)
+        added = reports.add(stamp_ns, energy_j, power_w, plant_run, period_ns)
         if not added:
             contested, why = True, (f"two different energy reports for {stamp_ns / NS:.3f} s "
                                     f"in books session {session!r}: a second writer on energy")
@@ -430,7 +437,7 @@ class GoalSupervisor:
                 # The new plant waits for its first command: the uniform film.
                 self._end_between_states(g, ErrorCode.ABORTED, message, wall_ns, out,
                                          command_ns=stamp_ns)
-            self._processed_ns = -1
+            self._processed_ns = self._scheduled_to_ns = -1
         if stamp_ns <= self._processed_ns:
             # A lockstep plant still waiting for this instant did not get the command
             # (lost before the topics had matched): send it again.
@@ -439,6 +446,11 @@ class GoalSupervisor:
             return out
         g = self._active
         if g is None:
+            return out
+        if stamp_ns < self._scheduled_to_ns and g.law is not None \
+                and self.plant_session == self._processed_session:
+            # Inside the schedule last commanded: the plant steps on without waiting and
+            # this state is telemetry; the law decides again at the schedule's end.
             return out
         if self.settings.use_estimate:
             estimate = self.estimates.pair(stamp_ns)
@@ -486,7 +498,12 @@ class GoalSupervisor:
                                f"{decision.remaining_error_rad:.4g} rad from the target", obs,
                                stamp_ns, wall_ns, out)
         else:
-            self._command(Command(decision.pattern, stamp_ns), out)
+            periods = schedule_periods(g.law, obs, decision, self.period_ns,
+                                       self.settings.max_schedule_s,
+                                       stamp_ns - g.start_ns, round(allowance_s * NS))
+            self._scheduled_to_ns = stamp_ns + periods * self.period_ns
+            self._command(Command(decision.pattern, stamp_ns, next_ns=self._scheduled_to_ns
+                                  if periods > 1 else 0), out)
             g.periods += 1
             if g.periods % self.settings.feedback_every == 0:
                 out.feedback.append((g.key, self._feedback(g, stamp_ns, decision)))

@@ -11,11 +11,12 @@ books is :class:`~sail_controller.core.energy.EnergyLedger`'s.
 
 The books believe only the plant (issue 15): a period is booked only from a plant run
 the plant announced on its latched ``sail_description`` (:meth:`PowerMonitor.on_description`),
-only if it lasts that run's control period and switched at most the film's area, and
-only where the run's last booked period ended. Periods of a run not yet announced are
-held (at most :data:`HELD_PERIODS`), not booked and not refused: the plant's history
-and its description come on two topics, in either order, and a monitor that refused
-the history would lose real periods. While ``reflectivity_applied`` or
+only if it lasts 1 to APPLIED_MAX_PERIODS of that run's control periods (a plant
+reports a schedule's periods of one pattern as one interval) and switched at most the
+film's area, and only where the run's last booked period ended. Periods of a run not
+yet announced are held (at most :data:`HELD_PERIODS`), not booked and not refused: the
+plant's history and its description come on two topics, in either order, and a monitor
+that refused the history would lose real periods. While ``reflectivity_applied`` or
 ``sail_description`` has a second writer, the books are *contested*
 (:meth:`PowerMonitor.on_writers`): ERROR, and every report booked meanwhile says so.
 """
@@ -26,6 +27,7 @@ import uuid
 from dataclasses import dataclass, field
 from typing import Iterable, Optional
 
+from sail_core.protocol import APPLIED_MAX_PERIODS
 from sail_core.refusals import RefusalCounts, Refused
 from sail_core.status import Level
 from sail_core.units import NS_PER_S
@@ -275,7 +277,8 @@ class PowerMonitor:
         """Why a period of the announced run ``session`` cannot be the plant's, or None:
         a run neither booked now nor the newest announced (the books follow the newest
         once its periods come, so an announcement alone, a forger's, stops nothing),
-        a length other than its control period,
+        a length other than 1 to :data:`~sail_core.protocol.APPLIED_MAX_PERIODS` of its
+        control periods (an interval of a schedule that held one pattern),
         more than the film's area switched, or a start other than the end of the books
         (once this process books the run: the first period after a start or a resume
         may follow a gap, which is booked and reported)."""
@@ -283,9 +286,11 @@ class PowerMonitor:
         if run != self.newest_run and run != self.ledger.plant_run_id:
             return Refused("unannounced", f"plant_run_id {run!r} is not the plant's present "
                            f"run ({self.newest_run!r}, announced since)")
-        if round(period_s * NS_PER_S) != session.period_ns:
-            return Refused("implausible", f"period_s = {period_s!r} s: the plant's control "
-                           f"period is {session.period_ns / NS_PER_S!r} s")
+        length_ns = round(period_s * NS_PER_S)
+        if length_ns % session.period_ns or length_ns > APPLIED_MAX_PERIODS * session.period_ns:
+            return Refused("implausible", f"period_s = {period_s!r} s: not 1 to "
+                           f"{APPLIED_MAX_PERIODS} of the plant's control periods of "
+                           f"{session.period_ns / NS_PER_S!r} s")
         if area_m2 > session.film_area_m2 * (1.0 + AREA_REL):
             return Refused("implausible", f"switched_area_m2 = {area_m2!r} m^2: the film's "
                            f"area is {session.film_area_m2!r} m^2")

@@ -16,6 +16,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import Imu
 
 from sail_core.pattern import ReflectivityPattern
+from sail_core.protocol import APPLIED_MAX_PERIODS
 from sail_core.refusals import Refused
 from sail_core.status import Level
 from sail_core.units import NS_PER_S, wall_to_sim_ns
@@ -56,6 +57,8 @@ class HostedSail:
                                      params.reflectivity_low, cfg["command_latency_periods"],
                                      cfg["film_levels"])
         self.held = self.arbiter.safe        # what the film held over the last period
+        self._interval = None                # periods held, not reported yet: [pattern,
+                                             # source, start ns, periods, sum of areas]
         self.set_timing(cfg)
         self.rng = np.random.default_rng(cfg["imu_seed"])
         self.film = self.plant.film_shape(self.state, self.arbiter.pattern)  # (cause, shape)
@@ -92,6 +95,7 @@ class HostedSail:
         """The arbiter's thresholds from ``cfg`` (at start and when they are set)."""
         a = self.arbiter
         a.command_timeout_ns = round(cfg["command_timeout_s"] * NS_PER_S)
+        a.max_schedule_ns = round(cfg["max_schedule_s"] * NS_PER_S)
         a.command_max_age_ns = round(cfg["command_max_age_s"] * NS_PER_S)
         a.refusal_warn_ns = round(cfg["refusal_warn_s"] * NS_PER_S)
         a.latency_ns = wall_to_sim_ns(cfg["max_latency_s"], cfg["speed_factor"]) \
@@ -108,15 +112,16 @@ class HostedSail:
             self.commands_repeated += 1
             return
         try:
-            pattern, stamp, until = validation.reflectivity_command(
+            pattern, stamp, until, next_ns = validation.reflectivity_command(
                 msg, node.time_ns, *self.arbiter.stamp_window_ns())
             accepted = self.arbiter.command(pattern, stamp, until, msg.source,
-                                            self._command_publishers)
+                                            self._command_publishers, next_ns)
         except Refused as exc:
             node.get_logger().warn(self.arbiter.refuse(exc, node.wall_ns()),
                                    throttle_duration_sec=1.0)
             self.publish_diagnostics()
             return
+        self.report()                        # an interval of the books never spans a command
         self._log(accepted.notices)
         if accepted.status_changed:
             self.publish_diagnostics()
@@ -126,8 +131,13 @@ class HostedSail:
 
     def blocks(self) -> bool:
         """lockstep: this sail holds the step back (its period's command is due: it is
-        not idle, or has never been commanded)."""
-        return not self.ready and not self.arbiter.idle
+        not idle, and no schedule covers the period)."""
+        return not self.ready and not self.arbiter.idle \
+            and not self.arbiter.covers(self.node.time_ns)
+
+    def scheduled(self) -> bool:
+        """lockstep: a schedule of this sail covers the period that starts now."""
+        return self.arbiter.covers(self.node.time_ns)
 
     def late(self) -> bool:
         """lockstep, the wait is over: True if this sail steps (commanded, or the hold
@@ -170,9 +180,36 @@ class HostedSail:
         self.state, area = self.plant.step(self.state, self.held, self.period_ns * 1e-9)
         return self.held, area, source
 
-    def publish_applied(self, pattern, start_ns: int, area: float, source: str) -> None:
+    def book(self, pattern, start_ns: int, area: float, source: str) -> None:
+        """A period held: it joins the interval of the periods before it if it holds
+        the same pattern from the same source (and the interval is shorter than
+        :data:`APPLIED_MAX_PERIODS`); else that interval is reported first."""
+        last = self._interval
+        if last is not None and (last[0], last[1]) == (pattern, source) \
+                and last[2] + last[3] * self.period_ns == start_ns \
+                and last[3] < APPLIED_MAX_PERIODS:
+            last[3] += 1
+            last[4] += area
+            return
+        self.report()
+        self._interval = [pattern, source, start_ns, 1, area]
+        # /clock goes out at an interval's first period's end too: its report, stamped
+        # with its start, is then never ahead of a reader's clock, nor its energy report
+        # by more than the interval's length.
+        self.node.clock_now()
+
+    def report(self) -> None:
+        """Publish the interval of periods held since the last report, if any: one
+        AppliedReflectivity whose area is the interval's time mean (eq 21 is linear in
+        it: the books are those of its periods, to rounding)."""
+        if self._interval is None:
+            return
+        pattern, source, start_ns, periods, area_sum = self._interval
+        self._interval = None
+        self.node.clock_now()                # the interval's end is not ahead of /clock
         self.pub_applied.publish(cv.applied_msg(
-            pattern, start_ns, self.period_ns * 1e-9, area, source, self.run_id))
+            pattern, start_ns, periods * self.period_ns * 1e-9,
+            area_sum if periods == 1 else area_sum / periods, source, self.run_id))
 
     def publish_diagnostics(self, periodic: bool = False, clock_publishers=()):
         """``NS/plant`` with the arbiter's level, message and key-values; ERROR while more
@@ -196,7 +233,18 @@ class HostedSail:
                 ("film_levels", self.actuator.levels),
                 *d.values], periodic)
 
-    def publish_state(self, time_ns: int, pattern: "ReflectivityPattern | None" = None):
+    def publish_state(self, time_ns: int, pattern: "ReflectivityPattern | None" = None,
+                      publish: bool = True):
+        """The state (film shape, IMU) at ``time_ns``; with ``publish`` False (a period
+        inside a schedule, between telemetry instants) nothing is sent, but the IMU's
+        noise of the period is drawn all the same."""
+        cfg = self.cfg
+        noisy = cfg["imu_orientation_stddev_rad"] > 0.0 or cfg["imu_rate_stddev_rad_s"] > 0.0
+        if not publish:
+            if noisy:
+                cv.imu_noise(cfg["imu_orientation_stddev_rad"], cfg["imu_rate_stddev_rad_s"],
+                             self.rng)
+            return
         pattern = pattern or self.held
         time_s = time_ns * 1e-9
         if self.arbiter.periods % self.cfg["film_shape_every"] == 0:
@@ -207,10 +255,9 @@ class HostedSail:
         # The IMU costs a message: every imu_every periods, only when someone listens. Its
         # noise is drawn every period all the same, so a run's noise depends neither on
         # who listens nor on the rate.
-        cfg = self.cfg
         due = self.arbiter.periods % cfg["imu_every"] == 0 \
             and self.pub_imu.get_subscription_count() > 0
-        if due or cfg["imu_orientation_stddev_rad"] > 0.0 or cfg["imu_rate_stddev_rad_s"] > 0.0:
+        if due or noisy:
             imu = cv.imu_msg(obs, cfg["imu_orientation_stddev_rad"],
                              cfg["imu_rate_stddev_rad_s"], self.rng)
             if due:

@@ -26,6 +26,13 @@ This node validates each command (:mod:`sail_ros_common.validation`: frame N, fi
 numbers in range, a stamp in the arbiter's window), passes it on, steps the model and
 publishes. In lockstep the same commands give bit-identical states.
 
+A command may be a schedule (``next_command_at``): in lockstep the node steps every
+period it covers without waiting (in slices of :data:`SLICE_PERIODS`, taking messages
+between), publishes the state and ``/clock`` every ``schedule_state_period_s`` and at the
+schedule's end, and reports the periods of one pattern from one source as one interval
+on ``reflectivity_applied`` (at most :data:`~sail_core.protocol.APPLIED_MAX_PERIODS`),
+``/clock`` going out before each interval's report and at its first period's end.
+
 ``/diagnostics`` (``NS/plant`` for each sail, ``sail/plant`` in the root namespace) every
 ``diagnostics_every`` periods and on a change; ERROR while another node publishes
 ``/clock`` too.
@@ -82,6 +89,11 @@ NODE_PARAMETERS = (
      "two_state: a cell is switched or not, and reflects the sail's own reflectivity_low "
      "or reflectivity_high (a commanded level below their midpoint is switched).",
      FILM_LEVELS),
+    ("max_schedule_s", 1000.0, "The longest schedule a command may set (its "
+     "next_command_at after its stamp), simulated s.", (1e-3, 1e6)),
+    ("schedule_state_period_s", 10.0, "Inside a schedule the state (and /clock, the film "
+     "shape, the IMU, /diagnostics at their own rates) goes out every this many simulated "
+     "seconds, and at the schedule's end; without one, every period, s.", (1e-3, 1e6)),
     ("command_timeout_s", 1.0, "Watchdog: simulated seconds without an accepted command "
      "after which the safe pattern is held, s.", (1e-3, 1e6)),
     ("command_max_age_s", 1.0, "realtime mode: oldest command stamp accepted, simulated "
@@ -104,10 +116,13 @@ PER_SAIL = ("model", "with_flywheel", "imu_orientation_stddev_rad", "imu_rate_st
 """Node parameters each hosted sail may override (``NAME.model``, ...), besides the sail's
 physical parameters; the others (time, mode, thresholds) are the node's."""
 
+SLICE_PERIODS = 2000
+"""Periods of a schedule stepped in one callback (~40 ms of the paper model's)."""
+
 SAIL_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
 
 SETTABLE = ("command_timeout_s", "command_max_age_s", "diagnostics_every", "film_shape_every",
-            "refusal_warn_s", "max_latency_s")
+            "refusal_warn_s", "max_latency_s", "max_schedule_s", "schedule_state_period_s")
 """Thresholds settable while the node runs; the model, its sail and the mode are not."""
 
 
@@ -121,6 +136,7 @@ class PlantNode(GuardedNode):
         self.cfg = cfg
         self.period_ns = round(cfg["control_period_s"] * NS_PER_S)
         self.time_ns = 0
+        self._clock_ns = None                # the instant last published on /clock
         steady = self.steady
         self.pub_clock = self.create_publisher(Clock, "/clock", qos.RELIABLE)
         self.sails = [HostedSail(self, name, *self._sail_config(name, cfg, params), self.advance)
@@ -129,6 +145,9 @@ class PlantNode(GuardedNode):
         self.create_timer(1.0, lambda: self.publish_diagnostics(periodic=True), clock=steady)
         if cfg["mode"] == "lockstep":
             self.timer = self.create_timer(cfg["lockstep_timeout_s"], self.on_late, clock=steady)
+            # A long schedule is stepped in slices, so that messages are taken between.
+            self._more = self.create_timer(1e-6, self._resume, clock=steady)
+            self._more.cancel()
         else:
             self.timer = self.create_timer(cfg["control_period_s"] / cfg["speed_factor"],
                                            self.step_all, clock=steady)
@@ -173,7 +192,26 @@ class PlantNode(GuardedNode):
     def advance(self):
         """A sail's period command came: step, if no sail holds the step back."""
         if self.cfg["mode"] == "lockstep" and not any(s.blocks() for s in self.sails):
-            self.step_all()
+            self.run()
+
+    def _continues(self) -> bool:
+        """lockstep: the next period is stepped without waiting (a schedule covers it
+        for some sail, and no sail waits for its command)."""
+        return any(s.scheduled() for s in self.sails) and not any(s.blocks() for s in self.sails)
+
+    def run(self):
+        """Step the period that is due, and every period after it that schedules
+        cover, in slices of :data:`SLICE_PERIODS` (messages are taken between)."""
+        for _ in range(SLICE_PERIODS):
+            more = self.step_all()
+            if not more:
+                return
+        self._more.reset()
+
+    def _resume(self):
+        self._more.cancel()
+        if self._continues():
+            self.run()
 
     def on_late(self):
         """lockstep: some sail's command did not come in time. Each such sail's hold
@@ -182,24 +220,34 @@ class PlantNode(GuardedNode):
         instant is published again for nodes that joined late."""
         if all(sail.arbiter.commanded for sail in self.sails) \
                 and any([sail.late() for sail in self.sails]):
-            self.step_all()
+            self.run() if self.cfg["mode"] == "lockstep" else self.step_all()
         else:
             self.publish_state()
 
-    def step_all(self):
+    def step_all(self) -> bool:
+        """Step one period. Returns whether the next one follows without waiting
+        (lockstep, inside a schedule)."""
         start_ns = self.time_ns
         held = [sail.step(start_ns) for sail in self.sails]
         self.time_ns += self.period_ns
-        # The new instant goes out first, so that a subscriber judging the stamps of what
-        # follows (the state, the books) against its clock is not one period behind.
-        self._publish_clock()
+        more = self.cfg["mode"] == "lockstep" and self._continues()
+        # Inside a schedule the telemetry goes out at its own instants, and the books
+        # as intervals; at a rendezvous (or without schedules) everything, every period.
+        state_ns = round(self.cfg["schedule_state_period_s"] * NS_PER_S)
+        telemetry = not more or self.time_ns // state_ns != start_ns // state_ns
+        if telemetry:
+            self.clock_now()
         for sail, (pattern, area, source) in zip(self.sails, held):
-            sail.publish_applied(pattern, start_ns, area, source)
-            sail.publish_state(self.time_ns, pattern)
-        if self.sails[0].arbiter.periods % self.cfg["diagnostics_every"] == 0:
+            sail.book(pattern, start_ns, area, source)
+            if not more:
+                sail.report()
+        for sail, (pattern, _, _) in zip(self.sails, held):
+            sail.publish_state(self.time_ns, pattern, publish=telemetry)
+        if telemetry and self.sails[0].arbiter.periods % self.cfg["diagnostics_every"] == 0:
             self.publish_diagnostics(periodic=True)
         if self.cfg["mode"] == "lockstep":
             self.timer.reset()
+        return more
 
     def publish_diagnostics(self, periodic: bool = False):
         clocks = publisher_names(self, "/clock")
@@ -208,6 +256,15 @@ class PlantNode(GuardedNode):
 
     def _publish_clock(self):
         self.pub_clock.publish(Clock(clock=cv.time_msg_ns(self.time_ns)))
+        self._clock_ns = self.time_ns
+
+    def clock_now(self):
+        """Publish the present instant on /clock unless it went out already: before
+        anything stamped up to it (a state, the books), so that a subscriber judging
+        the stamps against its clock is not behind them (inside a schedule the clock
+        goes out only with the telemetry, and an interval of the books may end later)."""
+        if self._clock_ns != self.time_ns:
+            self._publish_clock()
 
     def publish_state(self):
         """Every sail's state at the present instant, after its /clock."""

@@ -13,6 +13,12 @@ Modes
   command the plant waits and re-publishes its state instead.
 - ``realtime``: the node advances on its own timer; the newest command is in force.
 
+A command may be a schedule (``next_ns``, the message's ``next_command_at``): its
+pattern holds from its stamp until ``next_ns``, a whole number of control periods and
+at most ``max_schedule_ns`` later. A lockstep plant steps through the periods it covers
+(:meth:`CommandArbiter.covers`) without waiting, and waits at its end for the next
+command; the watchdog counts its silence from the schedule's last period.
+
 Each mode has its stamp window (:meth:`CommandArbiter.stamp_window_ns`): lockstep
 accepts only the current period's stamp, realtime up to one period ahead and
 ``command_max_age_ns`` behind, both widened by ``latency_ns``: the simulated time that
@@ -41,8 +47,8 @@ Safety
 
 Idle
 ----
-A uniform pattern commanded with no time limit (``valid_until`` 0) is the controller
-saying "nothing to do until the next goal": the plant holds it, its watchdog is not armed
+A uniform pattern commanded with no time limit (``valid_until`` 0) and no schedule is the
+controller saying "nothing to do until the next goal": the plant holds it, its watchdog is not armed
 (there is no torque to guard against), and a lockstep plant waits for the next command
 without counting the wait as late (the hold policy is for a command that should have
 come). So the graph is OK between goals, and its simulated time stands still while idle.
@@ -179,6 +185,8 @@ class CommandArbiter:
         self._refused_wall_ns = None          # when a command was last refused
         self.refusal_warn_ns = 10_000_000_000  # WARN while a refusal is this recent
         self.latency_ns = 0                   # realtime: a command's latency, simulated ns
+        self.max_schedule_ns = 1_000_000_000_000   # the longest schedule accepted (1000 s)
+        self.covered_to_ns = 0                # the end of the last command's periods
 
     # -- commands --------------------------------------------------------------------
     def stamp_window_ns(self) -> "tuple[int, int]":
@@ -194,17 +202,23 @@ class CommandArbiter:
         return self.refusals.count(exc, "reflectivity command")
 
     def command(self, pattern: ReflectivityPattern, stamp_ns: int, valid_until_ns: int,
-                source: str, publishers: Callable[[], Sequence[str]]) -> Accepted:
-        """A validated command (its stamp within :meth:`stamp_window_ns`).
+                source: str, publishers: Callable[[], Sequence[str]],
+                next_ns: int = 0) -> Accepted:
+        """A validated command (its stamp within :meth:`stamp_window_ns`), a schedule
+        until ``next_ns`` if not 0 (after the stamp).
 
         ``publishers()`` names the nodes publishing on the command topic; it is asked
         only when the source differs from the one followed. Raises
-        :class:`~sail_core.refusals.Refused` (``second_source``); the caller passes it
-        to :meth:`refuse`.
+        :class:`~sail_core.refusals.Refused` (``out_of_range``: a schedule too long, off
+        the period grid or lapsing before its end; ``second_source``); the caller passes
+        it to :meth:`refuse`.
         """
+        if next_ns:
+            self._check_schedule(stamp_ns, valid_until_ns, next_ns)
         notices = self._follow(source, publishers)
         self.last_command_ns = stamp_ns
-        self.idle = pattern.is_uniform and valid_until_ns == 0
+        self.covered_to_ns = next_ns or stamp_ns + self.control_period_ns
+        self.idle = pattern.is_uniform and valid_until_ns == 0 and not next_ns
         cleared = self.watchdog_tripped
         if cleared:
             self.watchdog_tripped = False
@@ -216,6 +230,24 @@ class CommandArbiter:
         self.commanded = True
         self._pending = (pattern, valid_until_ns)
         return Accepted(True, notices, cleared)
+
+    def _check_schedule(self, stamp_ns: int, valid_until_ns: int, next_ns: int) -> None:
+        length_ns = next_ns - stamp_ns
+        what = f"next_command_at = {next_ns * 1e-9:.9f} s, {length_ns * 1e-9:.9g} s after the stamp"
+        if length_ns > self.max_schedule_ns:
+            raise Refused("out_of_range", f"{what}: longer than max_schedule_s = "
+                          f"{self.max_schedule_ns * 1e-9:g} s")
+        if self.mode == "lockstep" and length_ns % self.control_period_ns:
+            raise Refused("out_of_range", f"{what}: not a whole number of control periods "
+                          f"({self.control_period_ns * 1e-9:g} s)")
+        if valid_until_ns and next_ns - self.control_period_ns >= valid_until_ns:
+            raise Refused("out_of_range", f"{what}: its last period starts after valid_until "
+                          f"= {valid_until_ns * 1e-9:.9f} s")
+
+    def covers(self, now_ns: int) -> bool:
+        """lockstep: the last command's schedule holds the period starting at ``now_ns``
+        (step it without waiting)."""
+        return self.mode == "lockstep" and not self.idle and now_ns < self.covered_to_ns
 
     def _follow(self, source: str, publishers: Callable[[], Sequence[str]]) -> tuple:
         """Follow one source; the notice of a change of source, or Refused."""
@@ -287,7 +319,8 @@ class CommandArbiter:
     def _watchdog(self, now_ns: int) -> tuple:
         if self.last_command_ns is None or self.idle:
             return ()                         # never commanded, or idle: no torque to guard
-        if now_ns - self.last_command_ns <= self.command_timeout_ns:
+        last_ns = max(self.last_command_ns, self.covered_to_ns - self.control_period_ns)
+        if now_ns - last_ns <= self.command_timeout_ns:
             return ()
         if self.watchdog_tripped:
             return ()
@@ -326,5 +359,6 @@ class CommandArbiter:
             ("watchdog", "safe pattern" if self.watchdog_tripped else "ok"),
             ("contested", "safe pattern" if self.contested else "no"),
             ("idle", self.idle),
+            ("commanded_to_s", f"{self.covered_to_ns * 1e-9:.9f}"),
             ("periods_by_hold_policy", self.periods_by_hold_policy),
             *self.refusals.key_values()))
