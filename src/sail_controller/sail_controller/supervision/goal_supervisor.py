@@ -19,7 +19,7 @@ One goal's life
    commands its pattern (stamped with the state's time, as lockstep requires), with
    feedback every ``feedback_every`` periods. A state of an instant already answered
    (a waiting lockstep plant re-publishing it) gets the last command again. A law that
-   knows how long its decision stands (``horizon_periods``) is commanded a schedule of
+   knows how long its decision stands (``horizon_s``) is commanded a schedule of
    that many periods (at most ``max_schedule_s``): the plant steps through it without
    waiting, and the states inside it are telemetry, not decided on.
    With ``use_estimate``, a state is paired with the newest estimate stamped within

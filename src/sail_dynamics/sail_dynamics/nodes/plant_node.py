@@ -220,7 +220,7 @@ class PlantNode(GuardedNode):
         instant is published again for nodes that joined late."""
         if all(sail.arbiter.commanded for sail in self.sails) \
                 and any([sail.late() for sail in self.sails]):
-            self.run() if self.cfg["mode"] == "lockstep" else self.step_all()
+            self.run()
         else:
             self.publish_state()
 
