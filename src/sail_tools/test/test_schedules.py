@@ -147,3 +147,45 @@ def test_a_schedule_ends_by_the_period_that_ends_the_goal():
     assert schedule_periods(Law(), None, None, T, 1000.0, 990 * T, 1000 * T) == 10
     assert schedule_periods(Law(), None, None, T, 0.0, 0, 10 ** 12) == 1
     assert schedule_periods(object(), None, None, T, 1000.0, 0, 10 ** 12) == 1
+
+
+def test_the_supervisor_commands_schedules_and_feeds_back_on_the_telemetry_between():
+    """The controller's supervisor on Table 1's 0.5 rad turn, fed as a lockstep plant
+    feeds it (a state at each schedule's end, and one every 10 s of simulated time
+    inside): every command's schedule ends where the next command starts, the states
+    inside are answered with feedback only, and the goal ends in the every-period loop's
+    period (reference: fly_goal every period)."""
+    from sail_controller.supervision.goal_io import SupervisorSettings
+    from sail_controller.supervision.goal_supervisor import GoalSupervisor
+
+    period_ns, telemetry_ns = 100_000_000, 10 * 10**9
+    sup = GoalSupervisor(SAIL, SupervisorSettings(control_period_s=0.1, feedback_every=1,
+                                                  max_schedule_s=MAX_SCHEDULE_S))
+    sup.on_books_session("")
+    plant = make_plant("paper", SAIL, False)
+    state, t_ns, covered_ns = plant.initial_state(), 0, 0
+    safe = ReflectivityPattern.uniform(SAIL.reflectivity_high)
+    sup.start_goal("g", open_loop(0.5), 0)
+    commands, feedback, pattern = [], [], None
+    while True:
+        obs = plant.observe(state, t_ns * 1e-9, plant.film_shape(state, safe)[1])
+        out = sup.on_state(t_ns, obs, t_ns)
+        feedback += [f for _, f in out.feedback]
+        for command in out.commands:
+            assert command.stamp_ns == covered_ns == t_ns        # each schedule ends here
+            covered_ns = command.next_ns or t_ns + period_ns
+            commands.append(command)
+            pattern = command.pattern
+        if commands and commands[-1].hold:
+            break
+        assert out.commands or t_ns < covered_ns                 # telemetry: no command
+        while True:                                              # the plant's periods
+            state, _ = plant.step(state, pattern, 0.1)
+            t_ns += period_ns
+            if t_ns >= covered_ns or t_ns % telemetry_ns == 0:
+                break
+    every = fly_goal(make_plant("paper", SAIL, False), open_loop(0.5), 0.1)
+    assert commands[-1].stamp_ns == round(every.time_s * 1e9)
+    assert len(commands) < 40 and len(feedback) > len(commands)
+    remaining = [f.remaining_error_rad for f in feedback]
+    assert remaining == sorted(remaining, reverse=True) and remaining[-1] < 0.05

@@ -2,7 +2,10 @@
 lockstep graph (``ReflectivityCommand.next_command_at``). Plain Python, no ROS.
 
 A law that knows how long its decision stands has ``horizon_s(obs, decision)`` (the
-paper's open-loop profiles, :mod:`.laws`); one without it decides every period.
+paper's open-loop profiles, :mod:`.laws`); one without it decides every period. Inside
+its horizon such a law decides the same on any state, and changes nothing by deciding
+(the supervisor asks it on the schedule's telemetry states for the feedback's remaining
+error).
 """
 
 from __future__ import annotations

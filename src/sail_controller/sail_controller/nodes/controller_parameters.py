@@ -37,7 +37,8 @@ NODE_PARAMETERS = (
      "its decision stands (the paper's open-loop profiles) commands it until then, at most "
      "this (and at most the plant's max_schedule_s), and the plant steps through it "
      "without a rendezvous; 0 or one control period: every period, s.", (0.0, 1e6)),
-    ("feedback_every", 10, "Publish action feedback every this many periods.", (1, 1000000)),
+    ("feedback_every", 10, "Publish action feedback every this many states (each period's, "
+     "or inside a schedule the plant's telemetry states).", (1, 1000000)),
     ("energy_wait_s", 30.0, "Wall seconds to wait for the power monitor's report of the "
      "goal's last period before reporting the result, s.", (0.0, 600.0)),
     ("max_stamp_skew_s", 2.0, "Inputs stamped more than this before the controller's "

@@ -116,7 +116,7 @@ class _Goal:
     start_ns: Optional[int] = None
     last_obs: Optional[SailObservation] = None
     last_feedback: tuple = (0, 0.0)      # (stamp ns, energy J) at the previous feedback
-    periods: int = 0
+    periods: int = 0                     # states of the goal: decided, or a schedule's
     cancel_wall_ns: Optional[int] = None
     energy_wall_ns: int = 0              # when the last energy report came
     result: Optional[GoalResult] = None
@@ -450,7 +450,13 @@ class GoalSupervisor:
         if stamp_ns < self._scheduled_to_ns and g.law is not None \
                 and self.plant_session == self._processed_session:
             # Inside the schedule last commanded: the plant steps on without waiting and
-            # this state is telemetry; the law decides again at the schedule's end.
+            # this state is telemetry; the law decides again at the schedule's end. It
+            # counts for the feedback (a law with a horizon decides the same inside it,
+            # so asking it gives the remaining error now).
+            g.last_obs = obs
+            g.periods += 1
+            if g.periods % self.settings.feedback_every == 0:
+                out.feedback.append((g.key, self._feedback(g, stamp_ns, g.law.decide(obs))))
             return out
         if self.settings.use_estimate:
             estimate = self.estimates.pair(stamp_ns)
