@@ -10,6 +10,8 @@ Adds to :data:`sail_tools.core_bench.BENCHMARKS`:
   controller's ``max_schedule_s`` 0).
 - ``graph_rtf_demo``: the closed-loop flywheel demo (scenarios/closed_loop_flywheel.yaml:
   the 3-D model, 1 s periods; its law decides every period).
+
+Each graph figure comes with its ``_min`` and ``_max`` over the repeats.
 - ``realtime_pacing_error``: the plant alone in realtime mode at speed 1 for
   ``PACING_WALL_S``: |simulated time elapsed / wall time elapsed - 1|, from /clock as a
   subscriber receives it; median of the repeats.
@@ -62,7 +64,8 @@ def graph_benchmark(repeats: int) -> dict:
                 if summary["error"] != "NONE":
                     raise RuntimeError(f"{name} run failed: {summary['error_msg']}")
                 rtf.append(summary["real_time_factor"])
-            figures[name] = statistics.median(rtf)
+            figures.update({name: statistics.median(rtf), f"{name}_min": min(rtf),
+                            f"{name}_max": max(rtf)})
     pacing = [_pacing_error() for _ in range(_graph_repeats(repeats))]
     return {**figures, "realtime_pacing_error": statistics.median(pacing)}
 
