@@ -18,7 +18,7 @@ from sail_bringup.reorient_client import wait_for_result
 from sail_bringup.run_scenario import graph_specs, make_goal, write_parameter_files
 from sail_bringup.scenario import scenario_from_mapping
 from sail_msgs.action import Reorient
-from sail_msgs.msg import AppliedReflectivity, EnergyReport
+from sail_msgs.msg import AppliedReflectivity, EnergyReport, ReflectivityCommand
 
 HISTORY = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -105,6 +105,24 @@ class FaultGraph:
             graph.check()
         finally:
             graph.stop()
+
+    @contextlib.contextmanager
+    def controller_through_relay(self, passes):
+        """The scenario's controller started apart (:meth:`apart`), its commands on
+        ``reflectivity_cmd_lossy`` and relayed by this probe to the plant's
+        ``reflectivity_cmd`` when ``passes(msg, k)`` (``k``: the commands seen before
+        it); yields the list of commands seen."""
+        qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
+        out = self.node.create_publisher(ReflectivityCommand, "reflectivity_cmd", qos)
+        seen = []
+
+        def relay(msg):
+            if passes(msg, len(seen)):
+                out.publish(msg)
+            seen.append(msg)
+        self.node.create_subscription(ReflectivityCommand, "reflectivity_cmd_lossy", relay, qos)
+        with self.apart("controller", {"reflectivity_cmd": "reflectivity_cmd_lossy"}):
+            yield seen
 
     def __exit__(self, *exc):
         self._write_last_statuses()

@@ -5,12 +5,18 @@ one interval of the books, and waits at its end; a schedule too long, off the pe
 grid or before its own stamp is refused by name and moves nothing. References: the
 commands themselves (the periods they cover, exactly)."""
 
+import math
+
+import pytest
 from builtin_interfaces.msg import Time
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from test_faults import command, scenario
 
 from fault_helpers import FaultGraph
+from sail_core.params import SailParameters
+from sail_msgs.action import Reorient
 from sail_msgs.msg import ReflectivityCommand
+from sail_ros_common import conversions as cv
 
 PERIOD_NS = 500_000_000
 
@@ -68,3 +74,84 @@ def test_a_schedule_too_long_off_the_grid_or_before_its_stamp_moves_nothing(tmp_
         pub.publish(hostile[2][0])
         fg.spin_until(lambda: len(fg.applied) == 1, 20.0, "the single period")
         assert next(iter(fg.applied.values())).period_s == 0.5
+
+
+# -- with the controller: the paper's open-loop profile, whose decisions stand until its
+# next switch (schedules of up to the controller's max_schedule_s, 1000 s) ---------------
+PROFILE = {"target": "turn_angle", "turn_angle_rad": 1.0, "strategy": "paper_open_loop",
+           "sector_angle_rad": "pi"}
+W_S = 7.0                        # the paper's switching_power_w_m2, W/m^2
+
+
+def profile_turn(tmp_path, **plant):
+    return FaultGraph(scenario(goal=PROFILE, parameters={"sector_angle_rad": "pi"},
+                               plant={"lockstep_timeout_s": 0.05, **plant}), tmp_path,
+                      nodes=("plant", "power_monitor"))
+
+
+def schedules_of(seen):
+    """The schedules among commands ``seen``: (stamp, next_command_at) in ns."""
+    return [(cv.stamp_ns(m.header.stamp), cv.stamp_ns(m.next_command_at)) for m in seen
+            if cv.stamp_ns(m.next_command_at)]
+
+
+def fly(fg, passes=lambda msg, k: True):
+    with fg.controller_through_relay(passes) as seen:
+        result = fg.result(fg.send_goal(), timeout_s=120.0)
+        fg.wait_books_settled(result)
+        booked_j = float(fg.value("sail/power_monitor", "energy_j"))
+    return result, booked_j, list(seen)
+
+
+def test_the_controller_commands_no_schedule_longer_than_the_plant_announces(tmp_path):
+    """A plant that takes schedules of at most 20 s says so on sail_description; the
+    controller (max_schedule_s 1000 s) commands none longer, and the turn is the one of
+    a plant that takes 1000 s ones (the profile's decisions do not depend on how its
+    coasts are cut: same turn time, books to 1e-9). Before: it commanded 600 s schedules,
+    each refused (out_of_range) and the turn ended without its books."""
+    with profile_turn(tmp_path / "long") as fg:
+        long_result, long_j, long_seen = fly(fg)
+    with profile_turn(tmp_path / "short", max_schedule_s=20.0) as fg:
+        result, booked_j, seen = fly(fg)
+        refused = fg.value("sail/plant", "refused_total")
+    assert result.error_code == Reorient.Result.NONE, result.error_msg
+    assert max(n - s for s, n in schedules_of(long_seen)) > 20 * 10**9    # the long ones
+    assert all(n - s <= 20 * 10**9 for s, n in schedules_of(seen)), schedules_of(seen)
+    assert refused in (None, "0")
+    assert result.turn_time_s == long_result.turn_time_s
+    assert booked_j == pytest.approx(long_j, rel=1e-9)
+    assert result.final_error_rad == pytest.approx(long_result.final_error_rad, abs=1e-9)
+
+
+def test_a_schedule_lost_once_is_sent_again_and_the_turn_is_the_clean_ones(tmp_path):
+    """The relay drops the controller's second schedule once (the first is sent again
+    at each state inside it: those copies pass). The plant waits for it
+    (0.05 s), its hold policy (hold_last) steps the schedule's first period with the
+    previous pattern, and the controller sends the schedule again on that period's
+    state; the plant takes it for the rest of its periods. So the turn is the clean
+    one's but for one period: the same turn time, the books within the energy of one
+    period (W_S x the film's area x 0.5 s), the final error within 1e-3 rad. Before, the
+    lost schedule was never sent again: the watchdog held the safe pattern to its end."""
+    with profile_turn(tmp_path / "clean") as fg:
+        clean, clean_j, _ = fly(fg)
+    dropped = []
+
+    def passes(msg, k):
+        first = schedules_of(passes.seen)[:1]             # (sent again inside itself)
+        if schedules_of([msg]) and not dropped and first and schedules_of([msg]) != first:
+            dropped.append(msg)
+            return False
+        passes.seen.append(msg)
+        return True
+    passes.seen = []
+    with profile_turn(tmp_path / "lossy") as fg:
+        result, booked_j, seen = fly(fg, passes)
+        held = int(fg.value("sail/plant", "periods_by_hold_policy") or 0)
+        watchdog = fg.value("sail/plant", "watchdog")
+    assert dropped, "no schedule was dropped"
+    assert result.error_code == Reorient.Result.NONE, result.error_msg
+    assert held >= 1 and watchdog == "ok"
+    assert result.turn_time_s == clean.turn_time_s
+    area_m2 = math.pi * SailParameters().film_radius_m ** 2
+    assert abs(booked_j - clean_j) <= W_S * area_m2 * 0.5
+    assert result.final_error_rad == pytest.approx(clean.final_error_rad, abs=1e-3)

@@ -323,17 +323,7 @@ def test_a_lossy_command_link_still_completes_with_exact_books(tmp_path):
     # lockstep plant's hold policy covers the lost periods.
     sc = scenario(plant={"lockstep_timeout_s": 0.05})
     with FaultGraph(sc, tmp_path, nodes=("plant", "power_monitor")) as fg:
-        qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
-        out = fg.node.create_publisher(ReflectivityCommand, "reflectivity_cmd", qos)
-        seen = []
-
-        def relay(msg):
-            seen.append(msg)
-            if len(seen) % 3:
-                out.publish(msg)
-        fg.node.create_subscription(ReflectivityCommand, "reflectivity_cmd_lossy", relay, qos)
-        # The controller, started apart with its command topic remapped onto the relay.
-        with fg.apart("controller", {"reflectivity_cmd": "reflectivity_cmd_lossy"}):
+        with fg.controller_through_relay(lambda msg, k: (k + 1) % 3):
             result = fg.result(fg.send_goal(), timeout_s=120.0)
             fg.wait_books_settled(result)
             held = int(fg.value("sail/plant", "periods_by_hold_policy") or 0)

@@ -186,7 +186,7 @@ def test_area_0_reports_stamped_ahead_of_the_plant_erase_no_energy_unsaid(tmp_pa
         tmp_path, forge)
     # Reference: eq (21) over the plant's own reports, less those the forger took.
     assert books_j == pytest.approx(reference - math.fsum(taken_j), rel=BOOKS_REL), \
-        (books_j, reference, taken_j)
+        (books_j, reference, taken_j, values)
     assert int(values["periods_conflicting"]) >= len(taken_j)
     assert int(values["refused_conflicting"]) >= len(taken_j)
     # Each forged report of a period whose plant report says otherwise is refused (not

@@ -139,6 +139,7 @@ def test_raw_cdr_bytes_on_every_input_topic_kill_no_node_and_cost_the_books_noth
         faults = {n: fg.value(n, "callback_faults") for n in NODES}
         refused = {n: int(fg.value(n, "refused_total")) for n in NODES}
         plant_runs = {m.plant_run_id for m in fg.applied.values()}
+        fg.wait_books_settled(result)
         reference = fg.applied_energy_j(W_S)
         codes = fg.graph.stop()
     assert codes == dict.fromkeys(codes, 0), codes
@@ -170,6 +171,7 @@ def test_raw_cdr_bytes_on_the_attitude_estimate_kill_no_controller_and_steer_no_
         refused = int(fg.value(controller, "refused_total"))
         second_source = int(fg.value(controller, "refused_second_source"))
         plant_runs = {m.plant_run_id for m in fg.applied.values()}
+        fg.wait_books_settled(result)
         reference = fg.applied_energy_j(W_S)
         codes = fg.graph.stop()
     print(f"attitude_estimate fuzz: {sent}, the controller refused {refused}, "

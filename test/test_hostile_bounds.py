@@ -98,6 +98,7 @@ def test_strings_and_arrays_past_their_bounds_are_refused_by_name_and_cost_nothi
             "sail_state", "reflectivity_cmd", "reflectivity_applied")), 30.0,
             "the hostile writers to leave discovery")
         result = fg.result(fg.send_goal())
+        fg.wait_books_settled(result)
         reference = fg.applied_energy_j(W_S)
         fg.graph.check()
         codes = fg.graph.stop()

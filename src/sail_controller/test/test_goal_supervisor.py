@@ -330,3 +330,19 @@ def test_status_warns_while_a_refusal_is_recent_and_says_ok_after():
     assert sup.status(15 * S) == (Level.OK, "ok") and sup.refusals.total == 1
     sup.conditions["model"] = "the plant's sail is not the controller's model"
     assert sup.status(15 * S) == (Level.ERROR, "the plant's sail is not the controller's model")
+
+
+def test_while_a_goal_is_active_the_stamp_window_reaches_back_to_the_last_instant_decided():
+    """Inside a schedule the plant's /clock runs ahead of the telemetry states still
+    queued for the controller (a fresh-clone CI: a state stamped 620 s refused at 622.5 s
+    with a 2 s skew, a WARN in a clean turn). The window behind now is the skew, and while
+    a goal is active back to the instant last decided; no further (a state before it is
+    the supervisor's to refuse: stamp_past)."""
+    skew = 2 * S
+    sup = supervisor()
+    assert sup.behind_window_ns(0, skew) == skew                 # no goal
+    sup.start_goal("g", TO_SUN, 0)
+    assert sup.behind_window_ns(3 * S, skew) == skew             # nothing decided yet
+    run_states(sup, 620, 620)
+    assert sup.behind_window_ns(622 * S + S // 2, skew) == 2 * S + S // 2
+    assert sup.behind_window_ns(621 * S, skew) == skew           # never narrower

@@ -316,3 +316,28 @@ def test_a_schedule_too_long_off_the_grid_or_lapsing_first_is_refused_by_name(ne
     assert not plant.command(next_ns=next_ns, until=until)
     assert plant.applied == [] and why in plant.log[-1] and "next_command_at" in plant.log[-1]
     assert plant.value("refused_out_of_range") == "1" and plant.arbiter.source is None
+
+
+def test_a_schedule_that_came_late_is_taken_for_the_rest_of_its_periods():
+    """The plant waited at 2.5 s for the schedule stamped there (lost once, or slower
+    than the lockstep timeout); its hold policy stepped 2.5 and 3.0 s with the last
+    pattern. The schedule (2.5 .. 5 s), sent again at 3.5 s, may lie that far behind now
+    and is held for its remaining periods; a command of another instant, a schedule
+    already over and a single period may not (the lockstep window: the present period's
+    stamp only)."""
+    plant = Plant()
+    assert plant.command(next_ns=5 * PERIOD)                      # 0 .. 2.5 s
+    assert plant.late() and plant.late()                          # hold_last 2.5, 3.0 s
+    a, now, end = plant.arbiter, 7 * PERIOD, 10 * PERIOD
+    assert a.late_schedule_behind_ns(5 * PERIOD, end, now) == 2 * PERIOD
+    assert a.late_schedule_behind_ns(6 * PERIOD, end, now) == 0   # not where 0..2.5 ended
+    assert a.late_schedule_behind_ns(5 * PERIOD, now, now) == 0   # over by now
+    assert a.late_schedule_behind_ns(5 * PERIOD, 0, now) == 0     # one period
+    other = ReflectivityPattern(math.pi, math.pi, 0.0, 0.9)
+    assert plant.command(other, stamp=5 * PERIOD, next_ns=end)
+    assert plant.applied[5:] == [(5 * PERIOD, TURN, PROBE), (6 * PERIOD, TURN, PROBE),
+                                 (7 * PERIOD, other, PROBE), (8 * PERIOD, other, PROBE),
+                                 (9 * PERIOD, other, PROBE)]
+    assert plant.now == end and plant.value("periods_by_hold_policy") == 2
+    assert a.late_schedule_behind_ns(5 * PERIOD, end + PERIOD, end) == 0   # taken
+    assert plant.value("watchdog") == "ok"

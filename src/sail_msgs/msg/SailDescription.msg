@@ -13,6 +13,9 @@ string mode                       # "lockstep" (advances when commanded) or "rea
 float64 control_period_s          # simulated time per control period, s, > 0
 float64 speed_factor              # realtime: simulated seconds per wall second, > 0; lockstep: 0
 string plant_run_id               # the plant's simulation, as in AppliedReflectivity
+float64 max_schedule_s            # the longest schedule the plant accepts (a command's
+                                  # next_command_at after its stamp), simulated s, >= 0;
+                                  # 0: none (a controller commands every period)
 
 string[] parameter_names          # every sail parameter (docs/parameters.md), in declaration order; <= 256
 float64[] parameter_values        # their values, SI units as docs/parameters.md states; same length

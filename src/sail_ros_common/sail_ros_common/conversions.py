@@ -236,12 +236,13 @@ def energy_report_msg(booked_to_ns: int, power_w: float, energy_j: float,
 # -- the sail's description -------------------------------------------------------------
 def description_msg(params: SailParameters, model: str, has_flywheel: bool, mode: str,
                     control_period_s: float, speed_factor: float,
-                    plant_run_id: str) -> SailDescription:
+                    plant_run_id: str, max_schedule_s: float = 0.0) -> SailDescription:
     """The plant's sail_msgs/SailDescription (``speed_factor`` 0 in lockstep)."""
     values = params.to_dict()
     return SailDescription(model=model, has_flywheel=bool(has_flywheel), mode=mode,
                            control_period_s=float(control_period_s),
                            speed_factor=float(speed_factor), plant_run_id=plant_run_id,
+                           max_schedule_s=float(max_schedule_s),
                            parameter_names=list(values),
                            parameter_values=[float(v) for v in values.values()])
 

@@ -243,7 +243,8 @@ def energy_report(msg) -> tuple:
 def sail_description(msg) -> None:
     """A sail_msgs/SailDescription: its names bounded (:data:`MAX_NAME_CHARS`), at most
     :data:`MAX_PARAMETERS` parameters, as many values as names, no name twice, the control
-    period finite and > 0, the speed factor finite and >= 0; or Refused. Whether the
+    period finite and > 0, the speed factor and the longest schedule finite and >= 0; or
+    Refused. Whether the
     names and values make a sail is :class:`sail_core.params.SailParameters`' to say."""
     for name in ("model", "mode", "plant_run_id"):
         bounded_name(name, getattr(msg, name))
@@ -260,6 +261,7 @@ def sail_description(msg) -> None:
     if period == 0.0:
         raise Refused("out_of_range", "control_period_s = 0.0 s: must be > 0 s")
     in_range("speed_factor", msg.speed_factor, 0.0, math.inf)
+    in_range("max_schedule_s", msg.max_schedule_s, 0.0, math.inf, "s")
 
 
 def film_shape(msg) -> int:

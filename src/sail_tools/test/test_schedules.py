@@ -153,7 +153,8 @@ def test_the_supervisor_commands_schedules_and_feeds_back_on_the_telemetry_betwe
     """The controller's supervisor on Table 1's 0.5 rad turn, fed as a lockstep plant
     feeds it (a state at each schedule's end, and one every 10 s of simulated time
     inside): every command's schedule ends where the next command starts, the states
-    inside are answered with feedback only, and the goal ends in the every-period loop's
+    inside are answered with feedback and the schedule's command again (for a plant
+    that lost it), and the goal ends in the every-period loop's
     period (reference: fly_goal every period)."""
     from sail_controller.supervision.goal_io import SupervisorSettings
     from sail_controller.supervision.goal_supervisor import GoalSupervisor
@@ -162,6 +163,8 @@ def test_the_supervisor_commands_schedules_and_feeds_back_on_the_telemetry_betwe
     sup = GoalSupervisor(SAIL, SupervisorSettings(control_period_s=0.1, feedback_every=1,
                                                   max_schedule_s=MAX_SCHEDULE_S))
     sup.on_books_session("")
+    # The plant's announcement: its longest schedule (none announced: every period).
+    sup.on_plant_description("run", 0.1, SAIL, SAIL, [], True, MAX_SCHEDULE_S)
     plant = make_plant("paper", SAIL, False)
     state, t_ns, covered_ns = plant.initial_state(), 0, 0
     safe = ReflectivityPattern.uniform(SAIL.reflectivity_high)
@@ -171,6 +174,9 @@ def test_the_supervisor_commands_schedules_and_feeds_back_on_the_telemetry_betwe
         obs = plant.observe(state, t_ns * 1e-9, plant.film_shape(state, safe)[1])
         out = sup.on_state(t_ns, obs, t_ns)
         feedback += [f for _, f in out.feedback]
+        if t_ns < covered_ns:                    # telemetry: the schedule's command again
+            assert out.commands == [commands[-1]], out.commands
+            out.commands.clear()
         for command in out.commands:
             assert command.stamp_ns == covered_ns == t_ns        # each schedule ends here
             covered_ns = command.next_ns or t_ns + period_ns
@@ -178,7 +184,7 @@ def test_the_supervisor_commands_schedules_and_feeds_back_on_the_telemetry_betwe
             pattern = command.pattern
         if commands and commands[-1].hold:
             break
-        assert out.commands or t_ns < covered_ns                 # telemetry: no command
+        assert out.commands or t_ns < covered_ns
         while True:                                              # the plant's periods
             state, _ = plant.step(state, pattern, 0.1)
             t_ns += period_ns

@@ -123,12 +123,15 @@ class ControllerNode(GuardedNode):
         (or its estimate) may lead by one control period more than the skew: the plant
         publishes the state of t_k+1 and the /clock of t_k+1 on separate topics, and the
         state can arrive first (with a period longer than the skew it was refused, and a
-        lockstep plant then waited out its timeout: results depended on timing)."""
+        lockstep plant then waited out its timeout: results depended on timing). While a
+        goal is active the window reaches back to the last instant decided
+        (:meth:`GoalSupervisor.behind_window_ns`)."""
         speed = self.description.speed_factor if self.description is not None else 0.0
         skew_ns = round(self.cfg["max_stamp_skew_s"] * NS) \
             + wall_to_sim_ns(self.cfg["max_latency_s"], speed)
-        return (self.get_clock().now().nanoseconds, skew_ns + self.supervisor.period_ns,
-                skew_ns)
+        now_ns = self.get_clock().now().nanoseconds
+        return (now_ns, skew_ns + self.supervisor.period_ns,
+                self.supervisor.behind_window_ns(now_ns, skew_ns))
 
     def _refuse(self, exc: Refused, what: str) -> None:
         self.get_logger().warn(self.supervisor.refuse(exc, what, self.wall_ns()),
@@ -166,7 +169,7 @@ class ControllerNode(GuardedNode):
         compared = [n for n in MODEL_PARAMETER_NAMES if n in _overridden(self) or not use_plant]
         for line in self.supervisor.on_plant_description(
                 msg.plant_run_id, msg.control_period_s, plant_params, self._configured,
-                compared, use_plant):
+                compared, use_plant, msg.max_schedule_s):
             self.get_logger().error(line)
         self.publish_diagnostics()
 

@@ -35,7 +35,8 @@ NODE_PARAMETERS = (
      "(its stamp, or a schedule's last) + this, s (0: no limit).", (0.0, 1e6)),
     ("max_schedule_s", 1000.0, "The longest schedule commanded: a law that knows how long "
      "its decision stands (the paper's open-loop profiles) commands it until then, at most "
-     "this (and at most the plant's max_schedule_s), and the plant steps through it "
+     "this (and at most the max_schedule_s the plant announces on sail_description: none "
+     "announced, every period), and the plant steps through it "
      "without a rendezvous; 0 or one control period: every period, s.", (0.0, 1e6)),
     ("feedback_every", 10, "Publish action feedback every this many states (each period's, "
      "or inside a schedule the plant's telemetry states).", (1, 1000000)),

@@ -20,8 +20,10 @@ One goal's life
    feedback every ``feedback_every`` periods. A state of an instant already answered
    (a waiting lockstep plant re-publishing it) gets the last command again. A law that
    knows how long its decision stands (``horizon_s``) is commanded a schedule of
-   that many periods (at most ``max_schedule_s``): the plant steps through it without
-   waiting, and the states inside it are telemetry, not decided on.
+   that many periods (at most ``max_schedule_s``, and at most the plant's, announced
+   on its ``sail_description``: none announced, every period): the plant steps through
+   it without waiting, and the states inside it are telemetry, not decided on; each
+   gets the schedule's command again (for a plant that lost it).
    With ``use_estimate``, a state is paired with the newest estimate stamped within
    ``estimate_tolerance_s`` of it (:class:`~sail_controller.core.estimate.EstimateBuffer`),
    and waits for one if none has come.
@@ -143,6 +145,7 @@ class GoalSupervisor:
         self._waiting_state = None           # (stamp ns, observation, since wall ns)
         self._processed_ns = -1              # the last instant a command was sent for
         self._scheduled_to_ns = -1           # the end of the last command's schedule
+        self.plant_max_schedule_s = 0.0      # the plant's longest schedule (none announced)
         self.plant_session: Optional[str] = None     # the plant's announced run id
         self.announcement = Announcement()           # the plant's, on sail_description
         self.continuity = AttitudeContinuity()       # states believed move as rates allow
@@ -220,13 +223,15 @@ class GoalSupervisor:
 
     def on_plant_description(self, run_id: str, control_period_s: float,
                              plant_params: SailParameters, configured: SailParameters,
-                             compared, use_plant: bool) -> list:
+                             compared, use_plant: bool, max_schedule_s: float = 0.0) -> list:
         """The plant's (believed) ``sail_description``: its run, control period and sail
         ``plant_params``, planned with if ``use_plant`` (the node's ``model_source:
         plant``); the parameters named in ``compared`` are compared with the controller's
         ``configured`` ones. A period or a model that differs is an ERROR condition while
-        it lasts; returns its lines to log."""
+        it lasts; returns its lines to log. No schedule commanded is longer than the
+        plant's ``max_schedule_s`` (0, as before any description: every period)."""
         self.on_plant_session(run_id)
+        self.plant_max_schedule_s = max_schedule_s
         conditions = self.conditions
         conditions.pop("control_period", None)
         if control_period_s != self.settings.control_period_s:
@@ -409,6 +414,16 @@ class GoalSupervisor:
         self._finish_ready(wall_ns, out)
         return out
 
+    def behind_window_ns(self, now_ns: int, skew_ns: int) -> int:
+        """How far behind simulated time ``now_ns`` an input's stamp may lie: the skew,
+        and while a goal is active back to the last instant decided. Inside a schedule
+        the plant's /clock runs ahead of the telemetry states still queued for this node
+        (a fresh-clone CI refused one stamped 620 s at 622.5 s, 2 s skew); a state
+        before that instant is :meth:`on_state`'s to refuse."""
+        if self._active is None or self._processed_ns < 0:
+            return skew_ns
+        return max(skew_ns, now_ns - self._processed_ns)
+
     def state_handled(self, wall_ns: int) -> None:
         """A state's handling ended at ``wall_ns`` (planning: seconds, not the plant's)."""
         self._last_state_wall_ns = max(self._last_state_wall_ns or wall_ns, wall_ns)
@@ -452,7 +467,12 @@ class GoalSupervisor:
             # Inside the schedule last commanded: the plant steps on without waiting and
             # this state is telemetry; the law decides again at the schedule's end. It
             # counts for the feedback (a law with a horizon decides the same inside it,
-            # so asking it gives the remaining error now).
+            # so asking it gives the remaining error now). The schedule's command is sent
+            # again: if it was lost (or came after the plant's lockstep timeout), the
+            # plant's hold policy is stepping its periods, and takes it for the rest of
+            # them (a plant that has it counts the copy as repeated).
+            if self._last_command is not None and self._last_command.next_ns:
+                out.commands.append(self._last_command)
             g.last_obs = obs
             g.periods += 1
             if g.periods % self.settings.feedback_every == 0:
@@ -505,7 +525,8 @@ class GoalSupervisor:
                                stamp_ns, wall_ns, out)
         else:
             periods = schedule_periods(g.law, obs, decision, self.period_ns,
-                                       self.settings.max_schedule_s,
+                                       min(self.settings.max_schedule_s,
+                                           self.plant_max_schedule_s),
                                        stamp_ns - g.start_ns, round(allowance_s * NS))
             self._scheduled_to_ns = stamp_ns + periods * self.period_ns
             self._command(Command(decision.pattern, stamp_ns, next_ns=self._scheduled_to_ns

@@ -83,7 +83,7 @@ class HostedSail:
         self.pub_description.publish(cv.description_msg(
             params, self.plant.name, self.plant.has_flywheel, cfg["mode"],
             cfg["control_period_s"], cfg["speed_factor"] if cfg["mode"] == "realtime" else 0.0,
-            self.run_id))
+            self.run_id, cfg["max_schedule_s"]))
         self.sub_cmd = node.create_subscription(ReflectivityCommand, topic("reflectivity_cmd"),
                                                 self.on_command, qos.RELIABLE)
 
@@ -112,8 +112,11 @@ class HostedSail:
             self.commands_repeated += 1
             return
         try:
+            ahead_ns, behind_ns = self.arbiter.stamp_window_ns()
+            behind_ns = max(behind_ns, self.arbiter.late_schedule_behind_ns(
+                cv.stamp_ns(msg.header.stamp), cv.stamp_ns(msg.next_command_at), node.time_ns))
             pattern, stamp, until, next_ns = validation.reflectivity_command(
-                msg, node.time_ns, *self.arbiter.stamp_window_ns())
+                msg, node.time_ns, ahead_ns, behind_ns)
             accepted = self.arbiter.command(pattern, stamp, until, msg.source,
                                             self._command_publishers, next_ns)
         except Refused as exc:

@@ -90,7 +90,8 @@ NODE_PARAMETERS = (
      "or reflectivity_high (a commanded level below their midpoint is switched).",
      FILM_LEVELS),
     ("max_schedule_s", 1000.0, "The longest schedule a command may set (its "
-     "next_command_at after its stamp), simulated s.", (1e-3, 1e6)),
+     "next_command_at after its stamp), simulated s; announced on sail_description "
+     "(controllers command no longer ones; 0: every period).", (0.0, 1e6)),
     ("schedule_state_period_s", 10.0, "Inside a schedule the state (and /clock, the film "
      "shape, the IMU, /diagnostics at their own rates) goes out every this many simulated "
      "seconds, and at the schedule's end; without one, every period, s.", (1e-3, 1e6)),
@@ -122,8 +123,9 @@ SLICE_PERIODS = 2000
 SAIL_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
 
 SETTABLE = ("command_timeout_s", "command_max_age_s", "diagnostics_every", "film_shape_every",
-            "refusal_warn_s", "max_latency_s", "max_schedule_s", "schedule_state_period_s")
-"""Thresholds settable while the node runs; the model, its sail and the mode are not."""
+            "refusal_warn_s", "max_latency_s", "schedule_state_period_s")
+"""Thresholds settable while the node runs; the model, its sail and the mode are not, nor
+``max_schedule_s`` (announced once, on the latched sail_description)."""
 
 
 class PlantNode(GuardedNode):

@@ -17,7 +17,10 @@ A command may be a schedule (``next_ns``, the message's ``next_command_at``): it
 pattern holds from its stamp until ``next_ns``, a whole number of control periods and
 at most ``max_schedule_ns`` later. A lockstep plant steps through the periods it covers
 (:meth:`CommandArbiter.covers`) without waiting, and waits at its end for the next
-command; the watchdog counts its silence from the schedule's last period.
+command; the watchdog counts its silence from the schedule's last period. A schedule
+that starts where the last command's periods end but came late (lost once and sent
+again, or slower than ``lockstep_timeout_s``: the hold policy stepped its first periods)
+is taken for the rest of its periods (:meth:`CommandArbiter.late_schedule_behind_ns`).
 
 Each mode has its stamp window (:meth:`CommandArbiter.stamp_window_ns`): lockstep
 accepts only the current period's stamp, realtime up to one period ahead and
@@ -195,6 +198,16 @@ class CommandArbiter:
             return (self.control_period_ns + self.latency_ns,
                     self.command_max_age_ns + self.latency_ns)
         return 0, 0                           # lockstep: only the current period's command
+
+    def late_schedule_behind_ns(self, stamp_ns: int, next_ns: int, now_ns: int) -> int:
+        """lockstep: how far behind ``now_ns`` the stamp of a late schedule may lie (0
+        for any other command): one that starts where the last command's periods end
+        (:attr:`covered_to_ns`, the instant the plant waited for) and still covers the
+        period starting now. Its periods before now were held by the hold policy."""
+        if self.mode == "lockstep" and self.commanded and not self.idle \
+                and stamp_ns == self.covered_to_ns and stamp_ns < now_ns < next_ns:
+            return now_ns - stamp_ns
+        return 0
 
     def refuse(self, exc: Refused, wall_ns: int = 0) -> str:
         """Count a refused command (at wall time ``wall_ns``); return the line to log."""
