@@ -11,6 +11,7 @@ import math
 
 import pytest
 
+from sail_controller.supervision.announcement import READING_TICKS
 from sail_controller.supervision.power_monitor import (
     HELD_PERIODS,
     RESYNC_PERIODS,
@@ -472,6 +473,34 @@ def test_an_announcement_beside_a_writer_not_yet_named_is_read_again_once_it_is_
     assert monitor.reread_due
     monitor.announcement.reread()
     assert monitor.on_description("run-b", 0.1, FILM_M2, []) == []
+    assert dict(monitor.key_values())["plant_announced"] == "run-b"
+
+
+def test_a_forged_announcement_read_again_beside_the_plants_is_not_believed():
+    """A fresh-clone CI under load (test_hostile_bounds' forged description): the forged
+    run 'f00dfeed' was refused while its writer was on the topic, the topic was read again
+    once discovery showed one writer, and the new subscription, still matched to the
+    forger's departing endpoint, delivered the plant's sample and then the forger's. With
+    one writer counted, the forged run was believed, and the plant's next goal ended
+    NO_ENERGY. An announcement that differs from one already read in that reading is
+    refused too, and the topic read again: then the plant's alone is believed; a later
+    one (a restarted plant's, a reading over) is judged alone, as before any contest."""
+    monitor = announced(PowerMonitor(W_S, 10000.0))
+    writers = ["/forger", "/sail/plant"]
+    with pytest.raises(Refused):
+        monitor.on_description("f00dfeed", 0.1, FILM_M2, writers)
+    assert monitor.reread_due                              # the forger left discovery
+    monitor.announcement.reread()
+    assert monitor.on_description("run-a", 0.1, FILM_M2, []) == []
+    with pytest.raises(Refused) as refused:
+        monitor.on_description("f00dfeed", 0.1, FILM_M2, [])
+    assert refused.value.reason == "unannounced" and "one reading" in str(refused.value)
+    assert dict(monitor.key_values())["plant_announced"] == "run-a"
+    assert monitor.reread_due
+    monitor.announcement.reread()
+    assert monitor.on_description("run-a", 0.1, FILM_M2, []) == []
+    assert [monitor.reread_due for _ in range(READING_TICKS)] == [False] * READING_TICKS
+    assert monitor.on_description("run-b", 0.1, FILM_M2, []) == []       # the reading is over
     assert dict(monitor.key_values())["plant_announced"] == "run-b"
 
 

@@ -157,7 +157,7 @@ class ControllerNode(GuardedNode):
             plant_params = cv.description_parameters(msg)
             self.supervisor.announcement.check(
                 f"plant run {msg.plant_run_id!r}", msg != self.description,
-                self._description_contest())
+                self._description_contest(), msg)
         except Refused as exc:
             self._refuse(exc, "sail description")
             return

@@ -7,11 +7,22 @@ film), so an announcement that would change what is believed is refused while th
 has more than one writer. The owner does not announce again, so one refused during a
 contest is read again (the node subscribes anew to the latched topic, whose one writer
 left is the owner) once the contest is over: :attr:`Announcement.reread_due`.
+
+The new subscription can still be matched to the departed writer's endpoint (discovery
+drops it later than the writer's node leaves its list), and deliver its sample beside
+the owner's: in one such reading, an announcement that differs from one already read is
+refused as well, and the topic is read again a second later (a fresh-clone CI under load:
+the power monitor believed a forger's run 'f00dfeed' read just after the plant's, and
+booked nothing of the plant's next goal).
 """
 
 from __future__ import annotations
 
 from sail_core.refusals import Refused
+
+READING_TICKS = 3
+"""Askings of :meth:`Announcement.reread_due` (wall seconds) a reading since a re-read
+lasts: the samples a new subscription gets come within the first."""
 
 
 class Announcement:
@@ -19,29 +30,54 @@ class Announcement:
 
     def __init__(self):
         self.refused = False          # one was refused during a contest not yet read again
+        self._reading = None          # since a re-read: the announcements read (None: none)
+        self._ticks = 0               # reread_due asked since the re-read
 
-    def check(self, what: str, changes: bool, contested: str) -> None:
+    def check(self, what: str, changes: bool, contested: str, content=None) -> None:
         """The announcement ``what`` came (e.g. "plant run 'abc'"); ``changes``: it would
-        change what is believed; ``contested``: why the topic cannot be trusted now, or "".
+        change what is believed; ``contested``: why the topic cannot be trusted now, or "";
+        ``content``: the announcement, compared with the others read since a re-read.
 
         Raises
         ------
         Refused
-            ``unannounced``, for one that ``changes`` while ``contested``.
+            ``unannounced``, for one that ``changes`` while ``contested``, or that
+            ``changes`` and differs from another read since the topic was read again
+            (two writers' samples: the one gone still delivered).
         """
         if changes and contested:
             self.refused = True
             raise Refused("unannounced", (
                 f"{what} announced while {contested}: not believed until "
                 "one writer is left"))
+        reading = self._reading
+        if reading is None or content is None:
+            return
+        if not any(c == content for c in reading):
+            reading.append(content)
+        if changes and len(reading) > 1:
+            self.refused = True
+            raise Refused("unannounced", (
+                f"{what} read after another announcement in one reading of the topic "
+                "since its contest ended (two writers' samples, one writer gone): read "
+                "again"))
 
     def reread_due(self, contested: str) -> bool:
-        """One was refused during a contest that is now over (``contested`` is "")."""
+        """One was refused during a contest that is now over (``contested`` is ""). Asked
+        once a wall second (the nodes' timer): a reading since a re-read ends at the
+        :data:`READING_TICKS`-th asking after it (a later announcement, a restarted
+        plant's, is then judged alone)."""
+        if self._reading is not None:
+            self._ticks += 1
+            if self._ticks >= READING_TICKS:
+                self._reading = None
         return self.refused and not contested
 
     def reread(self) -> None:
-        """The node subscribed to the latched topic again: its sample comes anew."""
+        """The node subscribed to the latched topic again: its sample comes anew (and
+        any other that subscription delivers: see :meth:`check`)."""
         self.refused = False
+        self._reading, self._ticks = [], 0
 
 
 def writers_contest(topic: str, writers) -> str:

@@ -161,7 +161,7 @@ class PowerMonitor:
         # Why not believed: the announcement's own topic in doubt, else the books'.
         contested = writers_contest("sail_description", writers) or self.contested
         self.announcement.check(f"plant run {run_id!r}", run_id not in self.sessions,
-                                contested)
+                                contested, (run_id, control_period_s, film_area_m2))
         if run_id not in self.sessions:
             self.sessions[run_id] = PlantSession(run_id, round(control_period_s * NS_PER_S),
                                                  film_area_m2)

@@ -61,6 +61,7 @@ class HostedSail:
                                              # source, start ns, periods, sum of areas]
         self.set_timing(cfg)
         self.rng = np.random.default_rng(cfg["imu_seed"])
+        self.noisy = cfg["imu_orientation_stddev_rad"] > 0.0 or cfg["imu_rate_stddev_rad_s"] > 0.0
         self.film = self.plant.film_shape(self.state, self.arbiter.pattern)  # (cause, shape)
         self.ready = False                   # lockstep: this period's command has come
         self.commands_repeated = 0           # lockstep: re-sent commands of stepped periods
@@ -241,8 +242,7 @@ class HostedSail:
         """The state (film shape, IMU) at ``time_ns``; with ``publish`` False (a period
         inside a schedule, between telemetry instants) nothing is sent, but the IMU's
         noise of the period is drawn all the same."""
-        cfg = self.cfg
-        noisy = cfg["imu_orientation_stddev_rad"] > 0.0 or cfg["imu_rate_stddev_rad_s"] > 0.0
+        cfg, noisy = self.cfg, self.noisy
         if not publish:
             if noisy:
                 cv.imu_noise(cfg["imu_orientation_stddev_rad"], cfg["imu_rate_stddev_rad_s"],

@@ -137,6 +137,7 @@ class PlantNode(GuardedNode):
         params = declare_sail_parameters(self)
         self.cfg = cfg
         self.period_ns = round(cfg["control_period_s"] * NS_PER_S)
+        self.state_period_ns = round(cfg["schedule_state_period_s"] * NS_PER_S)
         self.time_ns = 0
         self._clock_ns = None                # the instant last published on /clock
         steady = self.steady
@@ -185,6 +186,7 @@ class PlantNode(GuardedNode):
     def _on_set(self, changed: dict) -> None:
         """Settable parameters changed at run time (already checked)."""
         self.cfg.update(changed)
+        self.state_period_ns = round(self.cfg["schedule_state_period_s"] * NS_PER_S)
         for sail in self.sails:
             sail.cfg.update(changed)
             sail.set_timing(sail.cfg)
@@ -235,7 +237,7 @@ class PlantNode(GuardedNode):
         more = self.cfg["mode"] == "lockstep" and self._continues()
         # Inside a schedule the telemetry goes out at its own instants, and the books
         # as intervals; at a rendezvous (or without schedules) everything, every period.
-        state_ns = round(self.cfg["schedule_state_period_s"] * NS_PER_S)
+        state_ns = self.state_period_ns
         telemetry = not more or self.time_ns // state_ns != start_ns // state_ns
         if telemetry:
             self.clock_now()
