@@ -84,9 +84,20 @@ W_S = 7.0                        # the paper's switching_power_w_m2, W/m^2
 
 
 def profile_turn(tmp_path, **plant):
+    """The profile's turn, the controller to be started apart (the plant's hold policy
+    steps a period whose command is more than lockstep_timeout_s late: a fresh-clone CI
+    had one at 0.05 s; the tests count them)."""
     return FaultGraph(scenario(goal=PROFILE, parameters={"sector_angle_rad": "pi"},
-                               plant={"lockstep_timeout_s": 0.05, **plant}), tmp_path,
-                      nodes=("plant", "power_monitor"))
+                               plant=plant), tmp_path, nodes=("plant", "power_monitor"))
+
+
+def held_periods(fg) -> int:
+    """Periods the plant's hold policy stepped (a command later than its timeout)."""
+    return int(fg.value("sail/plant", "periods_by_hold_policy") or 0)
+
+
+PERIOD_J = W_S * math.pi * SailParameters().film_radius_m ** 2 * 0.5
+"""The most one period's pattern changes the books: the whole film switched, J."""
 
 
 def schedules_of(seen):
@@ -111,29 +122,34 @@ def test_the_controller_commands_no_schedule_longer_than_the_plant_announces(tmp
     each refused (out_of_range) and the turn ended without its books."""
     with profile_turn(tmp_path / "long") as fg:
         long_result, long_j, long_seen = fly(fg)
+        held = held_periods(fg)
     with profile_turn(tmp_path / "short", max_schedule_s=20.0) as fg:
         result, booked_j, seen = fly(fg)
         refused = fg.value("sail/plant", "refused_total")
+        held += held_periods(fg)
     assert result.error_code == Reorient.Result.NONE, result.error_msg
     assert max(n - s for s, n in schedules_of(long_seen)) > 20 * 10**9    # the long ones
     assert all(n - s <= 20 * 10**9 for s, n in schedules_of(seen)), schedules_of(seen)
     assert refused in (None, "0")
     assert result.turn_time_s == long_result.turn_time_s
-    assert booked_j == pytest.approx(long_j, rel=1e-9)
-    assert result.final_error_rad == pytest.approx(long_result.final_error_rad, abs=1e-9)
+    # Equal to 1e-9, but for a period a slow command left to the hold policy (none on a
+    # quiet machine).
+    assert booked_j == pytest.approx(long_j, rel=1e-9, abs=held * PERIOD_J)
+    if not held:
+        assert result.final_error_rad == pytest.approx(long_result.final_error_rad, abs=1e-9)
 
 
 def test_a_schedule_lost_once_is_sent_again_and_the_turn_is_the_clean_ones(tmp_path):
     """The relay drops the controller's second schedule once (the first is sent again
     at each state inside it: those copies pass). The plant waits for it
-    (0.05 s), its hold policy (hold_last) steps the schedule's first period with the
-    previous pattern, and the controller sends the schedule again on that period's
-    state; the plant takes it for the rest of its periods. So the turn is the clean
-    one's but for one period: the same turn time, the books within the energy of one
-    period (W_S x the film's area x 0.5 s), the final error within 1e-3 rad. Before, the
-    lost schedule was never sent again: the watchdog held the safe pattern to its end."""
-    with profile_turn(tmp_path / "clean") as fg:
-        clean, clean_j, _ = fly(fg)
+    (lockstep_timeout_s 1 s), its hold policy (hold_last) steps the schedule's first
+    period with the previous pattern, and the controller sends the schedule again on
+    that period's state; the plant takes it for the rest of its periods. So the turn is
+    the clean one's but for the periods the hold policy stepped (one, unless a command
+    was a second late under load): the same turn time (the profile's switch times are
+    its plan's), the books within the energy of those periods (each at most W_S x the
+    film's area x 0.5 s), the final error within 1e-3 rad. Before, the lost schedule was
+    never sent again: the watchdog held the safe pattern to its end."""
     dropped = []
 
     def passes(msg, k):
@@ -144,14 +160,16 @@ def test_a_schedule_lost_once_is_sent_again_and_the_turn_is_the_clean_ones(tmp_p
         passes.seen.append(msg)
         return True
     passes.seen = []
-    with profile_turn(tmp_path / "lossy") as fg:
+    with profile_turn(tmp_path / "clean") as fg:
+        clean, clean_j, _ = fly(fg)
+        held = held_periods(fg)
+    with profile_turn(tmp_path / "lossy", lockstep_timeout_s=1.0) as fg:
         result, booked_j, seen = fly(fg, passes)
-        held = int(fg.value("sail/plant", "periods_by_hold_policy") or 0)
+        lossy_held = held_periods(fg)
         watchdog = fg.value("sail/plant", "watchdog")
     assert dropped, "no schedule was dropped"
     assert result.error_code == Reorient.Result.NONE, result.error_msg
-    assert held >= 1 and watchdog == "ok"
+    assert lossy_held >= 1 and watchdog == "ok"
     assert result.turn_time_s == clean.turn_time_s
-    area_m2 = math.pi * SailParameters().film_radius_m ** 2
-    assert abs(booked_j - clean_j) <= W_S * area_m2 * 0.5
+    assert abs(booked_j - clean_j) <= (lossy_held + held) * PERIOD_J
     assert result.final_error_rad == pytest.approx(clean.final_error_rad, abs=1e-3)

@@ -41,11 +41,16 @@ def contesting_writers(node: Node, subscription) -> list:
         return []
     # Several writers of one name (a restarted owner's lingering endpoint, or one that
     # takes the owner's name) would make every call ask discovery: its answer is kept
-    # while the count stays and for at most NAMES_KEPT_S.
+    # while the count stays and for at most NAMES_KEPT_S; one that did not name every
+    # matched writer, for at most UNNAMED_KEPT_S (a second writer is told as soon as
+    # discovery names it).
     now = time.monotonic()
     kept = _names_kept.get(id(subscription))
-    if kept is None or kept[0] != count or now - kept[1] > NAMES_KEPT_S:
-        kept = (count, now, sorted(set(named_writers(node, subscription.topic_name))))
+    if kept is None or kept[0] != count or now - kept[1] > kept[3]:
+        listed = publisher_names(node, subscription.topic_name)
+        named = [name for name in listed if UNNAMED not in name]
+        kept = (count, now, sorted(set(named)),
+                NAMES_KEPT_S if len(named) >= count else UNNAMED_KEPT_S)
         _names_kept[id(subscription)] = kept
     names = kept[2]
     return names if len(names) > 1 else []
@@ -78,4 +83,9 @@ def doubtful_writers(node: Node, subscription) -> list:
 
 NAMES_KEPT_S = 1.0
 """Wall seconds the names of a topic's writers are kept while their count stays."""
+UNNAMED_KEPT_S = 0.02
+"""Wall seconds they are kept while discovery has not named every matched writer: kept
+for NAMES_KEPT_S, a forger's writer matched before its node was named went unseen for a
+second, and a lockstep closed-loop turn ran on to its end NONE under the forger's states
+(test/integration/test_forged_writers.py in a fresh-clone CI: 500 periods a second)."""
 _names_kept: dict = {}

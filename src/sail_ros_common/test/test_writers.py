@@ -43,3 +43,28 @@ def test_one_owner_is_one_writer_for_doubtful_writers_too():
     plant = ("/", "plant")
     assert doubtful_writers(Discovery(plant, plant), subscription(2)) == []
     assert doubtful_writers(None, subscription(1)) == []
+
+
+def test_a_second_writer_is_told_as_soon_as_discovery_names_it(monkeypatch):
+    """contesting_writers kept an answer for a second while the count of matched writers
+    stayed. A forger matched before discovery named its node was then unseen for that
+    second: at 500 lockstep periods a wall second, a closed-loop turn ran to its end NONE
+    under the forged states (test_forged_writers.py, a fresh-clone CI). An answer that
+    names fewer writers than are matched is kept UNNAMED_KEPT_S only; a complete one
+    NAMES_KEPT_S, as before (the hot path asks discovery once a second)."""
+    import sail_ros_common.writers as writers
+
+    now = [100.0]
+    monkeypatch.setattr(writers.time, "monotonic", lambda: now[0])
+    plant, forger = ("/", "plant"), ("/", "forger")
+    discovery, sub = Discovery(plant), subscription(2, "/sail_state")
+    assert contesting_writers(discovery, sub) == []         # the forger matched, not named
+    discovery.listed.append(forger)
+    now[0] += writers.UNNAMED_KEPT_S / 2
+    assert contesting_writers(discovery, sub) == []         # kept a moment
+    now[0] += writers.UNNAMED_KEPT_S
+    assert contesting_writers(discovery, sub) == ["/forger", "/plant"]
+    # Complete answers are kept the second, whatever discovery says meanwhile.
+    discovery.listed.remove(forger)
+    now[0] += writers.NAMES_KEPT_S / 2
+    assert contesting_writers(discovery, sub) == ["/forger", "/plant"]
