@@ -1,6 +1,8 @@
 """The table of docs/control.md: each closed-loop strategy flown on a plant core
 (:mod:`.closed_loop`) beside the optimal reference shot on the same plant
-(:mod:`sail_dynamics.core.optimal`).
+(:mod:`sail_dynamics.core.optimal`): where the reference stops on the target, and where
+it arrives within the law's tolerances (:data:`TOLERANCES`), which is what the law is
+compared with.
 
 Run as ``python -m sail_tools.control_table [--quick]``; prints a Markdown table.
 """
@@ -32,6 +34,8 @@ period after every switch and the shooting has no bracket."""
 ALLOWANCE_FACTOR = 1.5
 """MINIMUM_ENERGY rows: the allowance is this times the minimum time."""
 CONTROL_PERIOD_S = 1.0
+TOLERANCES = (1e-3, 1e-5)
+"""The laws' arrive and stop tolerances (rad, rad/s): fly_goal's defaults."""
 
 
 def turn_target_axis(plant, turn_rad: float):
@@ -55,7 +59,8 @@ def rows(cases=CASES, with_energy: bool = True):
             if gyroscopic:
                 ref, kind = optimal.precession_turn(plant, target, sector), "precession"
             else:
-                ref, kind = optimal.minimum_time_turn(plant, target, sector), "bang-bang"
+                ref, kind = optimal.minimum_time_turn(plant, target, sector,
+                                                      tolerances=TOLERANCES), "bang-bang"
             goal = goals.Goal(Target.TURN_ANGLE, Strategy.MINIMUM_TIME,
                               target_turn_angle_rad=turn, sector_angle_rad=sector)
             yield _row(model, flywheel, turn, "MINIMUM_TIME", kind, ref,
@@ -78,29 +83,39 @@ def _least_energy(plant, target, sector, allowance_s):
     takes minutes a turn on the 3-D film."""
     plan = sectors.turn_model(plant.params, starting_observation(plant), target,
                               sector).within_time(allowance_s)
-    return optimal.coast_turn(plant, target, sector, float(plan.accelerate_s))
+    return optimal.coast_turn(plant, target, sector, float(plan.accelerate_s),
+                              tolerances=TOLERANCES)
 
 
 def _row(model, flywheel, turn, strategy, kind, ref, law):
     return {"model": model, "flywheel": flywheel, "turn_rad": turn, "strategy": strategy,
             "reference": kind, "ref_time_s": ref.time_s, "ref_energy_j": ref.energy_j,
+            "arrival_s": ref.arrival_s, "arrival_energy_j": ref.arrival_energy_j,
             "law_time_s": law.time_s, "law_energy_j": law.energy_j, "done": law.done,
             "final_error_rad": law.final_error_rad, "final_rate_rad_s": law.final_rate_rad_s}
 
 
 def markdown(table) -> str:
-    lines = ["| model | flywheel | turn, rad | strategy | reference | ref. time, s | "
-             "ref. energy, MJ | law time, s | law energy, MJ | time vs ref. | "
-             "energy vs ref. | final error, rad | final rate, rad/s |",
-             "|" + "---|" * 13]
+    """The rows as docs/control.md's table: the law against the reference's arrival
+    within the tolerances (its stop on the target where it has none: precession)."""
+    lines = ["| model | flywheel | turn, rad | strategy | reference | ref. stop, s | "
+             "ref. stop, MJ | ref. arrival, s | ref. arrival, MJ | law time, s | "
+             "law energy, MJ | time vs arrival | energy vs arrival | final error, rad | "
+             "final rate, rad/s |",
+             "|" + "---|" * 15]
     for r in table:
+        arrived = not math.isnan(r["arrival_s"])
+        time_s = r["arrival_s"] if arrived else r["ref_time_s"]
+        energy_j = r["arrival_energy_j"] if arrived else r["ref_energy_j"]
         lines.append(
             f"| {r['model']} | {'yes' if r['flywheel'] else 'no'} | {r['turn_rad']:g} | "
             f"{r['strategy']} | {r['reference']} | {r['ref_time_s']:.0f} | "
-            f"{r['ref_energy_j'] / 1e6:.3f} | {r['law_time_s']:.0f} | "
-            f"{r['law_energy_j'] / 1e6:.3f} | "
-            f"{100.0 * (r['law_time_s'] / r['ref_time_s'] - 1.0):+.1f} % | "
-            f"{100.0 * (r['law_energy_j'] / r['ref_energy_j'] - 1.0):+.1f} % | "
+            f"{r['ref_energy_j'] / 1e6:.3f} | "
+            + (f"{r['arrival_s']:.0f} | {r['arrival_energy_j'] / 1e6:.3f} | " if arrived
+               else "- | - | ")
+            + f"{r['law_time_s']:.0f} | {r['law_energy_j'] / 1e6:.3f} | "
+            f"{100.0 * (r['law_time_s'] / time_s - 1.0):+.1f} % | "
+            f"{100.0 * (r['law_energy_j'] / energy_j - 1.0):+.1f} % | "
             f"{r['final_error_rad']:.1e} | {r['final_rate_rad_s']:.1e} |")
     return "\n".join(lines)
 

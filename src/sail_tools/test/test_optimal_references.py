@@ -93,6 +93,44 @@ def test_closed_loop_minimum_time_is_within_3_percent_of_the_reference():
     assert got.energy_j == pytest.approx(ref.energy_j, rel=LAW_VS_OPTIMUM_REL)
 
 
+def test_the_arrival_within_tolerances_is_the_brakes_last_stretch_short_of_the_stop():
+    """A closed loop ends within its tolerances (1e-3 rad, 1e-5 rad/s); the reference
+    brakes on to rest on the target, the last stretch at the target's own torque, the
+    weakest of the turn: it slows by gain cos^n(theta_target) (the closed-form profile's
+    gain and exponent), so the rate falls from the tolerance to zero in tol / that, the
+    full sector switched all the while (its switching power, eq 21). Reference: those
+    closed forms, within 2 % (the reference re-aims its sector every 10 s)."""
+    plant, obs, target = _start_and_target("paper", False, 1.2)
+    tol_rad, tol_rad_s = 1e-3, 1e-5
+    ref = optimal.minimum_time_turn(plant, target, math.pi, tolerances=(tol_rad, tol_rad_s))
+    model = sectors.turn_model(PARAMS, obs, target, math.pi)
+    cos_target = float(np.dot(target, obs.sun_direction_inertial))
+    braking_rad_s2 = float(model.gain_rad_s2) * cos_target ** model.end.exponent
+    last_s = tol_rad_s / braking_rad_s2
+    assert last_s > 50.0                    # the stretch is worth having: ~3 % of the turn
+    assert ref.time_s - ref.arrival_s == pytest.approx(last_s, rel=0.02)
+    power_w = sectors.sector_switching_power_w(PARAMS, math.pi)
+    assert ref.energy_j - ref.arrival_energy_j == pytest.approx(power_w * last_s, rel=0.02)
+    # Without tolerances there is no arrival.
+    assert math.isnan(optimal.minimum_time_turn(plant, target, math.pi).arrival_s)
+
+
+@pytest.mark.parametrize("turn_rad", [0.1, 1.2])
+def test_closed_loop_is_within_3_percent_of_the_references_arrival_in_time_and_energy(
+        turn_rad):
+    """docs/control.md's worst rows: at 1.2 rad the law was 2.2 % faster and 4.7 %
+    cheaper than the reference's stop, which brakes on where the law has arrived. Against
+    the reference's arrival within the law's tolerances, both within the issue's 3 %."""
+    plant, obs, target = _start_and_target("paper", False, turn_rad)
+    ref = optimal.minimum_time_turn(plant, target, math.pi, tolerances=(1e-3, 1e-5))
+    goal = goals.Goal(Target.TURN_ANGLE, Strategy.MINIMUM_TIME, target_turn_angle_rad=turn_rad,
+                      sector_angle_rad=math.pi)
+    got = fly_goal(plant, goal, 1.0)
+    assert got.done and got.final_error_rad <= 1e-3 and got.final_rate_rad_s <= 1e-5
+    assert got.time_s == pytest.approx(ref.arrival_s, rel=LAW_VS_OPTIMUM_REL)
+    assert got.energy_j == pytest.approx(ref.arrival_energy_j, rel=LAW_VS_OPTIMUM_REL)
+
+
 def test_demo_minimum_time_reference_on_the_3d_model_matches_the_profile():
     """The demo's turn (3-D model, flywheel, 1 rad, lambda = pi): the reference shot on
     the panelled 3-D film against the flat film's cos^2 profile."""

@@ -23,6 +23,14 @@ with the switch instants found by shooting, not quantised to the period:
 
 Energy is what the plant books: eq (21) ``w_s`` times the switched area it reports
 (:attr:`.plant.Step.switched_area_m2`) times the time.
+
+Given ``tolerances`` (an error in rad and a rate in rad/s, a closed loop's "arrived and
+stopped"), a reference also says when it arrives (:attr:`ReferenceTurn.arrival_s`): the
+first instant from which its axis stays within both of the target until it stops, and
+the energy booked by then. A closed loop that ends within those tolerances is compared
+with that: the reference's last stretch, braking the rate from the tolerance to zero
+where the torque is weakest (cos^2 or cos^3 of the target's sun angle), is time and
+energy no such loop spends.
 """
 
 from __future__ import annotations
@@ -59,6 +67,9 @@ class ReferenceTurn:
     energy_j : eq (21) energy booked over the turn.
     final_error_rad : angle from the target where the profile stops (the shooting's
         residual; ~0).
+    arrival_s, arrival_energy_j : with tolerances, the first instant from which the
+        axis stays within them of the target until the stop, and the energy booked by
+        then (interpolated within the reference's period); nan without.
     """
 
     sector_angle_rad: float
@@ -67,6 +78,8 @@ class ReferenceTurn:
     brake_s: float
     energy_j: float
     final_error_rad: float
+    arrival_s: float = math.nan
+    arrival_energy_j: float = math.nan
 
     @property
     def time_s(self) -> float:
@@ -113,6 +126,9 @@ class _Flight:
         w_s = self.params.switching_power_w_m2
         edges = (accelerate_s, brake_from_s)
         obs = plant.observe(state, t, self.film)
+        # After the brake begins: (t s, |omega| rad/s, error rad, energy J) at each
+        # period's end and at the stop, for the arrival (:meth:`arrival`).
+        self.braking = []
         while t < MAX_TURN_S:
             end = t + self.period
             cuts = [t] + sorted({c for c in edges if t < c < end}) + [end]
@@ -127,6 +143,7 @@ class _Flight:
                     pattern = self._pattern(obs, -self.axis)
                 state, area = plant.step(state, pattern, b - a)
                 energy += w_s * area * (b - a)
+            omega0 = obs.omega_inertial_rad_s
             t = end
             obs = plant.observe(state, t, self.film)
             rate1 = float(obs.omega_inertial_rad_s @ self.axis)
@@ -135,13 +152,47 @@ class _Flight:
                 f = rate0 / (rate0 - rate1)
                 error1 = self._signed_error(obs)
                 stop = t - self.period + f * self.period
-                return stop, energy - (1.0 - f) * self.period * w_s * area, \
-                    error0 + f * (error1 - error0)
+                stop_energy = energy - (1.0 - f) * self.period * w_s * area
+                stop_error = error0 + f * (error1 - error0)
+                omega = omega0 + f * (obs.omega_inertial_rad_s - omega0)
+                self.braking.append((stop, float(np.linalg.norm(omega)), abs(stop_error),
+                                     stop_energy))
+                return stop, stop_energy, stop_error
+            if t > brake_from_s:
+                self.braking.append((t, float(np.linalg.norm(obs.omega_inertial_rad_s)),
+                                     attitude.angle_between(obs.spin_axis, self.target),
+                                     energy))
             if t > brake_from_s and rate1 <= 0.0:
                 return t, energy, self._signed_error(obs)
             if rate1 > 0.0 and self._signed_error(obs) < 0.0:
                 return t, energy, -math.inf      # past the target, still moving on
         return t, energy, -math.inf
+
+
+    def arrival(self, arrive_tol_rad: float, rate_tol_rad_s: float) -> "tuple[float, float]":
+        """After :meth:`fly`: ``(instant s, energy J)`` from which the axis stays within
+        ``arrive_tol_rad`` of the target and its rate within ``rate_tol_rad_s`` until the
+        stop, interpolated between the period ends around it (the rate falls linearly
+        under the brake); nan if the stop itself is outside them."""
+        samples = self.braking
+        inside = [rate <= rate_tol_rad_s and error <= arrive_tol_rad
+                  for _, rate, error, _ in samples]
+        if not samples or not inside[-1]:
+            return math.nan, math.nan
+        k = len(inside) - 1
+        while k > 0 and inside[k - 1]:
+            k -= 1
+        if k == 0:
+            return samples[0][0], samples[0][3]
+        (t0, r0, e0, j0), (t1, r1, e1, j1) = samples[k - 1], samples[k]
+        f = max(_crossing(r0, r1, rate_tol_rad_s), _crossing(e0, e1, arrive_tol_rad))
+        return t0 + f * (t1 - t0), j0 + f * (j1 - j0)
+
+
+def _crossing(before: float, after: float, bound: float) -> float:
+    """Where between two samples (0..1) a quantity that falls linearly from ``before``
+    to ``after`` (<= bound) reaches ``bound``; 0 if it was within already."""
+    return 0.0 if before <= bound else (before - bound) / (before - after)
 
 
 def _shoot(residual, lo: float, hi: float) -> float:
@@ -175,16 +226,19 @@ def _accelerate_guess_s(plant, sector_angle_rad: float, angle_rad: float) -> flo
     return math.sqrt(angle_rad * inertia / torque)
 
 
-def _turn(flight: _Flight, accelerate_s: float, brake_from_s: float) -> ReferenceTurn:
+def _turn(flight: _Flight, accelerate_s: float, brake_from_s: float,
+          tolerances=None) -> ReferenceTurn:
     stop, energy, error = flight.fly(accelerate_s, brake_from_s)
+    arrival = flight.arrival(*tolerances) if tolerances else (math.nan, math.nan)
     return ReferenceTurn(flight.sector, accelerate_s, brake_from_s - accelerate_s,
-                         stop - brake_from_s, energy, abs(error))
+                         stop - brake_from_s, energy, abs(error), *arrival)
 
 
 def minimum_time_turn(plant, target_axis_inertial, sector_angle_rad: float,
-                      period_s: float = PERIOD_S) -> ReferenceTurn:
+                      period_s: float = PERIOD_S, tolerances=None) -> ReferenceTurn:
     """The bang-bang turn from the plant's initial state onto ``target_axis_inertial``
-    (unit, I): the switch shot so that the sail stops on the target."""
+    (unit, I): the switch shot so that the sail stops on the target; with
+    ``tolerances`` ``(rad, rad/s)``, its arrival within them too."""
     flight = _Flight(plant, target_axis_inertial, sector_angle_rad, period_s)
     angle = attitude.angle_between(flight.plant.observe(flight.state0, 0.0, flight.film)
                                    .spin_axis, flight.target)
@@ -194,13 +248,14 @@ def minimum_time_turn(plant, target_axis_inertial, sector_angle_rad: float,
 
     hi = _late_bound(residual, _accelerate_guess_s(plant, sector_angle_rad, angle))
     switch = _shoot(residual, 0.0, hi)
-    return _turn(flight, switch, switch)
+    return _turn(flight, switch, switch, tolerances)
 
 
 def coast_turn(plant, target_axis_inertial, sector_angle_rad: float, accelerate_s: float,
-               period_s: float = PERIOD_S) -> ReferenceTurn:
+               period_s: float = PERIOD_S, tolerances=None) -> ReferenceTurn:
     """The bang-coast-bang turn that accelerates for ``accelerate_s`` (at most the
-    minimum-time switch), coasts and brakes onto the target (brake instant shot)."""
+    minimum-time switch), coasts and brakes onto the target (brake instant shot); with
+    ``tolerances`` ``(rad, rad/s)``, its arrival within them too."""
     flight = _Flight(plant, target_axis_inertial, sector_angle_rad, period_s)
 
     def residual(brake_s: float) -> float:
@@ -210,7 +265,7 @@ def coast_turn(plant, target_axis_inertial, sector_angle_rad: float, accelerate_
         raise ValueError(f"accelerate_s = {accelerate_s!r}: beyond the minimum-time switch "
                          "(the turn overshoots without a coast)")
     hi = _late_bound(residual, 2.0 * accelerate_s + period_s)
-    return _turn(flight, accelerate_s, _shoot(residual, accelerate_s, hi))
+    return _turn(flight, accelerate_s, _shoot(residual, accelerate_s, hi), tolerances)
 
 
 def least_energy_within(plant, target_axis_inertial, sector_angle_rad: float,
