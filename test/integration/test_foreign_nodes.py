@@ -160,6 +160,11 @@ def test_diagnostics_are_ok_after_a_goal_and_warn_only_while_a_refusal_is_recent
     spin_until(probe, ex, lambda: watch.level("sail/controller") == DiagnosticStatus.ERROR,
                10.0, "the controller's ERROR")
     assert "2 writers on /energy" in watch.status["sail/controller"][1]
+    # The writer stays until its report was taken: discovery says ERROR before the
+    # sample arrives, and a writer destroyed first never delivers it (under two CPU
+    # burners: refused_total 0).
+    spin_until(probe, ex, lambda: watch.status["sail/controller"][2].get("refused_total")
+               == "1", 10.0, "the controller to refuse the NaN report")
     probe.destroy_publisher(rogue)
     spin_until(probe, ex, lambda: watch.level("sail/controller") == DiagnosticStatus.OK,
                10.0, "the controller's OK again")
