@@ -119,9 +119,9 @@ def test_imu_and_tf_come_at_their_rates_and_a_viewer_has_each_arrays_frames(prob
     heard = {"/imu": [], "/tf": [], "/sail_markers": [], "/sail_state": []}
     qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.VOLATILE)
-    for name, kind in (("/imu", Imu), ("/tf", TFMessage), ("/sail_markers", MarkerArray),
-                       ("/sail_state", SailState)):
-        probe.create_subscription(kind, name, heard[name].append, qos)
+    subs = [probe.create_subscription(kind, name, heard[name].append, qos)
+            for name, kind in (("/imu", Imu), ("/tf", TFMessage),
+                               ("/sail_markers", MarkerArray), ("/sail_state", SailState))]
     sim = {"use_sim_time": True}
     launch(NodeSpec("sail_dynamics", "plant", "plant",
                     parameters={**sim, "model": "paper", "imu_every": IMU_EVERY,
@@ -133,6 +133,13 @@ def test_imu_and_tf_come_at_their_rates_and_a_viewer_has_each_arrays_frames(prob
                     parameters={**sim, "tf_period_s": TF_PERIOD_S,
                                 "markers_period_s": MARKERS_PERIOD_S}),
            probe_node=probe)
+    # Volatile readers hear only what comes after they matched: the turn starts once
+    # this probe has every writer and the markers node reads the states (under two CPU
+    # burners the probe's /tf matched 33 s into a turn that lockstep ran in 1.6 s).
+    assert spin_until(probe, lambda: all(sub.get_publisher_count() > 0 for sub in subs)
+                      and "sail_markers" in {i.node_name for i in
+                                             probe.get_subscriptions_info_by_topic("/sail_state")},
+                      20.0)
     end_ns = round(small_turn(probe).turn_time_s * 1e9)
     tf_ns, markers_ns = round(TF_PERIOD_S * 1e9), round(MARKERS_PERIOD_S * 1e9)
 
