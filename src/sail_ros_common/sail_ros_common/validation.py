@@ -244,8 +244,8 @@ def sail_description(msg) -> None:
     """A sail_msgs/SailDescription: its names bounded (:data:`MAX_NAME_CHARS`), at most
     :data:`MAX_PARAMETERS` parameters, as many values as names, no name twice, the control
     period finite and > 0, the speed factor and the longest schedule finite and >= 0; or
-    Refused. Whether the
-    names and values make a sail is :class:`sail_core.params.SailParameters`' to say."""
+    Refused. Whether the names and values make a sail is
+    :class:`sail_core.params.SailParameters`' to say."""
     for name in ("model", "mode", "plant_run_id"):
         bounded_name(name, getattr(msg, name))
     names = bounded_length("parameter_names", msg.parameter_names, MAX_PARAMETERS)

@@ -65,10 +65,11 @@ class ReferenceTurn:
     accelerate_s, coast_s, brake_s : the phases' durations (coast 0: bang-bang).
     time_s : from rest to rest on the target.
     energy_j : eq (21) energy booked over the turn.
-    final_error_rad : angle from the target along the turn's axis where the profile
-        stops (the shooting's residual; ~0). The 3-D sail's axis also drifts across the
-        great circle, which the profile does not steer: 3.5e-3 rad from the target at
-        the stop of the flywheel sail's 0.5 rad turn (its arrival is then nan).
+    final_error_rad : angle from the target where the profile stops (the shooting's
+        residual: ~0 on the paper's model). The 3-D sail's axis drifts across the great
+        circle, which the profile does not steer, and passes the target aside: 3.5e-3
+        rad from it at the stop of the flywheel sail's 0.5 rad turn (its arrival within
+        1e-3 rad is then nan).
     arrival_s, arrival_energy_j : with tolerances, the first instant from which the
         axis stays within them of the target until the stop, and the energy booked by
         then (interpolated within the reference's period); nan without.
@@ -169,7 +170,6 @@ class _Flight:
             if rate1 > 0.0 and self._signed_error(obs) < 0.0:
                 return t, energy, -math.inf      # past the target, still moving on
         return t, energy, -math.inf
-
 
     def arrival(self, arrive_tol_rad: float, rate_tol_rad_s: float) -> "tuple[float, float]":
         """After :meth:`fly`: ``(instant s, energy J)`` from which the axis stays within
