@@ -28,6 +28,8 @@ SHOOT_VS_PROFILE_REL = 1e-4
 re-aims its sector every optimal.PERIOD_S = 10 s (measured: 1.2e-4 for a long coast,
 5e-5 bang-bang); re-aimed every 2 s they agree to 2e-6 (COAST_PERIOD_S)."""
 COAST_PERIOD_S, COAST_VS_PROFILE_REL = 2.0, 1e-5
+AIMED_VS_PROFILE_REL = 5e-4
+"""The 3-D demo's aimed reference against the flat film's profile (measured: 2.6e-4)."""
 LAW_VS_OPTIMUM_REL = 0.03
 """The issue's bound: the closed loop within 3 % of the reference's time."""
 
@@ -115,13 +117,16 @@ def test_the_arrival_within_tolerances_is_the_brakes_last_stretch_short_of_the_s
     assert math.isnan(optimal.minimum_time_turn(plant, target, math.pi).arrival_s)
 
 
-@pytest.mark.parametrize("turn_rad", [0.1, 1.2])
+@pytest.mark.parametrize("model, with_flywheel, turn_rad", [
+    ("paper", False, 0.1), ("paper", False, 1.2), ("multibody", True, 1.0)])
 def test_closed_loop_is_within_3_percent_of_the_references_arrival_in_time_and_energy(
-        turn_rad):
+        model, with_flywheel, turn_rad):
     """docs/control.md's worst rows: at 1.2 rad the law was 2.2 % faster and 4.7 %
-    cheaper than the reference's stop, which brakes on where the law has arrived. Against
-    the reference's arrival within the law's tolerances, both within the issue's 3 %."""
-    plant, obs, target = _start_and_target("paper", False, turn_rad)
+    cheaper than the reference's stop, which brakes on where the law has arrived; and the
+    demo (3-D, flywheel, 1 rad) 2.8 % cheaper than a reference that stopped 1.7e-2 rad
+    off the target (unaimed). Against the (aimed) reference's arrival within the law's
+    tolerances, both within the issue's 3 %."""
+    plant, obs, target = _start_and_target(model, with_flywheel, turn_rad)
     ref = optimal.minimum_time_turn(plant, target, math.pi, tolerances=(1e-3, 1e-5))
     goal = goals.Goal(Target.TURN_ANGLE, Strategy.MINIMUM_TIME, target_turn_angle_rad=turn_rad,
                       sector_angle_rad=math.pi)
@@ -133,12 +138,16 @@ def test_closed_loop_is_within_3_percent_of_the_references_arrival_in_time_and_e
 
 def test_demo_minimum_time_reference_on_the_3d_model_matches_the_profile():
     """The demo's turn (3-D model, flywheel, 1 rad, lambda = pi): the reference shot on
-    the panelled 3-D film against the flat film's cos^2 profile."""
+    the panelled 3-D film against the flat film's cos^2 profile. The 3-D sail's axis
+    drifts across the great circle of a fixed turn axis (unaimed, the reference stopped
+    1.7e-2 rad from the target); aimed, it stops on it, its turn axis tilted 1.9e-2 rad,
+    and takes 0.85 s longer than the profile: 2.6e-4 of it (AIMED_VS_PROFILE_REL)."""
     plant, obs, target = _start_and_target("multibody", True, 1.0)
     ref = optimal.minimum_time_turn(plant, target, math.pi)
     plan = sectors.planned_turn(PARAMS, obs, target, math.pi, Strategy.MINIMUM_TIME)
-    assert ref.time_s == pytest.approx(plan.estimated_time_s, rel=SHOOT_VS_PROFILE_REL)
-    assert ref.energy_j == pytest.approx(plan.estimated_energy_j, rel=SHOOT_VS_PROFILE_REL)
+    assert ref.final_error_rad < 1e-4 and abs(ref.aim_rad) > 1e-2
+    assert ref.time_s == pytest.approx(plan.estimated_time_s, rel=AIMED_VS_PROFILE_REL)
+    assert ref.energy_j == pytest.approx(plan.estimated_energy_j, rel=AIMED_VS_PROFILE_REL)
 
 
 def test_least_time_in_budget_keeps_to_the_budget_near_the_plan():

@@ -53,6 +53,12 @@ same turn (sail_tools' test_optimal_references) the time errs by ~1e-4 at 10 s a
 ~2e-6 at 2 s."""
 MAX_TURN_S = 5.0e6
 """A profile that has not stopped after this long counts as an overshoot, s."""
+AIM_TOL_RAD = 1e-5
+"""A profile whose stop lies further than this off the great circle from the start to the
+target is aimed (:func:`_aim`), rad: the 3-D sail's axis drifts across the circle of
+its fixed turn axis (1.7e-2 rad off at the stop of the flywheel sail's 1 rad turn)."""
+AIM_ITERATIONS = 8
+"""Secant steps of the aim at most."""
 
 
 @dataclass(frozen=True)
@@ -65,11 +71,11 @@ class ReferenceTurn:
     accelerate_s, coast_s, brake_s : the phases' durations (coast 0: bang-bang).
     time_s : from rest to rest on the target.
     energy_j : eq (21) energy booked over the turn.
-    final_error_rad : angle from the target where the profile stops (the shooting's
-        residual: ~0 on the paper's model). The 3-D sail's axis drifts across the great
-        circle, which the profile does not steer, and passes the target aside: 3.5e-3
-        rad from it at the stop of the flywheel sail's 0.5 rad turn (its arrival within
-        1e-3 rad is then nan).
+    final_error_rad : angle from the target where the profile stops (the shootings'
+        residual).
+    aim_rad : the tilt of the turn's axis about the start axis that puts the stop on
+        the target (0 on the paper's model; the 3-D sail's axis drifts across the
+        great circle of the untilted axis).
     arrival_s, arrival_energy_j : with tolerances, the first instant from which the
         axis stays within them of the target until the stop, and the energy booked by
         then (interpolated within the reference's period); nan without.
@@ -83,6 +89,7 @@ class ReferenceTurn:
     final_error_rad: float
     arrival_s: float = math.nan
     arrival_energy_j: float = math.nan
+    aim_rad: float = 0.0
 
     @property
     def time_s(self) -> float:
@@ -105,6 +112,8 @@ class _Flight:
             raise ValueError("target_axis_inertial: the target is the present axis (or its "
                              "opposite): no axis to turn about")
         self.axis = axis / np.linalg.norm(axis)
+        self.start_axis = obs0.spin_axis
+        self.stop_axis = obs0.spin_axis        # where the last flight stopped
 
     def _uniform(self) -> ReflectivityPattern:
         return ReflectivityPattern.uniform(self.params.reflectivity_high)
@@ -146,7 +155,7 @@ class _Flight:
                     pattern = self._pattern(obs, -self.axis)
                 state, area = plant.step(state, pattern, b - a)
                 energy += w_s * area * (b - a)
-            omega0 = obs.omega_inertial_rad_s
+            omega0, z0 = obs.omega_inertial_rad_s, obs.spin_axis
             t = end
             obs = plant.observe(state, t, self.film)
             rate1 = float(obs.omega_inertial_rad_s @ self.axis)
@@ -160,12 +169,15 @@ class _Flight:
                 omega = omega0 + f * (obs.omega_inertial_rad_s - omega0)
                 self.braking.append((stop, float(np.linalg.norm(omega)), abs(stop_error),
                                      stop_energy))
+                z = z0 + f * (obs.spin_axis - z0)
+                self.stop_axis = z / np.linalg.norm(z)
                 return stop, stop_energy, stop_error
             if t > brake_from_s:
                 self.braking.append((t, float(np.linalg.norm(obs.omega_inertial_rad_s)),
                                      attitude.angle_between(obs.spin_axis, self.target),
                                      energy))
             if t > brake_from_s and rate1 <= 0.0:
+                self.stop_axis = obs.spin_axis
                 return t, energy, self._signed_error(obs)
             if rate1 > 0.0 and self._signed_error(obs) < 0.0:
                 return t, energy, -math.inf      # past the target, still moving on
@@ -228,12 +240,41 @@ def _accelerate_guess_s(plant, sector_angle_rad: float, angle_rad: float) -> flo
     return math.sqrt(angle_rad * inertia / torque)
 
 
-def _turn(flight: _Flight, accelerate_s: float, brake_from_s: float,
-          tolerances=None) -> ReferenceTurn:
+def _aim(flight: _Flight, shoot) -> "tuple[float, tuple]":
+    """Tilt ``flight``'s turn axis about the start axis until the stop lies on the great
+    circle from the start to the target (its offset from that circle's plane within
+    :data:`AIM_TOL_RAD`): a secant on the offset, ``shoot()`` shooting the switch of each
+    tilt and returning the phases to fly. Returns (the tilt rad, the phases); the flight
+    keeps the tilted axis."""
+    base, start = flight.axis, flight.start_axis
+
+    def offset(tilt: float) -> "tuple[float, tuple]":
+        c, s = math.cos(tilt), math.sin(tilt)
+        flight.axis = base * c + np.cross(start, base) * s + start * np.dot(start, base) * (1 - c)
+        phases = shoot()
+        flight.fly(*phases)
+        return float(np.dot(flight.stop_axis, base)), phases
+
+    t0, (m0, phases) = 0.0, offset(0.0)
+    if abs(m0) <= AIM_TOL_RAD:
+        return 0.0, phases
+    # The stop moves across the circle by about sin(angle) per radian of tilt.
+    t1 = -m0 / max(math.sin(attitude.angle_between(start, flight.target)), 0.1)
+    m1, phases = offset(t1)
+    for _ in range(AIM_ITERATIONS):
+        if abs(m1) <= AIM_TOL_RAD or m1 == m0:
+            break
+        t0, m0, t1 = t1, m1, t1 - m1 * (t1 - t0) / (m1 - m0)
+        m1, phases = offset(t1)
+    return t1, phases
+
+
+def _turn(flight: _Flight, shoot, tolerances=None) -> ReferenceTurn:
+    aim, (accelerate_s, brake_from_s) = _aim(flight, shoot)
     stop, energy, error = flight.fly(accelerate_s, brake_from_s)
     arrival = flight.arrival(*tolerances) if tolerances else (math.nan, math.nan)
     return ReferenceTurn(flight.sector, accelerate_s, brake_from_s - accelerate_s,
-                         stop - brake_from_s, energy, abs(error), *arrival)
+                         stop - brake_from_s, energy, abs(error), *arrival, aim)
 
 
 def minimum_time_turn(plant, target_axis_inertial, sector_angle_rad: float,
@@ -248,9 +289,11 @@ def minimum_time_turn(plant, target_axis_inertial, sector_angle_rad: float,
     def residual(switch_s: float) -> float:
         return flight.fly(switch_s, switch_s)[2]
 
-    hi = _late_bound(residual, _accelerate_guess_s(plant, sector_angle_rad, angle))
-    switch = _shoot(residual, 0.0, hi)
-    return _turn(flight, switch, switch, tolerances)
+    def shoot():
+        hi = _late_bound(residual, _accelerate_guess_s(plant, sector_angle_rad, angle))
+        switch = _shoot(residual, 0.0, hi)
+        return switch, switch
+    return _turn(flight, shoot, tolerances)
 
 
 def coast_turn(plant, target_axis_inertial, sector_angle_rad: float, accelerate_s: float,
@@ -263,11 +306,13 @@ def coast_turn(plant, target_axis_inertial, sector_angle_rad: float, accelerate_
     def residual(brake_s: float) -> float:
         return flight.fly(accelerate_s, brake_s)[2]
 
-    if residual(accelerate_s) <= 0.0:
-        raise ValueError(f"accelerate_s = {accelerate_s!r}: beyond the minimum-time switch "
-                         "(the turn overshoots without a coast)")
-    hi = _late_bound(residual, 2.0 * accelerate_s + period_s)
-    return _turn(flight, accelerate_s, _shoot(residual, accelerate_s, hi), tolerances)
+    def shoot():
+        if residual(accelerate_s) <= 0.0:
+            raise ValueError(f"accelerate_s = {accelerate_s!r}: beyond the minimum-time "
+                             "switch (the turn overshoots without a coast)")
+        hi = _late_bound(residual, 2.0 * accelerate_s + period_s)
+        return accelerate_s, _shoot(residual, accelerate_s, hi)
+    return _turn(flight, shoot, tolerances)
 
 
 def least_energy_within(plant, target_axis_inertial, sector_angle_rad: float,
