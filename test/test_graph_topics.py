@@ -162,15 +162,25 @@ def test_imu_and_tf_come_at_their_rates_and_a_viewer_has_each_arrays_frames(prob
 
     tf_stamps = [stamp_ns(m.transforms[0].header.stamp) for m in heard["/tf"]]
     arrays = sorted({stamp_ns(a.markers[0].header.stamp) for a in heard["/sail_markers"]})
-    assert arrays and [b - a for a, b in zip(arrays, arrays[1:])] == \
-        [markers_ns] * (len(arrays) - 1)
+    # Each on its grid, or the first state after a grid instant the markers node lost
+    # (the plant's sail_state writer keeps 10: a node lagging under load loses some;
+    # view_schedule's grids do not move for it).
+    assert arrays and all(b - b % markers_ns == a - a % markers_ns + markers_ns
+                          for a, b in zip(arrays, arrays[1:])), arrays
     # From the first /tf the probe heard (it matches the markers node's writer some time
     # after its first states: volatile), to the end of the turn.
     window = range(max(first, min(tf_stamps)), end_ns + 1)
     assert window.start <= 2 * tf_ns, window
     grid = {t for t in range(0, end_ns + 1, tf_ns) if t in window}
-    # /tf: the grid and the arrays' stamps, nothing else.
-    assert {t for t in tf_stamps if t in window} == grid | {t for t in arrays if t in window}
+    # /tf: the grid and the arrays' stamps, nothing else; a grid instant whose state the
+    # markers node lost has its /tf at the first state after it instead.
+    sent = {t for t in tf_stamps if t in window}
+    in_arrays = {t for t in arrays if t in window}
+    stand_ins = sent - grid - in_arrays
+    assert all(t - t % tf_ns not in sent and t == min(x for x in sent if x > t - t % tf_ns)
+               for t in stand_ins), sorted(stand_ins)
+    assert all(g in sent or any(g < t < g + tf_ns for t in sent) for g in grid)
+    assert in_arrays <= sent
     assert any(t % tf_ns for t in arrays if t in window)        # an array off the grid
     # Each once, but for an instant the plant published again while it waited: before
     # the goal (t = 0, maybe before the probe's reader matched), after it, or one the

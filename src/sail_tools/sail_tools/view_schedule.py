@@ -1,12 +1,16 @@
 """When the markers node sends ``/tf`` and draws, ROS-free: its schedule over the plant's
 states and patterns, and the few recent states it keeps, each decoded only when used.
 
-- ``/tf`` goes out every ``tf_period_ns`` of simulated time from the first state (0:
-  at every state), at the stamp of every array drawn (also off that grid: a viewer
-  needs the array's frames at its stamp), and again for an instant the plant publishes
-  again (a waiting lockstep plant does, for nodes that joined late).
-- An array is drawn on the first pattern at or after the last array +
+- ``/tf`` goes out at the first state at or after each multiple of ``tf_period_ns`` of
+  simulated time (0: at every state), at the stamp of every array drawn (also off that
+  grid: a viewer needs the array's frames at its stamp), and again for an instant the
+  plant publishes again (a waiting lockstep plant does, for nodes that joined late).
+- An array is drawn on the first pattern at or after each multiple of
   ``markers_period_ns`` whose state is still kept.
+- Both grids are multiples of their periods, not counted from the last message: the
+  plant's ``sail_state`` writer keeps 10 states, so a node that lags under load loses
+  some, and a lost state on the grid then moved every later /tf and array off it (two
+  CPU burners: /tf at 6.5 s, 7.5 s, ... of a 1 s grid).
 - A state that goes back in time starts a new simulation: both schedules restart.
 """
 
@@ -47,7 +51,7 @@ class ViewSchedule:
             self._decoded.discard(oldest)
             self._transformed.discard(oldest)
         if stamp_ns >= self._next_tf_ns:
-            self._next_tf_ns = stamp_ns + self.tf_period_ns
+            self._next_tf_ns = _next_multiple(stamp_ns, self.tf_period_ns)
             return True
         return again
 
@@ -55,7 +59,7 @@ class ViewSchedule:
         """True if the pattern held from ``stamp_ns`` on is drawn now (on its state)."""
         if stamp_ns not in self._states or stamp_ns < self._next_markers_ns:
             return False
-        self._next_markers_ns = stamp_ns + self.markers_period_ns
+        self._next_markers_ns = _next_multiple(stamp_ns, self.markers_period_ns)
         return True
 
     def transformed(self, stamp_ns: int) -> bool:
@@ -73,3 +77,9 @@ class ViewSchedule:
             self._states[stamp_ns] = self._decode(self._states[stamp_ns])
             self._decoded.add(stamp_ns)
         return self._states[stamp_ns]
+
+
+def _next_multiple(stamp_ns: int, period_ns: int) -> int:
+    """The first multiple of ``period_ns`` after ``stamp_ns`` (``stamp_ns`` itself for a
+    period of 0: every state)."""
+    return stamp_ns if period_ns <= 0 else (stamp_ns // period_ns + 1) * period_ns

@@ -58,3 +58,17 @@ def test_a_pattern_whose_state_is_no_longer_kept_is_not_drawn():
         schedule.on_state(k * PERIOD_NS, b"")
     assert not schedule.on_pattern(0)                        # dropped: the oldest
     assert schedule.on_pattern(PERIOD_NS)
+
+
+def test_a_lost_state_moves_neither_grid():
+    """The plant's sail_state writer keeps 10 states: the markers node, lagging under two
+    CPU burners, lost some, and each grid then went on from the state after the lost one
+    (/tf at 6.5 s, 7.5 s, ... of a 1 s grid). Now the first state after a lost grid
+    instant stands in for it, and the next is on the grid again."""
+    schedule = ViewSchedule(1000 * MS, 2500 * MS, str)
+    stamps = [t for t in range(0, 10_001 * MS, 500 * MS) if t not in (6000 * MS, 7500 * MS)]
+    transformed, drawn = run(schedule, stamps)
+    assert drawn == [0, 2500 * MS, 5000 * MS, 8000 * MS, 10_000 * MS]
+    assert transformed == [0, 1000 * MS, 2000 * MS, 2500 * MS, 3000 * MS, 4000 * MS,
+                           5000 * MS, 6500 * MS, 7000 * MS, 8000 * MS, 9000 * MS,
+                           10_000 * MS]
