@@ -74,6 +74,7 @@ def test_power_monitor_kill_9_and_restart_loses_no_energy(tmp_path):
                       20.0, "the restarted monitor's diagnostics")
         replayed = int(fg.value("sail/power_monitor", "periods_replayed"))
         gap = float(fg.value("sail/power_monitor", "gap_s"))
+        fg.wait_books_settled(result)
         reference = fg.applied_energy_j(W_S)
     assert crashed, "the crash did not land mid-turn"
     assert result.error_code == Reorient.Result.NONE, result.error_msg

@@ -98,10 +98,11 @@ def forge_applied_during_turn(tmp_path, forge):
     """Run the turn with the forger's writer on ``reflectivity_applied`` matched before
     the goal; each time the plant has applied 3 more periods (the first just after the
     goal came), ``forge(pub, latest_start_ns, run_id)`` publishes and returns what it
-    sent. Returns (result, the monitor's energy_j, the plant's own energy up to the end of
-    its books, the monitor's status: energy_j and booked_to_s of one status, the plant's
-    energy of the forged periods booked, and the starts of the forged periods whose
-    plant report says otherwise)."""
+    sent. Returns (result, the monitor's energy_j, the plant's own energy of the periods
+    booked up to the end of its books, the monitor's status: energy_j and booked_to_s of
+    one status, with ``unbooked_s``: the plant's time the books have no report of, the
+    plant's energy of the forged periods booked, and the starts of the forged periods
+    whose plant report says otherwise)."""
     with FaultGraph(dict(TURN), tmp_path) as fg:
         heard, forged = set(), set()
         fg.node.create_subscription(AppliedReflectivity, "reflectivity_applied",
@@ -129,9 +130,19 @@ def forge_applied_during_turn(tmp_path, forge):
         fg.spin_for(1.0)                   # the plant's last periods, if it ran on
         last_ns = max(t for _, t, _, _ in heard - forged) + PERIOD_NS
         values, booked_ns = fg.spin_until(caught_up, 20.0, "the monitor to book the last period")
-        reference = plant_energy_j(heard, forged, booked_ns)
         fg.spin_until(lambda: any(stamp_ns(r) >= booked_ns for r in fg.reports), 20.0,
                       "the monitor's report of its last period")
+        # A plant period the monitor never booked (no report at its end) is a gap, which
+        # the monitor must say (gap_s): under two CPU burners the monitor matched the
+        # forger's writer before the plant's, booked the forged period after the plant's
+        # first one, and called the first a gap. The reference is the booked periods'.
+        ends = {stamp_ns(r) for r in fg.reports}
+        unbooked = {t for _, t, p, _ in heard - forged
+                    if t < booked_ns and t + round(p * 1e9) not in ends}
+        reference = plant_energy_j(heard, forged | {k for k in heard if k[1] in unbooked},
+                                   booked_ns)
+        values = dict(values, unbooked_s=sum(p for _, t, p, _ in heard - forged
+                                             if t in unbooked))
         fg.graph.check()
         forger.destroy_node()
         taken_j = forged_periods_booked_j(fg.reports, heard, forged)
@@ -201,7 +212,7 @@ def test_area_0_reports_stamped_ahead_of_the_plant_erase_no_energy_unsaid(tmp_pa
         # Forged for the very period the plant reports next: the forger wins the race or
         # loses it (a fresh-clone CI: lost every time), a conflict either way.
         assert int(values["periods_conflicting"]) >= 1, values
-    assert float(values["gap_s"]) == 0.0
+    assert float(values["gap_s"]) == pytest.approx(values["unbooked_s"], abs=1e-9)
     assert result.error_code == Reorient.Result.CONTESTED, result.error_msg
     assert "reflectivity_applied" in result.error_msg or "books" in result.error_msg
     assert math.isnan(result.energy_j) or 0.0 <= result.energy_j <= books_j
