@@ -56,6 +56,10 @@ def test_a_second_writer_is_told_as_soon_as_discovery_names_it(monkeypatch):
 
     now = [100.0]
     monkeypatch.setattr(writers.time, "monotonic", lambda: now[0])
+    # Its own cache: the module's is keyed by id(subscription), and a fake of another
+    # test (garbage, its id reused) left an answer stamped by the real clock (a burner
+    # run: this test then read that answer).
+    monkeypatch.setattr(writers, "_names_kept", {})
     plant, forger = ("/", "plant"), ("/", "forger")
     discovery, sub = Discovery(plant), subscription(2, "/sail_state")
     assert contesting_writers(discovery, sub) == []         # the forger matched, not named
