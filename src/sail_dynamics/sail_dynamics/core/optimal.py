@@ -244,34 +244,34 @@ def _aim(flight: _Flight, shoot) -> "tuple[float, tuple]":
     """Tilt ``flight``'s turn axis about the start axis until the stop lies on the great
     circle from the start to the target (its offset from that circle's plane within
     :data:`AIM_TOL_RAD`): a secant on the offset, ``shoot()`` shooting the switch of each
-    tilt and returning the phases to fly. Returns (the tilt rad, the phases); the flight
-    keeps the tilted axis."""
+    tilt and returning the phases to fly. Returns (the tilt rad, the phases, their flight's
+    (stop s, energy J, signed error rad)); the flight keeps the tilted axis and that
+    flight's braking samples."""
     base, start = flight.axis, flight.start_axis
 
-    def offset(tilt: float) -> "tuple[float, tuple]":
+    def offset(tilt: float) -> "tuple[float, tuple, tuple]":
         c, s = math.cos(tilt), math.sin(tilt)
         flight.axis = base * c + np.cross(start, base) * s + start * np.dot(start, base) * (1 - c)
         phases = shoot()
-        flight.fly(*phases)
-        return float(np.dot(flight.stop_axis, base)), phases
+        flown = flight.fly(*phases)
+        return float(np.dot(flight.stop_axis, base)), phases, flown
 
-    t0, (m0, phases) = 0.0, offset(0.0)
+    t0, (m0, phases, flown) = 0.0, offset(0.0)
     if abs(m0) <= AIM_TOL_RAD:
-        return 0.0, phases
+        return 0.0, phases, flown
     # The stop moves across the circle by about sin(angle) per radian of tilt.
     t1 = -m0 / max(math.sin(attitude.angle_between(start, flight.target)), 0.1)
-    m1, phases = offset(t1)
+    m1, phases, flown = offset(t1)
     for _ in range(AIM_ITERATIONS):
         if abs(m1) <= AIM_TOL_RAD or m1 == m0:
             break
         t0, m0, t1 = t1, m1, t1 - m1 * (t1 - t0) / (m1 - m0)
-        m1, phases = offset(t1)
-    return t1, phases
+        m1, phases, flown = offset(t1)
+    return t1, phases, flown
 
 
 def _turn(flight: _Flight, shoot, tolerances=None) -> ReferenceTurn:
-    aim, (accelerate_s, brake_from_s) = _aim(flight, shoot)
-    stop, energy, error = flight.fly(accelerate_s, brake_from_s)
+    aim, (accelerate_s, brake_from_s), (stop, energy, error) = _aim(flight, shoot)
     arrival = flight.arrival(*tolerances) if tolerances else (math.nan, math.nan)
     return ReferenceTurn(flight.sector, accelerate_s, brake_from_s - accelerate_s,
                          stop - brake_from_s, energy, abs(error), *arrival, aim)
