@@ -27,7 +27,12 @@ def named_writers(node: Node, topic: str) -> list:
     that starts (or restarts) shows its endpoints a moment before its name, and is not a
     second owner for that moment. (A raw DDS writer that never names a node is not
     counted: defending against one takes access control, docs/threat-model.md.)"""
-    return [name for name in publisher_names(node, topic) if UNNAMED not in name]
+    return _named(publisher_names(node, topic))
+
+
+def _named(names: list) -> list:
+    """``names`` without those of writers whose node is not named yet."""
+    return [name for name in names if UNNAMED not in name]
 
 
 def contesting_writers(node: Node, subscription) -> list:
@@ -48,7 +53,7 @@ def contesting_writers(node: Node, subscription) -> list:
     kept = _names_kept.get(id(subscription))
     if kept is None or kept[0] != count or now - kept[1] > kept[3]:
         listed = publisher_names(node, subscription.topic_name)
-        named = [name for name in listed if UNNAMED not in name]
+        named = _named(listed)
         kept = (count, now, sorted(set(named)),
                 NAMES_KEPT_S if len(named) >= count else UNNAMED_KEPT_S)
         _names_kept[id(subscription)] = kept
