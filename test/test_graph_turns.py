@@ -25,6 +25,7 @@ SCENARIOS = scenarios_dir()          # the installed scenarios (share/sail_bring
 GRAPH_VS_CORE_REL = 5e-3      # the graph matches the ROS-free cores within 0.5 %
 ARRIVE_TOL_RAD = 0.01         # a closed-loop turn ends within 0.01 rad of its target
 RATE_TOL_RAD_S = 2e-5         # the controller's rate_tol_rad_s: "stopped"
+MAX_SCHEDULE_S = 1000.0       # the controller's and the plant's max_schedule_s (defaults)
 
 
 def run_graph(scenario, tmp_path):
@@ -98,14 +99,22 @@ def _closed_loop(name, tmp_path):
     assert got["error"] == "NONE", got["error_msg"]
     assert got["final_error_rad"] <= ARRIVE_TOL_RAD
     assert got["final_rate_rad_s"] <= RATE_TOL_RAD_S
-    # The campaigns' ROS-free loop (./sail montecarlo's, undispersed) is the graph's law:
-    # the same periods to the last one, the energy to the power monitor's summation order.
+    # The campaigns' ROS-free loop (./sail montecarlo's, undispersed), flown with the
+    # controller's schedules, is the graph's law: the same periods to the last one, the
+    # energy to the power monitor's summation order.
     params = SailParameters.from_mapping(scenario.parameters)
-    flown = fly_goal(make_plant(scenario.model, params, scenario.with_flywheel),
-                     Goal(**scenario.goal_fields()), scenario.control_period_s,
-                     scenario.controller["arrive_tol_rad"], scenario.controller["rate_tol_rad_s"])
-    assert flown.time_s == got["turn_time_s"]
-    assert flown.energy_j == pytest.approx(got["energy_j"], rel=1e-9)
+    flown = [fly_goal(make_plant(scenario.model, params, scenario.with_flywheel),
+                      Goal(**scenario.goal_fields()), scenario.control_period_s,
+                      scenario.controller["arrive_tol_rad"],
+                      scenario.controller["rate_tol_rad_s"], max_schedule_s=schedule_s)
+             for schedule_s in (MAX_SCHEDULE_S, 0.0)]
+    assert flown[0].time_s == got["turn_time_s"]
+    assert flown[0].energy_j == pytest.approx(got["energy_j"], rel=1e-9)
+    # And the every-period loop (the graph's turn before the closed loop's schedules):
+    # within a period, its energy within 1e-3 (src/sail_tools/test/
+    # test_closed_loop_horizon.py: the demo one period sooner, the same energy to 1e-9).
+    assert abs(got["turn_time_s"] - flown[1].time_s) <= scenario.control_period_s
+    assert got["energy_j"] == pytest.approx(flown[1].energy_j, rel=1e-3)
     return got
 
 

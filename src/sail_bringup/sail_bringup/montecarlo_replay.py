@@ -8,8 +8,12 @@ command latency, given to the plant in its scenario section,
 ``model_source: parameters``; not the rate bias and noise), flown twice: by a fresh
 graph (plant, controller and power monitor processes over DDS, lockstep) and by the
 campaign's ROS-free loop
-(:func:`sail_tools.campaign.run_case`). They agree when the turn ends in the same
-period and the energies differ by at most :data:`ENERGY_REL` (the power monitor's
+(:func:`sail_tools.campaign.run_case`). The graph's controller decides every period
+(``max_schedule_s`` 0), as the batch core does: its schedules, the default, hold a
+closed-loop decision for as long as the law predicts it stands, which moves a turn's
+end by up to a period (src/sail_tools/test/test_closed_loop_horizon.py). They agree
+when the turn ends in the same period and the energies differ by at most
+:data:`ENERGY_REL` (the power monitor's
 compensated sum against the loop's plain one: ``test/test_graph_turns.py``'s bound).
 The loop flies each case as the batch core does (``src/sail_tools/test/test_montecarlo.py``), so a
 case that agrees ties the batch to the graph.
@@ -61,7 +65,8 @@ def case_scenario(scenario: Scenario, campaign: Campaign, index: int, d: dict) -
         "plant": {**scenario.plant, **graph_plant(d)},
         "controller": {**{k: v for k, v in campaign.parameters.items()
                           if k in MODEL_PARAMETER_NAMES},
-                       **scenario.controller, "model_source": "parameters"},
+                       **scenario.controller, "model_source": "parameters",
+                       "max_schedule_s": 0.0},
         "power_monitor": dict(scenario.power_monitor),
         "max_wall_time_s": scenario.max_wall_time_s}, where=f"case {index}")
 

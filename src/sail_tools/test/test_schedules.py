@@ -8,27 +8,18 @@ References: the every-period loop of the same goal on the same plant (the turn a
 graph flew it before schedules); and the horizon's own claim, that no decision it
 skips would have differed."""
 
-import math
 
 import numpy as np
 import pytest
+from schedule_harness import MAX_SCHEDULE_S, SAIL, open_loop, supervised
 
 from sail_controller.core import laws
-from sail_controller.core.goals import Goal, plan
-from sail_controller.core.reorient_action import Strategy, Target
+from sail_controller.core.goals import plan
 from sail_core.params import SailParameters
 from sail_core.pattern import ReflectivityPattern
 from sail_dynamics.core.models import make_plant
 from sail_tools import closed_loop
 from sail_tools.closed_loop import fly_goal, starting_observation
-
-SAIL = SailParameters.from_mapping({"sector_angle_rad": math.pi})
-MAX_SCHEDULE_S = 1000.0      # the controller node's default
-
-
-def open_loop(angle_rad):
-    return Goal(target_type=Target.TURN_ANGLE, strategy=Strategy.PAPER_OPEN_LOOP,
-                target_turn_angle_rad=angle_rad, sector_angle_rad=math.pi)
 
 
 def flown(monkeypatch, plant, goal, period_s, max_schedule_s):
@@ -150,46 +141,10 @@ def test_a_schedule_ends_by_the_period_that_ends_the_goal():
 
 
 def test_the_supervisor_commands_schedules_and_feeds_back_on_the_telemetry_between():
-    """The controller's supervisor on Table 1's 0.5 rad turn, fed as a lockstep plant
-    feeds it (a state at each schedule's end, and one every 10 s of simulated time
-    inside): every command's schedule ends where the next command starts, the states
-    inside are answered with feedback and the schedule's command again (for a plant
-    that lost it), and the goal ends in the every-period loop's
-    period (reference: fly_goal every period)."""
-    from sail_controller.supervision.goal_io import SupervisorSettings
-    from sail_controller.supervision.goal_supervisor import GoalSupervisor
-
-    period_ns, telemetry_ns = 100_000_000, 10 * 10**9
-    sup = GoalSupervisor(SAIL, SupervisorSettings(control_period_s=0.1, feedback_every=1,
-                                                  max_schedule_s=MAX_SCHEDULE_S))
-    sup.on_books_session("")
-    # The plant's announcement: its longest schedule (none announced: every period).
-    sup.on_plant_description("run", 0.1, SAIL, SAIL, [], True, MAX_SCHEDULE_S)
-    plant = make_plant("paper", SAIL, False)
-    state, t_ns, covered_ns = plant.initial_state(), 0, 0
-    safe = ReflectivityPattern.uniform(SAIL.reflectivity_high)
-    sup.start_goal("g", open_loop(0.5), 0)
-    commands, feedback, pattern = [], [], None
-    while True:
-        obs = plant.observe(state, t_ns * 1e-9, plant.film_shape(state, safe)[1])
-        out = sup.on_state(t_ns, obs, t_ns)
-        feedback += [f for _, f in out.feedback]
-        if t_ns < covered_ns:                    # telemetry: the schedule's command again
-            assert out.commands == [commands[-1]], out.commands
-            out.commands.clear()
-        for command in out.commands:
-            assert command.stamp_ns == covered_ns == t_ns        # each schedule ends here
-            covered_ns = command.next_ns or t_ns + period_ns
-            commands.append(command)
-            pattern = command.pattern
-        if commands and commands[-1].hold:
-            break
-        assert out.commands or t_ns < covered_ns
-        while True:                                              # the plant's periods
-            state, _ = plant.step(state, pattern, 0.1)
-            t_ns += period_ns
-            if t_ns >= covered_ns or t_ns % telemetry_ns == 0:
-                break
+    """Table 1's 0.5 rad turn through the supervisor: the goal ends in the every-period
+    loop's period (reference: fly_goal every period), with feedback on the telemetry
+    states between the schedules' ends."""
+    commands, feedback = supervised(open_loop(0.5), "paper", False, 0.1)
     every = fly_goal(make_plant("paper", SAIL, False), open_loop(0.5), 0.1)
     assert commands[-1].stamp_ns == round(every.time_s * 1e9)
     assert len(commands) < 40 and len(feedback) > len(commands)

@@ -43,6 +43,7 @@ from sail_core.params import SailParameters
 from sail_core.pattern import ReflectivityPattern
 from sail_core.registry import Registry
 
+from . import horizon
 from .geometry import paper_turn_axis, pattern_for_torque
 from .model import SUN_EXPONENT, torque_at_normal_n_m, transverse_inertia_kg_m2
 from .profile import COS_FLOOR, Arc, braking_speed_rad_s
@@ -329,7 +330,8 @@ class ClosedLoopTurn:
     Done when e <= ``arrive_tol_rad`` and |omega_t| <= ``rate_tol_rad_s``.
 
     The law keeps the estimate between periods: :meth:`decide` must see each period's
-    observation once, in order (the controller calls it once per new state), and
+    observation once, in order (the controller calls it once per new state), or the
+    one that ends a schedule (:meth:`horizon_periods`, :meth:`hold`), and
     :meth:`decide_batch` the same N cases every period.
     """
 
@@ -369,6 +371,7 @@ class ClosedLoopTurn:
         """None, or (s, v): the model's cruise rates v (rad/s) of the allowance times
         each s (ascending, over the square roots of RATIO_BOUNDS): see :meth:`cruise_rad_s`."""
         self._coasting = False
+        self._impulses: list = []        # the last rollout's model impulses, summed
         self._batch_estimate: Optional[TorqueRatioEstimate] = None
         self._batch_coasting: Optional[np.ndarray] = None
 
@@ -433,6 +436,29 @@ class ClosedLoopTurn:
         self.estimate.commanded(np.zeros((1, 3)) if pattern.is_uniform
                                 else (in_plane_n_m_s / in_plane_norm)[None])
         return Decision(pattern, phase, error_rad)
+
+    def horizon_periods(self, obs: SailObservation, decision: Decision,
+                        max_periods: int) -> int:
+        """How many periods, 1 to ``max_periods``, ``decision`` (just decided at ``obs``)
+        stands on the law's own model (:func:`.horizon.rollout_periods`; 1 for the 3-D
+        sail without flywheel)."""
+        periods, self._impulses = horizon.rollout_periods(
+            self, obs, decision, min(max_periods, horizon.HORIZON_MAX_PERIODS))
+        return periods
+
+    def hold(self, periods: int) -> None:
+        """The last decision is commanded for ``periods`` periods: the observation that
+        ends them is one interval for the torque estimate, whose model impulse the
+        rollout of :meth:`horizon_periods` predicted."""
+        if periods > 1:
+            self.estimate.held(periods, self._impulses[periods - 1])
+
+    def telemetry(self, obs: SailObservation, decision: Decision) -> Decision:
+        """What the law reports of a state inside the schedule of ``decision``, without
+        deciding (its estimate and band see only the state that ends the schedule):
+        the held decision, at this state's error."""
+        return Decision(decision.pattern, decision.phase,
+                        attitude.angle_between(obs.spin_axis, self.target_axis_inertial))
 
     def decide_batch(self, rotation, omega_despun_rad_s, spin_momentum_n_m_s,
                      sun_direction_inertial, time_s) -> DecisionBatch:

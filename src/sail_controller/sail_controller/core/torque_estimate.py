@@ -42,6 +42,18 @@ whose ``hold_periods`` previous commands were all the full sector along (within
 ``hold_periods - 1`` periods late (latency the law does not know) was then the same
 one. Coasting, the switch from accelerating to braking, and the first periods of a
 goal give no sample.
+
+A command held for a schedule of m periods (:meth:`TorqueRatioEstimate.held`, the graph's
+``next_command_at``) is one interval of m periods: it counts when its observation comes
+m periods after the last, and weighs as m samples of its mean (x and y are both m times
+a period's, so x y / m and x^2 / m); m = 1 is the every-period sum, to the bit. Its x
+is the sum of the m periods' trapezoids along the motion the law predicted
+(:mod:`.horizon`): the trapezoid of the interval's two ends alone is off by the
+curvature of cos^n over m periods, and that bias moved the paper model's 1 rad turn by
+4 s and 0.18 % of its energy (with the predicted sum: the every-period turn's time and energy,
+to the bit, src/sail_tools/test/test_closed_loop_horizon.py). An interval whose command is not
+the direction of the hold - 1 before it gives no sample, as its first periods would
+not.
 """
 
 from __future__ import annotations
@@ -96,8 +108,14 @@ class TorqueRatioEstimate:
         self._last_time_s = np.full(self.cases, math.nan)
         self._last_momentum_n_m_s = np.zeros((self.cases, 3))
         self._last_cos_n = np.zeros(self.cases)
-        # The torque directions commanded, newest last, (hold, N, 3); 0 = uniform film.
+        # The torque directions commanded, a period each, newest last, (hold, N, 3);
+        # 0 = uniform film.
         self._held = np.zeros((hold_periods, self.cases, 3))
+        # Whether the newest command and the hold - 1 before it were one direction, and
+        # for how many periods the newest is held (the interval the next observation ends).
+        self._steady = np.zeros(self.cases, bool)
+        self._periods = np.ones(self.cases)
+        self._interval_x = np.full(self.cases, math.nan)   # a schedule's predicted x
 
     @property
     def ratio(self) -> np.ndarray:
@@ -119,15 +137,15 @@ class TorqueRatioEstimate:
         cos_n = np.asarray(cos_n, float)
         dt_s = time_s - self._last_time_s
         newest = self._held[-1]
-        steady = np.all(np.sum(self._held * newest, axis=-1) >= ALIGNMENT_COS, axis=0)
-        regular = np.abs(dt_s - self.control_period_s) <= PERIOD_SLACK * self.control_period_s
-        counts = steady & regular                                   # NaN dt: False
-        x = 0.5 * (self._last_cos_n + cos_n) * np.where(counts, dt_s, 0.0) \
-            / self.control_period_s
+        regular = np.abs(dt_s - self._periods * self.control_period_s) \
+            <= PERIOD_SLACK * self.control_period_s
+        counts = self._steady & regular                             # NaN dt: False
+        x = np.where(np.isnan(self._interval_x), 0.5 * (self._last_cos_n + cos_n)
+                     * np.where(counts, dt_s, 0.0) / self.control_period_s, self._interval_x)
         y = np.sum((momentum_n_m_s - self._last_momentum_n_m_s) * newest, axis=-1) \
             / self.impulse_n_m_s
-        self._sum_xy = self._sum_xy + np.where(counts, x * y, 0.0)
-        self._sum_xx = self._sum_xx + np.where(counts, x * x, 0.0)
+        self._sum_xy = self._sum_xy + np.where(counts, x * y / self._periods, 0.0)
+        self._sum_xx = self._sum_xx + np.where(counts, x * x / self._periods, 0.0)
         advanced = ~(dt_s <= 0.0)                                   # NaN (first): True
         self._last_time_s = np.where(advanced, time_s, self._last_time_s)
         self._last_momentum_n_m_s = np.where(advanced[:, None], momentum_n_m_s,
@@ -137,6 +155,22 @@ class TorqueRatioEstimate:
 
     def commanded(self, torque_direction) -> None:
         """Record this period's command: ``torque_direction`` (N, 3) the unit vector in
-        I the full sector was asked to push along, 0 where the film is left uniform."""
+        I the full sector was asked to push along, 0 where the film is left uniform; for
+        one period (:meth:`held` makes it more)."""
         self._held = np.concatenate([self._held[1:],
                                      np.asarray(torque_direction, float)[None]], axis=0)
+        newest = self._held[-1]
+        self._steady = np.all(np.sum(self._held * newest, axis=-1) >= ALIGNMENT_COS, axis=0)
+        self._periods = np.ones(self.cases)
+        self._interval_x = np.full(self.cases, math.nan)
+
+    def held(self, periods: int, model_impulse) -> None:
+        """The newest command is held for ``periods`` >= 2 periods in all (a schedule):
+        the next observation ends an interval of that many periods, whose model impulse
+        x (units of M T; scalar or (N,)) the law predicted."""
+        extra = min(int(periods) - 1, self._held.shape[0])
+        self._held = np.concatenate([self._held[extra:],
+                                     np.repeat(self._held[-1:], extra, axis=0)], axis=0)
+        self._periods = np.full(self.cases, float(periods))
+        self._interval_x = np.broadcast_to(np.asarray(model_impulse, float),
+                                           (self.cases,)).copy()

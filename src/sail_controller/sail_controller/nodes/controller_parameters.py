@@ -34,7 +34,8 @@ NODE_PARAMETERS = (
     ("command_valid_for_s", 5.0, "valid_until = the start of the command's last period "
      "(its stamp, or a schedule's last) + this, s (0: no limit).", (0.0, 1e6)),
     ("max_schedule_s", 1000.0, "The longest schedule commanded: a law that knows how long "
-     "its decision stands (the paper's open-loop profiles) commands it until then, at most "
+     "its decision stands (the paper's open-loop profiles: a bound; the closed loop on a "
+     "free body: its own model's prediction) commands it until then, at most "
      "this (and at most the max_schedule_s the plant announces on sail_description: none "
      "announced, every period), and the plant steps through it "
      "without a rendezvous; 0 or one control period: every period, s.", (0.0, 1e6)),

@@ -119,6 +119,7 @@ class _Goal:
     last_obs: Optional[SailObservation] = None
     last_feedback: tuple = (0, 0.0)      # (stamp ns, energy J) at the previous feedback
     periods: int = 0                     # states of the goal: decided, or a schedule's
+    decision: Optional[Decision] = None  # the last decision commanded
     cancel_wall_ns: Optional[int] = None
     energy_wall_ns: int = 0              # when the last energy report came
     result: Optional[GoalResult] = None
@@ -467,7 +468,8 @@ class GoalSupervisor:
             # Inside the schedule last commanded: the plant steps on without waiting and
             # this state is telemetry; the law decides again at the schedule's end. It
             # counts for the feedback (a law with a horizon decides the same inside it,
-            # so asking it gives the remaining error now). The schedule's command is sent
+            # so asking it gives the remaining error now; a closed loop, which predicted
+            # it, answers with its held decision, :func:`_telemetry`). The command is sent
             # again: if it was lost (or came after the plant's lockstep timeout), the
             # plant's hold policy is stepping its periods, and takes it for the rest of
             # them (a plant that has it counts the copy as repeated).
@@ -476,7 +478,8 @@ class GoalSupervisor:
             g.last_obs = obs
             g.periods += 1
             if g.periods % self.settings.feedback_every == 0:
-                out.feedback.append((g.key, self._feedback(g, stamp_ns, g.law.decide(obs))))
+                out.feedback.append((g.key, self._feedback(g, stamp_ns,
+                                                           _telemetry(g, obs))))
             return out
         if self.settings.use_estimate:
             estimate = self.estimates.pair(stamp_ns)
@@ -529,6 +532,7 @@ class GoalSupervisor:
                                            self.plant_max_schedule_s),
                                        stamp_ns - g.start_ns, round(allowance_s * NS))
             self._scheduled_to_ns = stamp_ns + periods * self.period_ns
+            g.decision = decision
             self._command(Command(decision.pattern, stamp_ns, next_ns=self._scheduled_to_ns
                                   if periods > 1 else 0), out)
             g.periods += 1
@@ -677,3 +681,13 @@ class GoalSupervisor:
 
 def _joined(message: str, more: str) -> str:
     return f"{message}; {more}" if message else more
+
+
+def _telemetry(g: _Goal, obs: SailObservation) -> Decision:
+    """Goal ``g``'s law on a telemetry state inside its schedule: its ``telemetry``
+    answer for the decision commanded, else a decision (a law with a horizon decides
+    the same inside it)."""
+    telemetry = getattr(g.law, "telemetry", None)
+    if telemetry is not None and g.decision is not None:
+        return telemetry(obs, g.decision)
+    return g.law.decide(obs)
