@@ -88,7 +88,8 @@ def profile_turn(tmp_path, **plant):
     steps a period whose command is more than lockstep_timeout_s late: a fresh-clone CI
     had one at 0.05 s; the tests count them)."""
     return FaultGraph(scenario(goal=PROFILE, parameters={"sector_angle_rad": "pi"},
-                               plant=plant), tmp_path, nodes=("plant", "power_monitor"))
+                               plant=plant, controller={"max_schedule_s": 1000.0}),
+                      tmp_path, nodes=("plant", "power_monitor"))
 
 
 def held_periods(fg) -> int:

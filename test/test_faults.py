@@ -27,18 +27,22 @@ ENERGY_REL = 1e-3                # a crash costs no energy: within 0.1 % of the 
 MISSED = 20                      # periods the plant applies while the power monitor is dead
 
 # A closed-loop turn of the paper model: 0.5 rad, 0.5 s periods (~500 periods, a few
-# seconds of wall time), so that a fault can land in the middle of it.
+# seconds of wall time), so that a fault can land in the middle of it: a rendezvous every
+# period (the controller's max_schedule_s 0; its schedules fly the turn in ~40, in a
+# fraction of a second).
 TURN = {
     "name": "fault_turn", "model": "paper", "with_flywheel": False, "control_period_s": 0.5,
     "goal": {"target": "turn_angle", "turn_angle_rad": 0.5, "strategy": "closed_loop",
              "sector_angle_rad": "pi"},
+    "controller": {"max_schedule_s": 0.0},
 }
 
 
 def scenario(**sections):
+    """TURN with ``sections`` merged into its own."""
     sc = {k: (dict(v) if isinstance(v, dict) else v) for k, v in TURN.items()}
     for key, value in sections.items():
-        sc[key] = value
+        sc[key] = {**sc.get(key, {}), **value} if isinstance(value, dict) else value
     return sc
 
 

@@ -81,11 +81,13 @@ def test_plain_subscriber_receives_every_topic(probe, launch):
     film = heard["/film_shape"][-1]
     assert len(film.radius_m) == len(film.deflection_m) >= 2
     assert film.radius_m[0] == 5.0 and film.radius_m[-1] == 25.0     # hub and film radii, m
+    # One period, or the periods of one pattern of a schedule (the closed loop's: README,
+    # "Schedules"), back to back.
     applied = heard["/reflectivity_applied"]
-    assert all(a.period_s == 1.0 for a in applied)
-    starts_ns = [stamp_ns(a.header.stamp) for a in applied]
-    gaps = [(a, b) for a, b in zip(starts_ns, starts_ns[1:]) if b - a != 1_000_000_000]
-    assert not gaps, f"applied periods not heard back to back (start, next start; ns): {gaps[:5]}"
+    assert all(a.period_s >= 1.0 and a.period_s == round(a.period_s) for a in applied)
+    spans = [(stamp_ns(a.header.stamp), round(a.period_s * 1e9)) for a in applied]
+    gaps = [(a, b) for a, b in zip(spans, spans[1:]) if b[0] != a[0] + a[1]]
+    assert not gaps, f"applied periods not heard back to back ((start, length) ns): {gaps[:5]}"
     energy = heard["/energy"][-1]
     # Conservation of the books: the report's total is the sum of w_s * area * period
     # over every applied period it closes (eq 21), to rounding. It is stamped at the end
@@ -127,8 +129,10 @@ def test_imu_and_tf_come_at_their_rates_and_a_viewer_has_each_arrays_frames(prob
                     parameters={**sim, "model": "paper", "imu_every": IMU_EVERY,
                                 "control_period_s": TELEMETRY_PERIOD_S}),
            NodeSpec("sail_controller", "power_monitor", "power_monitor", parameters=sim),
+           # A rendezvous every period (max_schedule_s 0): the rates below are a state's.
            NodeSpec("sail_controller", "controller", "controller",
-                    parameters={**sim, "control_period_s": TELEMETRY_PERIOD_S}),
+                    parameters={**sim, "control_period_s": TELEMETRY_PERIOD_S,
+                                "max_schedule_s": 0.0}),
            NodeSpec("sail_tools", "markers", "sail_markers",
                     parameters={**sim, "tf_period_s": TF_PERIOD_S,
                                 "markers_period_s": MARKERS_PERIOD_S}),

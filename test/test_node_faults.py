@@ -51,12 +51,14 @@ NS = 1_000_000_000
 NODES = ("sail/plant", "sail/controller", "sail/power_monitor")
 
 # A closed-loop turn of the paper model: 0.5 rad in 0.5 s periods (~500 periods, a few
-# seconds of wall time), so that an attack can land in the middle of it.
+# seconds of wall time), so that an attack can land in the middle of it: a rendezvous
+# every period (the controller's max_schedule_s 0; its schedules fly it in ~40).
 TURN = {
     "name": "node_fault_turn", "model": "paper", "with_flywheel": False,
     "control_period_s": 0.5,
     "goal": {"target": "turn_angle", "turn_angle_rad": 0.5, "strategy": "closed_loop",
              "sector_angle_rad": "pi"},
+    "controller": {"max_schedule_s": 0.0},
 }
 
 

@@ -19,6 +19,7 @@ TURN = {
     "control_period_s": 1.0,
     "goal": {"target": "turn_angle", "turn_angle_rad": 0.5, "strategy": "closed_loop",
              "sector_angle_rad": "pi"},
+    "controller": {"max_schedule_s": 0.0},       # the every-period rendezvous profiled
 }
 TICK_S = 1.0 / os.sysconf("SC_CLK_TCK")   # /proc's CPU time resolution
 

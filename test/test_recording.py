@@ -51,6 +51,9 @@ SCENARIO = {
     # 4 rad a step at the spin's 1 rad/s, past what a viewer interpolates right (the node
     # warns), but what a rate through the scenario's markers: section does is the point.
     "markers": {"tf_period_s": 4.0},
+    # A rendezvous every period (the controller's max_schedule_s 0): the counts below are
+    # one state, command and applied report a period.
+    "controller": {"max_schedule_s": 0.0},
 }
 FEEDBACK_EVERY = 10        # controller parameter feedback_every (default)
 FILM_SHAPE_EVERY = 10      # plant parameter film_shape_every (default)

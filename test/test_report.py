@@ -23,6 +23,7 @@ import yaml
 from websockets.sync.client import connect
 
 from sail_bringup import run_scenario
+from sail_tools.recording import read_messages
 
 SCENARIO = {
     "name": "report_check", "model": "multibody", "with_flywheel": True,
@@ -146,7 +147,14 @@ def test_the_report_renders_in_chromium_without_console_errors(report, browser, 
     assert ready is not None, browser.problems()
     time.sleep(1.0)                             # a few animation frames
     assert browser.problems() == []
-    assert ready["charts"] >= 8 and ready["frames"] > 100
+    # A frame for each recorded state (every period's, and inside a schedule one every
+    # schedule_state_period_s and at its end: 96 here), each with the pattern of the
+    # applied report that holds it; the last state may come after the last report. (A
+    # lockstep plant that waits publishes its state again: one instant, one frame.)
+    states = len({(m.header.stamp.sec, m.header.stamp.nanosec) for _, _, m in
+                  read_messages(path.parent / "recording.mcap", ["/sail_state"])})
+    assert ready["charts"] >= 8 and states - 1 <= ready["frames"] <= states
+    assert ready["frames"] > 50
     rows = browser.evaluate("[...document.querySelectorAll('#summary-table tr')]"
                             ".map(r => [r.cells[0].textContent, r.cells[1].textContent])")
     assert dict(rows)["turn time"] == f"{summary['turn_time_s']:.2f} s"

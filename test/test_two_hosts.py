@@ -118,6 +118,9 @@ def _scenario():
     data["goal"]["turn_angle_rad"] = TURN_RAD
     data["name"] += "_two_hosts"
     data["max_wall_time_s"] = 60.0
+    # A rendezvous every period (the controller's max_schedule_s 0): the traffic counted
+    # below is a state and a command each period.
+    data.setdefault("controller", {})["max_schedule_s"] = 0.0
     return data
 
 

@@ -14,6 +14,7 @@ package, and the data is embedded as JSON.
 
 from __future__ import annotations
 
+import bisect
 import html
 import json
 import math
@@ -93,14 +94,21 @@ def charts(data: dict) -> list:
 
 def animation(recording, geometry: FilmGeometry, target_axis) -> dict:
     """The 3-D frames: at most MAX_FRAMES instants, each a state and the pattern held
-    from it, as :func:`.view.view_frame` gives them."""
+    from it (the applied report whose period, or a schedule's interval, holds the
+    state's stamp), as :func:`.view.view_frame` gives them."""
     from sail_ros_common import conversions as cv
 
     states, applied = {}, {}
     for topic, _t, m in read_messages(recording, ["/sail_state", "/reflectivity_applied"]):
         stamp = cv.stamp_ns(m.header.stamp)
         (states if topic == "/sail_state" else applied)[stamp] = m
-    stamps = sorted(set(states) & set(applied))
+    starts = sorted(applied)
+    held = {}
+    for stamp in states:
+        k = bisect.bisect_right(starts, stamp) - 1
+        if k >= 0 and stamp < starts[k] + round(applied[starts[k]].period_s * 1e9):
+            held[stamp] = applied[starts[k]]
+    stamps = sorted(held)
     if not stamps:
         return {"frames": []}
     first = cv.observation(states[stamps[0]])
@@ -108,7 +116,7 @@ def animation(recording, geometry: FilmGeometry, target_axis) -> dict:
     step = max(1, math.ceil(len(stamps) / MAX_FRAMES))
     frames = []
     for stamp in stamps[::step] + ([stamps[-1]] if (len(stamps) - 1) % step else []):
-        frame = view_frame(cv.observation(states[stamp]), cv.pattern(applied[stamp]),
+        frame = view_frame(cv.observation(states[stamp]), cv.pattern(held[stamp]),
                            geometry, scale, target_axis)
         frames.append({"t": _round(frame.time_s), "q": _round(frame.q_despun_to_inertial, 9),
                        "phase": _round(frame.spin_phase_rad, 9),

@@ -15,6 +15,9 @@ from schedule_harness import MAX_SCHEDULE_S, SAIL, open_loop, supervised
 
 from sail_controller.core import laws
 from sail_controller.core.goals import plan
+from sail_controller.core.reorient_action import ErrorCode
+from sail_controller.supervision.goal_io import Actions, SupervisorSettings
+from sail_controller.supervision.goal_supervisor import GoalSupervisor
 from sail_core.params import SailParameters
 from sail_core.pattern import ReflectivityPattern
 from sail_dynamics.core.models import make_plant
@@ -150,3 +153,45 @@ def test_the_supervisor_commands_schedules_and_feeds_back_on_the_telemetry_betwe
     assert len(commands) < 40 and len(feedback) > len(commands)
     remaining = [f.remaining_error_rad for f in feedback]
     assert remaining == sorted(remaining, reverse=True) and remaining[-1] < 0.05
+
+
+def test_a_goal_that_supersedes_one_inside_its_schedule_starts_at_the_schedules_end():
+    """Table 1's profile commanded as one schedule, superseded by a second goal at a
+    telemetry state inside it: the plant is stepping that schedule without waiting and
+    reports its periods as one interval, so the new goal is planned at the schedule's
+    end (the state the plant waits on), and the old goal's energy is that interval's
+    (reference: the one energy report of the schedule, eq (21) over its periods). Before,
+    the new goal commanded at the telemetry state (a stamp the plant had stepped past),
+    and the old goal's window ended a period after its last decision, inside the
+    interval, which the books cannot split: its energy came back NaN."""
+    s = 10**9
+    sup = GoalSupervisor(SAIL, SupervisorSettings(control_period_s=1.0, feedback_every=1,
+                                                  max_schedule_s=MAX_SCHEDULE_S,
+                                                  energy_wait_s=1.0))
+    sup.on_books_session("")
+    sup.on_plant_description("run", 1.0, SAIL, SAIL, [], True, MAX_SCHEDULE_S)
+    plant = make_plant("paper", SAIL, False)
+    state = plant.initial_state()
+    safe = ReflectivityPattern.uniform(SAIL.reflectivity_high)
+
+    def observe(t_s):
+        return plant.observe(state, float(t_s), plant.film_shape(state, safe)[1])
+
+    sup.start_goal("a", open_loop(0.5), 0)
+    first, = sup.on_state(0, observe(0), 0).commands
+    end_ns = first.next_ns
+    assert end_ns > 20 * s                                  # one schedule, > 20 periods
+    for _ in range(10):
+        state, area_m2 = plant.step(state, first.pattern, 1.0)
+    assert sup.start_goal("b", open_loop(0.05), 10 * s) == Actions()
+    inside = sup.on_state(10 * s, observe(10), 10 * s)
+    assert inside.commands == [first]                       # the schedule's, again
+    for _ in range(end_ns // s - 10):
+        state, area_m2 = plant.step(state, first.pattern, 1.0)
+    energy_j = SAIL.switching_power_w_m2 * area_m2 * end_ns / s
+    (key, result), = sup.on_energy(end_ns, energy_j, energy_j / (end_ns / s), 10 * s,
+                                   plant_run="run", period_ns=end_ns).results
+    assert key == "a" and result.error_code == ErrorCode.ABORTED
+    assert result.energy_j == pytest.approx(energy_j, rel=1e-15)
+    at_end = sup.on_state(end_ns, observe(end_ns / s), 12 * s)
+    assert [c.stamp_ns for c in at_end.commands] == [end_ns]   # goal b's first command

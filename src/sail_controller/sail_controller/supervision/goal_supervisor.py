@@ -463,8 +463,7 @@ class GoalSupervisor:
         g = self._active
         if g is None:
             return out
-        if stamp_ns < self._scheduled_to_ns and g.law is not None \
-                and self.plant_session == self._processed_session:
+        if stamp_ns < self._scheduled_to_ns and self.plant_session == self._processed_session:
             # Inside the schedule last commanded: the plant steps on without waiting and
             # this state is telemetry; the law decides again at the schedule's end. It
             # counts for the feedback (a law with a horizon decides the same inside it,
@@ -475,6 +474,11 @@ class GoalSupervisor:
             # them (a plant that has it counts the copy as repeated).
             if self._last_command is not None and self._last_command.next_ns:
                 out.commands.append(self._last_command)
+            if g.law is None:
+                # A goal that came inside the schedule of the one it superseded is
+                # planned at the schedule's end, where the plant waits: the periods
+                # before it are the old goal's (its energy window ends there).
+                return out
             g.last_obs = obs
             g.periods += 1
             if g.periods % self.settings.feedback_every == 0:
@@ -629,11 +633,13 @@ class GoalSupervisor:
                             out: Actions, wait: bool = False, command: bool = True,
                             command_ns: Optional[int] = None) -> None:
         """End ``g`` with no state to end on: at the last instant answered, with the
-        periods the books hold (``wait``: for the report of the period that instant's
-        command started); the uniform film is commanded for the instant after it (or
-        ``command_ns``) if the goal commanded anything (``command``)."""
+        periods the books hold (``wait``: for the report of the periods that instant's
+        command started, to its schedule's end); the uniform film is commanded for the
+        instant after them (or ``command_ns``) if the goal commanded anything
+        (``command``)."""
         started = g.start_ns is not None
-        next_ns = self._processed_ns + self.period_ns
+        # The instant after the periods the last command covers (a schedule's end).
+        next_ns = max(self._processed_ns + self.period_ns, self._scheduled_to_ns)
         self._end(g, code, message, wall_ns, out, obs=g.last_obs,
                   turn_end_ns=self._processed_ns if started else None,
                   window_end_ns=(next_ns if wait else self._booked_to(g)) if started else None,
