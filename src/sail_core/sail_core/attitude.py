@@ -203,6 +203,15 @@ def q_body_to_inertial(q_despun_to_inertial, spin_phase_rad) -> np.ndarray:
     return np.stack(multiply_z_components(q, np.sin(half), np.cos(half)), axis=-1)
 
 
+def cross3(u, v) -> np.ndarray:
+    """``u x v`` of two vectors of shape (3,), (3,): np.cross's products and differences,
+    to the bit, without its ~20 us of array handling (the closed loop decides with it
+    each period, and its rollout each period it predicts)."""
+    u0, u1, u2 = u
+    v0, v1, v2 = v
+    return np.array([u1 * v2 - u2 * v1, u2 * v0 - u0 * v2, u0 * v1 - u1 * v0])
+
+
 def angle_between(u, v):
     """Angle between vectors ``u`` and ``v`` (..., 3), rad in [0, pi].
 
@@ -212,7 +221,7 @@ def angle_between(u, v):
     u = _as_vector(u, "u")
     v = _as_vector(v, "v")
     if u.ndim == 1 and v.ndim == 1:
-        return math.atan2(float(np.linalg.norm(np.cross(u, v))), float(np.dot(u, v)))
+        return math.atan2(float(np.linalg.norm(cross3(u, v))), float(np.dot(u, v)))
     return np.arctan2(np.linalg.norm(np.cross(u, v), axis=-1), np.sum(u * v, axis=-1))
 
 

@@ -32,7 +32,6 @@ period.
 from __future__ import annotations
 
 import copy
-import dataclasses
 import math
 
 import numpy as np
@@ -60,11 +59,32 @@ def free_body(obs: SailObservation) -> bool:
     return obs.model == "paper" or obs.has_flywheel
 
 
-def predicted(obs: SailObservation, pattern: ReflectivityPattern, torque_n_m: float,
-              exponent: float, inertia_kg_m2: float, period_s: float) -> SailObservation:
-    """``obs`` one period of ``period_s`` later on the free-body model, the sector of
-    ``pattern`` held (``torque_n_m`` = rho M, the torque at normal incidence the law
-    believes; cos^``exponent`` of the sun angle; ``inertia_kg_m2`` = I_t)."""
+class Predicted:
+    """A state the rollout predicts: what the closed loop reads of a
+    :class:`~sail_core.observation.SailObservation` (the attitude as N's matrix in I, the
+    axis' rate in I, the momentum, the sun), without its quaternion round trips."""
+
+    __slots__ = ("time_s", "rotation", "spin_axis", "omega_inertial_rad_s",
+                 "momentum_total_n_m_s", "sun_direction_inertial", "cos_sun_angle", "model",
+                 "has_flywheel")
+
+    def __init__(self, time_s, rotation, omega_inertial_rad_s, momentum_total_n_m_s,
+                 like):
+        self.time_s, self.rotation = time_s, rotation
+        self.spin_axis = rotation[:, 2]
+        self.omega_inertial_rad_s = omega_inertial_rad_s
+        self.momentum_total_n_m_s = momentum_total_n_m_s
+        self.sun_direction_inertial = like.sun_direction_inertial
+        self.cos_sun_angle = float(np.dot(self.spin_axis, self.sun_direction_inertial))
+        self.model, self.has_flywheel = like.model, like.has_flywheel
+
+
+def predicted(obs, pattern: ReflectivityPattern, torque_n_m: float, exponent: float,
+              inertia_kg_m2: float, period_s: float) -> Predicted:
+    """``obs`` (a SailObservation or a :class:`Predicted`) one period of ``period_s``
+    later on the free-body model, the sector of ``pattern`` held (``torque_n_m`` = rho M,
+    the torque at normal incidence the law believes; cos^``exponent`` of the sun angle;
+    ``inertia_kg_m2`` = I_t)."""
     rotation = obs.rotation
     omega = obs.omega_inertial_rad_s
     torque = np.zeros(3)
@@ -80,11 +100,8 @@ def predicted(obs: SailObservation, pattern: ReflectivityPattern, torque_n_m: fl
         rotation = attitude.axis_angle_matrix(mean / np.linalg.norm(mean), angle) @ rotation
     z = rotation[:, 2]
     omega_next = omega_next - np.dot(omega_next, z) * z        # N does not spin about z
-    return dataclasses.replace(
-        obs, time_s=obs.time_s + period_s,
-        q_despun_to_inertial=attitude.from_matrix(rotation),
-        omega_despun_rad_s=rotation.T @ omega_next,
-        momentum_total_n_m_s=obs.momentum_total_n_m_s + torque * period_s)
+    return Predicted(obs.time_s + period_s, rotation, omega_next,
+                     obs.momentum_total_n_m_s + torque * period_s, obs)
 
 
 def rollout_periods(law, obs: SailObservation, decision, max_periods: int,
@@ -99,7 +116,8 @@ def rollout_periods(law, obs: SailObservation, decision, max_periods: int,
     the model's M T at normal incidence: :mod:`.torque_estimate`'s x)."""
     if decision.done or max_periods <= 1 or not free_body(obs):
         return 1, []
-    ahead = copy.deepcopy(law)
+    ahead = copy.copy(law)                      # the law's state: its estimate and band
+    ahead.estimate = copy.deepcopy(law.estimate)
     state = obs
     pattern = decision.pattern
     cos_n = max(obs.cos_sun_angle, COS_FLOOR) ** law.exponent

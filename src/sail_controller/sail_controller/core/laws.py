@@ -407,7 +407,7 @@ class ClosedLoopTurn:
             self.estimate.commanded(np.zeros((1, 3)))
             return Decision(uniform, Phase.HOLD, error_rad, True)
 
-        axis = np.cross(z, target)
+        axis = attitude.cross3(z, target)
         axis_norm = float(np.linalg.norm(axis))
         e_hat = axis / axis_norm if axis_norm > AXIS_MIN_NORM else np.zeros(3)
         closing_rad_s = float(np.dot(omega_t_rad_s, e_hat))
