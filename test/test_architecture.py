@@ -154,3 +154,22 @@ def test_the_nodes_logic_is_tested_where_ros_cannot_be_imported():
     out = run_without_ros(*(ROOT / f for f in SUPERVISOR_TESTS))
     assert out.returncode == 0, out.stdout + out.stderr
     assert " passed" in out.stdout and "error" not in out.stdout.splitlines()[-1]
+
+
+def test_every_test_the_docs_cite_exists():
+    """README.md and docs/ cite tests by name as the evidence of what they say: each
+    name must be a test function of the repository (a renamed test left the threat model
+    and the README citing two that no longer existed)."""
+    defined = {m.group(1) for p in [*SRC.rglob("test_*.py"), *(ROOT / "test").rglob("test_*.py")]
+               for m in re.finditer(r"^\s*def (test_\w+)", p.read_text(encoding="utf-8"),
+                                    re.MULTILINE)}
+    cited = {}
+    for doc in [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]:
+        text = doc.read_text(encoding="utf-8")
+        for name in re.findall(r"`(test_\w+)(?:\[[^`\]]*\])?`|::(test_\w+)", text):
+            cited.setdefault(name[0] or name[1], doc.name)
+    missing = {n: doc for n, doc in cited.items() if n not in defined
+               and not (ROOT / "test" / f"{n}.py").exists()
+               and not any(SRC.rglob(f"{n}.py"))
+               and not any((ROOT / "test").rglob(f"{n}.py"))}
+    assert not missing, missing
