@@ -50,7 +50,7 @@ accelerates; braking on the curve, the law's direction swings by more (its error
 few impulses there), and those periods decide again."""
 HORIZON_MAX_PERIODS = 100
 """The longest a rollout looks ahead, periods: a decision costs the controller at most
-this many of the law's decisions (~50 us each) of CPU."""
+this many of the law's decisions (~0.1 ms each) of CPU."""
 
 
 def free_body(obs: SailObservation) -> bool:
