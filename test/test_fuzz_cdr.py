@@ -91,15 +91,20 @@ def fuzz(fg: FaultGraph, run_dir: Path, readers: dict, ros_args=()) -> dict:
     """Run the fuzzer against ``fg``'s graph on each topic of ``readers`` (``{topic as
     the fuzzer names it: (topic as the probe sees it, {nodes that read it})}``), each
     once the probe has discovered those nodes' readers and the fuzzer's writer has
-    matched as many as the probe sees (the probe's own included); return what it sent
+    matched one of each node the probe sees read it (its own included); return what it sent
     per topic, once its writers have left discovery (one writer per topic again: the
     graph's own)."""
     def discovered(seen_as, nodes):
         info = fg.node.get_subscriptions_info_by_topic(seen_as)
         return info if nodes <= {i.node_name for i in info} else None
 
-    counts = {topic: len(fg.spin_until(lambda: discovered(seen_as, nodes), READER_TIMEOUT_S,
-                                       f"the readers of {seen_as}: {sorted(nodes)}"))
+    # As many readers as nodes read it: the probe's discovery may still list the readers
+    # of an earlier graph's nodes of the same names (their participants gone, not yet
+    # expired), which no new writer matches (a fresh-clone CI: "2 readers of
+    # reorient/_action/status matched after 20.0 s, not 5").
+    counts = {topic: len({(i.node_namespace, i.node_name) for i in fg.spin_until(
+                  lambda: discovered(seen_as, nodes), READER_TIMEOUT_S,
+                  f"the readers of {seen_as}: {sorted(nodes)}")})
               for topic, (seen_as, nodes) in readers.items()}
     args = [f"{t}={n}" for t, n in counts.items()] + list(ros_args)
     # Its output goes to files: rcl's error messages could fill a pipe read only at the

@@ -89,7 +89,12 @@ def turn_scenario(periods: int) -> dict:
     return {"name": "soak", "model": "paper", "with_flywheel": False,
             "control_period_s": period_s,
             "goal": {"target": "turn_angle", "turn_angle_rad": 0.5, "strategy": "closed_loop",
-                     "sector_angle_rad": "pi"}}
+                     "sector_angle_rad": "pi"},
+            # A rendezvous every period: the run is as long as its periods, and the
+            # hostile traffic (one a FLOOD_EVERY_PERIODS states) spread over all of them
+            # (with the closed loop's schedules, 1e4 periods took 3 s and the flood's
+            # first huge messages landed after the warm-up sample: the controller +6.7 MB).
+            "controller": {"max_schedule_s": 0.0}}
 
 
 def rss_kb(pid: int) -> int:
