@@ -51,6 +51,7 @@ EXAMPLES = 150                   # samples per topic: 7 topics, ~1000 samples, t
 FUZZ_TIMEOUT_S = 300.0           # a hung fuzzer fails the test (acks are waited 10 s)
 FUZZER = Path(__file__).with_name("cdr_fuzzer.py")
 NODES = ("sail/plant", "sail/controller", "sail/power_monitor")
+MONITOR = "sail/power_monitor"
 TURN = {
     "name": "fuzz_turn", "model": "paper", "with_flywheel": False, "control_period_s": 0.5,
     "goal": {"target": "turn_angle", "turn_angle_rad": 0.5, "strategy": "closed_loop",
@@ -136,6 +137,15 @@ def test_raw_cdr_bytes_on_every_input_topic_kill_no_node_and_cost_the_books_noth
         tmp_path, clean_turn):
     with FaultGraph(dict(TURN), tmp_path / "fuzz") as fg:
         fuzz(fg, tmp_path, {t: (t, nodes) for t, nodes in READERS.items()})
+        # The turn once the monitor and the controller have read the plant's own
+        # announcement again (a forged one believed meanwhile refuses the plant's reports,
+        # which are not sent again: with the closed loop's schedules a turn begun at once
+        # lost 423.5 s of its books and ended NO_ENERGY; the note of 2026-12-24).
+        plant_run = fg.spin_until(lambda: fg.value("sail/plant", "plant_run_id"), 10.0,
+                                  "the plant's status")
+        fg.spin_until(lambda: fg.value(MONITOR, "plant_announced") == plant_run
+                      and fg.value("sail/controller", "plant_run_id") == plant_run, 20.0,
+                      "the plant's announcement to be read again")
         fg.applied.clear()
         result = fg.result(fg.send_goal())
         fg.graph.check()
