@@ -139,10 +139,15 @@ def test_diagnostics_are_ok_after_a_goal_and_warn_only_while_a_refusal_is_recent
     the safe pattern; one refusal kept the controller WARN for ever)."""
     watch = Watch(probe)
     graph(launch, probe, controller={"refusal_warn_s": 1.0})
-    client = Client(probe, probe.executor_for_test)
-    assert client.result(client.send(turn_goal())).result.error_code == Reorient.Result.NONE
     names = ("sail/plant", "sail/controller", "sail/power_monitor")
     ex = probe.executor_for_test
+    # The probe's /diagnostics reader matched every node's writer before the goal, so the
+    # statuses after it are the nodes' and not discovery's pace (a fresh-clone CI heard
+    # no status of one of the three for 10 s after a turn of 3 s).
+    spin_until(probe, ex, lambda: all(n in watch.status for n in names), 30.0,
+               "a status of every node before the goal")
+    client = Client(probe, ex)
+    assert client.result(client.send(turn_goal())).result.error_code == Reorient.Result.NONE
     for _ in range(2):       # the statuses are current (once a second) and stay OK
         watch.status.clear()
         spin_until(probe, ex, lambda: all(n in watch.status for n in names), 10.0,
