@@ -138,9 +138,10 @@ def test_raw_cdr_bytes_on_every_input_topic_kill_no_node_and_cost_the_books_noth
     with FaultGraph(dict(TURN), tmp_path / "fuzz") as fg:
         fuzz(fg, tmp_path, {t: (t, nodes) for t, nodes in READERS.items()})
         # The turn once the monitor and the controller have read the plant's own
-        # announcement again (a forged one believed meanwhile refuses the plant's reports,
-        # which are not sent again: with the closed loop's schedules a turn begun at once
-        # lost 423.5 s of its books and ended NO_ENERGY; the note of 2026-12-24).
+        # announcement again. A mutated one believed meanwhile (open: ci50, the threat
+        # model's raw-CDR row) refuses the plant's reports, which are not sent again: with
+        # the closed loop's schedules a turn begun at once lost 423.5 s of its books and
+        # ended NO_ENERGY.
         plant_run = fg.spin_until(lambda: fg.value("sail/plant", "plant_run_id"), 10.0,
                                   "the plant's status")
         fg.spin_until(lambda: fg.value(MONITOR, "plant_announced") == plant_run
