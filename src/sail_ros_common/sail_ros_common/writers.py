@@ -7,6 +7,7 @@ the count is what a node can judge by.
 """
 
 import time
+import weakref
 
 from rclpy.node import Node
 
@@ -50,13 +51,13 @@ def contesting_writers(node: Node, subscription) -> list:
     # matched writer, for at most UNNAMED_KEPT_S (a second writer is told as soon as
     # discovery names it).
     now = time.monotonic()
-    kept = _names_kept.get(id(subscription))
+    kept = _names_kept.get(subscription)
     if kept is None or kept[0] != count or now - kept[1] > kept[3]:
         listed = publisher_names(node, subscription.topic_name)
         named = _named(listed)
         kept = (count, now, sorted(set(named)),
                 NAMES_KEPT_S if len(named) >= count else UNNAMED_KEPT_S)
-        _names_kept[id(subscription)] = kept
+        _names_kept[subscription] = kept
     names = kept[2]
     return names if len(names) > 1 else []
 
@@ -93,4 +94,8 @@ UNNAMED_KEPT_S = 0.02
 for NAMES_KEPT_S, a forger's writer matched before its node was named went unseen for a
 second, and a lockstep closed-loop turn ran on to its end NONE under the forger's states
 (test/integration/test_forged_writers.py in a fresh-clone CI: 500 periods a second)."""
-_names_kept: dict = {}
+_names_kept = weakref.WeakKeyDictionary()
+"""contesting_writers' kept answers, by subscription: one made again
+(``GuardedNode.subscribe_again``) starts without its predecessor's, which a dict keyed
+by ``id()`` could hand it for up to a second when the new object took the old one's
+address."""

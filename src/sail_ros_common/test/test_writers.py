@@ -16,8 +16,19 @@ class Discovery:
         return [SimpleNamespace(node_namespace=ns, node_name=name) for ns, name in self.listed]
 
 
+class Subscription:
+    """A subscription's matched writers and topic (a class: the names cache keeps its
+    answers by the subscription, weakly)."""
+
+    def __init__(self, count, topic):
+        self.topic_name, self.count = topic, count
+
+    def get_publisher_count(self):
+        return self.count
+
+
 def subscription(count, topic="/imu"):
-    return SimpleNamespace(topic_name=topic, get_publisher_count=lambda: count)
+    return Subscription(count, topic)
 
 
 def test_a_matched_writer_discovery_has_not_named_or_listed_yet_counts_as_a_second():
@@ -56,10 +67,9 @@ def test_a_second_writer_is_told_as_soon_as_discovery_names_it(monkeypatch):
 
     now = [100.0]
     monkeypatch.setattr(writers.time, "monotonic", lambda: now[0])
-    # Its own cache: the module's is keyed by id(subscription), and a fake of another
-    # test (garbage, its id reused) left an answer stamped by the real clock (a burner
-    # run: this test then read that answer).
-    monkeypatch.setattr(writers, "_names_kept", {})
+    # Its own cache (a burner run once read another test's answer, stamped by the real
+    # clock, when the cache was keyed by id(subscription)).
+    monkeypatch.setattr(writers, "_names_kept", writers.weakref.WeakKeyDictionary())
     plant, forger = ("/", "plant"), ("/", "forger")
     discovery, sub = Discovery(plant), subscription(2, "/sail_state")
     assert contesting_writers(discovery, sub) == []         # the forger matched, not named
@@ -72,3 +82,20 @@ def test_a_second_writer_is_told_as_soon_as_discovery_names_it(monkeypatch):
     discovery.listed.remove(forger)
     now[0] += writers.NAMES_KEPT_S / 2
     assert contesting_writers(discovery, sub) == ["/forger", "/plant"]
+
+
+def test_a_subscription_made_again_starts_without_its_predecessors_names():
+    """The names kept for a subscription go with it: one made again in its place (the
+    re-read of a latched announcement) asks discovery itself. Keyed by id(), the cache
+    kept every dead subscription's answer, and a new one at the old address got it."""
+    import gc
+
+    import sail_ros_common.writers as writers
+
+    discovery = Discovery(("/", "plant"), ("/", "forger"))
+    old = subscription(2, "/sail_description")
+    assert contesting_writers(discovery, old) == ["/forger", "/plant"]
+    assert old in writers._names_kept
+    del old
+    gc.collect()
+    assert not any(s.topic_name == "/sail_description" for s in writers._names_kept)
