@@ -100,14 +100,16 @@ def _closed_loop(name, tmp_path):
     assert got["final_error_rad"] <= ARRIVE_TOL_RAD
     assert got["final_rate_rad_s"] <= RATE_TOL_RAD_S
     # The campaigns' ROS-free loop (./sail montecarlo's, undispersed), flown with the
-    # controller's schedules, is the graph's law: the same periods to the last one, the
+    # controller's schedules where the scenario asks for them (the demo's
+    # closed_loop_schedules), is the graph's law: the same periods to the last one, the
     # energy to the power monitor's summation order.
     params = SailParameters.from_mapping(scenario.parameters)
+    scheduled = scenario.controller.get("closed_loop_schedules", False)
     flown = [fly_goal(make_plant(scenario.model, params, scenario.with_flywheel),
                       Goal(**scenario.goal_fields()), scenario.control_period_s,
                       scenario.controller["arrive_tol_rad"],
                       scenario.controller["rate_tol_rad_s"], max_schedule_s=schedule_s)
-             for schedule_s in (MAX_SCHEDULE_S, 0.0)]
+             for schedule_s in (MAX_SCHEDULE_S if scheduled else 0.0, 0.0)]
     assert flown[0].time_s == got["turn_time_s"]
     assert flown[0].energy_j == pytest.approx(got["energy_j"], rel=1e-9)
     # And the every-period loop (the graph's turn before the closed loop's schedules):

@@ -176,13 +176,11 @@ def test_a_forged_description_changes_neither_the_controllers_plant_run_nor_its_
     assert "2 writers on /sail_description" in refused, refused
     assert fg.value(controller, "plant_run_id") == plant.plant_run_id
     assert result.error_code == Reorient.Result.NONE, result.error_msg
-    # Reference: the same goal flown on the plant's own sail by the ROS-free loop with the
-    # controller's schedules (the graph's law, test_graph_turns.py): the same periods to
-    # the last one.
+    # Reference: the same goal flown on the plant's own sail by the ROS-free loop (the
+    # graph's law, test_graph_turns.py): the same periods to the last one.
     sc = fg.sc
     flown = fly_goal(make_plant(sc.model, SailParameters.from_mapping(sc.parameters),
                                 sc.with_flywheel),
                      Goal(**sc.goal_fields()), sc.control_period_s,
-                     sc.controller["arrive_tol_rad"], sc.controller["rate_tol_rad_s"],
-                     max_schedule_s=1000.0)
+                     sc.controller["arrive_tol_rad"], sc.controller["rate_tol_rad_s"])
     assert result.turn_time_s == pytest.approx(flown.time_s, abs=1e-9)

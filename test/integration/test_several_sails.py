@@ -7,7 +7,6 @@ turning by its own angle in closed loop."""
 
 import math
 
-import pytest
 import rclpy
 from action_msgs.msg import GoalStatus
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -69,11 +68,8 @@ def test_each_of_two_sails_in_one_plant_turns_as_it_does_alone(probe, launch):
     launch(plant(SAILS), *[n for ns in SAILS for n in flight_software(ns)], probe_node=probe)
     together = turns(probe, SAILS)
     for ns in SAILS:
-        for field in ("turn_time_s", "final_error_rad", "final_rate_rad_s"):
+        for field in ("turn_time_s", "energy_j", "final_error_rad", "final_rate_rad_s"):
             assert getattr(together[ns], field) == getattr(alone[ns], field), (ns, field)
-        # The books to rounding: the plant cuts a sail's schedule into interval reports
-        # where the other sail's rendezvous fall, and the monitor sums those.
-        assert together[ns].energy_j == pytest.approx(alone[ns].energy_j, rel=1e-12), ns
     assert together["sail_a"].turn_time_s != together["sail_b"].turn_time_s  # two turns
     assert len(ticks) > 10 and all(b >= a for a, b in zip(ticks, ticks[1:]))
 

@@ -29,7 +29,8 @@ def supervised(goal, model, flywheel, period_s):
 
     period_ns, telemetry_ns = round(period_s * 1e9), 10 * 10**9
     sup = GoalSupervisor(SAIL, SupervisorSettings(control_period_s=period_s, feedback_every=1,
-                                                  max_schedule_s=MAX_SCHEDULE_S))
+                                                  max_schedule_s=MAX_SCHEDULE_S,
+                                                  closed_loop_schedules=True))
     sup.on_books_session("")
     # The plant's announcement: its longest schedule (none announced: every period).
     sup.on_plant_description("run", period_s, SAIL, SAIL, [], True, MAX_SCHEDULE_S)

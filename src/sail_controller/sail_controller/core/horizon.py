@@ -1,5 +1,6 @@
 """How long a closed-loop decision stands: the law flown ahead on its own model, so that
-the graph can command it as a schedule (issue 13; :mod:`.schedule`). Plain numpy, no ROS.
+the graph can command it as a schedule (issue 13; :mod:`.schedule`; the controller's
+``closed_loop_schedules``, off by default). Plain numpy, no ROS.
 
 The closed loop (:class:`.laws.ClosedLoopTurn`) decides on the state it sees, so no
 bound says how long its decision stands, as the open-loop profiles' does. But it knows

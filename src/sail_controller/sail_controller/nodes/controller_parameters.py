@@ -39,6 +39,11 @@ NODE_PARAMETERS = (
      "this (and at most the max_schedule_s the plant announces on sail_description: none "
      "announced, every period), and the plant steps through it "
      "without a rendezvous; 0 or one control period: every period, s.", (0.0, 1e6)),
+    ("closed_loop_schedules", False, "Command the closed-loop laws on a free body (the "
+     "paper's model, or the flywheel on board) in schedules too: each decision for as long "
+     "as the law, flown ahead on its own model, decides the same (at most 100 periods; "
+     "sail_controller/core/horizon.py). Off: they decide every period (the fault tests' "
+     "timing under load is proven on that).", None),
     ("feedback_every", 10, "Publish action feedback every this many states (each period's, "
      "or inside a schedule the plant's telemetry states).", (1, 1000000)),
     ("energy_wait_s", 30.0, "Wall seconds to wait for the power monitor's report of the "

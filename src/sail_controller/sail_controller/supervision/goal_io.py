@@ -32,6 +32,7 @@ class SupervisorSettings:
     refusal_warn_s: float = 10.0
     max_goal_duration_s: float = 86400.0
     max_schedule_s: float = 0.0
+    closed_loop_schedules: bool = False
 
 
 @dataclass(frozen=True)

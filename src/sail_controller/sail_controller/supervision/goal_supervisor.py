@@ -531,9 +531,11 @@ class GoalSupervisor:
                                f"{decision.remaining_error_rad:.4g} rad from the target", obs,
                                stamp_ns, wall_ns, out)
         else:
-            periods = schedule_periods(g.law, obs, decision, self.period_ns,
-                                       min(self.settings.max_schedule_s,
-                                           self.plant_max_schedule_s),
+            limit_s = min(self.settings.max_schedule_s, self.plant_max_schedule_s)
+            if getattr(g.law, "horizon_periods", None) is not None \
+                    and not self.settings.closed_loop_schedules:
+                limit_s = 0.0               # a predicted horizon: only when asked for
+            periods = schedule_periods(g.law, obs, decision, self.period_ns, limit_s,
                                        stamp_ns - g.start_ns, round(allowance_s * NS))
             self._scheduled_to_ns = stamp_ns + periods * self.period_ns
             g.decision = decision
