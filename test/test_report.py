@@ -12,6 +12,7 @@ import base64
 import contextlib
 import itertools
 import json
+import math
 import os
 import shutil
 import subprocess
@@ -23,6 +24,7 @@ import yaml
 from websockets.sync.client import connect
 
 from sail_bringup import run_scenario
+from sail_tools import report as report_module
 from sail_tools.recording import read_messages
 
 SCENARIO = {
@@ -151,9 +153,12 @@ def test_the_report_renders_in_chromium_without_console_errors(report, browser, 
     # schedule_state_period_s and at its end: 96 here), each with the pattern of the
     # applied report that holds it; the last state may come after the last report. (A
     # lockstep plant that waits publishes its state again: one instant, one frame.)
+    # Beyond MAX_FRAMES, every step-th of them (and the last).
     states = len({(m.header.stamp.sec, m.header.stamp.nanosec) for _, _, m in
                   read_messages(path.parent / "recording.mcap", ["/sail_state"])})
-    assert ready["charts"] >= 8 and states - 1 <= ready["frames"] <= states
+    step = math.ceil(states / report_module.MAX_FRAMES)
+    assert ready["charts"] >= 8
+    assert math.ceil((states - 1) / step) <= ready["frames"] <= math.ceil(states / step) + 1
     assert ready["frames"] > 50
     rows = browser.evaluate("[...document.querySelectorAll('#summary-table tr')]"
                             ".map(r => [r.cells[0].textContent, r.cells[1].textContent])")
