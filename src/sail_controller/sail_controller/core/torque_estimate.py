@@ -112,10 +112,11 @@ class TorqueRatioEstimate:
         # 0 = uniform film.
         self._held = np.zeros((hold_periods, self.cases, 3))
         # Whether the newest command and the hold - 1 before it were one direction, and
-        # for how many periods the newest is held (the interval the next observation ends).
+        # for how many periods the newest is held (the interval the next observation ends)
+        # with its predicted x (None: one period, x the trapezoid of its ends).
         self._steady = np.zeros(self.cases, bool)
-        self._periods = np.ones(self.cases)
-        self._interval_x = np.full(self.cases, math.nan)   # a schedule's predicted x
+        self._periods = 1.0
+        self._interval_x = None
 
     @property
     def ratio(self) -> np.ndarray:
@@ -140,12 +141,17 @@ class TorqueRatioEstimate:
         regular = np.abs(dt_s - self._periods * self.control_period_s) \
             <= PERIOD_SLACK * self.control_period_s
         counts = self._steady & regular                             # NaN dt: False
-        x = np.where(np.isnan(self._interval_x), 0.5 * (self._last_cos_n + cos_n)
-                     * np.where(counts, dt_s, 0.0) / self.control_period_s, self._interval_x)
         y = np.sum((momentum_n_m_s - self._last_momentum_n_m_s) * newest, axis=-1) \
             / self.impulse_n_m_s
-        self._sum_xy = self._sum_xy + np.where(counts, x * y / self._periods, 0.0)
-        self._sum_xx = self._sum_xx + np.where(counts, x * x / self._periods, 0.0)
+        if self._interval_x is None:
+            x = 0.5 * (self._last_cos_n + cos_n) * np.where(counts, dt_s, 0.0) \
+                / self.control_period_s
+            xy, xx = x * y, x * x
+        else:
+            x = self._interval_x
+            xy, xx = x * y / self._periods, x * x / self._periods
+        self._sum_xy = self._sum_xy + np.where(counts, xy, 0.0)
+        self._sum_xx = self._sum_xx + np.where(counts, xx, 0.0)
         advanced = ~(dt_s <= 0.0)                                   # NaN (first): True
         self._last_time_s = np.where(advanced, time_s, self._last_time_s)
         self._last_momentum_n_m_s = np.where(advanced[:, None], momentum_n_m_s,
@@ -161,8 +167,8 @@ class TorqueRatioEstimate:
                                      np.asarray(torque_direction, float)[None]], axis=0)
         newest = self._held[-1]
         self._steady = np.all(np.sum(self._held * newest, axis=-1) >= ALIGNMENT_COS, axis=0)
-        self._periods = np.ones(self.cases)
-        self._interval_x = np.full(self.cases, math.nan)
+        self._periods = 1.0
+        self._interval_x = None
 
     def held(self, periods: int, model_impulse) -> None:
         """The newest command is held for ``periods`` >= 2 periods in all (a schedule):
@@ -171,6 +177,6 @@ class TorqueRatioEstimate:
         extra = min(int(periods) - 1, self._held.shape[0])
         self._held = np.concatenate([self._held[extra:],
                                      np.repeat(self._held[-1:], extra, axis=0)], axis=0)
-        self._periods = np.full(self.cases, float(periods))
+        self._periods = float(periods)
         self._interval_x = np.broadcast_to(np.asarray(model_impulse, float),
                                            (self.cases,)).copy()
