@@ -80,20 +80,19 @@ class Predicted:
         self.model, self.has_flywheel = like.model, like.has_flywheel
 
 
-def predicted(obs, pattern: ReflectivityPattern, torque_n_m: float, exponent: float,
-              inertia_kg_m2: float, period_s: float) -> Predicted:
+def predicted(obs, pattern: ReflectivityPattern, torque_n_m: float, inertia_kg_m2: float,
+              period_s: float) -> Predicted:
     """``obs`` (a SailObservation or a :class:`Predicted`) one period of ``period_s``
-    later on the free-body model, the sector of ``pattern`` held (``torque_n_m`` = rho M,
-    the torque at normal incidence the law believes; cos^``exponent`` of the sun angle;
+    later on the free-body model, the sector of ``pattern`` held (``torque_n_m`` = rho M
+    cos^n(theta), the torque the law believes the sector gives at ``obs``;
     ``inertia_kg_m2`` = I_t)."""
     rotation = obs.rotation
     omega = obs.omega_inertial_rad_s
     torque = np.zeros(3)
     if not pattern.is_uniform:
         azimuth = pattern.center_azimuth_rad - 0.5 * math.pi
-        cos_n = max(obs.cos_sun_angle, COS_FLOOR) ** exponent
-        torque = torque_n_m * cos_n * (rotation @ np.array([math.cos(azimuth),
-                                                            math.sin(azimuth), 0.0]))
+        torque = torque_n_m * (rotation @ np.array([math.cos(azimuth), math.sin(azimuth),
+                                                    0.0]))
     omega_next = omega + torque / inertia_kg_m2 * period_s
     mean = 0.5 * (omega + omega_next)
     angle = float(np.linalg.norm(mean)) * period_s
@@ -124,8 +123,9 @@ def rollout_periods(law, obs: SailObservation, decision, max_periods: int,
     cos_n = max(obs.cos_sun_angle, COS_FLOOR) ** law.exponent
     impulses, total = [], 0.0
     for periods in range(1, max_periods + 1):
-        state = predicted(state, pattern, float(ahead.estimate.ratio[0]) * ahead.torque_n_m,
-                          ahead.exponent, ahead.inertia_kg_m2, ahead.control_period_s)
+        state = predicted(state, pattern,
+                          float(ahead.estimate.ratio[0]) * ahead.torque_n_m * cos_n,
+                          ahead.inertia_kg_m2, ahead.control_period_s)
         cos_next = max(state.cos_sun_angle, COS_FLOOR) ** law.exponent
         total += 0.5 * (cos_n + cos_next)
         impulses.append(total)
