@@ -195,3 +195,22 @@ def test_a_goal_that_supersedes_one_inside_its_schedule_starts_at_the_schedules_
     assert result.energy_j == pytest.approx(energy_j, rel=1e-15)
     at_end = sup.on_state(end_ns, observe(end_ns / s), 12 * s)
     assert [c.stamp_ns for c in at_end.commands] == [end_ns]   # goal b's first command
+
+
+def test_a_realtime_plant_is_commanded_every_period():
+    """A plant that announces a mode other than lockstep steps on without waiting: a
+    schedule saves nothing there (test_realtime_at_speed: with the closed loop's, 111
+    commands came too late at 100x and were refused). Table 1's profile, which a lockstep
+    plant is commanded in one schedule, is commanded a period at a time."""
+    plant = make_plant("paper", SAIL, False)
+    obs = plant.observe(plant.initial_state(), 0.0, plant.film_shape(
+        plant.initial_state(), ReflectivityPattern.uniform(SAIL.reflectivity_high))[1])
+    first = {}
+    for lockstep in (True, False):
+        sup = GoalSupervisor(SAIL, SupervisorSettings(control_period_s=1.0,
+                                                      max_schedule_s=MAX_SCHEDULE_S))
+        sup.on_books_session("")
+        sup.on_plant_description("run", 1.0, SAIL, SAIL, [], True, MAX_SCHEDULE_S, lockstep)
+        sup.start_goal("g", open_loop(0.5), 0)
+        first[lockstep], = sup.on_state(0, obs, 0).commands
+    assert first[True].next_ns > 20 * 10**9 and first[False].next_ns == 0

@@ -167,12 +167,9 @@ class ControllerNode(GuardedNode):
         self.description = msg
         use_plant = self.cfg["model_source"] == "plant"
         compared = [n for n in MODEL_PARAMETER_NAMES if n in _overridden(self) or not use_plant]
-        # A realtime plant does not wait for commands: a schedule saves no rendezvous
-        # there, and a closed loop must see each state it steps.
-        max_schedule_s = msg.max_schedule_s if msg.mode == "lockstep" else 0.0
         for line in self.supervisor.on_plant_description(
                 msg.plant_run_id, msg.control_period_s, plant_params, self._configured,
-                compared, use_plant, max_schedule_s):
+                compared, use_plant, msg.max_schedule_s, msg.mode == "lockstep"):
             self.get_logger().error(line)
         self.publish_diagnostics()
 

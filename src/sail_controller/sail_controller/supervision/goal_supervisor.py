@@ -224,15 +224,18 @@ class GoalSupervisor:
 
     def on_plant_description(self, run_id: str, control_period_s: float,
                              plant_params: SailParameters, configured: SailParameters,
-                             compared, use_plant: bool, max_schedule_s: float = 0.0) -> list:
+                             compared, use_plant: bool, max_schedule_s: float = 0.0,
+                             lockstep: bool = True) -> list:
         """The plant's (believed) ``sail_description``: its run, control period and sail
         ``plant_params``, planned with if ``use_plant`` (the node's ``model_source:
         plant``); the parameters named in ``compared`` are compared with the controller's
         ``configured`` ones. A period or a model that differs is an ERROR condition while
         it lasts; returns its lines to log. No schedule commanded is longer than the
-        plant's ``max_schedule_s`` (0, as before any description: every period)."""
+        plant's ``max_schedule_s`` (0, as before any description: every period), and a
+        plant not in ``lockstep`` gets none: it does not wait for commands, so a schedule
+        saves no rendezvous there, and a closed loop must see each state it steps."""
         self.on_plant_session(run_id)
-        self.plant_max_schedule_s = max_schedule_s
+        self.plant_max_schedule_s = max_schedule_s if lockstep else 0.0
         conditions = self.conditions
         conditions.pop("control_period", None)
         if control_period_s != self.settings.control_period_s:
