@@ -213,6 +213,28 @@ def test_the_plants_announcement_is_believed_as_the_power_monitor_believes_it():
 
 
 
+def test_a_controller_that_saw_its_announcements_topic_contested_reads_it_again():
+    """The controller believes the plant's announcement as the power monitor does
+    (test_power_monitor.py::test_a_forged_announcement_queued_before_its_writer_left_is_not_believed):
+    once discovery showed a second writer on sail_description, a changed announcement
+    taken after it left (still queued) is refused until the topic is read again."""
+    sup = supervisor()
+    gate = sup.announcement
+    gate.check("plant run 'run-a'", True, "")
+    both = ["/fuzzer", "/plant"]
+    sup.on_writers({"/sail_description": both}, 0, announced_on="/sail_description")
+    sup.on_writers({"/sail_description": ["/plant"]}, S, announced_on="/sail_description")
+    with pytest.raises(Refused) as refused:
+        gate.check("plant run 'f00dfeed'", True, "")
+    assert "taken after 2 writers on /sail_description: /fuzzer, /plant" in str(refused.value)
+    gate.check("plant run 'run-a'", False, "")            # the present one: believed
+    assert gate.reread_due("")
+    gate.reread()
+    gate.check("plant run 'run-b'", True, "")             # read again: judged alone
+    sup.on_writers({"/clock": both}, 2 * S, announced_on="/sail_description")
+    gate.check("plant run 'run-c'", True, "")             # another topic's contest: not this one's
+
+
 def test_a_plant_whose_period_or_sail_differs_is_an_error_while_it_does():
     sup = supervisor()
     own = sup.params

@@ -504,6 +504,52 @@ def test_a_forged_announcement_read_again_beside_the_plants_is_not_believed():
     assert dict(monitor.key_values())["plant_announced"] == "run-b"
 
 
+@pytest.mark.parametrize("seen", ["in_a_sample", "by_discovery_alone"])
+def test_a_forged_announcement_queued_before_its_writer_left_is_not_believed(seen):
+    """A fresh-clone CI (ci50, test_fuzz_cdr.py's first test): the power monitor took the
+    fuzzer's mutated description of run 'f00dfeed' after the fuzzer's writer had left
+    (the sample still in the subscription's queue, one writer counted), released the
+    fuzzer's held reports of that run (7.4e-314 J) and then refused the plant's own as
+    "not the plant's present run": the next goal ended NO_ENERGY. A subscription that saw
+    a contest (in a sample's check, or by the node's periodic look at discovery alone)
+    believes no changed announcement until the topic is read again; the plant's
+    periods go on being booked throughout."""
+    monitor = announced(PowerMonitor(W_S, 10000.0))
+    assert book(monitor, 0, 1) == ["booked", "booked"]
+    both = ["/fuzzer", "/sail/plant"]
+    monitor.on_writers({"/reflectivity_applied": both, "/sail_description": both},
+                       announced_on="/sail_description")
+    assert monitor.on_applied(0, 0.1, AREA, "f00dfeed").outcome == "held"
+    if seen == "in_a_sample":
+        with pytest.raises(Refused):
+            monitor.on_description("f00dfeed", 0.1, FILM_M2, both)
+    monitor.on_writers({"/reflectivity_applied": ["/sail/plant"],
+                        "/sail_description": ["/sail/plant"]},
+                       announced_on="/sail_description")        # the fuzzer left
+    with pytest.raises(Refused) as refused:                     # its sample, still queued
+        monitor.on_description("f00dfeed", 0.1, FILM_M2, [])
+    assert refused.value.reason == "unannounced" and "read again" in str(refused.value)
+    assert dict(monitor.key_values())["plant_announced"] == "run-a"
+    assert book(monitor, 2, 3) == ["booked", "booked"]          # the plant's books go on
+    assert monitor.reread_due
+    monitor.announcement.reread()
+    assert monitor.on_description("run-a", 0.1, FILM_M2, []) == []
+    assert book(monitor, 4, 4) == ["booked"]
+    assert dict(monitor.key_values())["periods_held"] == 1      # the forged run's, unbooked
+
+
+def test_an_older_runs_announcement_during_a_contest_is_not_believed():
+    """A plant restarted (run-a, then run-b), and a neighbour replays run-a's description
+    while it writes the topic: the monitor believed it (a run it knew was no "change"),
+    and its present run went back to run-a. Any run but the present one is a change,
+    refused while the topic is contested."""
+    monitor = announced(PowerMonitor(W_S, 10000.0), "run-a", "run-b")
+    with pytest.raises(Refused) as refused:
+        monitor.on_description("run-a", 0.1, FILM_M2, ["/replayer", "/sail/plant"])
+    assert refused.value.reason == "unannounced"
+    assert dict(monitor.key_values())["plant_announced"] == "run-b"
+
+
 def test_after_a_lost_period_the_books_go_on_once_enough_contiguous_periods_follow():
     """A real period lost (a monitor stalled past the plant's 5000 kept periods): on
     main every later period was refused not_contiguous until the monitor restarted, and

@@ -195,7 +195,8 @@ class ControllerNode(GuardedNode):
             "/clock": self.clock_writers(),
             **{s.topic_name: contesting_writers(self, s) for s in self.sub_estimates[-1:]},
             command_topic: named_writers(self, command_topic)
-            if self.count_publishers(command_topic) > 1 else []}, self.wall_ns()))
+            if self.count_publishers(command_topic) > 1 else []}, self.wall_ns(),
+            announced_on=self.sub_description.topic_name))
 
     def _before_clock(self, exc: Refused) -> bool:
         """``exc`` refused a stamp ahead of this node's time before any /clock was

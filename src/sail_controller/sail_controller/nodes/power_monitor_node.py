@@ -153,7 +153,8 @@ class PowerMonitorNode(GuardedNode):
         writers' count first, the names only for a topic with more than one."""
         line = self.monitor.on_writers({
             sub.topic_name: contesting_writers(self, sub)
-            for sub in (self.sub_applied, self.sub_description)})
+            for sub in (self.sub_applied, self.sub_description)},
+            announced_on=self.sub_description.topic_name)
         if line:
             self.get_logger().error(line)
             self.publish_diagnostics()

@@ -14,6 +14,14 @@ the owner's: in one such reading, an announcement that differs from one already 
 refused as well, and the topic is read again a second later (a fresh-clone CI under load:
 the power monitor believed a forger's run 'f00dfeed' read just after the plant's, and
 booked nothing of the plant's next goal).
+
+A subscription that has seen a second writer is not believed either, once that writer is
+gone, until the topic is read again: its queue can still hold the departed writer's
+samples, taken after discovery stopped counting it (a fresh-clone CI, the raw-CDR fuzz:
+the power monitor took the fuzzer's description 'f00dfeed' with one writer counted,
+released the fuzzer's held reports of that run, and refused the plant's as "not the
+present run": the next goal ended NO_ENERGY). Such an announcement is refused, and the
+topic read again: the new subscription never had the departed writer's samples.
 """
 
 from __future__ import annotations
@@ -32,6 +40,7 @@ class Announcement:
         self.refused = False          # one was refused during a contest not yet read again
         self._reading = None          # since a re-read: the announcements read (None: none)
         self._ticks = 0               # reread_due asked since the re-read
+        self._contest_seen = ""       # a contest the subscription saw since its reading
 
     def check(self, what: str, changes: bool, contested: str, content=None) -> None:
         """The announcement ``what`` came (e.g. "plant run 'abc'"); ``changes``: it would
@@ -41,15 +50,24 @@ class Announcement:
         Raises
         ------
         Refused
-            ``unannounced``, for one that ``changes`` while ``contested``, or that
-            ``changes`` and differs from another read since the topic was read again
-            (two writers' samples: the one gone still delivered).
+            ``unannounced``, for one that ``changes`` while ``contested``, or since a
+            contest this subscription saw (:meth:`saw_contest`: its queue may hold the
+            gone writer's samples), or that ``changes`` and differs from another read
+            since the topic was read again (two writers' samples: the one gone still
+            delivered).
         """
+        if contested:
+            self.saw_contest(contested)
         if changes and contested:
             self.refused = True
             raise Refused("unannounced", (
                 f"{what} announced while {contested}: not believed until "
                 "one writer is left"))
+        if changes and self._contest_seen:
+            self.refused = True
+            raise Refused("unannounced", (
+                f"{what} taken after {self._contest_seen} (its samples may still be "
+                "queued): not believed until the topic is read again"))
         reading = self._reading
         if reading is None or content is None:
             return
@@ -61,6 +79,12 @@ class Announcement:
                 f"{what} read after another announcement in one reading of the topic "
                 "since its contest ended (two writers' samples, one writer gone): read "
                 "again"))
+
+    def saw_contest(self, contested: str) -> None:
+        """The topic was seen with more than one writer (``contested``: why, e.g. from
+        the node's periodic check of its writers): from now until :meth:`reread`, an
+        announcement that would change what is believed is refused."""
+        self._contest_seen = contested
 
     def reread_due(self, contested: str) -> bool:
         """One was refused during a contest that is now over (``contested`` is ""). Asked
@@ -78,6 +102,7 @@ class Announcement:
         any other that subscription delivers: see :meth:`check`)."""
         self.refused = False
         self._reading, self._ticks = [], 0
+        self._contest_seen = ""
 
 
 def writers_contest(topic: str, writers) -> str:

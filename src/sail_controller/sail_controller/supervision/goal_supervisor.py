@@ -91,7 +91,7 @@ from ..core.goals import Goal, plan
 from ..core.laws import ControlLaw, Decision
 from ..core.reorient_action import ErrorCode, GoalError
 from ..core.schedule import schedule_periods
-from .announcement import Announcement
+from .announcement import Announcement, writers_contest
 from .goal_io import Actions, Command, Feedback, GoalResult, SupervisorSettings
 
 NO_ENERGY_REPORT = "no energy report from the power monitor for the goal's periods"
@@ -260,15 +260,19 @@ class GoalSupervisor:
             self.continuity.reset()
         self.plant_session = run_id
 
-    def on_writers(self, writers: dict, wall_ns: int) -> Actions:
+    def on_writers(self, writers: dict, wall_ns: int, announced_on: str = "") -> Actions:
         """The writers endpoint discovery reports now on each topic that has one owner
         (``{topic: [node names]}``). More than one node on any: the goal in hand ends
         CONTESTED, and ERROR holds until each has one writer (or none) again. Writers of
         one name are one owner: a node killed and restarted leaves its old endpoint in
-        discovery until its lease runs out (a restarted power monitor keeps its books)."""
+        discovery until its lease runs out (a restarted power monitor keeps its books).
+        On ``announced_on`` (the plant's announcement's topic), the announcement is
+        believed again only once the topic is read again (:meth:`Announcement.saw_contest`)."""
         out = Actions()
         contested = {t: sorted(set(names)) for t, names in writers.items()
                      if len(set(names)) > 1}
+        if announced_on in contested:
+            self.announcement.saw_contest(writers_contest(announced_on, contested[announced_on]))
         if not contested:
             self.conditions.pop(CONTESTED, None)
             return out

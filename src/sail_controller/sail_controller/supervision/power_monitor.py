@@ -160,7 +160,10 @@ class PowerMonitor:
         """
         # Why not believed: the announcement's own topic in doubt, else the books'.
         contested = writers_contest("sail_description", writers) or self.contested
-        self.announcement.check(f"plant run {run_id!r}", run_id not in self.sessions,
+        # A change is another run than the present one: a known older run's too (a
+        # forger's replay of a restarted plant's old description would otherwise be
+        # believed while contested).
+        self.announcement.check(f"plant run {run_id!r}", run_id != self.newest_run,
                                 contested, (run_id, control_period_s, film_area_m2))
         if run_id not in self.sessions:
             self.sessions[run_id] = PlantSession(run_id, round(control_period_s * NS_PER_S),
@@ -178,11 +181,16 @@ class PowerMonitor:
         latched ``sail_description`` again (``announcement.reread()``) to believe its run."""
         return self.announcement.reread_due(self.contested)
 
-    def on_writers(self, writers: dict) -> "str | None":
+    def on_writers(self, writers: dict, announced_on: str = "") -> "str | None":
         """The nodes discovery shows writing each topic the books believe
         (``{topic: [names]}``). Two or more on one: the books are contested until one
-        is left. Returns the line to log when the condition starts or changes."""
+        is left; on ``announced_on`` (the plant's announcement's topic), the
+        announcement is believed again only once the topic is read again
+        (:meth:`Announcement.saw_contest`). Returns the line to log when the condition
+        starts or changes."""
         contested = {t: sorted(set(n)) for t, n in writers.items() if len(set(n)) > 1}
+        if announced_on in contested:
+            self.announcement.saw_contest(writers_contest(announced_on, contested[announced_on]))
         message = "; ".join(f"{len(names)} writers on {topic}: {', '.join(names)}"
                             for topic, names in sorted(contested.items()))
         if message:
