@@ -94,6 +94,20 @@ def test_controller_kill_9_leaves_the_plant_safe_and_a_restart_serves_a_new_goal
     with FaultGraph(sc, tmp_path) as fg:
         handle = fg.send_goal()
         fg.spin_until(lambda: len(fg.applied) > 100, 30.0, "the turn to be under way")
+        # First a stall, as load makes one (a burner round: the watchdog tripped at 31 s
+        # and the turn resumed at 34.5 s, before the kill): 0.5 s of wall time stopped is
+        # ~10 periods of the hold policy, past command_timeout_s; the commands resume it.
+        controller = fg.graph.procs["controller"]
+        os.kill(controller.pid, signal.SIGSTOP)
+        try:
+            fg.spin_for(0.5)
+        finally:
+            os.kill(controller.pid, signal.SIGCONT)
+
+        def resumed_after_a_trip():
+            safe = [m.source == "" for m in (fg.applied[k] for k in sorted(fg.applied))]
+            return True in safe and False in safe[safe.index(True):]
+        fg.spin_until(resumed_after_a_trip, 30.0, "the turn to resume after the stall")
         fg.graph.kill("controller")
         killed_at = max(applied_times(fg))
         # The plant's hold policy runs on, and the watchdog takes it to the safe pattern.
@@ -103,13 +117,19 @@ def test_controller_kill_9_leaves_the_plant_safe_and_a_restart_serves_a_new_goal
                       "periods after the watchdog")
         periods = [fg.applied[k] for k in sorted(fg.applied)]
         safe = [m.switched_area_m2 == 0.0 and m.source == "" for m in periods]
-        first_safe = safe.index(True)
-        assert all(safe[first_safe:]), "the safe pattern must hold once the watchdog trips"
+        assert safe[-1], "the safe pattern must hold once the watchdog trips"
+        # The safe periods after the last commanded one. Not the first safe period of
+        # the run: a controller stalled by load for 4 periods (2 s of simulated time at
+        # lockstep_timeout_s = 0.05 s: 0.2 s of wall time) trips the watchdog too, and
+        # its next command resumes the turn (a burner round: safe from 31 s, resumed at
+        # 34.5 s, killed at 49 s).
+        first_safe = len(safe) - safe[::-1].index(False)
         t_safe = periods[first_safe].header.stamp.sec * 10**9 \
             + periods[first_safe].header.stamp.nanosec
         # It trips in the first period that starts more than command_timeout_s = 2 s after
         # the last command, which came at most a few periods (0.5 s) after the last one
-        # this probe had seen when the kill landed.
+        # this probe had seen when the kill landed; and it holds from then to the last
+        # period heard, more than 5 s after the kill.
         assert killed_at + 2 * 10**9 < t_safe <= killed_at + 2 * 10**9 + 5 * 5 * 10**8
         # The goal of the dead controller: the launcher reports its death; the client
         # ends it with ABORTED rather than wait for ever.
