@@ -11,7 +11,11 @@ area).
 import math
 import os
 import signal
+import subprocess
+import sys
+import threading
 import time
+from pathlib import Path
 
 import pytest
 import rclpy
@@ -19,8 +23,17 @@ from builtin_interfaces.msg import Time
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from fault_helpers import FaultGraph
+from graph_helpers import assert_every_status_ok
+from sail_bringup.paths import scenarios_dir
+from sail_bringup.run_scenario import Progress, run
+from sail_bringup.scenario import load_scenario
+from sail_controller.core.goals import Goal
+from sail_core.params import SailParameters
+from sail_dynamics.core.models import make_plant
+from sail_dynamics.nodes.plant_node import PlantNode
 from sail_msgs.action import Reorient
 from sail_msgs.msg import ReflectivityCommand, SailState
+from sail_tools.closed_loop import fly_goal
 
 W_S = 7.0                        # the paper's switching_power_w_m2, W/m^2
 ENERGY_REL = 1e-3                # a crash costs no energy: within 0.1 % of the clean run
@@ -142,6 +155,90 @@ def test_controller_kill_9_leaves_the_plant_safe_and_a_restart_serves_a_new_goal
         result = fg.result(fg.send_goal())
     assert result.error_code == Reorient.Result.NONE, result.error_msg
     assert result.final_error_rad < 0.01        # closed-loop arrival tolerance, rad
+
+
+def pids_of(executable: str, run_dir) -> list:
+    """The processes running ``executable`` (a path's tail) for ``run_dir``."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        try:
+            cmdline = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode()
+        except (OSError, ValueError):
+            continue
+        if executable in cmdline and str(run_dir) in cmdline:
+            found.append(int(entry.name))
+    return found
+
+
+def test_a_controller_stopped_again_and_again_leaves_the_schedules_turn_exact(tmp_path):
+    """A GNC process that the machine stalls now and then (here SIGSTOP 80 ms of every
+    130 ms: far less than the plant's lockstep_timeout_s, 2 s), in the graph `./sail run`
+    flies (recorder and markers on). The plant must wait for it: on main, rclpy's
+    EventsExecutor ran the plant's lockstep timer 10-80 ms after the step that reset it,
+    the plant stepped periods by its hold policy, its watchdog held the safe pattern
+    inside the controller's schedules, and the Table 1 turn ended NONE with 4113-4465 kJ
+    instead of 4469 kJ (5 of 6 runs; in a burner round, test_graph_turns' Table 1 turn,
+    3 runs of 3). Reference: the every-period loop of the same law on the same plant
+    core (turn time and final error to the bit, energy to the books' rounding, as
+    test_graph_turns::test_table1_pi_through_the_graph_matches_the_paper_core), and
+    every node's status OK at the end (the plant's is WARN while its watchdog holds)."""
+    sc = load_scenario(scenarios_dir() / "table1_pi.yaml")
+    run_dir = tmp_path / sc.name
+    stop = threading.Event()
+
+    def stall():
+        while not stop.wait(0.05):
+            for pid in pids_of("sail_controller/controller", run_dir):
+                try:
+                    os.kill(pid, signal.SIGSTOP)
+                    time.sleep(0.08)
+                finally:
+                    os.kill(pid, signal.SIGCONT)
+    staller = threading.Thread(target=stall, daemon=True)
+    staller.start()
+    # And a loaded machine, as the burner rounds make it: processes that burn a core each
+    # (SAIL_TEST_BURNERS, 2 by default). Main's plant waited right here with 0 or 2 (3
+    # runs of 3 each), and failed 2 runs of 3 with 8; the fix passed 3 of 3 with 8.
+    burners = [subprocess.Popen([sys.executable, "-c", "while True: pass"])
+               for _ in range(int(os.environ.get("SAIL_TEST_BURNERS", "2")))]
+    try:
+        got = run(sc, run_dir, Progress(enabled=False), record=True)
+    finally:
+        stop.set()
+        staller.join()
+        for burner in burners:
+            burner.kill()
+            burner.wait()
+    every = fly_goal(make_plant("paper", SailParameters.from_mapping(sc.parameters), False),
+                     Goal(**sc.goal_fields()), sc.control_period_s)
+    assert got["error"] == "NONE", got["error_msg"]
+    assert_every_status_ok(got)
+    assert got["turn_time_s"] == pytest.approx(every.time_s, abs=1e-9)
+    assert got["final_error_rad"] == every.final_error_rad
+    assert got["energy_j"] == pytest.approx(every.energy_j, rel=1e-9)
+
+
+def test_a_lockstep_timer_callback_that_comes_early_steps_nothing():
+    """The contract under the test above, deterministic: the plant's lockstep timeout
+    callback, run right after a step (as rclpy's EventsExecutor ran it, 10-80 ms into a
+    2 s wait), steps nothing and is counted; run once lockstep_timeout_s has passed, it
+    steps the period by the hold policy. On main it stepped at once."""
+    rclpy.init(args=["--ros-args", "-p", "lockstep_timeout_s:=0.2",
+                     "-p", "control_period_s:=0.1"])
+    try:
+        node = PlantNode()
+        sail = node.sails[0]
+        sail.on_command(command(0))                    # period 0 commanded: stepped
+        assert node.time_ns == 100_000_000
+        node.on_late()                                 # early: 0.2 s have not passed
+        assert (node.time_ns, sail.arbiter.periods_by_hold_policy) == (100_000_000, 0)
+        assert node.early_timeouts == 1
+        time.sleep(0.25)
+        node.on_late()                                 # the wait is over
+        assert (node.time_ns, sail.arbiter.periods_by_hold_policy) == (200_000_000, 1)
+        node.destroy_node()
+    finally:
+        rclpy.shutdown()
 
 
 def test_plant_kill_9_and_restart_aborts_the_goal_and_keeps_the_books(tmp_path):

@@ -233,6 +233,7 @@ class HostedSail:
             cv.time_msg_ns(node.time_ns), level, message, [
                 ("time_s", f"{node.time_ns * 1e-9:.9f}"),
                 ("plant_run_id", self.run_id), ("commands_repeated", self.commands_repeated),
+                ("lockstep_timeouts_early", node.early_timeouts),
                 ("command_latency_periods", self.actuator.latency_periods),
                 ("film_levels", self.actuator.levels),
                 *d.values], periodic)
