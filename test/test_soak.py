@@ -43,3 +43,16 @@ def test_memory_stays_flat_over_a_long_turn_under_hostile_traffic(tmp_path):
     for name, f in report["nodes"].items():
         assert f["warmup_periods"] == 5000
         assert f["growth_after_warmup_kb"] < GROWTH_BOUND_KB, (name, f)
+
+
+def test_a_turn_that_ended_before_the_warm_up_has_no_figures_and_says_why():
+    """A burner round: the soak's goal failed at 190 s (its domain shared with another
+    graph), no sample came after the 5000-period warm-up, and ``figures`` raised
+    ZeroDivisionError, hiding the goal's own error from the test. It now gives no growth
+    figure and says where the turn ended."""
+    rows = [{"periods": p, "wall_s": 0.1 * k, **{n: 1000 + k for n in soak.NODES}}
+            for k, p in enumerate((0, 500, 1900))]
+    for f in soak.figures(rows, PERIODS).values():
+        assert f["growth_after_warmup_kb"] is None and f["slope_kb_per_1e4_periods"] is None
+        assert f["no_sample_after_warmup"] == "the turn ended at 1900 periods"
+        assert f["warmup_periods"] == 5000

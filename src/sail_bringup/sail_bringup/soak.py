@@ -256,6 +256,15 @@ def figures(rows: list, periods: int) -> dict:
     after the warm-up, and the least-squares slope after it (kB per 1e4 periods)."""
     warmup = min(qos.MAX_HISTORY_DEPTH, periods // 2)
     after = [r for r in rows if r["periods"] >= warmup]
+    if not after:
+        # The turn ended before the warm-up (a goal that failed): no figure after it.
+        # (This divided by zero, and hid the goal's own error from the caller.)
+        return {name: {"rss_start_kb": rows[0][name] if rows else None,
+                       "rss_end_kb": rows[-1][name] if rows else None,
+                       "growth_after_warmup_kb": None, "slope_kb_per_1e4_periods": None,
+                       "warmup_periods": warmup,
+                       "no_sample_after_warmup": f"the turn ended at "
+                       f"{rows[-1]['periods'] if rows else 0} periods"} for name in NODES}
     out = {}
     for name in NODES:
         xs = [r["periods"] for r in after]
