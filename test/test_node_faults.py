@@ -321,6 +321,30 @@ class Fragile(GuardedNode):
             raise RuntimeError("first tick")
 
 
+def test_a_not_early_timer_skips_a_call_that_comes_too_soon(probe):
+    """The controller's and the power monitor's once-a-second timers count their calls as
+    wall seconds (the announcement's reading window, READING_TICKS); rclpy's
+    EventsExecutor released queued timer events in bursts on a loaded machine
+    (docs/performance.md). A ``not_early`` timer's call less than half a period after the
+    last is skipped and counted; a plain timer's is not."""
+    node = GuardedNode("early", context=probe.context)
+    calls = []
+    try:
+        timer = node.create_timer(0.2, lambda: calls.append("not_early"), not_early=True)
+        timer.callback()
+        timer.callback()                                # a burst: skipped
+        assert calls == ["not_early"] and node.early_timer_calls == 1
+        time.sleep(0.11)                                # past half the period
+        timer.callback()
+        assert calls == ["not_early"] * 2
+        plain = node.create_timer(0.2, lambda: calls.append("plain"))
+        plain.callback()
+        plain.callback()
+        assert calls == ["not_early"] * 2 + ["plain"] * 2 and node.early_timer_calls == 1
+    finally:
+        node.destroy_node()
+
+
 def test_a_callback_that_raises_is_counted_at_error_and_the_node_goes_on(probe):
     node = Fragile(probe.context)
     executor = probe.executor_for_test

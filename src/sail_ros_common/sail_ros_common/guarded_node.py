@@ -162,10 +162,31 @@ class GuardedNode(Node):
         self.destroy_subscription(subscription)
         return super().create_subscription(*again, callback_group=group)
 
-    def create_timer(self, timer_period_sec, callback, *args, **kwargs):
-        return super().create_timer(timer_period_sec,
-                                    self.guard(callback, f"timer {_name(callback)}"),
-                                    *args, **kwargs)
+    def create_timer(self, timer_period_sec, callback, *args, not_early=False, **kwargs):
+        """A guarded timer; ``not_early``: a call less than half a period (steady time)
+        after the last one is skipped and counted in :attr:`early_timer_calls`, for a
+        callback that counts its calls as time (rclpy's EventsExecutor released queued
+        timer events in bursts on a loaded machine: docs/performance.md)."""
+        guarded = self.guard(callback, f"timer {_name(callback)}")
+        if not_early:
+            guarded = self._not_early(guarded, round(timer_period_sec * 5e8))
+        return super().create_timer(timer_period_sec, guarded, *args, **kwargs)
+
+    early_timer_calls = 0
+    """Calls of ``not_early`` timers skipped for coming too soon after the last."""
+
+    def _not_early(self, callback, min_interval_ns: int):
+        last = [None]
+
+        @functools.wraps(callback)
+        def not_early():
+            now = self.wall_ns()
+            if last[0] is not None and now - last[0] < min_interval_ns:
+                self.early_timer_calls += 1
+                return None
+            last[0] = now
+            return callback()
+        return not_early
 
     def create_service(self, srv_type, srv_name, callback, **kwargs):
         # A service callback that raised still answers: with the default response.

@@ -65,7 +65,7 @@ class ControllerNode(GuardedNode):
         self.before_clock = 0                # states and estimates before the first /clock
         self._energy_timer = None
         self.diagnostics = Diagnostics(self, "controller", "sail_controller")
-        self.create_timer(TICK_S, self._tick_and_report, clock=self.steady)
+        self.create_timer(TICK_S, self._tick_and_report, clock=self.steady, not_early=True)
 
         self.pub_cmd = self.create_publisher(ReflectivityCommand, "reflectivity_cmd",
                                              qos.RELIABLE)

@@ -101,7 +101,8 @@ class PowerMonitorNode(GuardedNode):
         if path:
             self.create_timer(self.cfg["checkpoint_every_s"], self.save, clock=self.steady)
         # The status also goes out once a wall second, so an idle graph's is current.
-        self.create_timer(STATUS_EVERY_S, self._check_writers_and_report, clock=self.steady)
+        self.create_timer(STATUS_EVERY_S, self._check_writers_and_report, clock=self.steady,
+                          not_early=True)
         resumed = self.monitor.resumed_from
         self.get_logger().info("power monitor up" + (f"; {resumed}" if resumed else ""))
 
