@@ -86,6 +86,13 @@ class Announcement:
         announcement that would change what is believed is refused."""
         self._contest_seen = contested
 
+    def on_writers(self, contested: dict, topic: str) -> None:
+        """``contested``: ``{topic: [names]}`` of the topics with more than one writer now
+        (a node's periodic look at discovery); the announcement's ``topic`` among them is
+        a contest seen (:meth:`saw_contest`)."""
+        if topic in contested:
+            self.saw_contest(writers_contest(topic, contested[topic]))
+
     def reread_due(self, contested: str) -> bool:
         """One was refused during a contest that is now over (``contested`` is ""). Asked
         once a wall second (the nodes' timer): a reading since a re-read ends at the

@@ -91,7 +91,7 @@ from ..core.goals import Goal, plan
 from ..core.laws import ControlLaw, Decision
 from ..core.reorient_action import ErrorCode, GoalError
 from ..core.schedule import schedule_periods
-from .announcement import Announcement, writers_contest
+from .announcement import Announcement
 from .goal_io import Actions, Command, Feedback, GoalResult, SupervisorSettings
 
 NO_ENERGY_REPORT = "no energy report from the power monitor for the goal's periods"
@@ -271,8 +271,7 @@ class GoalSupervisor:
         out = Actions()
         contested = {t: sorted(set(names)) for t, names in writers.items()
                      if len(set(names)) > 1}
-        if announced_on in contested:
-            self.announcement.saw_contest(writers_contest(announced_on, contested[announced_on]))
+        self.announcement.on_writers(contested, announced_on)
         if not contested:
             self.conditions.pop(CONTESTED, None)
             return out

@@ -189,8 +189,7 @@ class PowerMonitor:
         (:meth:`Announcement.saw_contest`). Returns the line to log when the condition
         starts or changes."""
         contested = {t: sorted(set(n)) for t, n in writers.items() if len(set(n)) > 1}
-        if announced_on in contested:
-            self.announcement.saw_contest(writers_contest(announced_on, contested[announced_on]))
+        self.announcement.on_writers(contested, announced_on)
         message = "; ".join(f"{len(names)} writers on {topic}: {', '.join(names)}"
                             for topic, names in sorted(contested.items()))
         if message:
