@@ -140,10 +140,16 @@ def test_controller_kill_9_leaves_the_plant_safe_and_a_restart_serves_a_new_goal
         t_safe = periods[first_safe].header.stamp.sec * 10**9 \
             + periods[first_safe].header.stamp.nanosec
         # It trips in the first period that starts more than command_timeout_s = 2 s after
-        # the last command, which came at most a few periods (0.5 s) after the last one
-        # this probe had seen when the kill landed; and it holds from then to the last
-        # period heard, more than 5 s after the kill.
-        assert killed_at + 2 * 10**9 < t_safe <= killed_at + 2 * 10**9 + 5 * 5 * 10**8
+        # the last command (stamped one period before the plant's commanded_to_s: on the
+        # 0.5 s grid, exactly 2 s after commanded_to_s), and holds from then to the last
+        # period heard, more than 5 s after the kill. That command came before the kill,
+        # at most a few periods after the last one this probe had seen (not after it: the
+        # plant may have run hold-policy periods, and tripped, while a loaded controller
+        # lagged before the kill landed; a burner round: last command 50.5 s, the probe's
+        # last period 55 s).
+        commanded_to_ns = round(float(fg.value("sail/plant", "commanded_to_s")) * 1e9)
+        assert t_safe == commanded_to_ns + 2 * 10**9
+        assert t_safe <= killed_at + 2 * 10**9 + 5 * 5 * 10**8
         # The goal of the dead controller: the launcher reports its death; the client
         # ends it with ABORTED rather than wait for ever.
         # The goal of the dead controller ends ABORTED on the client's side, once DDS
