@@ -148,8 +148,8 @@ class PlantNode(GuardedNode):
         # The status also goes out once a wall second, so an idle plant's is current.
         self.create_timer(1.0, lambda: self.publish_diagnostics(periodic=True), clock=steady)
         if cfg["mode"] == "lockstep":
-            self.timer = self.create_timer(cfg["lockstep_timeout_s"], self.on_late, clock=steady)
             self._waiting_since_ns = self.wall_ns()     # steady ns: the last step, or start
+            self.timer = self.create_timer(cfg["lockstep_timeout_s"], self.on_late, clock=steady)
             # A long schedule is stepped in slices, so that messages are taken between.
             self._more = self.create_timer(1e-6, self._resume, clock=steady)
             self._more.cancel()
@@ -236,7 +236,9 @@ class PlantNode(GuardedNode):
         (``lockstep_timeouts_early`` on /diagnostics) and re-arms the timer: the wait
         then lasts ``lockstep_timeout_s`` from that early callback."""
         waited_ns = self.wall_ns() - self._waiting_since_ns
-        if waited_ns < self.timer.timer_period_ns:
+        # 5 % short still counts: the wait is stamped just after the timer was armed, so a
+        # callback on time reads a few microseconds short of the period.
+        if waited_ns < self.timer.timer_period_ns * 0.95:
             self.timer.reset()
             self.early_timeouts += 1
             return
@@ -268,8 +270,8 @@ class PlantNode(GuardedNode):
         if telemetry and self.sails[0].arbiter.periods % self.cfg["diagnostics_every"] == 0:
             self.publish_diagnostics(periodic=True)
         if self.cfg["mode"] == "lockstep":
-            self.timer.reset()
             self._waiting_since_ns = self.wall_ns()
+            self.timer.reset()
         return more
 
     def publish_diagnostics(self, periodic: bool = False):
