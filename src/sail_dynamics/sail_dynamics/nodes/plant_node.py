@@ -236,8 +236,8 @@ class PlantNode(GuardedNode):
         (``lockstep_timeouts_early`` on /diagnostics) and re-arms the timer: the wait
         then lasts ``lockstep_timeout_s`` from that early callback."""
         waited_ns = self.wall_ns() - self._waiting_since_ns
-        # 5 % short still counts: the wait is stamped just after the timer was armed, so a
-        # callback on time reads a few microseconds short of the period.
+        # The wait is stamped just before the timer is armed, so a callback on time reads
+        # at least a period; 5 % short still counts, for the clocks' granularity.
         if waited_ns < self.timer.timer_period_ns * 0.95:
             self.timer.reset()
             self.early_timeouts += 1
