@@ -247,6 +247,33 @@ def test_a_lockstep_timer_callback_that_comes_early_steps_nothing():
         rclpy.shutdown()
 
 
+def test_a_realtime_plant_never_steps_ahead_of_the_wall():
+    """realtime mode steps a period on each call of its timer (control_period_s /
+    speed_factor of wall time); rclpy's EventsExecutor released queued timer events in
+    bursts on a loaded machine (the lockstep test above). A burst must not step the
+    simulation ahead of speed_factor times the wall time: one step per period of the
+    timer, none before its first period ends. On main every call stepped."""
+    rclpy.init(args=["--ros-args", "-p", "mode:=realtime", "-p", "speed_factor:=1.0",
+                     "-p", "control_period_s:=0.1"])
+    try:
+        node = PlantNode()
+        now_ns = [node.wall_ns()]
+        node.wall_ns = lambda: now_ns[0]              # the node's steady time, set here
+        for _ in range(5):
+            node.timer.callback()                       # a burst at the start
+        assert node.time_ns == 0 and node.early_timer_calls == 5
+        now_ns[0] += 100_000_000                        # one period of wall time
+        for _ in range(5):
+            node.timer.callback()                       # a burst in the first period
+        assert node.time_ns == 100_000_000 and node.early_timer_calls == 9
+        now_ns[0] += 100_000_000
+        node.timer.callback()
+        assert node.time_ns == 200_000_000
+        node.destroy_node()
+    finally:
+        rclpy.shutdown()
+
+
 def test_plant_kill_9_and_restart_aborts_the_goal_and_keeps_the_books(tmp_path):
     sc = scenario(plant={"lockstep_timeout_s": 0.05})
     with FaultGraph(sc, tmp_path) as fg:

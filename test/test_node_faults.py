@@ -321,26 +321,39 @@ class Fragile(GuardedNode):
             raise RuntimeError("first tick")
 
 
-def test_a_not_early_timer_skips_a_call_that_comes_too_soon(probe):
+def test_a_not_early_timer_takes_one_call_a_period_and_none_before_its_time(probe):
     """The controller's and the power monitor's once-a-second timers count their calls as
-    wall seconds (the announcement's reading window, READING_TICKS); rclpy's
-    EventsExecutor released queued timer events in bursts on a loaded machine
-    (docs/performance.md). A ``not_early`` timer's call less than half a period after the
-    last is skipped and counted; a plain timer's is not."""
+    wall seconds (the announcement's reading window, READING_TICKS), and a realtime
+    plant steps a period on each call; rclpy's EventsExecutor released queued timer
+    events in bursts on a loaded machine (docs/performance.md). A ``not_early`` timer
+    takes one call in each period of steady time after it was made, none before the
+    first period ends, and counts the others (``timer_calls_early`` on /diagnostics);
+    a plain timer takes every call."""
     node = GuardedNode("early", context=probe.context)
+    now_ns = [10**12]
+    node.wall_ns = lambda: now_ns[0]                    # the node's steady time, set here
     calls = []
     try:
-        timer = node.create_timer(0.2, lambda: calls.append("not_early"), not_early=True)
+        timer = node.create_timer(0.2, lambda: calls.append("not_early"), not_early=True,
+                                  clock=node.steady)
+        timer.callback()                                # before its first period ends
+        assert calls == [] and node.early_timer_calls == 1
+        now_ns[0] += 200_000_000
         timer.callback()
-        timer.callback()                                # a burst: skipped
-        assert calls == ["not_early"] and node.early_timer_calls == 1
-        time.sleep(0.11)                                # past half the period
-        timer.callback()
+        now_ns[0] += 50_000_000
+        timer.callback()                                # a burst: the period has had one
+        assert calls == ["not_early"] and node.early_timer_calls == 2
+        now_ns[0] += 150_000_000
+        timer.callback()                                # the next period
         assert calls == ["not_early"] * 2
         plain = node.create_timer(0.2, lambda: calls.append("plain"))
         plain.callback()
         plain.callback()
-        assert calls == ["not_early"] * 2 + ["plain"] * 2 and node.early_timer_calls == 1
+        assert calls == ["not_early"] * 2 + ["plain"] * 2 and node.early_timer_calls == 2
+        values = dict(node.health.overlay(0, "ok", [], node.wall_ns())[2])
+        assert values["timer_calls_early"] == "2"
+        with pytest.raises(ValueError, match="steady clock"):
+            node.create_timer(0.2, lambda: None, not_early=True)
     finally:
         node.destroy_node()
 

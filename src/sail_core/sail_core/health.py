@@ -1,9 +1,13 @@
-"""A node's own health, beside what its inputs and books say: callbacks that raised, and
-``/clock`` messages refused. ROS-free, so the rules are tested without a graph.
+"""A node's own health, beside what its inputs and books say: callbacks that raised,
+``/clock`` messages refused, and timer calls that came before their time. ROS-free, so
+the rules are tested without a graph.
 
 - :class:`NodeHealth` counts both and lays them over a node's ``/diagnostics`` status
   (:meth:`NodeHealth.overlay`): ERROR for ``recent_ns`` of wall time after a callback
   raised, WARN after a refused ``/clock``; the counts keep the history.
+- :class:`TimerSlots` decides which calls of a periodic timer are on time: one in each
+  period, none before it (rclpy's EventsExecutor released queued timer events in
+  bursts on a loaded machine: docs/performance.md).
 - :class:`ClockGuard` decides which ``/clock`` messages move a node's simulated time:
   never a negative or malformed time, and a step back, or a jump ahead of many of the
   authority's steps, only from the time authority (see :meth:`ClockGuard.check`).
@@ -41,6 +45,7 @@ class NodeHealth:
         self.recent_ns = recent_ns
         self.callback_faults = 0
         self.last_fault = ""
+        self.early_timer_calls = 0       # timer calls skipped by TimerSlots, all timers
         self.clock_refusals = RefusalCounts()
         self._fault_wall_ns: Optional[int] = None
         self._clock_wall_ns: Optional[int] = None
@@ -63,7 +68,8 @@ class NodeHealth:
             ("callback_faults", str(self.callback_faults)),
             ("callback_fault_last", self.last_fault),
             ("clock_refused", str(self.clock_refusals.total)),
-            ("clock_refused_last", self.clock_refusals.last)]
+            ("clock_refused_last", self.clock_refusals.last),
+            ("timer_calls_early", str(self.early_timer_calls))]
         level = Level(level)
         if self._recent(self._fault_wall_ns, wall_ns):
             return Level.ERROR, f"a callback failed: {self.last_fault}", values
@@ -73,6 +79,42 @@ class NodeHealth:
 
     def _recent(self, event_wall_ns: "int | None", wall_ns: int) -> bool:
         return event_wall_ns is not None and wall_ns - event_wall_ns < self.recent_ns
+
+
+TIMER_SLACK = 0.05
+"""Fraction of a period a timer call may come before its instant and still be on time
+(the clocks' granularity: an on-time call read a few microseconds short)."""
+
+
+class TimerSlots:
+    """The calls of a timer of period ``period_ns`` (wall ns) armed at ``armed_ns``:
+    period k is ``[armed + k period, armed + (k+1) period)``, and a call is on time
+    only in a period after the last call taken (:data:`TIMER_SLACK` early allowed).
+    So at most one call is taken per period and none before the first period ends: a
+    callback that counts its calls as time never counts more than has passed, and a
+    realtime plant never steps ahead of the wall. A call after a stall is taken once
+    and the periods missed are dropped, as rcl's own timers drop them. :meth:`arm`
+    again when the timer is reset."""
+
+    def __init__(self, period_ns: int, armed_ns: int):
+        if period_ns <= 0:
+            raise ValueError(f"period_ns must be > 0, not {period_ns}")
+        self.period_ns = period_ns
+        self.arm(armed_ns)
+
+    def arm(self, armed_ns: int) -> None:
+        """The timer was armed (made, or reset) at ``armed_ns``."""
+        self.armed_ns = armed_ns
+        self.last_period = 0
+
+    def take(self, now_ns: int) -> bool:
+        """Whether a call at ``now_ns`` is on time; if so, its period is taken."""
+        period = (now_ns - self.armed_ns + round(self.period_ns * TIMER_SLACK)) \
+            // self.period_ns
+        if period <= self.last_period:
+            return False
+        self.last_period = period
+        return True
 
 
 class ClockGuard:

@@ -1,5 +1,5 @@
 """Core tier: which /clock times a node believes, and how its own faults colour its
-status (sail_core.health). No ROS."""
+status, and which timer calls come on time (sail_core.health). No ROS."""
 
 import pytest
 
@@ -9,6 +9,7 @@ from sail_core.health import (
     RECENT_NS,
     ClockGuard,
     NodeHealth,
+    TimerSlots,
 )
 from sail_core.refusals import Refused
 from sail_core.status import Level
@@ -119,3 +120,21 @@ def test_a_refused_clock_is_a_warning_that_does_not_hide_an_error():
     assert dict(values)["clock_refused"] == "1"
     level, message, _ = health.overlay(Level.ERROR, "power over budget", [], wall_ns=1)
     assert (level, message) == (Level.ERROR, "power over budget")
+
+
+def test_timer_slots_take_one_call_a_period_never_before_it_and_drop_missed_ones():
+    """A periodic timer's contract as rcl states it for its own timers: the k-th call at
+    armed + k periods, missed periods dropped. A call inside a period already served, or
+    before the first period ends, is early (TIMER_SLACK of a period allowed)."""
+    slots = TimerSlots(100, armed_ns=1000)
+    assert not slots.take(1000) and not slots.take(1094)       # before the first period
+    assert slots.take(1095)                                     # 5 % early still counts
+    assert not slots.take(1150) and not slots.take(1194)       # a burst in period 1
+    assert slots.take(1200)
+    assert slots.take(1750)                                     # after a stall: once,
+    assert not slots.take(1760) and not slots.take(1794)       # periods 3-6 dropped
+    assert slots.take(1801)
+    slots.arm(5000)                                             # reset: periods move
+    assert not slots.take(5050) and slots.take(5100)
+    with pytest.raises(ValueError, match="period_ns"):
+        TimerSlots(0, armed_ns=0)

@@ -30,7 +30,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.time_source import TimeSource
 
-from sail_core.health import ClockGuard, NodeHealth
+from sail_core.health import ClockGuard, NodeHealth, TimerSlots
 from sail_core.refusals import Refused
 
 from .writers import contesting_writers
@@ -163,28 +163,35 @@ class GuardedNode(Node):
         return super().create_subscription(*again, callback_group=group)
 
     def create_timer(self, timer_period_sec, callback, *args, not_early=False, **kwargs):
-        """A guarded timer; ``not_early``: a call less than half a period (steady time)
-        after the last one is skipped and counted in :attr:`early_timer_calls`, for a
-        callback that counts its calls as time (rclpy's EventsExecutor released queued
-        timer events in bursts on a loaded machine: docs/performance.md)."""
+        """A guarded timer; ``not_early``: a call in a period (steady time, counted from
+        the timer's making) that already had one, or before the first period ends, is
+        skipped and counted in :attr:`early_timer_calls` (``timer_calls_early`` on
+        /diagnostics): :class:`sail_core.health.TimerSlots`. For a callback that counts
+        its calls as time, or steps the simulation on them (rclpy's EventsExecutor
+        released queued timer events in bursts on a loaded machine:
+        docs/performance.md). Such a timer is never reset: its periods would move."""
         guarded = self.guard(callback, f"timer {_name(callback)}")
+        clock = kwargs.get("clock")
+        if not_early and (clock is None or clock.clock_type != ClockType.STEADY_TIME):
+            raise ValueError("a not_early timer runs on the steady clock (clock=node.steady): "
+                             "its periods are wall time")
         if not_early:
-            guarded = self._not_early(guarded, round(timer_period_sec * 5e8))
+            guarded = self._not_early(guarded, round(timer_period_sec * 1e9))
         return super().create_timer(timer_period_sec, guarded, *args, **kwargs)
 
-    early_timer_calls = 0
-    """Calls of ``not_early`` timers skipped for coming too soon after the last."""
+    @property
+    def early_timer_calls(self) -> int:
+        """Calls of ``not_early`` timers skipped for coming before their time."""
+        return self.health.early_timer_calls
 
-    def _not_early(self, callback, min_interval_ns: int):
-        last = [None]
+    def _not_early(self, callback, period_ns: int):
+        slots = TimerSlots(period_ns, self.wall_ns())
 
         @functools.wraps(callback)
         def not_early():
-            now = self.wall_ns()
-            if last[0] is not None and now - last[0] < min_interval_ns:
-                self.early_timer_calls += 1
+            if not slots.take(self.wall_ns()):
+                self.health.early_timer_calls += 1
                 return None
-            last[0] = now
             return callback()
         return not_early
 

@@ -47,6 +47,7 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 
+from sail_core.health import TimerSlots
 from sail_core.params import ParameterError
 from sail_core.units import NS_PER_S
 from sail_ros_common import conversions as cv
@@ -148,14 +149,16 @@ class PlantNode(GuardedNode):
         # The status also goes out once a wall second, so an idle plant's is current.
         self.create_timer(1.0, lambda: self.publish_diagnostics(periodic=True), clock=steady)
         if cfg["mode"] == "lockstep":
-            self._waiting_since_ns = self.wall_ns()     # steady ns: the last step, or start
+            # The wait: armed (steady ns) at the last step, or at the start.
+            self._wait = TimerSlots(round(cfg["lockstep_timeout_s"] * NS_PER_S), self.wall_ns())
             self.timer = self.create_timer(cfg["lockstep_timeout_s"], self.on_late, clock=steady)
             # A long schedule is stepped in slices, so that messages are taken between.
             self._more = self.create_timer(1e-6, self._resume, clock=steady)
             self._more.cancel()
         else:
+            # One step per period of wall time, never ahead of it (early calls counted).
             self.timer = self.create_timer(cfg["control_period_s"] / cfg["speed_factor"],
-                                           self.step_all, clock=steady)
+                                           self.step_all, clock=steady, not_early=True)
         self.publish_state()
         for sail in self.sails:
             self.get_logger().info(
@@ -235,11 +238,8 @@ class PlantNode(GuardedNode):
         round, test_graph_turns' Table 1 turn, 3 runs of 3). A callback that comes early is counted
         (``lockstep_timeouts_early`` on /diagnostics) and re-arms the timer: the wait
         then lasts ``lockstep_timeout_s`` from that early callback."""
-        waited_ns = self.wall_ns() - self._waiting_since_ns
-        # The wait is stamped just before the timer is armed, so a callback on time reads
-        # at least a period; 5 % short still counts, for the clocks' granularity.
-        if waited_ns < self.timer.timer_period_ns * 0.95:
-            self.timer.reset()
+        if not self._wait.take(self.wall_ns()):
+            self._rearm()
             self.early_timeouts += 1
             return
         if all(sail.arbiter.commanded for sail in self.sails) \
@@ -270,9 +270,14 @@ class PlantNode(GuardedNode):
         if telemetry and self.sails[0].arbiter.periods % self.cfg["diagnostics_every"] == 0:
             self.publish_diagnostics(periodic=True)
         if self.cfg["mode"] == "lockstep":
-            self._waiting_since_ns = self.wall_ns()
-            self.timer.reset()
+            self._rearm()
         return more
+
+    def _rearm(self):
+        """lockstep: the wait for the next command starts now (stamped just before the
+        timer is armed, so a callback on time reads at least its period)."""
+        self._wait.arm(self.wall_ns())
+        self.timer.reset()
 
     def publish_diagnostics(self, periodic: bool = False):
         clocks = publisher_names(self, "/clock")
