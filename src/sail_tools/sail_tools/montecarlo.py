@@ -52,13 +52,15 @@ from .campaign import (  # noqa: F401  (the campaign's terms, re-exported)
     dispersed_case,
     run_case,
 )
-from .montecarlo_batch import run_batch
 
 
 def _run_cases(campaign: Campaign, indices) -> list:
     """The rows of cases ``indices``: together on the batch core for the 3-D model
     (:func:`.montecarlo_batch.run_batch`, the flight of :func:`run_case`), one by one
     for the paper's."""
+    # Imported here: the batch core's numba is for the cases, not for a command line
+    # that refuses its arguments (test_cli_red_team runs it some fifty times).
+    from .montecarlo_batch import run_batch
     return run_batch(campaign, indices)
 
 

@@ -3,7 +3,7 @@
 - :func:`compiled`: compile a function of floats and tuples (no fast-math: IEEE
   operations in source order, so the compiled kernel gives the numbers interpreted
   Python gives, up to the last bit of a libm call).
-- :func:`compiled_parallel` and :data:`parallel_range`: the same for a loop whose
+- :func:`compiled_parallel` and ``parallel_range``: the same for a loop whose
   iterations are independent (the sails of a batch), spread over the cores.
 - :func:`jitable`: leave a function as it is for Python callers (floats or numpy
   arrays) and let compiled code call it (numba's ``register_jitable``).
@@ -16,6 +16,7 @@ scalar code, or eight sails in one AVX-512 register), so a sail of a batch and t
 sail stepped alone come out bit for bit the same, and both are what interpreted Python
 gives of the same source, up to the last bit of a libm call.
 
+numba is imported with the first kernel, not with this module (:func:`_loaded`).
 Without numba (it is pinned in requirements/python.lock) both return the function, and
 the kernel runs as Python, slowly.
 """
@@ -24,11 +25,37 @@ from __future__ import annotations
 
 import math
 
-try:
-    import numba
-    from numba.extending import overload, register_jitable
-except ImportError:  # pragma: no cover
-    numba = None
+_numba = None        # the numba module once a kernel needed it; False: not installed
+_PENDING = []        # jitable functions defined before numba was loaded
+
+
+def _loaded():
+    """numba, imported the first time a kernel is compiled (or ``None`` without it).
+    Only the kernels need it: a process that imports the switching law or the optics
+    (the markers node, the paper model's plant, the command line checking a scenario)
+    does not pay its import, ~0.27 s of CPU each time (`python -X importtime`)."""
+    global _numba
+    if _numba is None:
+        try:
+            import numba
+        except ImportError:  # pragma: no cover
+            _numba = False
+            return None
+        _numba = numba
+        _register_element(numba)
+        for function in _PENDING:
+            numba.extending.register_jitable(function)
+        _PENDING.clear()
+    return _numba or None
+
+
+def __getattr__(name):
+    # parallel_range is looked up when a kernel module imports it, so numba is loaded
+    # then (not when this module is).
+    if name == "parallel_range":
+        numba = _loaded()
+        return range if numba is None else numba.prange
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def compiled(function=None, *, fast: bool = False, inline: bool = False):
@@ -41,6 +68,7 @@ def compiled(function=None, *, fast: bool = False, inline: bool = False):
     cannot vectorize)."""
     if function is None:
         return lambda f: compiled(f, fast=fast, inline=inline)
+    numba = _loaded()
     if numba is None:  # pragma: no cover
         return function
     return numba.njit(cache=True, nogil=True, fastmath=fast, error_model="numpy",
@@ -49,20 +77,20 @@ def compiled(function=None, *, fast: bool = False, inline: bool = False):
 
 def compiled_parallel(function):
     """``function`` compiled by numba with its :data:`parallel_range` loops parallel."""
+    numba = _loaded()
     if numba is None:  # pragma: no cover
         return function
     return numba.njit(cache=True, nogil=True, parallel=True, error_model="numpy")(function)
 
 
-parallel_range = range if numba is None else numba.prange
-"""``range`` that :func:`compiled_parallel` spreads over threads."""
-
-
 def jitable(function):
-    """``function``, callable from :func:`compiled` code as well."""
-    if numba is None:  # pragma: no cover
-        return function
-    return register_jitable(function)
+    """``function``, callable from :func:`compiled` code as well (registered with numba
+    when numba is loaded: at once if it is, else with the first kernel)."""
+    if _numba:
+        _numba.extending.register_jitable(function)
+    elif _numba is None:
+        _PENDING.append(function)
+    return function
 
 
 def element(table, k, i):
@@ -71,8 +99,8 @@ def element(table, k, i):
     return table[k] if table.ndim == 1 else table[k, i]
 
 
-if numba is not None:
-    @overload(element)
+def _register_element(numba):
+    @numba.extending.overload(element)
     def _element(table, k, i):
         if table.ndim == 1:
             return lambda table, k, i: table[k]

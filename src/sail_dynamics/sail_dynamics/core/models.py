@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from sail_core.params import SailParameters
 
-from .multibody import MultibodyModel
 from .paper_models import PaperFlywheelModel, PaperModel
 from .plant import Plant
 
@@ -17,5 +16,6 @@ def make_plant(model: str, params: SailParameters, with_flywheel: bool = False) 
     if model == "paper":
         return PaperFlywheelModel(params) if with_flywheel else PaperModel(params)
     if model == "multibody":
+        from .multibody import MultibodyModel  # its kernel's numba: only when flown
         return MultibodyModel(params, with_flywheel=with_flywheel)
     raise ValueError(f"model = {model!r}: must be one of {', '.join(MODELS)}")
