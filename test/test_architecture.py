@@ -173,3 +173,26 @@ def test_every_test_the_docs_cite_exists():
                and not any(SRC.rglob(f"{n}.py"))
                and not any((ROOT / "test").rglob(f"{n}.py"))}
     assert not missing, missing
+
+
+def test_only_the_3d_kernels_import_numba():
+    """numba costs ~0.27 s of CPU to import (`python -X importtime`): the processes that
+    fly no 3-D kernel (the markers node, the paper model's plant, the controller and the
+    power monitor, the command line checking a scenario or refusing its arguments) do
+    not import it; the 3-D model's plant does, when it is made."""
+    script = (
+        "import sys\n"
+        "import sail_tools.nodes.markers_node, sail_dynamics.nodes.plant_node\n"
+        "import sail_controller.nodes.controller_node, sail_controller.nodes.power_monitor_node\n"
+        "import sail_bringup.run_scenario, sail_bringup.montecarlo_cli\n"
+        "from sail_core.params import SailParameters\n"
+        "from sail_dynamics.core.models import make_plant\n"
+        "make_plant('paper', SailParameters(), with_flywheel=True)\n"
+        "assert 'numba' not in sys.modules, 'numba imported before a 3-D kernel'\n"
+        "plant = make_plant('multibody', SailParameters())\n"
+        "assert 'numba' in sys.modules\n"
+        "print(type(plant).__name__)\n")
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.split() == ["MultibodyModel"]
