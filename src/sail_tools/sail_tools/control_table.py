@@ -57,7 +57,8 @@ def rows(cases=CASES, with_energy: bool = True):
             sector = math.pi
             gyroscopic = model == "multibody" and not flywheel
             if gyroscopic:
-                ref, kind = optimal.precession_turn(plant, target, sector), "precession"
+                ref, kind = optimal.precession_turn(plant, target, sector,
+                                                    tolerances=TOLERANCES), "precession"
             else:
                 ref, kind = optimal.minimum_time_turn(plant, target, sector,
                                                       tolerances=TOLERANCES), "bang-bang"
@@ -97,7 +98,7 @@ def _row(model, flywheel, turn, strategy, kind, ref, law):
 
 def markdown(table) -> str:
     """The rows as docs/control.md's table: the law against the reference's arrival
-    within the tolerances (its stop on the target where it has none: precession)."""
+    within the tolerances (its stop on the target where it has none)."""
     lines = ["| model | flywheel | turn, rad | strategy | reference | ref. stop, s | "
              "ref. stop, MJ | ref. arrival, s | ref. arrival, MJ | law time, s | "
              "law energy, MJ | time vs arrival | energy vs arrival | final error, rad | "

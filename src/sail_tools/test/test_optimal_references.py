@@ -203,3 +203,63 @@ def test_demo_on_a_weaker_sail_than_the_model_stops_within_3_percent_of_its_opti
                    latency_periods=3, sense=gyro, max_turn_s=2.0 * ref.time_s)
     assert got.done and got.final_error_rad <= 2e-3 and got.final_rate_rad_s <= 2e-5
     assert got.time_s == pytest.approx(ref.time_s, rel=LAW_VS_OPTIMUM_REL)
+
+
+PRECESSION_VS_CLOSED_FORM_REL = 5e-3
+"""The precession reference flown on the 3-D plant against the flat film's closed form
+below: the plant's sail turns faster, the more so the farther it goes (measured, the
+same at 2 s and 10 s re-aims: -0.10 % at 0.02 rad, -0.26 % at 0.05 rad, -0.62 % at
+0.1 rad, the arrival alike): the panelled, deflected film's torque falls off with the
+sun angle (0.1 rad at the start, growing) more slowly than the flat film's cos^2."""
+
+
+@pytest.mark.parametrize("turn_rad", [0.02, 0.05])
+def test_precession_reference_matches_the_closed_form_and_arrives_on_its_way(turn_rad):
+    """The 3-D sail without flywheel: its axis follows H, which the torque moves at
+    dH/dt = M (a spin momentum h >> the turn's), so along the great circle the axis
+    turns at M0 cos^2(theta(s)) / h, theta the sun angle (the flat film's cos^2). With
+    cos(theta(s)) = a cos s + b sin s = R cos(s - phi), the time to turn by s is
+    T(s) = h / (M0 R^2) (tan(s - phi) + tan(phi)) (closed form, never integrating the
+    plant). The reference stops on the target at T(turn) and arrives within 1e-3 rad at
+    T(turn - 1e-3); its energy is the sector's power times that time (eq 21)."""
+    plant, obs, target = _start_and_target("multibody", False, turn_rad)
+    z0, sun = obs.spin_axis, obs.sun_direction_inertial
+    assert math.acos(float(np.dot(z0, target))) == pytest.approx(turn_rad, abs=1e-12)
+    tangent = target - np.dot(target, z0) * z0
+    tangent /= np.linalg.norm(tangent)
+    a, b = float(np.dot(sun, z0)), float(np.dot(sun, tangent))
+    r, phi = math.hypot(a, b), math.atan2(b, a)
+    h = float(np.dot(obs.momentum_total_n_m_s, z0))
+    m0 = optimal.optics.flat_sector_torque_n_m(
+        PARAMS, math.pi, PARAMS.reflectivity_high - PARAMS.reflectivity_low)
+
+    def closed_form_s(angle_rad):
+        return h / (m0 * r * r) * (math.tan(angle_rad - phi) + math.tan(phi))
+
+    ref = optimal.precession_turn(plant, target, math.pi, tolerances=(1e-3, 1e-5))
+    assert ref.final_error_rad < 2e-5
+    assert ref.time_s == pytest.approx(closed_form_s(turn_rad),
+                                       rel=PRECESSION_VS_CLOSED_FORM_REL)
+    assert ref.arrival_s == pytest.approx(closed_form_s(turn_rad - 1e-3),
+                                          rel=PRECESSION_VS_CLOSED_FORM_REL)
+    power_w = PARAMS.switching_power_w_m2 * optimal.optics.sector_area_m2(PARAMS, math.pi)
+    assert ref.energy_j == pytest.approx(power_w * ref.time_s, rel=1e-9)
+    assert ref.arrival_energy_j == pytest.approx(power_w * ref.arrival_s, rel=1e-9)
+
+
+def test_the_precessing_sails_law_arrives_with_its_reference():
+    """The closed loop on the 3-D sail without flywheel (it steers H; the axis follows)
+    against the precession reference's arrival within the same tolerances: within
+    1e-3 in time and energy (measured +1.7e-4 for both at 0.02 rad, +1.0e-4 at 0.05
+    rad; the law decides once a second). Against the reference's stop on the target it
+    looked 5 % faster at 0.02 rad (1 % at docs/control.md's 0.1 rad): the last 1e-3 rad,
+    which a loop that ends within its tolerance does not fly."""
+    plant, _, target = _start_and_target("multibody", False, 0.02)
+    ref = optimal.precession_turn(plant, target, math.pi, tolerances=(1e-3, 1e-5))
+    goal = goals.Goal(Target.TURN_ANGLE, Strategy.MINIMUM_TIME, target_turn_angle_rad=0.02,
+                      sector_angle_rad=math.pi)
+    law = fly_goal(plant, goal, 1.0)
+    assert law.done and law.final_error_rad <= 1e-3 and law.final_rate_rad_s <= 1e-5
+    assert law.time_s == pytest.approx(ref.arrival_s, rel=1e-3)
+    assert law.energy_j == pytest.approx(ref.arrival_energy_j, rel=1e-3)
+    assert law.time_s < 0.96 * ref.time_s

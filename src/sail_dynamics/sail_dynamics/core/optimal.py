@@ -140,7 +140,7 @@ class _Flight:
         obs = plant.observe(state, t, self.film)
         # After the brake begins: (t s, |omega| rad/s, error rad, energy J) at each
         # period's end and at the stop, for the arrival (:meth:`arrival`).
-        self.braking = []
+        self.approach = []
         while t < MAX_TURN_S:
             end = t + self.period
             cuts = [t] + sorted({c for c in edges if t < c < end}) + [end]
@@ -167,13 +167,13 @@ class _Flight:
                 stop_energy = energy - (1.0 - f) * self.period * w_s * area
                 stop_error = error0 + f * (error1 - error0)
                 omega = omega0 + f * (obs.omega_inertial_rad_s - omega0)
-                self.braking.append((stop, float(np.linalg.norm(omega)), abs(stop_error),
+                self.approach.append((stop, float(np.linalg.norm(omega)), abs(stop_error),
                                      stop_energy))
                 z = z0 + f * (obs.spin_axis - z0)
                 self.stop_axis = z / np.linalg.norm(z)
                 return stop, stop_energy, stop_error
             if t > brake_from_s:
-                self.braking.append((t, float(np.linalg.norm(obs.omega_inertial_rad_s)),
+                self.approach.append((t, float(np.linalg.norm(obs.omega_inertial_rad_s)),
                                      attitude.angle_between(obs.spin_axis, self.target),
                                      energy))
             if t > brake_from_s and rate1 <= 0.0:
@@ -184,11 +184,12 @@ class _Flight:
         return t, energy, -math.inf
 
     def arrival(self, arrive_tol_rad: float, rate_tol_rad_s: float) -> "tuple[float, float]":
-        """After :meth:`fly`: ``(instant s, energy J)`` from which the axis stays within
-        ``arrive_tol_rad`` of the target and its rate within ``rate_tol_rad_s`` until the
-        stop, interpolated between the period ends around it (the rate falls linearly
-        under the brake); nan if the stop itself is outside them."""
-        samples = self.braking
+        """After :meth:`fly` (or :func:`precession_turn`): ``(instant s, energy J)``
+        from which the axis stays within ``arrive_tol_rad`` of the target and its rate
+        within ``rate_tol_rad_s`` until the stop, interpolated between the period ends
+        around it (the rate falls linearly under the brake); nan if the stop itself is
+        outside them."""
+        samples = self.approach
         inside = [rate <= rate_tol_rad_s and error <= arrive_tol_rad
                   for _, rate, error, _ in samples]
         if not samples or not inside[-1]:
@@ -246,7 +247,7 @@ def _aim(flight: _Flight, shoot) -> "tuple[float, tuple]":
     :data:`AIM_TOL_RAD`): a secant on the offset, ``shoot()`` shooting the switch of each
     tilt and returning the phases to fly. Returns (the tilt rad, the phases, their flight's
     (stop s, energy J, signed error rad)); the flight keeps the tilted axis and that
-    flight's braking samples."""
+    flight's approach samples."""
     base, start = flight.axis, flight.start_axis
 
     def offset(tilt: float) -> "tuple[float, tuple, tuple]":
@@ -351,16 +352,20 @@ def least_time_within(plant, target_axis_inertial, sector_angle_rad: float,
 
 
 def precession_turn(plant, target_axis_inertial, sector_angle_rad: float,
-                    period_s: float = PERIOD_S) -> ReferenceTurn:
+                    period_s: float = PERIOD_S, tolerances=None) -> ReferenceTurn:
     """A spinning sail's turn at full sector, the torque along the great circle's
     tangent towards the target each period (dH/dt = M moves the axis along M / h), until
-    the axis is no nearer the target after a period than before."""
+    the axis is no nearer the target after a period than before. With ``tolerances``
+    ``(rad, rad/s)``, its arrival within them too (the axis moves only while the torque
+    acts, so it arrives on its way, not in a brake)."""
     flight = _Flight(plant, target_axis_inertial, sector_angle_rad, period_s)
     state, t, energy = flight.state0, 0.0, 0.0
     w_s = flight.params.switching_power_w_m2
     obs = plant.observe(state, t, flight.film)
     error = attitude.angle_between(obs.spin_axis, flight.target)
     h = float(np.dot(obs.momentum_total_n_m_s, obs.spin_axis))
+    # (t s, |omega| rad/s, error rad, energy J) at each period's end, for the arrival.
+    flight.approach = [(t, float(np.linalg.norm(obs.omega_inertial_rad_s)), error, energy)]
     while t < MAX_TURN_S:
         z = obs.spin_axis
         toward = flight.target - np.dot(flight.target, z) * z
@@ -373,7 +378,10 @@ def precession_turn(plant, target_axis_inertial, sector_angle_rad: float,
             break
         state, obs, error, t = state_new, obs_new, error_new, t + step_s
         energy += w_s * area * step_s
-    return ReferenceTurn(sector_angle_rad, t, 0.0, 0.0, energy, error)
+        flight.approach.append((t, float(np.linalg.norm(obs.omega_inertial_rad_s)), error,
+                               energy))
+    arrival = flight.arrival(*tolerances) if tolerances else (math.nan, math.nan)
+    return ReferenceTurn(sector_angle_rad, t, 0.0, 0.0, energy, error, *arrival)
 
 
 def front(plant, target_axis_inertial, sector_angles_rad, coast_fractions=(0.25, 0.5, 0.75),
