@@ -16,7 +16,7 @@ import sys
 from sail_controller.core import goals, sectors
 from sail_controller.core.reorient_action import Strategy, Target
 from sail_core.params import SailParameters
-from sail_dynamics.core import optimal
+from sail_dynamics.core import optimal, optimal_precession
 from sail_dynamics.core.models import make_plant
 
 from .closed_loop import fly_goal, starting_observation
@@ -57,7 +57,7 @@ def rows(cases=CASES, with_energy: bool = True):
             sector = math.pi
             gyroscopic = model == "multibody" and not flywheel
             if gyroscopic:
-                ref, kind = optimal.precession_turn(plant, target, sector,
+                ref, kind = optimal_precession.precession_turn(plant, target, sector,
                                                     tolerances=TOLERANCES), "precession"
             else:
                 ref, kind = optimal.minimum_time_turn(plant, target, sector,

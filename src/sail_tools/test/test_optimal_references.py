@@ -17,7 +17,7 @@ from sail_controller.core import goals, sectors
 from sail_controller.core.reorient_action import Strategy, Target
 from sail_core.params import SailParameters
 from sail_core.pattern import ReflectivityPattern
-from sail_dynamics.core import optimal
+from sail_dynamics.core import optimal, optimal_precession
 from sail_dynamics.core.models import make_plant
 from sail_tools.campaign import RATE_NOISE_SIGMA_RAD_S, _DispersedPlant
 from sail_tools.closed_loop import fly_goal
@@ -236,7 +236,7 @@ def test_precession_reference_matches_the_closed_form_and_arrives_on_its_way(tur
     def closed_form_s(angle_rad):
         return h / (m0 * r * r) * (math.tan(angle_rad - phi) + math.tan(phi))
 
-    ref = optimal.precession_turn(plant, target, math.pi, tolerances=(1e-3, 1e-5))
+    ref = optimal_precession.precession_turn(plant, target, math.pi, tolerances=(1e-3, 1e-5))
     assert ref.final_error_rad < 2e-5
     assert ref.time_s == pytest.approx(closed_form_s(turn_rad),
                                        rel=PRECESSION_VS_CLOSED_FORM_REL)
@@ -255,7 +255,7 @@ def test_the_precessing_sails_law_arrives_with_its_reference():
     looked 5 % faster at 0.02 rad (1 % at docs/control.md's 0.1 rad): the last 1e-3 rad,
     which a loop that ends within its tolerance does not fly."""
     plant, _, target = _start_and_target("multibody", False, 0.02)
-    ref = optimal.precession_turn(plant, target, math.pi, tolerances=(1e-3, 1e-5))
+    ref = optimal_precession.precession_turn(plant, target, math.pi, tolerances=(1e-3, 1e-5))
     goal = goals.Goal(Target.TURN_ANGLE, Strategy.MINIMUM_TIME, target_turn_angle_rad=0.02,
                       sector_angle_rad=math.pi)
     law = fly_goal(plant, goal, 1.0)

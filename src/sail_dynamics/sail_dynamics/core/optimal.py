@@ -16,7 +16,7 @@ with the switch instants found by shooting, not quantised to the period:
   the time the sector is held).
 - :func:`least_energy_within`, :func:`least_time_within`: the coast turn whose time,
   or whose energy, is given (the accelerate time shot in turn).
-- :func:`precession_turn`: a spinning sail without flywheel precesses at M/h; its
+- :mod:`.optimal_precession`: a spinning sail without flywheel precesses at M/h; its
   reference is the full sector steered along the great circle to the target all the
   way (no coast can help: the axis stops when the torque does).
 - :func:`front`: the Pareto front of time against energy over sector angles and coasts.
@@ -184,11 +184,11 @@ class _Flight:
         return t, energy, -math.inf
 
     def arrival(self, arrive_tol_rad: float, rate_tol_rad_s: float) -> "tuple[float, float]":
-        """After :meth:`fly` (or :func:`precession_turn`): ``(instant s, energy J)``
-        from which the axis stays within ``arrive_tol_rad`` of the target and its rate
-        within ``rate_tol_rad_s`` until the stop, interpolated between the period ends
-        around it (the rate falls linearly under the brake); nan if the stop itself is
-        outside them."""
+        """After :meth:`fly` (or :func:`.optimal_precession.precession_turn`):
+        ``(instant s, energy J)`` from which the axis stays within ``arrive_tol_rad`` of
+        the target and its rate within ``rate_tol_rad_s`` until the stop, interpolated
+        between the period ends around it (the rate falls linearly under the brake); nan
+        if the stop itself is outside them."""
         samples = self.approach
         inside = [rate <= rate_tol_rad_s and error <= arrive_tol_rad
                   for _, rate, error, _ in samples]
@@ -349,39 +349,6 @@ def least_time_within(plant, target_axis_inertial, sector_angle_rad: float,
         else:
             hi = mid
     return coast_turn(plant, target_axis_inertial, sector_angle_rad, lo, period_s)
-
-
-def precession_turn(plant, target_axis_inertial, sector_angle_rad: float,
-                    period_s: float = PERIOD_S, tolerances=None) -> ReferenceTurn:
-    """A spinning sail's turn at full sector, the torque along the great circle's
-    tangent towards the target each period (dH/dt = M moves the axis along M / h), until
-    the axis is no nearer the target after a period than before. With ``tolerances``
-    ``(rad, rad/s)``, its arrival within them too (the axis moves only while the torque
-    acts, so it arrives on its way, not in a brake)."""
-    flight = _Flight(plant, target_axis_inertial, sector_angle_rad, period_s)
-    state, t, energy = flight.state0, 0.0, 0.0
-    w_s = flight.params.switching_power_w_m2
-    obs = plant.observe(state, t, flight.film)
-    error = attitude.angle_between(obs.spin_axis, flight.target)
-    h = float(np.dot(obs.momentum_total_n_m_s, obs.spin_axis))
-    # (t s, |omega| rad/s, error rad, energy J) at each period's end, for the arrival.
-    flight.approach = [(t, float(np.linalg.norm(obs.omega_inertial_rad_s)), error, energy)]
-    while t < MAX_TURN_S:
-        z = obs.spin_axis
-        toward = flight.target - np.dot(flight.target, z) * z
-        pattern = flight._pattern(obs, math.copysign(1.0, h) * toward)
-        step_s = period_s
-        state_new, area = plant.step(state, pattern, step_s)
-        obs_new = plant.observe(state_new, t + step_s, flight.film)
-        error_new = attitude.angle_between(obs_new.spin_axis, flight.target)
-        if error_new >= error:
-            break
-        state, obs, error, t = state_new, obs_new, error_new, t + step_s
-        energy += w_s * area * step_s
-        flight.approach.append((t, float(np.linalg.norm(obs.omega_inertial_rad_s)), error,
-                               energy))
-    arrival = flight.arrival(*tolerances) if tolerances else (math.nan, math.nan)
-    return ReferenceTurn(sector_angle_rad, t, 0.0, 0.0, energy, error, *arrival)
 
 
 def front(plant, target_axis_inertial, sector_angles_rad, coast_fractions=(0.25, 0.5, 0.75),
