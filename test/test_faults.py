@@ -251,8 +251,8 @@ def test_a_realtime_plant_never_steps_ahead_of_the_wall():
     """realtime mode steps a period on each call of its timer (control_period_s /
     speed_factor of wall time); rclpy's EventsExecutor released queued timer events in
     bursts on a loaded machine (the lockstep test above). A burst must not step the
-    simulation ahead of speed_factor times the wall time: one step per period of the
-    timer, none before its first period ends. On main every call stepped."""
+    simulation ahead of speed_factor times the wall time: no more steps than periods of
+    the timer have passed. On main every call stepped."""
     rclpy.init(args=["--ros-args", "-p", "mode:=realtime", "-p", "speed_factor:=1.0",
                      "-p", "control_period_s:=0.1"])
     try:

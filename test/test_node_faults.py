@@ -321,14 +321,14 @@ class Fragile(GuardedNode):
             raise RuntimeError("first tick")
 
 
-def test_a_not_early_timer_takes_one_call_a_period_and_none_before_its_time(probe):
+def test_a_not_early_timer_never_takes_more_calls_than_periods_have_passed(probe):
     """The controller's and the power monitor's once-a-second timers count their calls as
     wall seconds (the announcement's reading window, READING_TICKS), and a realtime
     plant steps a period on each call; rclpy's EventsExecutor released queued timer
     events in bursts on a loaded machine (docs/performance.md). A ``not_early`` timer
-    takes one call in each period of steady time after it was made, none before the
-    first period ends, and counts the others (``timer_calls_early`` on /diagnostics);
-    a plain timer takes every call."""
+    takes no more calls than periods of steady time have passed since it was made, and
+    counts the others (``timer_calls_early`` on /diagnostics); a plain timer takes
+    every call."""
     node = GuardedNode("early", context=probe.context)
     now_ns = [10**12]
     node.wall_ns = lambda: now_ns[0]                    # the node's steady time, set here

@@ -5,9 +5,9 @@ the rules are tested without a graph.
 - :class:`NodeHealth` counts both and lays them over a node's ``/diagnostics`` status
   (:meth:`NodeHealth.overlay`): ERROR for ``recent_ns`` of wall time after a callback
   raised, WARN after a refused ``/clock``; the counts keep the history.
-- :class:`TimerSlots` decides which calls of a periodic timer are on time: one in each
-  period, none before it (rclpy's EventsExecutor released queued timer events in
-  bursts on a loaded machine: docs/performance.md).
+- :class:`TimerSlots` decides which calls of a periodic timer are on time: never more
+  than the periods that have passed (rclpy's EventsExecutor released queued timer
+  events in bursts on a loaded machine: docs/performance.md).
 - :class:`ClockGuard` decides which ``/clock`` messages move a node's simulated time:
   never a negative or malformed time, and a step back, or a jump ahead of many of the
   authority's steps, only from the time authority (see :meth:`ClockGuard.check`).
@@ -87,33 +87,31 @@ TIMER_SLACK = 0.05
 
 
 class TimerSlots:
-    """The calls of a timer of period ``period_ns`` (wall ns) armed at ``armed_ns``:
-    period k is ``[armed + k period, armed + (k+1) period)``, and a call is on time
-    only in a period after the last call taken (:data:`TIMER_SLACK` early allowed).
-    So at most one call is taken per period and none before the first period ends: a
-    callback that counts its calls as time never counts more than has passed, and a
-    realtime plant never steps ahead of the wall. A call after a stall is taken once
-    and the periods missed are dropped, as rcl's own timers drop them. :meth:`arm`
-    again when the timer is reset."""
+    """The calls of a timer of period ``period_ns`` (wall ns) armed at ``armed_ns``: the
+    n-th call taken comes no sooner than n periods after the arming
+    (:data:`TIMER_SLACK` early allowed), the others are early. So a callback that
+    counts its calls as time never counts more than has passed, and a realtime plant
+    that steps on them never steps ahead of the wall; after a stall, calls that come
+    in a burst (the events executor's queued ones) are taken up to the wall, so it
+    catches up, never past it. :meth:`arm` again when the timer is reset."""
 
     def __init__(self, period_ns: int, armed_ns: int):
         if period_ns <= 0:
             raise ValueError(f"period_ns must be > 0, not {period_ns}")
         self.period_ns = period_ns
+        self.slack_ns = round(period_ns * TIMER_SLACK)
         self.arm(armed_ns)
 
     def arm(self, armed_ns: int) -> None:
         """The timer was armed (made, or reset) at ``armed_ns``."""
         self.armed_ns = armed_ns
-        self.last_period = 0
+        self.taken = 0
 
     def take(self, now_ns: int) -> bool:
-        """Whether a call at ``now_ns`` is on time; if so, its period is taken."""
-        period = (now_ns - self.armed_ns + round(self.period_ns * TIMER_SLACK)) \
-            // self.period_ns
-        if period <= self.last_period:
+        """Whether a call at ``now_ns`` is on time; if so, it is counted as taken."""
+        if now_ns < self.armed_ns + (self.taken + 1) * self.period_ns - self.slack_ns:
             return False
-        self.last_period = period
+        self.taken += 1
         return True
 
 

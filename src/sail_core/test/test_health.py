@@ -122,18 +122,18 @@ def test_a_refused_clock_is_a_warning_that_does_not_hide_an_error():
     assert (level, message) == (Level.ERROR, "power over budget")
 
 
-def test_timer_slots_take_one_call_a_period_never_before_it_and_drop_missed_ones():
-    """A periodic timer's contract as rcl states it for its own timers: the k-th call at
-    armed + k periods, missed periods dropped. A call inside a period already served, or
-    before the first period ends, is early (TIMER_SLACK of a period allowed)."""
+def test_timer_slots_never_take_more_calls_than_periods_have_passed():
+    """A periodic timer's n-th call is due n periods after its arming (TIMER_SLACK of a
+    period early allowed): a call before that is early, whether it comes in a burst or
+    before the first period ends; after a stall, a burst is taken up to the wall."""
     slots = TimerSlots(100, armed_ns=1000)
     assert not slots.take(1000) and not slots.take(1094)       # before the first period
     assert slots.take(1095)                                     # 5 % early still counts
     assert not slots.take(1150) and not slots.take(1194)       # a burst in period 1
     assert slots.take(1200)
-    assert slots.take(1750)                                     # after a stall: once,
-    assert not slots.take(1760) and not slots.take(1794)       # periods 3-6 dropped
-    assert slots.take(1801)
+    assert slots.take(1750)                                     # a late call (period 7)
+    assert [slots.take(1751) for _ in range(6)] == [True] * 4 + [False] * 2   # up to 7
+    assert not slots.take(1794) and slots.take(1795)
     slots.arm(5000)                                             # reset: periods move
     assert not slots.take(5050) and slots.take(5100)
     with pytest.raises(ValueError, match="period_ns"):

@@ -163,13 +163,14 @@ class GuardedNode(Node):
         return super().create_subscription(*again, callback_group=group)
 
     def create_timer(self, timer_period_sec, callback, *args, not_early=False, **kwargs):
-        """A guarded timer; ``not_early``: a call in a period (steady time, counted from
-        the timer's making) that already had one, or before the first period ends, is
-        skipped and counted in :attr:`early_timer_calls` (``timer_calls_early`` on
-        /diagnostics): :class:`sail_core.health.TimerSlots`. For a callback that counts
-        its calls as time, or steps the simulation on them (rclpy's EventsExecutor
-        released queued timer events in bursts on a loaded machine:
-        docs/performance.md). Such a timer is never reset: its periods would move."""
+        """A guarded timer; ``not_early``: a call that would make more calls than
+        periods of steady time have passed since the timer was made (before the first
+        period ends, or in a burst) is skipped and counted in :attr:`early_timer_calls`
+        (``timer_calls_early`` on /diagnostics): :class:`sail_core.health.TimerSlots`.
+        For a callback that counts its calls as time, or steps the simulation on them
+        (rclpy's EventsExecutor released queued timer events in bursts on a loaded
+        machine: docs/performance.md). Such a timer is never reset: its periods would
+        move."""
         guarded = self.guard(callback, f"timer {_name(callback)}")
         clock = kwargs.get("clock")
         if not_early and (clock is None or clock.clock_type != ClockType.STEADY_TIME):
