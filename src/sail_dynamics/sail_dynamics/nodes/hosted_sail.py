@@ -48,6 +48,10 @@ class HostedSail:
         self.period_ns = round(cfg["control_period_s"] * NS_PER_S)
         self.run_id = uuid.uuid4().hex       # this simulation; time restarts with a new one
         self.state = self.plant.initial_state()
+        # One step thrown away: the model's compiled kernels load now (numba's cache, ~0.2
+        # s for the 3-D model), not in the first command's rendezvous, inside the turn.
+        self.plant.step(self.state, ReflectivityPattern.uniform(params.reflectivity_high),
+                        self.period_ns * 1e-9)
         self.arbiter = CommandArbiter(
             cfg["mode"], self.period_ns, ReflectivityPattern.uniform(params.reflectivity_high),
             round(cfg["command_timeout_s"] * NS_PER_S), cfg["hold_policy"],
