@@ -139,6 +139,49 @@ def test_torque_estimate_through_bias_noise_and_latency_and_within_its_bounds():
         torque_estimate.TorqueRatioEstimate(1, torque_n_m, period, hold_periods=0)
 
 
+def test_the_one_case_estimate_equals_the_arrays_estimate_to_the_bit():
+    """:class:`~torque_estimate.OneRatioEstimate` (the law's, on floats) against
+    :class:`~torque_estimate.TorqueRatioEstimate` of two cases fed the same case (its
+    array operations), over 3000 random periods: steady and changing commands, the
+    uniform film, schedules of 2 to 6 periods (``held``), late and repeated states.
+    Reference: the arrays' ratio and samples, equal to the bit at every period."""
+    torque_n_m, period = 0.03, 1.0
+    rng = np.random.default_rng(11)
+    one = torque_estimate.OneRatioEstimate(torque_n_m, period)
+    arrays = torque_estimate.TorqueRatioEstimate(2, torque_n_m, period)
+    time_s, momentum, direction = 0.0, rng.normal(size=3) * 1e3, np.array([1.0, 0.0, 0.0])
+    periods = 1
+    for k in range(3000):
+        step = rng.choice([1.0, 1.0, 1.0, 0.0, 2.0, 0.7])    # late, repeated, off grid
+        dt_s = (periods if rng.uniform() < 0.8 else step) * period
+        time_s += dt_s
+        periods = 1
+        cos_n = float(rng.uniform(0.2, 1.0))
+        # A sail 1.1 times the model (a ratio inside the bounds, so that every rounding
+        # shows), with noise, on a large momentum.
+        momentum = momentum + 1.1 * torque_n_m * cos_n * dt_s * direction \
+            + rng.normal(size=3) * 1e-4
+        got = one.observe_one(time_s, momentum.tolist(), cos_n)
+        want = arrays.observe(time_s, np.stack([momentum, momentum]), np.array([cos_n] * 2))
+        assert got == want[0] == want[1] and one.samples[0] == arrays.samples[0], k
+        kind = rng.integers(5)
+        if kind == 0:                                              # uniform film
+            one.commanded_one(None)
+            arrays.commanded(np.zeros((2, 3)))
+            continue
+        if kind == 1:                                              # a new direction
+            direction = rng.normal(size=3)
+            direction /= np.linalg.norm(direction)
+        one.commanded_one(direction.tolist())
+        arrays.commanded(np.stack([direction, direction]))
+        if kind == 2:                                              # a schedule
+            periods, impulse = int(rng.integers(2, 7)), float(rng.uniform(0.0, 6.0))
+            one.held(periods, impulse)
+            arrays.held(periods, impulse)
+    assert one.samples[0] > 100.0 and np.array_equal(one.ratio, arrays.ratio[:1])
+    assert torque_estimate.RATIO_BOUNDS[0] < one.ratio_one < torque_estimate.RATIO_BOUNDS[1]
+
+
 @pytest.mark.parametrize("torque_scale, latency_periods", [(0.8, 0), (0.8, 3), (1.2, 3)])
 def test_a_turn_within_an_allowance_meets_it_on_a_sail_that_is_not_its_model(
         torque_scale, latency_periods):

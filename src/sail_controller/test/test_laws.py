@@ -315,3 +315,27 @@ def test_the_aims_need_their_limits_and_closed_loop_picks_by_them():
         == Strategy.MINIMUM_ENERGY
     assert goals.aim_of(goals.Goal(Target.TURN_ANGLE, closed, time_allowance_s=9.0,
                                    energy_budget_j=1.0)) == Strategy.LEAST_TIME_IN_BUDGET
+
+
+def test_one_arcs_ends_are_the_batchs_to_the_bit():
+    """Arc.from_end of one arc ((3,) vectors: the closed loop's every decision) computes
+    its a and b on floats. Reference: the same arcs as rows of a batch (numpy's arrays),
+    equal to the bit, and the braking speed on them as on numpy's scalars; a tangent of zero (the target on
+    the axis) gives b = 0 as the batch's."""
+    from sail_controller.core.profile import Arc, braking_speed_rad_s
+    rng = np.random.default_rng(9)
+    ends, towards = rng.normal(size=(3000, 3)), rng.normal(size=(3000, 3))
+    ends /= np.linalg.norm(ends, axis=1)[:, None]
+    towards /= np.linalg.norm(towards, axis=1)[:, None]
+    ends[0] = towards[0] = [0.0, 0.0, 1.0]               # the target on the axis
+    sun = np.array([0.3, -0.2, 0.9])
+    sun /= np.linalg.norm(sun)
+    batch = Arc.from_end(ends, towards, sun, 2)
+    for k in range(len(ends)):
+        one = Arc.from_end(ends[k], towards[k], sun, 2)
+        assert (one.a, one.b) == (batch.a[k], batch.b[k]), k
+        # numpy's scalars, as from_end gave them before (a batch's vector loops may
+        # round its sines differently in the last bit):
+        before = Arc(np.float64(batch.a[k]), np.float64(batch.b[k]), 2)
+        assert braking_speed_rad_s(one, 1e-6, 0.4) == braking_speed_rad_s(before, 1e-6, 0.4)
+    assert Arc.from_end(ends[0], towards[0], sun, 2).b == batch.b[0] == 0.0

@@ -98,6 +98,12 @@ def as_quaternion(q, name: str = "q") -> np.ndarray:
 
 
 def _as_vector(v, name: str) -> np.ndarray:
+    if type(v) is np.ndarray and v.shape == (3,) and v.dtype == np.float64:
+        # One float vector, the closed loop's every call (~3 us less than the checks
+        # below, which raise the same errors).
+        if not (math.isfinite(v[0]) and math.isfinite(v[1]) and math.isfinite(v[2])):
+            raise ValueError(f"{name} must be finite")
+        return v
     v = np.asarray(v, dtype=float)
     if v.ndim == 0 or v.shape[-1] != 3:
         raise ValueError(f"{name} must have shape (..., 3), got {v.shape}")
@@ -207,9 +213,15 @@ def cross3(u, v) -> np.ndarray:
     """``u x v`` of two vectors of shape (3,), (3,): np.cross's products and differences,
     to the bit, without its ~20 us of array handling (the closed loop decides with it
     each period, and its rollout each period it predicts)."""
-    u0, u1, u2 = u
-    v0, v1, v2 = v
+    u0, u1, u2 = u.tolist() if type(u) is np.ndarray else u      # floats: the same values
+    v0, v1, v2 = v.tolist() if type(v) is np.ndarray else v
     return np.array([u1 * v2 - u2 * v1, u2 * v0 - u0 * v2, u0 * v1 - u1 * v0])
+
+
+def norm3(v) -> float:
+    """``np.linalg.norm(v)`` of one float vector ``v`` (3,), to the bit (its sqrt of
+    ``v.dot(v)``), without its ~3 us of argument handling."""
+    return math.sqrt(v.dot(v))
 
 
 def angle_between(u, v):
@@ -221,7 +233,7 @@ def angle_between(u, v):
     u = _as_vector(u, "u")
     v = _as_vector(v, "v")
     if u.ndim == 1 and v.ndim == 1:
-        return math.atan2(float(np.linalg.norm(cross3(u, v))), float(np.dot(u, v)))
+        return math.atan2(norm3(cross3(u, v)), float(np.dot(u, v)))
     return np.arctan2(np.linalg.norm(np.cross(u, v), axis=-1), np.sum(u * v, axis=-1))
 
 
@@ -240,7 +252,11 @@ def rotate_vector(axis, angle_rad: float, v) -> tuple:
 
 def axis_angle_matrix(axis, angle_rad: float) -> np.ndarray:
     """The matrix of :func:`rotate_vector`, shape (3, 3) (columns: rotated basis vectors)."""
-    return np.array([rotate_vector(axis, angle_rad, e) for e in np.eye(3)]).T
+    axis = axis.tolist() if type(axis) is np.ndarray else axis     # floats: the same values
+    return np.array([rotate_vector(axis, angle_rad, e) for e in _BASIS]).T
+
+
+_BASIS = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
 
 
 def rotation_angle_rad(matrix) -> float:

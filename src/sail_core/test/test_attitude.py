@@ -79,3 +79,25 @@ def test_from_matrix_round_trips_an_axis_angle_matrix():
         # Reference: q = [axis sin(angle/2), cos(angle/2)] (scalar last, w >= 0).
         expected = np.concatenate((axis * math.sin(angle / 2), [math.cos(angle / 2)]))
         assert_allclose(q, expected, atol=1e-7 if angle > 3 else 1e-14)
+
+
+def test_the_one_vector_paths_give_the_batch_and_numpys_bits():
+    """norm3, cross3, angle_between and axis_angle_matrix of one float vector (the closed
+    loop's rollout calls them each period it predicts) take floats instead of numpy's
+    array handling. Reference: np.linalg.norm, np.cross and the numpy scalars they took
+    before, equal to the bit; a non-finite vector is still refused."""
+    rng = np.random.default_rng(8)
+    u = rng.normal(size=(5000, 3)) * 10.0 ** rng.uniform(-6, 6, size=(5000, 1))
+    v = rng.normal(size=(5000, 3))
+    for a, b in zip(u, v):
+        assert attitude.norm3(a) == np.linalg.norm(a)
+        assert np.array_equal(attitude.cross3(a, b), np.cross(a, b))
+        assert attitude.angle_between(a, b) == math.atan2(float(np.linalg.norm(np.cross(a, b))),
+                                                          float(np.dot(a, b)))
+    axis = v[0] / np.linalg.norm(v[0])
+    scalars = [np.float64(k) for k in axis]            # what the matrix took before
+    assert np.array_equal(attitude.axis_angle_matrix(axis, 0.3),
+                          np.array([attitude.rotate_vector(scalars, 0.3, e)
+                                    for e in np.eye(3)]).T)
+    with pytest.raises(ValueError, match="u must be finite"):
+        attitude.angle_between(np.array([np.inf, 0.0, 0.0]), v[0])

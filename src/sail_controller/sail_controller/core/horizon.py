@@ -95,9 +95,10 @@ def predicted(obs, pattern: ReflectivityPattern, torque_n_m: float, inertia_kg_m
                                                     0.0]))
     omega_next = omega + torque / inertia_kg_m2 * period_s
     mean = 0.5 * (omega + omega_next)
-    angle = float(np.linalg.norm(mean)) * period_s
+    norm = attitude.norm3(mean)
+    angle = norm * period_s
     if angle > 0.0:
-        rotation = attitude.axis_angle_matrix(mean / np.linalg.norm(mean), angle) @ rotation
+        rotation = attitude.axis_angle_matrix(mean / norm, angle) @ rotation
     z = rotation[:, 2]
     omega_next = omega_next - np.dot(omega_next, z) * z        # N does not spin about z
     return Predicted(obs.time_s + period_s, rotation, omega_next,
@@ -117,14 +118,14 @@ def rollout_periods(law, obs: SailObservation, decision, max_periods: int,
     if decision.done or max_periods <= 1 or not free_body(obs):
         return 1, []
     ahead = copy.copy(law)                      # the law's state: its estimate and band
-    ahead.estimate = copy.deepcopy(law.estimate)
+    ahead.estimate = copy.copy(law.estimate)    # immutable values: a full copy
     state = obs
     pattern = decision.pattern
     cos_n = max(obs.cos_sun_angle, COS_FLOOR) ** law.exponent
     impulses, total = [], 0.0
     for periods in range(1, max_periods + 1):
         state = predicted(state, pattern,
-                          float(ahead.estimate.ratio[0]) * ahead.torque_n_m * cos_n,
+                          ahead.estimate.ratio_one * ahead.torque_n_m * cos_n,
                           ahead.inertia_kg_m2, ahead.control_period_s)
         cos_next = max(state.cos_sun_angle, COS_FLOOR) ** law.exponent
         total += 0.5 * (cos_n + cos_next)

@@ -49,7 +49,7 @@ from .model import SUN_EXPONENT, torque_at_normal_n_m, transverse_inertia_kg_m2
 from .profile import COS_FLOOR, Arc, braking_speed_rad_s
 from .reorient_action import ErrorCode, GoalError, Phase, Strategy
 from .sectors import spin_momentum_n_m_s, turn_model
-from .torque_estimate import HOLD_PERIODS, RATIO_BOUNDS, TorqueRatioEstimate
+from .torque_estimate import HOLD_PERIODS, RATIO_BOUNDS, OneRatioEstimate, TorqueRatioEstimate
 
 AXIS_MIN_NORM = 1e-12
 """|z x z_target| below this: the target is the present axis or its opposite."""
@@ -364,8 +364,8 @@ class ClosedLoopTurn:
         """The braking gain of the model's sail, rad/s^2; the law brakes on rho times it."""
         self.uniform = ReflectivityPattern.uniform(params.reflectivity_high)
         self.estimate_hold_periods = estimate_hold_periods
-        self.estimate = TorqueRatioEstimate(1, self.torque_n_m, control_period_s,
-                                            estimate_hold_periods)
+        self.estimate = OneRatioEstimate(self.torque_n_m, control_period_s,
+                                         estimate_hold_periods)
         self.coast_band_periods = float(coast_band_periods)
         self.cruise_table = cruise_table
         """None, or (s, v): the model's cruise rates v (rad/s) of the allowance times
@@ -399,16 +399,15 @@ class ClosedLoopTurn:
         uniform = self.uniform
         momentum_n_m_s = h_n_m_s * z + inertia_kg_m2 * omega_t_rad_s
         cos_n = max(obs.cos_sun_angle, COS_FLOOR) ** self.exponent
-        ratio = float(self.estimate.observe(obs.time_s, momentum_n_m_s[None],
-                                            np.array([cos_n]))[0])
+        ratio = self.estimate.observe_one(obs.time_s, momentum_n_m_s.tolist(), cos_n)
 
         if error_rad <= self.arrive_tol_rad \
-                and np.linalg.norm(omega_t_rad_s) <= self.rate_tol_rad_s:
-            self.estimate.commanded(np.zeros((1, 3)))
+                and attitude.norm3(omega_t_rad_s) <= self.rate_tol_rad_s:
+            self.estimate.commanded_one(None)
             return Decision(uniform, Phase.HOLD, error_rad, True)
 
         axis = attitude.cross3(z, target)
-        axis_norm = float(np.linalg.norm(axis))
+        axis_norm = attitude.norm3(axis)
         e_hat = axis / axis_norm if axis_norm > AXIS_MIN_NORM else np.zeros(3)
         closing_rad_s = float(np.dot(omega_t_rad_s, e_hat))
         to_go = Arc.from_end(target, z, obs.sun_direction_inertial, self.exponent)
@@ -422,19 +421,19 @@ class ClosedLoopTurn:
         error_n_m_s = wanted_n_m_s - momentum_n_m_s
         in_plane_n_m_s = error_n_m_s - np.dot(error_n_m_s, z) * z
         impulse_n_m_s = ratio * self.torque_n_m * cos_n * self.control_period_s
-        in_plane_norm = float(np.linalg.norm(in_plane_n_m_s))
+        in_plane_norm = attitude.norm3(in_plane_n_m_s)
         # Cruising: a band's overspeed above the cruise stays below the braking curve.
         cruising = cruise_rad_s + self.coast_band_periods * impulse_n_m_s \
             / inertia_kg_m2 < braking_rad_s
         band = self.coast_band_periods if self._coasting and cruising else 1.0
         self._coasting = in_plane_norm <= band * impulse_n_m_s
         if self._coasting:
-            self.estimate.commanded(np.zeros((1, 3)))
+            self.estimate.commanded_one(None)
             return Decision(uniform, Phase.COAST, error_rad)
         phase = Phase.ACCELERATE if np.dot(in_plane_n_m_s, e_hat) >= 0.0 else Phase.BRAKE
         pattern = pattern_for_torque(in_plane_n_m_s, obs, self.sector_angle_rad, self.params)
-        self.estimate.commanded(np.zeros((1, 3)) if pattern.is_uniform
-                                else (in_plane_n_m_s / in_plane_norm)[None])
+        self.estimate.commanded_one(None if pattern.is_uniform
+                                    else (in_plane_n_m_s / in_plane_norm).tolist())
         return Decision(pattern, phase, error_rad)
 
     def horizon_periods(self, obs: SailObservation, decision: Decision,

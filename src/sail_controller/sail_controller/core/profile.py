@@ -75,11 +75,32 @@ class Arc:
         """The arc that starts at the unit vector ``end_axis`` and goes towards
         ``toward_axis``, both (..., 3) in I; ``sun`` (3,) or (..., 3) unit vector."""
         end_axis, toward_axis = np.asarray(end_axis, float), np.asarray(toward_axis, float)
+        if end_axis.shape == toward_axis.shape == np.shape(sun) == (3,):
+            return cls(*_ends_one(end_axis.tolist(), toward_axis.tolist(),
+                                  np.asarray(sun, float).tolist()), exponent)
         tangent = toward_axis - np.sum(toward_axis * end_axis, axis=-1)[..., None] * end_axis
         norm = np.linalg.norm(tangent, axis=-1)[..., None]
         tangent = np.where(norm > 0.0, tangent / np.where(norm > 0.0, norm, 1.0), 0.0)
         sun = np.asarray(sun, float)
         return cls(np.sum(end_axis * sun, axis=-1), np.sum(tangent * sun, axis=-1), exponent)
+
+
+def _ends_one(end, toward, sun) -> "tuple[float, float]":
+    """:meth:`Arc.from_end`'s a and b of one arc, on floats: the same products and
+    sums, in numpy's order (left to right), so the same values to the bit, without the
+    ~15 us of array handling of three-element arrays (the closed loop's every
+    decision)."""
+    e0, e1, e2 = end
+    t0, t1, t2 = toward
+    s0, s1, s2 = sun
+    along = t0 * e0 + t1 * e1 + t2 * e2
+    t0, t1, t2 = t0 - along * e0, t1 - along * e1, t2 - along * e2
+    norm = math.sqrt(t0 * t0 + t1 * t1 + t2 * t2)
+    if norm > 0.0:
+        t0, t1, t2 = t0 / norm, t1 / norm, t2 / norm
+    else:
+        t0 = t1 = t2 = 0.0
+    return e0 * s0 + e1 * s1 + e2 * s2, t0 * s0 + t1 * s1 + t2 * s2
 
 
 def _antiderivative(u, exponent: int):

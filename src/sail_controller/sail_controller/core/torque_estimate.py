@@ -92,13 +92,7 @@ class TorqueRatioEstimate:
 
     def __init__(self, cases: int, torque_n_m: float, control_period_s: float,
                  hold_periods: int = HOLD_PERIODS, prior_periods: float = PRIOR_PERIODS):
-        if hold_periods < 1:
-            raise ValueError(f"hold_periods = {hold_periods!r}: must be >= 1")
-        if not prior_periods > 0.0:
-            raise ValueError(f"prior_periods = {prior_periods!r}: must be > 0")
-        if not (torque_n_m > 0.0 and control_period_s > 0.0):
-            raise ValueError(f"torque_n_m = {torque_n_m!r}, control_period_s = "
-                             f"{control_period_s!r}: both must be > 0")
+        _check(torque_n_m, control_period_s, hold_periods, prior_periods)
         self.cases = int(cases)
         self.impulse_n_m_s = torque_n_m * control_period_s       # M T
         self.control_period_s = control_period_s
@@ -180,3 +174,98 @@ class TorqueRatioEstimate:
         self._periods = float(periods)
         self._interval_x = np.broadcast_to(np.asarray(model_impulse, float),
                                            (self.cases,)).copy()
+
+
+class OneRatioEstimate:
+    """:class:`TorqueRatioEstimate` of one case (one goal) on Python floats: the same
+    operations, in the same order, on each value (numpy's sum of three is left to right,
+    as here), so its ratio equals that of a :class:`TorqueRatioEstimate` fed the same
+    case to the bit (src/sail_controller/test/test_closed_loop_robustness.py), without
+    the ~30 us of array handling a period that the closed loop's rollout paid at every
+    period it predicts (:mod:`.horizon`). Its state is immutable values, so
+    ``copy.copy`` is a full copy. ``ratio`` and ``samples`` are arrays of one, as the
+    batch's."""
+
+    cases = 1
+
+    def __init__(self, torque_n_m: float, control_period_s: float,
+                 hold_periods: int = HOLD_PERIODS, prior_periods: float = PRIOR_PERIODS):
+        _check(torque_n_m, control_period_s, hold_periods, prior_periods)
+        self.impulse_n_m_s = torque_n_m * control_period_s       # M T
+        self.control_period_s = control_period_s
+        self.prior_periods = float(prior_periods)
+        self._sum_xy = self._sum_xx = float(prior_periods)
+        self._last_time_s = math.nan
+        self._last_momentum_n_m_s = (0.0, 0.0, 0.0)
+        self._last_cos_n = 0.0
+        self._held = ((0.0, 0.0, 0.0),) * int(hold_periods)    # oldest first
+        self._steady = False
+        self._periods = 1.0
+        self._interval_x = None
+
+    @property
+    def ratio_one(self) -> float:
+        """rho (see :attr:`TorqueRatioEstimate.ratio`)."""
+        return min(max(self._sum_xy / self._sum_xx, RATIO_BOUNDS[0]), RATIO_BOUNDS[1])
+
+    @property
+    def ratio(self) -> np.ndarray:
+        return np.array([self.ratio_one])
+
+    @property
+    def samples(self) -> np.ndarray:
+        return np.array([self._sum_xx - self.prior_periods])
+
+    def observe_one(self, time_s: float, momentum_n_m_s, cos_n: float) -> float:
+        """:meth:`TorqueRatioEstimate.observe` of the one case: ``momentum_n_m_s`` three
+        floats; returns :attr:`ratio_one`."""
+        period_s = self.control_period_s
+        dt_s = time_s - self._last_time_s
+        n0, n1, n2 = self._held[-1]
+        m0, m1, m2 = momentum_n_m_s
+        l0, l1, l2 = self._last_momentum_n_m_s
+        counts = self._steady and abs(dt_s - self._periods * period_s) \
+            <= PERIOD_SLACK * period_s                                  # NaN dt: False
+        y = ((m0 - l0) * n0 + (m1 - l1) * n1 + (m2 - l2) * n2) / self.impulse_n_m_s
+        if self._interval_x is None:
+            x = 0.5 * (self._last_cos_n + cos_n) * (dt_s if counts else 0.0) / period_s
+            xy, xx = x * y, x * x
+        else:
+            x = self._interval_x
+            xy, xx = x * y / self._periods, x * x / self._periods
+        self._sum_xy = self._sum_xy + (xy if counts else 0.0)
+        self._sum_xx = self._sum_xx + (xx if counts else 0.0)
+        if not dt_s <= 0.0:                                             # NaN (first): True
+            self._last_time_s = time_s
+            self._last_momentum_n_m_s = (m0, m1, m2)
+            self._last_cos_n = cos_n
+        return self.ratio_one
+
+    def commanded_one(self, torque_direction=None) -> None:
+        """:meth:`TorqueRatioEstimate.commanded` of the one case: three floats, or None
+        for the uniform film."""
+        newest = (0.0, 0.0, 0.0) if torque_direction is None else tuple(torque_direction)
+        self._held = held = self._held[1:] + (newest,)
+        n0, n1, n2 = newest
+        self._steady = all(h0 * n0 + h1 * n1 + h2 * n2 >= ALIGNMENT_COS
+                           for h0, h1, h2 in held)
+        self._periods = 1.0
+        self._interval_x = None
+
+    def held(self, periods: int, model_impulse) -> None:
+        """:meth:`TorqueRatioEstimate.held` of the one case (``model_impulse`` a float)."""
+        extra = min(int(periods) - 1, len(self._held))
+        self._held = self._held[extra:] + self._held[-1:] * extra
+        self._periods = float(periods)
+        self._interval_x = float(model_impulse)
+
+
+def _check(torque_n_m, control_period_s, hold_periods, prior_periods) -> None:
+    """Raises ValueError for an estimate's argument out of its range."""
+    if hold_periods < 1:
+        raise ValueError(f"hold_periods = {hold_periods!r}: must be >= 1")
+    if not prior_periods > 0.0:
+        raise ValueError(f"prior_periods = {prior_periods!r}: must be > 0")
+    if not (torque_n_m > 0.0 and control_period_s > 0.0):
+        raise ValueError(f"torque_n_m = {torque_n_m!r}, control_period_s = "
+                         f"{control_period_s!r}: both must be > 0")
