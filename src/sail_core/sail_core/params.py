@@ -22,6 +22,7 @@ I_sail -> sail_inertia_kg_m2, omega_sail limit -> max_sail_rate_rad_s.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -264,8 +265,15 @@ class ParameterSpec:
                 f"{')' if self.hi_open else ']'}{unit}")
 
 
+@functools.lru_cache(maxsize=None)
+def _spec_of(f: dataclasses.Field) -> ParameterSpec:
+    """A field's spec, made once (a validated set checks every field, and the plant's
+    film shape makes a set at every telemetry state: ~40 us of specs a set)."""
+    return ParameterSpec.of(f)
+
+
 def _check_one(f: dataclasses.Field, value: Any):
-    spec = ParameterSpec.of(f)
+    spec = _spec_of(f)
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         # bool is an int in Python; a flag given for a number is always a mistake.
         raise ParameterError(f.name, value, spec.allowed())
