@@ -87,6 +87,16 @@ def as_quaternion(q, name: str = "q") -> np.ndarray:
     ValueError
         Naming ``name`` when ``q`` has the wrong last axis, is not finite or is zero.
     """
+    if type(q) is np.ndarray and q.shape == (4,) and q.dtype == np.float64:
+        # One quaternion (the controller's continuity check, every state): the checks
+        # below on floats, the same errors.
+        x, y, z, w = q.tolist()
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)
+                and math.isfinite(w)):
+            raise ValueError(f"{name} must be finite")
+        if x * x + y * y + z * z + w * w == 0.0:
+            raise ValueError(f"{name} must have a non-zero norm")
+        return q
     q = np.asarray(q, dtype=float)
     if q.ndim == 0 or q.shape[-1] != 4:
         raise ValueError(f"{name} must have shape (..., 4) [x, y, z, w], got {q.shape}")
@@ -129,7 +139,14 @@ def rotation_between_rad(p, q) -> float:
     """Angle of the rotation that takes attitude ``p`` to attitude ``q`` (unit
     quaternions (4,) of one frame in another), rad in [0, pi]: ``2 atan2(|v|, |w|)`` of
     ``q * conj(p)``, accurate for small angles and blind to the sign of either."""
-    x, y, z, w = multiply_components(as_quaternion(q, "q"), conjugate(as_quaternion(p, "p")))
+    q, p = as_quaternion(q, "q"), as_quaternion(p, "p")
+    if q.shape == p.shape == (4,):
+        # On floats: conjugate's products by -1 are exact negations, the product's
+        # operations the same; ~20 us less a call.
+        px, py, pz, pw = p.tolist()
+        x, y, z, w = multiply_components(q.tolist(), (-px, -py, -pz, pw))
+    else:
+        x, y, z, w = multiply_components(q, conjugate(p))
     return 2.0 * math.atan2(math.sqrt(x * x + y * y + z * z), abs(w))
 
 

@@ -40,7 +40,8 @@ def attitude_step_bound_rad(omega_1_rad_s, omega_2_rad_s, dt_s: float,
     ``omega_1_rad_s`` and, ``dt_s`` seconds later (>= 0), ``omega_2_rad_s`` (vectors (3,)
     in any one frame each, rad/s) can have made: ``(1 + rate_margin) * max(|omega_1|,
     |omega_2|) * dt_s + floor_rad`` (see the module docstring)."""
-    rate = max(float(np.linalg.norm(omega_1_rad_s)), float(np.linalg.norm(omega_2_rad_s)))
+    rate = max(attitude.norm3(np.asarray(omega_1_rad_s, dtype=float)),
+               attitude.norm3(np.asarray(omega_2_rad_s, dtype=float)))
     return (1.0 + rate_margin) * rate * dt_s + floor_rad
 
 

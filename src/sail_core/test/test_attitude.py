@@ -101,3 +101,14 @@ def test_the_one_vector_paths_give_the_batch_and_numpys_bits():
                                     for e in np.eye(3)]).T)
     with pytest.raises(ValueError, match="u must be finite"):
         attitude.angle_between(np.array([np.inf, 0.0, 0.0]), v[0])
+    # The continuity check's rotation between two attitudes, one pair against the
+    # arrays' operations (conjugate's products by -1, the product on numpy scalars).
+    qs = rng.normal(size=(2001, 4)) * 10.0 ** rng.uniform(-3, 3, size=(2001, 1))
+    for p, q in zip(qs[:-1], qs[1:]):
+        x, y, z, w = attitude.multiply_components(q, attitude.conjugate(p))
+        assert attitude.rotation_between_rad(p, q) == \
+            2.0 * math.atan2(math.sqrt(x * x + y * y + z * z), abs(w))
+    for bad, match in (([0.0, np.nan, 0.0, 1.0], "q must be finite"),
+                       ([0.0, 0.0, 0.0, 0.0], "q must have a non-zero norm")):
+        with pytest.raises(ValueError, match=match):
+            attitude.rotation_between_rad(qs[0], np.array(bad))

@@ -255,10 +255,9 @@ class HostedSail:
             return
         pattern = pattern or self.held
         time_s = time_ns * 1e-9
-        if self.arbiter.periods % self.cfg["film_shape_every"] == 0:
+        film_due = self.arbiter.periods % self.cfg["film_shape_every"] == 0
+        if film_due:
             self.film = self.plant.film_shape(self.state, pattern)
-            self.pub_film.publish(cv.film_shape_msg(*self.film, time_s,
-                                                    self.plant.params.film_radius_m))
         obs = self.plant.observe(self.state, time_s, self.film[1])
         # The IMU costs a message: every imu_every periods, only when someone listens. Its
         # noise is drawn every period all the same, so a run's noise depends neither on
@@ -273,3 +272,6 @@ class HostedSail:
         msg = cv.sail_state_msg(obs)
         msg.header.stamp = cv.time_msg_ns(time_ns)
         self.pub_state.publish(msg)
+        if film_due:                         # after the state, which a controller waits for
+            self.pub_film.publish(cv.film_shape_msg(*self.film, time_s,
+                                                    self.plant.params.film_radius_m))

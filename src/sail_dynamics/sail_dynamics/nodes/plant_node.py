@@ -263,10 +263,13 @@ class PlantNode(GuardedNode):
             self.clock_now()
         for sail, (pattern, area, source) in zip(self.sails, held):
             sail.book(pattern, start_ns, area, source)
-            if not more:
-                sail.report()
         for sail, (pattern, _, _) in zip(self.sails, held):
             sail.publish_state(self.time_ns, pattern, publish=telemetry)
+        if not more:
+            # After the states: at a rendezvous the controller waits for its state, not
+            # for the books (the power monitor's), so the state goes out first.
+            for sail in self.sails:
+                sail.report()
         if telemetry and self.sails[0].arbiter.periods % self.cfg["diagnostics_every"] == 0:
             self.publish_diagnostics(periodic=True)
         if self.cfg["mode"] == "lockstep":
@@ -275,7 +278,11 @@ class PlantNode(GuardedNode):
         return more
 
     def publish_diagnostics(self, periodic: bool = False):
-        clocks = publisher_names(self, "/clock")
+        # The names only for a second writer (all a status says of them): discovery's
+        # list costs ~60-110 us, its count ~7 us, and a status goes out at every
+        # telemetry state of a schedule, the plant's periods waiting meanwhile.
+        clocks = publisher_names(self, "/clock") if self.count_publishers("/clock") > 1 \
+            else []
         for sail in self.sails:
             sail.publish_diagnostics(periodic, clocks)
 
