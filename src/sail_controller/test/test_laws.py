@@ -320,8 +320,8 @@ def test_the_aims_need_their_limits_and_closed_loop_picks_by_them():
 def test_one_arcs_ends_are_the_batchs_to_the_bit():
     """Arc.from_end of one arc ((3,) vectors: the closed loop's every decision) computes
     its a and b on floats. Reference: the same arcs as rows of a batch (numpy's arrays),
-    equal to the bit, and the braking speed on them as on numpy's scalars; a tangent of zero (the target on
-    the axis) gives b = 0 as the batch's."""
+    equal to the bit, and the braking speed on them as on numpy's scalars; a tangent of
+    zero (the target on the axis) gives b = 0 as the batch's."""
     from sail_controller.core.profile import Arc, braking_speed_rad_s
     rng = np.random.default_rng(9)
     ends, towards = rng.normal(size=(3000, 3)), rng.normal(size=(3000, 3))
