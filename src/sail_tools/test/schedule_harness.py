@@ -22,7 +22,8 @@ def supervised(goal, model, flywheel, period_s):
     """The controller's supervisor on ``goal``, fed as a lockstep plant feeds it (a state
     at each schedule's end, and one every 10 s of simulated time inside): checks that
     every command's schedule ends where the next command starts and that the states
-    inside are answered with the schedule's command again (for a plant that lost it);
+    inside get no command, but for one a period after the last instant heard (what a
+    plant that lost the schedule publishes: it gets the schedule's command again);
     returns the commands and the feedback."""
     from sail_controller.supervision.goal_io import SupervisorSettings
     from sail_controller.supervision.goal_supervisor import GoalSupervisor
@@ -38,14 +39,16 @@ def supervised(goal, model, flywheel, period_s):
     state, t_ns, covered_ns = plant.initial_state(), 0, 0
     safe = ReflectivityPattern.uniform(SAIL.reflectivity_high)
     sup.start_goal("g", goal, 0)
-    commands, feedback, pattern = [], [], None
+    commands, feedback, pattern, heard_ns = [], [], None, 0
     while True:
         obs = plant.observe(state, t_ns * 1e-9, plant.film_shape(state, safe)[1])
         out = sup.on_state(t_ns, obs, t_ns)
         feedback += [f for _, f in out.feedback]
-        if t_ns < covered_ns:                    # telemetry: the schedule's command again
-            assert out.commands == [commands[-1]], out.commands
+        if t_ns < covered_ns:                    # telemetry
+            again = [commands[-1]] if t_ns == heard_ns + period_ns else []
+            assert out.commands == again, (t_ns, heard_ns, out.commands)
             out.commands.clear()
+        heard_ns = t_ns
         for command in out.commands:
             assert command.stamp_ns == covered_ns == t_ns        # each schedule ends here
             covered_ns = command.next_ns or t_ns + period_ns

@@ -155,6 +155,31 @@ def test_the_supervisor_commands_schedules_and_feeds_back_on_the_telemetry_betwe
     assert remaining == sorted(remaining, reverse=True) and remaining[-1] < 0.05
 
 
+def test_a_schedule_is_sent_again_only_to_a_plant_stepping_it_by_its_hold_policy():
+    """Table 1's profile commanded as one schedule. A plant that has it steps on and
+    publishes a state only every schedule_state_period_s (10 s here): those states get
+    no command (before: each got the schedule again, 257 copies in the demo's turn,
+    each a publish and, at the plant's next rendezvous, a take). A plant that lost it
+    waits at each period, its hold policy stepping one at a time, and publishes a state
+    a period after the last one: that state gets the schedule again, and so does the
+    next if that copy was lost too."""
+    s = 10**9
+    sup = GoalSupervisor(SAIL, SupervisorSettings(control_period_s=1.0, feedback_every=1,
+                                                  max_schedule_s=MAX_SCHEDULE_S))
+    sup.on_books_session("")
+    sup.on_plant_description("run", 1.0, SAIL, SAIL, [], True, MAX_SCHEDULE_S)
+    plant = make_plant("paper", SAIL, False)
+    obs = plant.observe(plant.initial_state(), 0.0, plant.film_shape(
+        plant.initial_state(), ReflectivityPattern.uniform(SAIL.reflectivity_high))[1])
+    sup.start_goal("a", open_loop(0.5), 0)
+    first, = sup.on_state(0, obs, 0).commands
+    assert first.next_ns > 30 * s
+    # The plant has it: telemetry at 10, 20, 30 s.
+    assert [sup.on_state(t * s, obs, t * s).commands for t in (10, 20, 30)] == [[]] * 3
+    # Lost: the hold policy's states at 31, 32 s (a period after the last heard) get it.
+    assert [sup.on_state(t * s, obs, t * s).commands for t in (31, 32)] == [[first]] * 2
+
+
 def test_a_goal_that_supersedes_one_inside_its_schedule_starts_at_the_schedules_end():
     """Table 1's profile commanded as one schedule, superseded by a second goal at a
     telemetry state inside it: the plant is stepping that schedule without waiting and
@@ -185,7 +210,7 @@ def test_a_goal_that_supersedes_one_inside_its_schedule_starts_at_the_schedules_
         state, area_m2 = plant.step(state, first.pattern, 1.0)
     assert sup.start_goal("b", open_loop(0.05), 10 * s) == Actions()
     inside = sup.on_state(10 * s, observe(10), 10 * s)
-    assert inside.commands == [first]                       # the schedule's, again
+    assert inside.commands == []                 # telemetry of a plant that steps it
     for _ in range(end_ns // s - 10):
         state, area_m2 = plant.step(state, first.pattern, 1.0)
     energy_j = SAIL.switching_power_w_m2 * area_m2 * end_ns / s

@@ -22,8 +22,9 @@ One goal's life
    knows how long its decision stands (``horizon_s``) is commanded a schedule of
    that many periods (at most ``max_schedule_s``, and at most the plant's, announced
    on its ``sail_description``: none announced, every period): the plant steps through
-   it without waiting, and the states inside it are telemetry, not decided on; each
-   gets the schedule's command again (for a plant that lost it).
+   it without waiting, and the states inside it are telemetry, not decided on; one
+   a period after the last instant heard in the schedule gets its command again (the
+   hold policy's: a plant that lost it).
    With ``use_estimate``, a state is paired with the newest estimate stamped within
    ``estimate_tolerance_s`` of it (:class:`~sail_controller.core.estimate.EstimateBuffer`),
    and waits for one if none has come.
@@ -146,6 +147,7 @@ class GoalSupervisor:
         self._waiting_state = None           # (stamp ns, observation, since wall ns)
         self._processed_ns = -1              # the last instant a command was sent for
         self._scheduled_to_ns = -1           # the end of the last command's schedule
+        self._heard_ns = -1                  # the last instant heard inside it
         self.plant_max_schedule_s = 0.0      # the plant's longest schedule (none announced)
         self.plant_session: Optional[str] = None     # the plant's announced run id
         self.announcement = Announcement()           # the plant's, on sail_description
@@ -459,7 +461,7 @@ class GoalSupervisor:
                 # The new plant waits for its first command: the uniform film.
                 self._end_between_states(g, ErrorCode.ABORTED, message, wall_ns, out,
                                          command_ns=stamp_ns)
-            self._processed_ns = self._scheduled_to_ns = -1
+            self._processed_ns = self._scheduled_to_ns = self._heard_ns = -1
         if stamp_ns <= self._processed_ns:
             # A lockstep plant still waiting for this instant did not get the command
             # (lost before the topics had matched): send it again.
@@ -475,10 +477,16 @@ class GoalSupervisor:
             # counts for the feedback (a law with a horizon decides the same inside it,
             # so asking it gives the remaining error now; a closed loop, which predicted
             # it, answers with its held decision, :func:`_telemetry`). The command is sent
-            # again: if it was lost (or came after the plant's lockstep timeout), the
-            # plant's hold policy is stepping its periods, and takes it for the rest of
-            # them (a plant that has it counts the copy as repeated).
-            if self._last_command is not None and self._last_command.next_ns:
+            # again for a state one period after the last instant heard in the schedule:
+            # the plant did not have it (lost, or later than its lockstep timeout), its
+            # hold policy is stepping its periods one rendezvous at a time, and it takes
+            # the copy for the rest of them. A plant that has it steps on without
+            # waiting and publishes a state only every schedule_state_period_s: those
+            # states get no copy (each cost the controller a publish and the plant a
+            # take, at the plant's next rendezvous; 257 in the demo's 641 schedules).
+            after_heard = stamp_ns - self.period_ns == self._heard_ns
+            self._heard_ns = max(self._heard_ns, stamp_ns)
+            if after_heard and self._last_command is not None and self._last_command.next_ns:
                 out.commands.append(self._last_command)
             if g.law is None:
                 # A goal that came inside the schedule of the one it superseded is
@@ -544,6 +552,7 @@ class GoalSupervisor:
             periods = schedule_periods(g.law, obs, decision, self.period_ns, limit_s,
                                        stamp_ns - g.start_ns, round(allowance_s * NS))
             self._scheduled_to_ns = stamp_ns + periods * self.period_ns
+            self._heard_ns = stamp_ns
             g.decision = decision
             self._command(Command(decision.pattern, stamp_ns, next_ns=self._scheduled_to_ns
                                   if periods > 1 else 0), out)
