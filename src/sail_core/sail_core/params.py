@@ -21,6 +21,7 @@ I_sail -> sail_inertia_kg_m2, omega_sail limit -> max_sail_rate_rad_s.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import functools
 import math
@@ -203,7 +204,16 @@ class SailParameters:
                 raise ParameterError(str(key), values[key],
                                      "only known parameter names: " + ", ".join(sorted(known)))
         base = base if base is not None else cls()
-        return dataclasses.replace(base, **dict(values))
+        # What dataclasses.replace would give (every field checked, then the cross
+        # checks), checking only the fields given: the others are the base's, checked
+        # when it was made and immutable since (~50 us less a set: the plant's film shape
+        # makes two at each telemetry state).
+        new = copy.copy(base)
+        for f in dataclasses.fields(new):
+            if f.name in values:
+                object.__setattr__(new, f.name, _check_one(f, values[f.name]))
+        new._cross_check()
+        return new
 
     def replace(self, **values: Any) -> "SailParameters":
         """A new validated set with ``values`` changed."""

@@ -167,6 +167,32 @@ def test_replace_keeps_validation_and_immutability():
         p.sector_angle_rad = 1.0
 
 
+def test_replace_checks_only_the_fields_given_and_equals_a_full_construction():
+    """replace() checks the fields it is given and the cross checks, and takes the
+    others from its (checked, immutable) base. Reference: the full construction that
+    dataclasses.replace makes (every field checked again): the same set, field types
+    included (an integer for a float field becomes a float), and the same refusals."""
+    rng = np.random.default_rng(5)
+    base = SailParameters(film_radius_m=30.0)
+    for _ in range(200):
+        spec = SPECS[rng.integers(len(SPECS))]
+        lo = spec.lo if spec.lo is not None else -1e3
+        hi = spec.hi if spec.hi is not None else 1e3
+        value = float(rng.uniform(lo, hi)) if spec.kind != "int" else int(rng.integers(
+            max(lo, 1), min(hi, 100) + 1))
+        try:
+            want = dataclasses.replace(base, **{spec.name: value})
+        except ParameterError as exc:
+            with pytest.raises(ParameterError) as info:
+                base.replace(**{spec.name: value})
+            assert (info.value.key, str(info.value)) == (exc.key, str(exc))
+            continue
+        got = base.replace(**{spec.name: value})
+        assert got == want and [type(v) for v in got.to_dict().values()] == \
+            [type(v) for v in want.to_dict().values()]
+    assert type(base.replace(film_radius_m=40).film_radius_m) is float
+
+
 def test_to_dict_round_trip():
     p = SailParameters(film_radius_m=30.0)
     assert SailParameters.from_mapping(p.to_dict()) == p
