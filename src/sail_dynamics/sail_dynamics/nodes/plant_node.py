@@ -211,8 +211,13 @@ class PlantNode(GuardedNode):
         for _ in range(SLICE_PERIODS):
             more = self.step_all()
             if not more:
-                return
-        self._more.reset()
+                break
+        # The lockstep wait is timed from the slice's last step (no callback runs inside
+        # a slice; reset at each of its periods, it cost ~5 us a period).
+        self._waiting_since_ns = self.wall_ns()
+        self.timer.reset()
+        if more:
+            self._more.reset()
 
     def _resume(self):
         self._more.cancel()
@@ -272,9 +277,6 @@ class PlantNode(GuardedNode):
                 sail.report()
         if telemetry and self.sails[0].arbiter.periods % self.cfg["diagnostics_every"] == 0:
             self.publish_diagnostics(periodic=True)
-        if self.cfg["mode"] == "lockstep":
-            self._waiting_since_ns = self.wall_ns()
-            self.timer.reset()
         return more
 
     def publish_diagnostics(self, periodic: bool = False):
