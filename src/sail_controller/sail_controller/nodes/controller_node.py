@@ -259,8 +259,8 @@ class ControllerNode(GuardedNode):
             stamp_ns, energy_j, power_w, period_ns = validation.energy_report(msg)
             # Reports may lag (the monitor books behind the plant), never lead by more
             # than the period they close (stamped at its end: one control period, or the
-            # interval of a schedule whose first period's end the plant's /clock said) and
-            # the skew.
+            # interval of a schedule, whose start, or first period's end, the plant's
+            # /clock said) and the skew.
             now_ns, ahead_ns, _ = self._skew()
             ahead_ns += max(period_ns - self.supervisor.period_ns, 0)
             validation.history_stamp_not_ahead("header.stamp", stamp_ns, now_ns, ahead_ns)

@@ -201,10 +201,14 @@ class HostedSail:
             return
         self.report()
         self._interval = [pattern, source, start_ns, 1, area]
-        # /clock goes out at an interval's first period's end too: its report, stamped
-        # with its start, is then never ahead of a reader's clock, nor its energy report
-        # by more than the interval's length.
-        self.node.clock_now()
+        # /clock goes out at an interval's first period's end too if the last one is
+        # before its start (an interval that starts inside a schedule, between telemetry
+        # instants): its report, stamped with its start, is then never ahead of a reader's
+        # clock, nor its energy report by more than the interval's length. One that starts
+        # at a rendezvous starts at the /clock that went out with the state (~640 /clock
+        # fewer in the demo's turn, each a publish here and a take in every node).
+        if not self.node.clock_at_least(start_ns):
+            self.node.clock_now()
 
     def report(self) -> None:
         """Publish the interval of periods held since the last report, if any: one

@@ -31,7 +31,8 @@ period it covers without waiting (in slices of :data:`SLICE_PERIODS`, taking mes
 between), publishes the state and ``/clock`` every ``schedule_state_period_s`` and at the
 schedule's end, and reports the periods of one pattern from one source as one interval
 on ``reflectivity_applied`` (at most :data:`~sail_core.protocol.APPLIED_MAX_PERIODS`),
-``/clock`` going out before each interval's report and at its first period's end.
+``/clock`` going out before each interval's report and, for one that starts after the
+last ``/clock``, at its first period's end.
 
 ``/diagnostics`` (``NS/plant`` for each sail, ``sail/plant`` in the root namespace) every
 ``diagnostics_every`` periods and on a change; ERROR while another node publishes
@@ -291,6 +292,10 @@ class PlantNode(GuardedNode):
     def _publish_clock(self):
         self.pub_clock.publish(Clock(clock=cv.time_msg_ns(self.time_ns)))
         self._clock_ns = self.time_ns
+
+    def clock_at_least(self, time_ns: int) -> bool:
+        """Whether the last /clock published is at ``time_ns`` or later."""
+        return self._clock_ns is not None and self._clock_ns >= time_ns
 
     def clock_now(self):
         """Publish the present instant on /clock unless it went out already: before
