@@ -8,12 +8,14 @@ commands themselves (the periods they cover, exactly)."""
 import math
 
 import pytest
+import rclpy
 from builtin_interfaces.msg import Time
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from test_faults import command, scenario
 
 from fault_helpers import FaultGraph
 from sail_core.params import SailParameters
+from sail_dynamics.nodes.plant_node import PlantNode
 from sail_msgs.action import Reorient
 from sail_msgs.msg import ReflectivityCommand
 from sail_ros_common import conversions as cv
@@ -55,6 +57,34 @@ def test_a_schedule_is_stepped_without_a_rendezvous_and_booked_as_one_interval(t
         fg.spin_until(lambda: len(fg.applied) >= 2, 20.0, "the period after the schedule")
         assert sorted(t for _, t in fg.applied) == [0, 10 * PERIOD_NS]
         assert fg.applied[max(fg.applied)].period_s == 0.5
+
+
+def test_a_schedule_publishes_its_state_before_its_books_and_one_clock_an_instant():
+    """The plant node alone, in process, its publishers recorded: a schedule of 25
+    periods of 1 s commanded at 0 (telemetry every 10 s). Reference: /clock and the
+    state at 10, 20 and 25 s, each /clock before its state, and the interval's report
+    (stamped 0) after the last state, which the controller waits on. Before: a /clock at
+    1 s too (the interval's first period's end, though the /clock of 0 s, its start,
+    had gone out with the state), and the report before the last state."""
+    rclpy.init(args=["--ros-args", "-p", "control_period_s:=1.0",
+                     "-p", "schedule_state_period_s:=10.0", "-p", "lockstep_timeout_s:=60.0"])
+    try:
+        node = PlantNode()
+        sail = node.sails[0]
+        sent = []
+        node.pub_clock.publish = lambda m: sent.append(("clock", cv.stamp_ns(m.clock)))
+        sail.pub_state.publish = lambda m: sent.append(("state", cv.stamp_ns(m.header.stamp)))
+        sail.pub_applied.publish = lambda m: sent.append(
+            ("applied", cv.stamp_ns(m.header.stamp), m.period_s))
+        sail.on_command(command(0, next_command_at=at(25 * 10**9)))
+        s = 10**9
+        assert node.time_ns == 25 * s
+        assert sent == [("clock", 10 * s), ("state", 10 * s), ("clock", 20 * s),
+                        ("state", 20 * s), ("clock", 25 * s), ("state", 25 * s),
+                        ("applied", 0, 25.0)]
+        node.destroy_node()
+    finally:
+        rclpy.shutdown()
 
 
 def test_a_schedule_too_long_off_the_grid_or_before_its_stamp_moves_nothing(tmp_path):
