@@ -20,7 +20,7 @@ EXECUTOR_ENV = "SAIL_EXECUTOR"
 EXECUTORS = ("events", "single")
 
 
-def make_executor(choice: "str | None" = None):
+def make_executor(choice: "str | None" = None, context=None):
     """The executor :func:`run` spins a node with: ``choice`` (default: the
     :data:`EXECUTOR_ENV` variable, else ``events``).
 
@@ -28,14 +28,15 @@ def make_executor(choice: "str | None" = None):
     middleware's event queue instead of rebuilding a wait set in Python at every wake-up
     (docs/performance.md gives what it saves). ``single`` is rclpy's
     ``SingleThreadedExecutor``, the fallback should a user's rclpy lack the first.
-    Raises ValueError for any other name.
+    ``context``: rclpy's default if None. Raises ValueError for any other name.
     """
     choice = choice or os.environ.get(EXECUTOR_ENV) or "events"
+    kwargs = {} if context is None else {"context": context}
     if choice == "events":
         from rclpy.experimental import EventsExecutor
-        return EventsExecutor()
+        return EventsExecutor(**kwargs)
     if choice == "single":
-        return SingleThreadedExecutor()
+        return SingleThreadedExecutor(**kwargs)
     raise ValueError(f"{EXECUTOR_ENV} = {choice!r}: must be one of {', '.join(EXECUTORS)}")
 
 
