@@ -27,7 +27,6 @@ from sail_msgs.action import Reorient
 from sail_ros_common import qos
 from sail_ros_common.conversions import PHASE_NAMES, stamp_ns
 from sail_ros_common.diagnostics import status_name
-from sail_ros_common.node import make_executor
 from sail_tools.cli import ArgumentParser, CliError, fail, output_dir
 
 from .launch import (
@@ -155,10 +154,7 @@ def run(sc: Scenario, run_dir: Path, progress: Progress, record: bool = False,
     # below, which stops the node processes.
     rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node("sail_run", context=context)
-    # The nodes' executor (sail_ros_common.node.make_executor): the goal's client takes
-    # every /diagnostics and feedback of the turn, and its wake-ups cost the two cores
-    # the lockstep nodes run on.
-    executor = make_executor(context=context)
+    executor = rclpy.executors.SingleThreadedExecutor(context=context)
     executor.add_node(node)
     vehicles = sc.vehicles()
     statuses = {}                        # /diagnostics: name -> (wall time heard, status)

@@ -20,7 +20,7 @@ EXECUTOR_ENV = "SAIL_EXECUTOR"
 EXECUTORS = ("events", "single")
 
 
-def make_executor(choice: "str | None" = None, context=None):
+def make_executor(choice: "str | None" = None):
     """The executor :func:`run` spins a node with: ``choice`` (default: the
     :data:`EXECUTOR_ENV` variable, else ``events``).
 
@@ -28,15 +28,14 @@ def make_executor(choice: "str | None" = None, context=None):
     middleware's event queue instead of rebuilding a wait set in Python at every wake-up
     (docs/performance.md gives what it saves). ``single`` is rclpy's
     ``SingleThreadedExecutor``, the fallback should a user's rclpy lack the first.
-    ``context``: rclpy's default if None. Raises ValueError for any other name.
+    Raises ValueError for any other name.
     """
     choice = choice or os.environ.get(EXECUTOR_ENV) or "events"
-    kwargs = {} if context is None else {"context": context}
     if choice == "events":
         from rclpy.experimental import EventsExecutor
-        return EventsExecutor(**kwargs)
+        return EventsExecutor()
     if choice == "single":
-        return SingleThreadedExecutor(**kwargs)
+        return SingleThreadedExecutor()
     raise ValueError(f"{EXECUTOR_ENV} = {choice!r}: must be one of {', '.join(EXECUTORS)}")
 
 
