@@ -48,6 +48,10 @@ class HostedSail:
         self.period_ns = round(cfg["control_period_s"] * NS_PER_S)
         self.run_id = uuid.uuid4().hex       # this simulation; time restarts with a new one
         self.state = self.plant.initial_state()
+        # One step thrown away: the model's compiled kernels load now (numba's cache, ~0.2
+        # s for the 3-D model), not in the first command's rendezvous, inside the turn.
+        self.plant.step(self.state, ReflectivityPattern.uniform(params.reflectivity_high),
+                        self.period_ns * 1e-9)
         self.arbiter = CommandArbiter(
             cfg["mode"], self.period_ns, ReflectivityPattern.uniform(params.reflectivity_high),
             round(cfg["command_timeout_s"] * NS_PER_S), cfg["hold_policy"],
@@ -197,10 +201,14 @@ class HostedSail:
             return
         self.report()
         self._interval = [pattern, source, start_ns, 1, area]
-        # /clock goes out at an interval's first period's end too: its report, stamped
-        # with its start, is then never ahead of a reader's clock, nor its energy report
-        # by more than the interval's length.
-        self.node.clock_now()
+        # /clock goes out at an interval's first period's end too if the last one is
+        # before its start (an interval that starts inside a schedule, between telemetry
+        # instants): its report, stamped with its start, is then never ahead of a reader's
+        # clock, nor its energy report by more than the interval's length. One that starts
+        # at a rendezvous starts at the /clock that went out with the state (~640 /clock
+        # fewer in the demo's turn, each a publish here and a take in every node).
+        if not self.node.clock_at_least(start_ns):
+            self.node.clock_now()
 
     def report(self) -> None:
         """Publish the interval of periods held since the last report, if any: one
@@ -251,10 +259,9 @@ class HostedSail:
             return
         pattern = pattern or self.held
         time_s = time_ns * 1e-9
-        if self.arbiter.periods % self.cfg["film_shape_every"] == 0:
+        film_due = self.arbiter.periods % self.cfg["film_shape_every"] == 0
+        if film_due:
             self.film = self.plant.film_shape(self.state, pattern)
-            self.pub_film.publish(cv.film_shape_msg(*self.film, time_s,
-                                                    self.plant.params.film_radius_m))
         obs = self.plant.observe(self.state, time_s, self.film[1])
         # The IMU costs a message: every imu_every periods, only when someone listens. Its
         # noise is drawn every period all the same, so a run's noise depends neither on
@@ -269,3 +276,6 @@ class HostedSail:
         msg = cv.sail_state_msg(obs)
         msg.header.stamp = cv.time_msg_ns(time_ns)
         self.pub_state.publish(msg)
+        if film_due:                         # after the state, which a controller waits for
+            self.pub_film.publish(cv.film_shape_msg(*self.film, time_s,
+                                                    self.plant.params.film_radius_m))

@@ -31,7 +31,8 @@ period it covers without waiting (in slices of :data:`SLICE_PERIODS`, taking mes
 between), publishes the state and ``/clock`` every ``schedule_state_period_s`` and at the
 schedule's end, and reports the periods of one pattern from one source as one interval
 on ``reflectivity_applied`` (at most :data:`~sail_core.protocol.APPLIED_MAX_PERIODS`),
-``/clock`` going out before each interval's report and at its first period's end.
+``/clock`` going out before each interval's report and, for one that starts after the
+last ``/clock``, at its first period's end.
 
 ``/diagnostics`` (``NS/plant`` for each sail, ``sail/plant`` in the root namespace) every
 ``diagnostics_every`` periods and on a change; ERROR while another node publishes
@@ -214,8 +215,12 @@ class PlantNode(GuardedNode):
         for _ in range(SLICE_PERIODS):
             more = self.step_all()
             if not more:
-                return
-        self._more.reset()
+                break
+        # The lockstep wait is timed from the slice's last step (no callback runs inside
+        # a slice; reset at each of its periods, it cost ~5 us a period).
+        self._rearm()
+        if more:
+            self._more.reset()
 
     def _resume(self):
         self._more.cancel()
@@ -263,14 +268,15 @@ class PlantNode(GuardedNode):
             self.clock_now()
         for sail, (pattern, area, source) in zip(self.sails, held):
             sail.book(pattern, start_ns, area, source)
-            if not more:
-                sail.report()
         for sail, (pattern, _, _) in zip(self.sails, held):
             sail.publish_state(self.time_ns, pattern, publish=telemetry)
+        if not more:
+            # After the states: at a rendezvous the controller waits for its state, not
+            # for the books (the power monitor's), so the state goes out first.
+            for sail in self.sails:
+                sail.report()
         if telemetry and self.sails[0].arbiter.periods % self.cfg["diagnostics_every"] == 0:
             self.publish_diagnostics(periodic=True)
-        if self.cfg["mode"] == "lockstep":
-            self._rearm()
         return more
 
     def _rearm(self):
@@ -280,13 +286,21 @@ class PlantNode(GuardedNode):
         self.timer.reset()
 
     def publish_diagnostics(self, periodic: bool = False):
-        clocks = publisher_names(self, "/clock")
+        # The names only for a second writer (all a status says of them): discovery's
+        # list costs ~60-110 us, its count ~7 us, and a status goes out at every
+        # telemetry state of a schedule, the plant's periods waiting meanwhile.
+        clocks = publisher_names(self, "/clock") if self.count_publishers("/clock") > 1 \
+            else []
         for sail in self.sails:
             sail.publish_diagnostics(periodic, clocks)
 
     def _publish_clock(self):
         self.pub_clock.publish(Clock(clock=cv.time_msg_ns(self.time_ns)))
         self._clock_ns = self.time_ns
+
+    def clock_at_least(self, time_ns: int) -> bool:
+        """Whether the last /clock published is at ``time_ns`` or later."""
+        return self._clock_ns is not None and self._clock_ns >= time_ns
 
     def clock_now(self):
         """Publish the present instant on /clock unless it went out already: before
