@@ -130,6 +130,15 @@ def test_closed_loop_turn_with_flywheel_stops_at_the_target(tmp_path):
     _closed_loop("closed_loop_flywheel.yaml", tmp_path)
 
 
+@pytest.mark.slow
+def test_closed_loop_turn_on_the_papers_flywheel_model_stops_at_the_target(tmp_path):
+    # The hub-tilt law (sail_controller.core.tilt_law) through the graph: the same
+    # periods and energy as the ROS-free loop; its reference's arrival is 454.9 s
+    # (src/sail_tools/test/test_flywheel_references.py holds the loop within 3 %).
+    got = _closed_loop("closed_loop_paper_flywheel.yaml", tmp_path)
+    assert got["turn_time_s"] == pytest.approx(454.9, rel=0.03)
+
+
 def test_two_lockstep_runs_are_bit_identical(tmp_path):
     spec = {"name": "determinism", "model": "multibody", "with_flywheel": True,
             "control_period_s": 1.0,

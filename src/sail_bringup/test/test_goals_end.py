@@ -14,7 +14,7 @@ from sail_controller.core.goals import MIN_SECTOR_ANGLE_RAD, Goal
 from sail_controller.core.reorient_action import ErrorCode, Strategy, Target
 from sail_controller.supervision.goal_io import SupervisorSettings
 from sail_controller.supervision.goal_supervisor import GoalSupervisor
-from sail_core import optics
+from sail_core import attitude, optics
 from sail_core.params import SailParameters
 from sail_core.pattern import ReflectivityPattern
 from sail_dynamics.core.models import make_plant
@@ -100,6 +100,11 @@ UNREACHABLE = [
     # and the sun line is 0.0198 rad off the circle its spin axis sweeps.
     ("paper", False, (0.0, 0.0, 1.0), "off the circle"),
     ("paper", False, (0.0, 1.0, 1.0), "off the circle"),
+    # The paper's with-flywheel model sweeps the circle about -y_N (eqs 36-37), the sun
+    # line 0.098 rad off it; and only forwards: its start axis turned by -0.3 rad about
+    # -y_N is behind it.
+    ("paper", True, (0.0, 0.0, 1.0), "off the circle"),
+    ("paper", True, (0.28962948, -0.03695701, 0.95642509), "behind it"),
 ]
 
 
@@ -136,22 +141,42 @@ def test_a_goal_that_outruns_its_plan_ends_at_the_duration_limit():
     assert result.turn_time_s == 600.0
 
 
-@pytest.mark.parametrize("strategy", [Strategy.CLOSED_LOOP, Strategy.MINIMUM_TIME,
-                                      Strategy.MINIMUM_ENERGY])
-def test_a_feedback_goal_on_the_papers_flywheel_model_is_refused_before_anything_moves(
-        strategy):
+@pytest.mark.parametrize("strategy", [Strategy.CLOSED_LOOP, Strategy.MINIMUM_TIME])
+def test_a_feedback_goal_on_the_papers_flywheel_model_flies_and_arrives(strategy):
     # The paper's with-flywheel model (eqs 22-40) turns the sail at omega_sail(theta1),
     # eq (25), a function of the hub's tilt, and its torque acts on the tilt's second
-    # derivative (eq 7): the feedback laws, which steer momentum at I_sail, flew it the
-    # wrong way: flown 40 000 s, a 0.3 rad turn had a 1.31 rad error and 0.41 rad/s
-    # (118 times eq (29)'s 3.5e-3 rad/s film limit), and never ended but for
-    # max_goal_duration_s.
+    # derivative (eq 7). Before tilt_law the feedback laws, which steer momentum at
+    # I_sail, flew it the wrong way (flown 40 000 s, a 0.3 rad turn had a 1.31 rad error
+    # and 0.41 rad/s) and the goal was refused as INVALID_GOAL. The hub-tilt law lands
+    # the tilt at rest at 0 when the sail is on the target: the 0.3 rad turn about -y_N
+    # (where the sail turns with the hub at rest, eqs 36-37).
     goal = Goal(Target.TURN_ANGLE, strategy, target_turn_angle_rad=0.3,
+                sector_angle_rad=math.pi)
+    (result, end), = drive("paper", True, [goal], max_periods=1000)
+    assert result is not None and result.error_code == ErrorCode.NONE, result.error_msg
+    plant = make_plant("paper", PARAMS, True)
+    state = plant.initial_state()
+    start = plant.observe(state, 0.0, plant.film_shape(state, ReflectivityPattern.uniform(
+        PARAMS.reflectivity_high))[1])
+    axis = -start.rotation[:, 1]
+    target = np.array(attitude.rotate_vector(axis, 0.3, start.spin_axis))
+    assert attitude.angle_between(end.spin_axis, target) <= ARRIVE_TOL_RAD
+    assert result.final_error_rad <= ARRIVE_TOL_RAD
+    assert np.linalg.norm(end.omega_inertial_rad_s) <= RATE_TOL_RAD_S
+    # The minimum-time reference's stop (optimal_flywheel, 0.3 rad): 197 s; the law
+    # ends at its own arrival, within the node's looser tolerances.
+    assert 150.0 < result.turn_time_s < 200.0
+
+
+def test_a_minimum_energy_goal_on_the_papers_flywheel_model_is_refused_before_anything_moves():
+    # Only MINIMUM_TIME is built on that model: its least energy within an allowance
+    # coasts the tilt's rate as well as the tilt, and has no reference yet.
+    goal = Goal(Target.TURN_ANGLE, Strategy.MINIMUM_ENERGY, target_turn_angle_rad=0.3,
                 sector_angle_rad=math.pi, time_allowance_s=5000.0)
     (result, end), = drive("paper", True, [goal], max_periods=10)
     assert result is not None, "the goal did not end at its first state"
     assert result.error_code == ErrorCode.INVALID_GOAL
-    assert "with-flywheel model" in result.error_msg and "PAPER_OPEN_LOOP" in result.error_msg
+    assert "MINIMUM_ENERGY is not built" in result.error_msg
     assert result.turn_time_s == 0.0
     assert np.linalg.norm(end.omega_inertial_rad_s) == 0.0      # nothing moved
 

@@ -16,21 +16,22 @@ import sys
 from sail_controller.core import goals, sectors
 from sail_controller.core.reorient_action import Strategy, Target
 from sail_core.params import SailParameters
-from sail_dynamics.core import optimal
+from sail_dynamics.core import optimal, optimal_flywheel
 from sail_dynamics.core.models import make_plant
 
 from .closed_loop import fly_goal, starting_observation
 
 CASES = (
     ("paper", False, (0.1, 0.5, 1.0, 1.2), (0.1, 0.5, 1.0, 1.2)),
+    ("paper", True, (0.1, 0.5, 1.0, 1.2), ()),
     ("multibody", True, (0.1, 0.5, 1.0, 1.2), (0.1, 0.5, 1.0, 1.2)),
     ("multibody", False, (0.1,), ()),
 )
 """(model, flywheel, turns in rad, the turns also flown MINIMUM_ENERGY); the demo is the
-3-D model with flywheel, 1 rad. Not the paper's model with the flywheel: its observed
-rate is the hub + film's, which swings about the momentum triangle's (eq 24-25) within
-a period, so the reference's stop ("the rate about the turn axis reaches zero") comes a
-period after every switch and the shooting has no bracket."""
+3-D model with flywheel, 1 rad. The paper's model with the flywheel has its own
+reference (:func:`sail_dynamics.core.optimal_flywheel.minimum_time_tilt_turn`: the
+sail stops only where the hub's tilt is back at rest at 0, eqs 7 and 25) and no
+MINIMUM_ENERGY law yet."""
 ALLOWANCE_FACTOR = 1.5
 """MINIMUM_ENERGY rows: the allowance is this times the minimum time."""
 CONTROL_PERIOD_S = 1.0
@@ -58,6 +59,9 @@ def rows(cases=CASES, with_energy: bool = True):
             gyroscopic = model == "multibody" and not flywheel
             if gyroscopic:
                 ref, kind = optimal.precession_turn(plant, target, sector), "precession"
+            elif model == "paper" and flywheel:
+                ref, kind = optimal_flywheel.minimum_time_tilt_turn(
+                    plant, turn, sector, tolerances=TOLERANCES), "tilt bang-bang"
             else:
                 ref, kind = optimal.minimum_time_turn(plant, target, sector,
                                                       tolerances=TOLERANCES), "bang-bang"

@@ -55,3 +55,12 @@ def paper_turn_axis(obs: SailObservation, params: SailParameters) -> np.ndarray:
     y_ref = np.cross(z, x_ref)
     alpha = params.turn_axis_angle_rad
     return math.cos(alpha) * x_ref + math.sin(alpha) * y_ref
+
+
+def flywheel_paper_turn_axis(obs: SailObservation) -> np.ndarray:
+    """The axis the sail of the paper's with-flywheel model turns about once its hub is
+    back at rest at theta1 = 0, in I, (3,), unit: -y_N. ON (eq 36) at zeta = pi/2, the
+    limit of eq (31) as the tilt vanishes, is +y_N, and the sail turns by -vartheta about
+    it (eq 37), so +vartheta about -y_N; the spin axis sweeps the circle normal to it.
+    Exact at theta1 = 0 (the start of a turn on that model), within the hub's tilt off it."""
+    return -obs.rotation[:, 1].copy()

@@ -19,7 +19,7 @@ from sail_core.params import SailParameters
 from sail_core.registry import Registry
 from sail_core.units import TWO_PI
 
-from .geometry import paper_turn_axis
+from .geometry import flywheel_paper_turn_axis, paper_turn_axis
 from .laws import LAWS, ControlLaw, LawRequest
 from .profile import COS_FLOOR
 from .reorient_action import ErrorCode, GoalError, Strategy, Target, choices_text
@@ -91,12 +91,18 @@ def _invalid(message: str) -> GoalError:
 @register_target(Target.TURN_ANGLE)
 def turn_angle_target(goal: Goal, start: SailObservation,
                       params: SailParameters) -> ResolvedTarget:
-    """z_B turned by ``target_turn_angle_rad`` about the paper's OM (eq 9)."""
+    """z_B turned by ``target_turn_angle_rad`` about the paper's OM (eq 9); on the paper's
+    with-flywheel model, where the torque along OM turns the sail about its total
+    momentum (eqs 25, 36-37), z_B turned by that angle about the axis the sail turns
+    about with its hub at rest (:func:`.geometry.flywheel_paper_turn_axis`), with OM
+    the axis of the torque."""
     if not 0.0 < goal.target_turn_angle_rad <= math.pi:
         raise _invalid(f"target_turn_angle_rad = {goal.target_turn_angle_rad!r}: must lie in "
                        "(0, pi] rad")
     turn_axis = paper_turn_axis(start, params)
-    target = np.array(attitude.rotate_vector(turn_axis, goal.target_turn_angle_rad,
+    sweep_axis = flywheel_paper_turn_axis(start) \
+        if start.model == "paper" and start.has_flywheel else turn_axis
+    target = np.array(attitude.rotate_vector(sweep_axis, goal.target_turn_angle_rad,
                                              start.spin_axis))
     return ResolvedTarget(target, turn_axis)
 
@@ -191,6 +197,19 @@ def check_reachable(start: SailObservation, target_axis_inertial, params: SailPa
             f"the target is {sun_angle_rad:.4f} rad from the sun line: at pi/2 and beyond "
             "the film is edge-on or lit from behind and its torque (eq 1, cos^n of the sun "
             "angle) vanishes"))
+    if start.model == "paper" and start.has_flywheel:
+        n = flywheel_paper_turn_axis(start)
+        z0 = start.spin_axis
+        off_rad = abs(attitude.angle_between(target_axis_inertial, n) - 0.5 * math.pi)
+        zp = target_axis_inertial - np.dot(target_axis_inertial, n) * n
+        backwards = np.dot(np.cross(z0, zp), n) < 0.0
+        if off_rad > arrive_tol_rad or backwards:
+            raise GoalError(ErrorCode.INFEASIBLE, (
+                f"the target is {off_rad:.4g} rad off the circle the spin axis can sweep"
+                + (", and behind it" if backwards else "")
+                + " (the paper's with-flywheel model turns its sail about -y_N with the "
+                "hub at rest, eqs 25, 36-37, and only forwards, its rate L_sail / I_sail "
+                f">= 0; arrive_tol_rad = {arrive_tol_rad!r} rad)"))
     if start.model == "paper" and not start.has_flywheel:
         om = paper_turn_axis(start, params)
         off_rad = abs(attitude.angle_between(target_axis_inertial, om)

@@ -20,9 +20,13 @@ The laws
   there (the paper never stops), flying a minimum-time (bang-bang) or minimum-energy
   (bang-coast-bang) profile onto a braking curve that knows the sun angle's fall-off.
 
+- :class:`.tilt_law.HubTiltTurn`: the closed loop of the paper's with-flywheel model,
+  where the torque moves the sail's rate through the hub's tilt (eqs 7, 25).
+
 ``Strategy.PAPER_OPEN_LOOP`` takes the first or the second by whether the flywheel is on
 board; ``CLOSED_LOOP``, ``MINIMUM_TIME``, ``MINIMUM_ENERGY`` and
-``LEAST_TIME_IN_BUDGET`` the third, with the plan of their aim.
+``LEAST_TIME_IN_BUDGET`` the third, with the plan of their aim, and on the paper's
+with-flywheel model the fourth (MINIMUM_TIME only).
 
 This file is long because the closed loop decides for one goal (``decide``) and for a
 campaign's N cases (``decide_batch``) with the same operations, and the two must be read
@@ -43,7 +47,8 @@ from sail_core.params import SailParameters
 from sail_core.pattern import ReflectivityPattern
 from sail_core.registry import Registry
 
-from . import horizon
+from . import horizon, tilt_law
+from .decision import Decision
 from .geometry import paper_turn_axis, pattern_for_torque
 from .model import SUN_EXPONENT, torque_at_normal_n_m, transverse_inertia_kg_m2
 from .profile import COS_FLOOR, Arc, braking_speed_rad_s
@@ -75,24 +80,6 @@ a one-impulse band, and the law chattered between accelerating and braking throu
 the coast (the deadline's 0.5 rad turn at 3 periods of latency: 8.67 MJ against
 2.63 MJ on time). On the braking curve a wider band would let the speed ride above
 the curve into the final approach (+7 % on the paper model's 0.3 rad turn)."""
-
-
-@dataclass(frozen=True)
-class Decision:
-    """What a law decides for one control period.
-
-    Attributes
-    ----------
-    pattern : the reflectivity pattern to hold, in N.
-    phase : what the law is doing (``Reorient.Feedback.phase``).
-    remaining_error_rad : angle still to go, rad, >= 0.
-    done : the goal is reached; ``pattern`` is then the uniform film.
-    """
-
-    pattern: ReflectivityPattern
-    phase: Phase
-    remaining_error_rad: float
-    done: bool = False
 
 
 @dataclass(frozen=True)
@@ -551,15 +538,12 @@ def paper_open_loop(request: LawRequest) -> ControlLaw:
 def closed_loop(request: LawRequest) -> ControlLaw:
     """:class:`ClosedLoopTurn` onto the target, at the planned sector and cruise rate.
 
-    Not for the paper's with-flywheel model (INVALID_GOAL): there the sail turns at
-    omega_sail(theta1) of the momentum triangle (eq 25), a function of the hub's tilt,
-    which the torque moves through its second derivative (eq 7), so a law that steers
-    momentum at I_sail turns it the wrong way. Its one law is Table 2's profile."""
+    On the paper's with-flywheel model the sail turns at omega_sail(theta1) of the
+    momentum triangle (eq 25), a function of the hub's tilt, which the torque moves
+    through its second derivative (eq 7): a law that steers momentum at I_sail turns it
+    the wrong way, and :func:`.tilt_law.hub_tilt_turn` flies it instead."""
     if request.start.model == "paper" and request.start.has_flywheel:
-        raise GoalError(ErrorCode.INVALID_GOAL, (
-            "the feedback laws cannot fly the paper's with-flywheel model (eqs 22-40: the "
-            "sail's rate follows the hub's tilt, eq 25, not the torque): use "
-            "STRATEGY_PAPER_OPEN_LOOP (Table 2's profile), or the multibody model"))
+        return tilt_law.hub_tilt_turn(request)
     table = None
     if request.aim == Strategy.MINIMUM_ENERGY and request.time_allowance_s > 0.0 \
             and math.isfinite(request.cruise_rate_rad_s):

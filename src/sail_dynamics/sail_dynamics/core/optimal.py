@@ -29,8 +29,8 @@ stopped"), a reference also says when it arrives (:attr:`ReferenceTurn.arrival_s
 first instant from which its axis stays within both of the target until it stops, and
 the energy booked by then. A closed loop that ends within those tolerances is compared
 with that: the reference's last stretch, braking the rate from the tolerance to zero
-where the torque is weakest (cos^2 or cos^3 of the target's sun angle), is time and
-energy no such loop spends.
+where the torque is weakest (cos^2 or cos^3 of the target's sun angle), is time and energy
+no such loop spends. The paper's with-flywheel model has its own: :mod:`.optimal_flywheel`.
 """
 
 from __future__ import annotations
@@ -48,9 +48,8 @@ SHOOT_ITERATIONS = 30
 """Bisection steps of a shot switch instant: 2^-30 of its bracket (~1e-6 s)."""
 PERIOD_S = 10.0
 """How often a reference re-aims its sector, s. The pattern is held in N between; the
-switch instants are exact, not on this grid. Against the closed-form profile of the
-same turn (sail_tools' test_optimal_references) the time errs by ~1e-4 at 10 s and
-~2e-6 at 2 s."""
+switch instants are exact, not on this grid. Against the closed-form profile of the same
+turn (sail_tools' test_optimal_references) the time errs by ~1e-4 at 10 s, ~2e-6 at 2 s."""
 MAX_TURN_S = 5.0e6
 """A profile that has not stopped after this long counts as an overshoot, s."""
 AIM_TOL_RAD = 1e-5
@@ -79,6 +78,7 @@ class ReferenceTurn:
     arrival_s, arrival_energy_j : with tolerances, the first instant from which the
         axis stays within them of the target until the stop, and the energy booked by
         then (interpolated within the reference's period); nan without.
+    switches_s : the shot switch instants, s (:mod:`.optimal_flywheel`).
     """
 
     sector_angle_rad: float
@@ -90,6 +90,7 @@ class ReferenceTurn:
     arrival_s: float = math.nan
     arrival_energy_j: float = math.nan
     aim_rad: float = 0.0
+    switches_s: tuple = ()
 
     @property
     def time_s(self) -> float:
@@ -204,14 +205,14 @@ class _Flight:
 
 
 def _crossing(before: float, after: float, bound: float) -> float:
-    """Where between two samples (0..1) a quantity that falls linearly from ``before``
-    to ``after`` (<= bound) reaches ``bound``; 0 if it was within already."""
+    """Where (0..1) a quantity falling linearly from ``before`` to ``after`` (<= bound)
+    between two samples reaches ``bound``; 0 if it was within already."""
     return 0.0 if before <= bound else (before - bound) / (before - after)
 
 
 def _shoot(residual, lo: float, hi: float) -> float:
-    """The last instant in [lo, hi] before ``residual`` (> 0 early, <= 0 late) changes
-    sign (within the bracket over 2^SHOOT_ITERATIONS): the latest that still stops."""
+    """The last instant in [lo, hi] (to 2^-SHOOT_ITERATIONS of it) before ``residual``
+    (> 0 early, <= 0 late) changes sign: the latest that still stops."""
     for _ in range(SHOOT_ITERATIONS):
         mid = 0.5 * (lo + hi)
         if residual(mid) > 0.0:
