@@ -285,9 +285,11 @@ def test_trade_refuses_bad_values_in_one_line(capsys, argv, named):
 
 
 @pytest.mark.parametrize("text, named", [
-    # The feedback laws cannot fly the paper's with-flywheel model (eq 25): every case
-    # would have turned the wrong way until fly_goal's 1e6 s limit.
-    ("model: paper\nwith_flywheel: true\n" + GOAL, ["INVALID_GOAL", "with-flywheel"]),
+    # The paper's with-flywheel model has a minimum-time law only (tilt_law, eqs 7, 25):
+    # a least-energy goal on it is refused before any case flies.
+    ("model: paper\nwith_flywheel: true\n"
+     "goal: {target: turn_angle, turn_angle_rad: 1.0, strategy: minimum_energy,"
+     " time_allowance_s: 5000.0}\n", ["INVALID_GOAL", "with-flywheel"]),
     # Beyond pi/2 from the sun line, eq (1)'s torque vanishes.
     ("model: multibody\nwith_flywheel: true\n"
      "goal: {target: spin_axis, spin_axis: [1.0, 0.0, -0.5]}\n", ["INFEASIBLE"]),
