@@ -150,11 +150,18 @@ def test_imu_and_tf_come_at_their_rates_and_a_viewer_has_each_arrays_frames(prob
     def newest(topic, stamp_of):
         return max((stamp_ns(stamp_of(m)) for m in heard[topic]), default=-1)
 
-    # The markers node lags the lockstep plant (nothing waits for it): hear it to the end.
-    assert spin_until(probe, lambda: newest("/tf", lambda m: m.transforms[0].header.stamp)
-                      >= end_ns - end_ns % tf_ns and newest(
-                          "/sail_markers", lambda m: m.markers[0].header.stamp)
-                      + markers_ns > end_ns, 30.0)
+    # The markers node lags the lockstep plant (nothing waits for it): hear it to the end,
+    # and the /tf of every array heard (two topics: a reader may take an array before the
+    # /tf of its stamp; CI on the merge of work33-36 took the last array, 122.5 s, first).
+    def tf_heard_to_the_end():
+        tf_stamps = {stamp_ns(m.transforms[0].header.stamp) for m in heard["/tf"]}
+        return max(tf_stamps, default=-1) >= end_ns - end_ns % tf_ns and newest(
+            "/sail_markers", lambda m: m.markers[0].header.stamp) + markers_ns > end_ns \
+            and all(stamp_ns(a.markers[0].header.stamp) in tf_stamps
+                    for a in heard["/sail_markers"]
+                    if stamp_ns(a.markers[0].header.stamp) >= min(tf_stamps))
+
+    assert spin_until(probe, tf_heard_to_the_end, 30.0)
     assert end_ns > 10 * round(MARKERS_PERIOD_S * 1e9), end_ns     # enough of a turn
 
     period_ns = round(TELEMETRY_PERIOD_S * 1e9)
