@@ -76,12 +76,16 @@ def graph_specs(sc: Scenario, files: dict, recorder_args: "list | None" = None) 
     return specs
 
 
-def graph_edges(sc: Scenario, with_markers: bool = False) -> list:
+def graph_edges(sc: Scenario, recorded: bool = False) -> list:
     """``(topic, publisher, subscriber)`` of the README's diagram, for every sail; nodes
-    by fully qualified name (the plant is in the root namespace)."""
+    by fully qualified name (the plant is in the root namespace). ``recorded``: also the
+    markers node's (one sail), and the recorder as a subscriber of every topic of those
+    edges: a topic whose publisher the runner had not yet seen when it looked would
+    otherwise be subscribed late, and its first messages missed by the recording."""
     edges = []
-    if with_markers and not sc.sails:
-        edges += [("/sail_state", "plant", MARKERS), ("/reflectivity_applied", "plant", MARKERS)]
+    if recorded and not sc.sails:
+        edges += [("/sail_state", "plant", MARKERS), ("/reflectivity_applied", "plant", MARKERS),
+                  ("/sail_markers", MARKERS, RECORDER), ("/tf", MARKERS, RECORDER)]
     for ns, sail in sc.vehicles().items():
         t = f"/{ns}" if ns else ""
         n = f"{ns}/" if ns else ""
@@ -92,4 +96,6 @@ def graph_edges(sc: Scenario, with_markers: bool = False) -> list:
                   (f"{t}/reorient/_action/status", f"{n}controller", f"{n}power_monitor")]
         if sail.estimator:
             edges.append((f"{t}/imu", "plant", f"{n}controller"))
+    if recorded:
+        edges += sorted({(t, p, RECORDER) for t, p, _s in edges})
     return edges

@@ -173,7 +173,7 @@ def run(sc: Scenario, run_dir: Path, progress: Progress, record: bool = False,
             if not client.wait_for_server(timeout_sec=30.0):
                 raise GraphTimeout(f"the {ns + '/' if ns else ''}reorient action server did "
                                    "not appear")
-        wait_until_wired(node, graph, graph_edges(sc, with_markers=bool(recorder_args)))
+        wait_until_wired(node, graph, graph_edges(sc, recorded=bool(recorder_args)))
         if recorder_args:
             wait_for_subscriber(node, graph, RECORDER)
             drawn_ns = []

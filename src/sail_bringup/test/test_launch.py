@@ -109,3 +109,55 @@ def test_prefix_and_env_of_one_node():
     assert argv[4].endswith("/lib/sail_dynamics/plant")
     assert argv[5:] == ["--ros-args", "-r", "__node:=plant"]
     assert NodeSpec("sail_dynamics", "plant", "plant").command()[0] == argv[4]
+
+
+class _GraphView:
+    """What a runner's node sees of the graph: ``{topic: ([publisher fqns], [subscriber
+    fqns])}``, as rclpy's ``get_*_info_by_topic`` would return it."""
+
+    def __init__(self, endpoints: dict):
+        self.endpoints = endpoints
+
+    def _infos(self, topic, i):
+        from types import SimpleNamespace
+        return [SimpleNamespace(node_namespace=n.rsplit("/", 1)[0] or "/",
+                                node_name=n.rsplit("/", 1)[1])
+                for n in self.endpoints.get(topic, ([], []))[i]]
+
+    def get_publishers_info_by_topic(self, topic):
+        return self._infos(topic, 0)
+
+    def get_subscriptions_info_by_topic(self, topic):
+        return self._infos(topic, 1)
+
+
+def test_a_recorded_run_waits_for_the_recorder_on_the_markers_even_before_their_publisher_is_seen():
+    """CI on 9a553f0: a recording's marker arrays began at 130 s of a turn drawn from 0 s.
+    The runner had waited for the recorder on every topic whose publisher it had seen, and
+    had not yet seen the markers node's; the recorder subscribed ~0.2 s of wall later. Now
+    the markers' outputs and every core topic are edges with the recorder as subscriber:
+    not wired until the recorder hears them, and wired once it does."""
+    from sail_bringup.launch import GraphTimeout, wait_until_wired
+    from sail_bringup.run_graph import graph_edges
+    from sail_bringup.scenario import scenario_from_mapping
+
+    sc = scenario_from_mapping({"goal": {"target": "turn_angle", "turn_angle_rad": 0.1}})
+    edges = graph_edges(sc, recorded=True)
+    assert ("/sail_markers", "sail_markers", "recorder") in edges
+    assert ("/tf", "sail_markers", "recorder") in edges
+    view = {}
+    for topic, pub, sub in edges:
+        pubs, subs = view.setdefault(topic, ([], []))
+        pubs.append("/" + pub)
+        subs.append("/" + sub)
+    view["/sail_markers"] = ([], ["/recorder"])     # its publisher not discovered yet
+
+    class _Up:
+        def check(self):
+            pass
+
+    with pytest.raises(GraphTimeout, match=r"/sail_markers \(sail_markers -> recorder\)"):
+        wait_until_wired(_GraphView(view), _Up(), edges, timeout_s=0.2)
+    view["/sail_markers"] = (["/sail_markers"], ["/recorder"])
+    wait_until_wired(_GraphView(view), _Up(), edges, timeout_s=0.2)
+    assert {t for t, _p, s in edges if s == "recorder"} == {t for t, _p, _s in edges}
