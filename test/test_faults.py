@@ -28,11 +28,13 @@ from sail_bringup.paths import scenarios_dir
 from sail_bringup.run_scenario import Progress, run
 from sail_bringup.scenario import load_scenario
 from sail_controller.core.goals import Goal
+from sail_controller.nodes.controller_node import ControllerNode
 from sail_core.params import SailParameters
 from sail_dynamics.core.models import make_plant
 from sail_dynamics.nodes.plant_node import PlantNode
 from sail_msgs.action import Reorient
 from sail_msgs.msg import ReflectivityCommand, SailState
+from sail_ros_common import conversions as cv
 from sail_tools.closed_loop import fly_goal
 
 W_S = 7.0                        # the paper's switching_power_w_m2, W/m^2
@@ -270,6 +272,38 @@ def test_a_realtime_plant_never_steps_ahead_of_the_wall():
         node.timer.callback()
         assert node.time_ns == 200_000_000
         node.destroy_node()
+    finally:
+        rclpy.shutdown()
+
+
+def test_a_state_that_comes_before_the_plants_description_is_handled_when_it_comes():
+    """The plant's state and its latched sail_description reach the controller on two
+    topics, in either order. A state taken before the description was dropped, and a
+    lockstep plant, waiting on it, published it again only after lockstep_timeout_s:
+    ``./sail run table1_pi --no-record`` stalled 2 s in 4 runs of 5 (rtf ~340 instead of
+    ~3400; in 2 of 5 on the main before this stop). The controller now handles that
+    state when the description comes. The plant's own messages, handed over by hand in
+    that order."""
+    rclpy.init(args=["--ros-args", "-p", "use_sim_time:=true"])
+    try:
+        plant = PlantNode()
+        sail = plant.sails[0]
+        sent = []
+        sail.pub_state.publish = sent.append
+        plant.publish_state()
+        state = sent[-1]
+        description = cv.description_msg(
+            sail.plant.params, sail.plant.name, sail.plant.has_flywheel, "lockstep",
+            sail.cfg["control_period_s"], 0.0, sail.run_id, sail.cfg["max_schedule_s"])
+        controller = ControllerNode()
+        controller.on_state(state)                      # before the description: waits
+        assert controller.states == 0 and controller.last_state is None
+        controller.on_description(description)
+        assert controller.states == 1 and controller.last_state is state
+        controller.on_description(description)          # read again: nothing more
+        assert controller.states == 1
+        controller.destroy_node()
+        plant.destroy_node()
     finally:
         rclpy.shutdown()
 

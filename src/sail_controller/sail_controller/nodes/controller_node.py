@@ -60,6 +60,7 @@ class ControllerNode(GuardedNode):
             **self._supervisor_values(self.cfg)))
         self.goals: dict = {}                # goal id -> (goal handle, Future of its result)
         self.last_state = None
+        self.state_before_description = None  # a state that came before the description
         self.states = 0
         self.states_late = 0                 # stale states dropped between goals
         self.before_clock = 0                # states and estimates before the first /clock
@@ -172,6 +173,9 @@ class ControllerNode(GuardedNode):
                 compared, use_plant, msg.max_schedule_s, msg.mode == "lockstep"):
             self.get_logger().error(line)
         self.publish_diagnostics()
+        state, self.state_before_description = self.state_before_description, None
+        if state is not None:
+            self.on_state(state)
 
     def _description_contest(self) -> str:
         """Why the plant's announcement cannot be believed now (a writer not yet named
@@ -212,6 +216,10 @@ class ControllerNode(GuardedNode):
     def on_state(self, state: SailState) -> None:
         self._check_writers()
         if self.cfg["model_source"] == "plant" and self.description is None:
+            # Handled once the description comes (on_description): a lockstep plant
+            # waits on this state, and would publish it again only after its
+            # lockstep_timeout_s (a 2 s stall of 4 runs in 5 of table1_pi).
+            self.state_before_description = state
             self.get_logger().info("waiting for the plant's sail_description",
                                    throttle_duration_sec=5.0)
             return
