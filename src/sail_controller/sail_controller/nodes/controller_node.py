@@ -91,8 +91,7 @@ class ControllerNode(GuardedNode):
                               if self.supervisor.settings.use_estimate]
         # The action server's callbacks are guarded too: a request is always answered, a
         # goal whose execution raised ends ABORTED with the fault's message.
-        self.server = ActionServer(
-            self, Reorient, "reorient",
+        self.server = ActionServer(self, Reorient, "reorient",
             execute_callback=self.guard(self.execute, "reorient execute", lambda: Reorient.Result(
                 error_code=int(ErrorCode.ABORTED), error_msg=self.health.last_fault)),
             goal_callback=self.guard(self.on_goal, "reorient goal", lambda: GoalResponse.REJECT),
@@ -173,9 +172,8 @@ class ControllerNode(GuardedNode):
                 compared, use_plant, msg.max_schedule_s, msg.mode == "lockstep"):
             self.get_logger().error(line)
         self.publish_diagnostics()
-        state, self.state_before_description = self.state_before_description, None
-        if state is not None:
-            self.on_state(state)
+        if self.state_before_description is not None:
+            self.on_state(self.state_before_description)
 
     def _description_contest(self) -> str:
         """Why the plant's announcement cannot be believed now (a writer not yet named
@@ -215,13 +213,11 @@ class ControllerNode(GuardedNode):
 
     def on_state(self, state: SailState) -> None:
         self._check_writers()
+        self.state_before_description = None
         if self.cfg["model_source"] == "plant" and self.description is None:
-            # Handled once the description comes (on_description): a lockstep plant
-            # waits on this state, and would publish it again only after its
-            # lockstep_timeout_s (a 2 s stall of 4 runs in 5 of table1_pi).
+            # Handled with the description: a lockstep plant waits on it (2 s, else).
             self.state_before_description = state
-            self.get_logger().info("waiting for the plant's sail_description",
-                                   throttle_duration_sec=5.0)
+            self.get_logger().info("waiting for the sail_description", throttle_duration_sec=5)
             return
         try:
             stamp_ns = validation.sail_state(state, *self._skew())
