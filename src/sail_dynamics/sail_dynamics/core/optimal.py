@@ -190,19 +190,25 @@ class _Flight:
         the target and its rate within ``rate_tol_rad_s`` until the stop, interpolated
         between the period ends around it (the rate falls linearly under the brake); nan
         if the stop itself is outside them."""
-        samples = self.approach
-        inside = [rate <= rate_tol_rad_s and error <= arrive_tol_rad
-                  for _, rate, error, _ in samples]
-        if not samples or not inside[-1]:
-            return math.nan, math.nan
-        k = len(inside) - 1
-        while k > 0 and inside[k - 1]:
-            k -= 1
-        if k == 0:
-            return samples[0][0], samples[0][3]
-        (t0, r0, e0, j0), (t1, r1, e1, j1) = samples[k - 1], samples[k]
-        f = max(_crossing(r0, r1, rate_tol_rad_s), _crossing(e0, e1, arrive_tol_rad))
-        return t0 + f * (t1 - t0), j0 + f * (j1 - j0)
+        return arrival_of(self.approach, arrive_tol_rad, rate_tol_rad_s)
+
+
+def arrival_of(samples, arrive_tol_rad: float, rate_tol_rad_s: float) -> "tuple[float, float]":
+    """``(instant s, energy J)`` from which every later sample ``(t s, rate rad/s, error
+    rad, energy J)`` is within both tolerances, interpolated between the samples around
+    it; nan if the last is not."""
+    inside = [rate <= rate_tol_rad_s and error <= arrive_tol_rad
+              for _, rate, error, _ in samples]
+    if not samples or not inside[-1]:
+        return math.nan, math.nan
+    k = len(inside) - 1
+    while k > 0 and inside[k - 1]:
+        k -= 1
+    if k == 0:
+        return samples[0][0], samples[0][3]
+    (t0, r0, e0, j0), (t1, r1, e1, j1) = samples[k - 1], samples[k]
+    f = max(_crossing(r0, r1, rate_tol_rad_s), _crossing(e0, e1, arrive_tol_rad))
+    return t0 + f * (t1 - t0), j0 + f * (j1 - j0)
 
 
 def _crossing(before: float, after: float, bound: float) -> float:

@@ -39,7 +39,7 @@ from sail_core.pattern import ReflectivityPattern, sector_center_for_torque_azim
 
 from .integrate import SWITCH_XTOL_S, find_root
 from .momentum_triangle import tilt_for_sail_rate_rad
-from .optimal import ReferenceTurn, _crossing
+from .optimal import ReferenceTurn, arrival_of
 
 STEP_S = 1.0
 """The reference's step, s: each is one :meth:`.paper_models.PaperFlywheelModel.step`
@@ -238,23 +238,6 @@ def _sampled_landing(flight: _TiltFlight, state, energy: float, t4_s: float, tar
         sample(state, energy)
 
 
-def _arrival(samples, arrive_tol_rad: float, rate_tol_rad_s: float):
-    """(instant s, energy J) from which every later sample is within both tolerances
-    (interpolated between the samples around it), nan if the rest is not."""
-    inside = [rate <= rate_tol_rad_s and error <= arrive_tol_rad
-              for _, rate, error, _ in samples]
-    if not inside[-1]:
-        return math.nan, math.nan
-    k = len(inside) - 1
-    while k > 0 and inside[k - 1]:
-        k -= 1
-    if k == 0:
-        return samples[0][0], samples[0][3]
-    (t0, r0, e0, j0), (t1, r1, e1, j1) = samples[k - 1], samples[k]
-    f = max(_crossing(r0, r1, rate_tol_rad_s), _crossing(e0, e1, arrive_tol_rad))
-    return t0 + f * (t1 - t0), j0 + f * (j1 - j0)
-
-
 def minimum_time_tilt_turn(plant, turn_rad: float, sector_angle_rad: float,
                            tolerances=None) -> ReferenceTurn:
     """The minimum-time turn of the paper's with-flywheel model by ``turn_rad`` (rad,
@@ -313,6 +296,6 @@ def minimum_time_tilt_turn(plant, turn_rad: float, sector_angle_rad: float,
     final_error = abs(rest.sail_angle_rad - turn_rad)
     arrival = (math.nan, math.nan)
     if tolerances:
-        arrival = _arrival(_sampled_landing(flight, start, start_e, t4, target), *tolerances)
+        arrival = arrival_of(_sampled_landing(flight, start, start_e, t4, target), *tolerances)
     return ReferenceTurn(sector_angle_rad, rise_s, cruise_s, rest.time_s - rise_s - cruise_s,
                          energy, final_error, *arrival, switches_s=switches)
