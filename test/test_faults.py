@@ -110,12 +110,15 @@ def test_controller_kill_9_leaves_the_plant_safe_and_a_restart_serves_a_new_goal
         handle = fg.send_goal()
         fg.spin_until(lambda: len(fg.applied) > 100, 30.0, "the turn to be under way")
         # First a stall, as load makes one (a burner round: the watchdog tripped at 31 s
-        # and the turn resumed at 34.5 s, before the kill): 0.5 s of wall time stopped is
-        # ~10 periods of the hold policy, past command_timeout_s; the commands resume it.
+        # and the turn resumed at 34.5 s, before the kill): the controller stopped until
+        # the plant's hold policy has run past command_timeout_s and its watchdog says so
+        # (a fixed 0.5 s stop raced the turn's end on a fast machine: CI on 25a0f29); the
+        # commands resume it.
         controller = fg.graph.procs["controller"]
         os.kill(controller.pid, signal.SIGSTOP)
         try:
-            fg.spin_for(0.5)
+            fg.spin_until(lambda: fg.value("sail/plant", "watchdog") == "safe pattern", 30.0,
+                          "the plant's watchdog to trip while the controller is stopped")
         finally:
             os.kill(controller.pid, signal.SIGCONT)
 
