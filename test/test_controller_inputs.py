@@ -159,3 +159,34 @@ def test_states_and_estimates_before_the_first_clock_are_dropped_not_refused(pro
         raise AssertionError(f"the early inputs never reached the controller: {status}")
     assert status["refused_total"] == "0", status
     refused_once_clocked(probe, status, clock, lambda t_s: estimate.publish(imu(t_s)))
+
+
+def test_estimates_before_the_plants_description_are_dropped_not_refused(probe, launch):
+    """A realtime turn at 100x under load (CI on work38): the controller refused an
+    estimate stamped 316.03 s at a simulated time of 322 s, 'allowed behind 2 s', in the
+    0.07 s before the plant's sail_description came. The window of a realtime plant's
+    stamps is widened by its speed factor times max_latency_s (0.5 s: 50 s at 100x), and
+    the speed factor is the description's: before it, an estimate cannot be judged. Such
+    estimates are dropped and counted (``before_description``), never refused; the
+    estimator sends more."""
+    status = controller_status(probe)
+    launch(NodeSpec("sail_controller", "controller", "controller", parameters={
+        "use_sim_time": True, "control_period_s": PERIOD_S, "diagnostics_every": 1,
+        "attitude_source": "estimate"}), probe_node=probe)     # model_source: plant
+    estimate = probe.create_publisher(
+        Imu, "attitude_estimate", QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+    clock = probe.create_publisher(Clock, "/clock", 10)
+    now = Clock()
+    now.clock.sec = 322
+    behind = Imu()
+    behind.header.frame_id = "despun"
+    behind.header.stamp.sec, behind.header.stamp.nanosec = 316, 30_000_000
+    behind.orientation.w = 1.0
+    for _ in range(100):
+        clock.publish(now)
+        estimate.publish(behind)
+        if spin_until(probe, lambda: int(status.get("before_description", 0)) >= 3, 0.1):
+            break
+    else:
+        raise AssertionError(f"the estimates never reached the controller: {status}")
+    assert status["refused_total"] == "0", status

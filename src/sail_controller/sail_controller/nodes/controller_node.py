@@ -41,10 +41,10 @@ from ..core.estimate import AttitudeEstimate
 from ..core.model import MODEL_PARAMETER_NAMES
 from ..core.reorient_action import ErrorCode
 from ..supervision.announcement import writers_contest
-from ..supervision.goal_io import Actions, Command, Feedback, GoalResult, SupervisorSettings
+from ..supervision.goal_io import Actions, Command, SupervisorSettings
 from ..supervision.goal_supervisor import GoalSupervisor
 from .controller_parameters import NODE_PARAMETERS, SETTABLE
-from .reorient_request import goal_of
+from .reorient_request import feedback_msg, goal_of, result_msg
 
 TICK_S = 1.0                 # wall seconds between stall checks
 ENERGY_POLL_S = 0.05         # wall seconds between checks while a result waits for energy
@@ -64,6 +64,7 @@ class ControllerNode(GuardedNode):
         self.states = 0
         self.states_late = 0                 # stale states dropped between goals
         self.before_clock = 0                # states and estimates before the first /clock
+        self.before_description = 0          # and before the plant's sail_description
         self._energy_timer = None
         self.diagnostics = Diagnostics(self, "controller", "sail_controller")
         self.create_timer(TICK_S, self._tick_and_report, clock=self.steady, not_early=True)
@@ -211,13 +212,24 @@ class ControllerNode(GuardedNode):
         self.get_logger().info("waiting for the first /clock", throttle_duration_sec=5.0)
         return True
 
+    def _before_description(self) -> bool:
+        """Before the plant's sail_description (model_source plant) a stamp cannot be
+        judged: the plant's speed factor sets the window of a realtime one (a 100x turn
+        had an estimate refused 6 s behind the time against a 2 s window, the speed not
+        yet known). States wait for it (:meth:`on_description`); estimates are dropped
+        and counted, the estimator sends more."""
+        if self.cfg["model_source"] != "plant" or self.description is not None:
+            return False
+        self.before_description += 1
+        self.get_logger().info("waiting for the sail_description", throttle_duration_sec=5)
+        return True
+
     def on_state(self, state: SailState) -> None:
         self._check_writers()
         self.state_before_description = None
-        if self.cfg["model_source"] == "plant" and self.description is None:
+        if self._before_description():
             # Handled with the description: a lockstep plant waits on it (2 s, else).
             self.state_before_description = state
-            self.get_logger().info("waiting for the sail_description", throttle_duration_sec=5)
             return
         try:
             stamp_ns = validation.sail_state(state, *self._skew())
@@ -245,6 +257,8 @@ class ControllerNode(GuardedNode):
         self._apply(actions)
 
     def on_estimate(self, msg: Imu) -> None:
+        if self._before_description():
+            return
         try:
             stamp_ns, frame = validation.imu_estimate(msg, *self._skew(),
                                                       tuple(self.cfg["body_frame_ids"]))
@@ -316,7 +330,7 @@ class ControllerNode(GuardedNode):
             self.supervisor.request_cancel(goal_id, self.wall_ns())
         if self.last_state is not None:
             self.on_state(self.last_state)    # the plant may already be waiting on us
-        result = self._result_msg(await future)
+        result = result_msg(await future)
         if result.error_code == ErrorCode.NONE:
             handle.succeed()
         elif result.error_code == ErrorCode.CANCELLED and handle.is_cancel_requested:
@@ -335,7 +349,7 @@ class ControllerNode(GuardedNode):
             self.pub_cmd.publish(self._command_msg(command))
         for goal_id, feedback in actions.feedback:
             if goal_id in self.goals:
-                self.goals[goal_id][0].publish_feedback(self._feedback_msg(feedback))
+                self.goals[goal_id][0].publish_feedback(feedback_msg(feedback))
         for goal_id, result in actions.results:
             _, future = self.goals.pop(goal_id, (None, None))
             if future is not None and not future.done():
@@ -358,22 +372,6 @@ class ControllerNode(GuardedNode):
                               last_ns + valid_ns if valid_ns and not command.hold else 0,
                               command.next_ns)
 
-    @staticmethod
-    def _feedback_msg(feedback: Feedback) -> Reorient.Feedback:
-        return Reorient.Feedback(
-            remaining_error_rad=feedback.remaining_error_rad,
-            time_elapsed=cv.duration_msg_ns(feedback.elapsed_ns),
-            energy_j=feedback.energy_j, power_w=feedback.power_w, phase=int(feedback.phase))
-
-    @staticmethod
-    def _result_msg(result: GoalResult) -> Reorient.Result:
-        return Reorient.Result(
-            error_code=int(result.error_code), error_msg=result.error_msg,
-            turn_time_s=float(result.turn_time_s), energy_j=float(result.energy_j),
-            final_error_rad=float(result.final_error_rad),
-            final_rate_rad_s=float(result.final_rate_rad_s),
-            sector_angle_rad=float(result.sector_angle_rad))
-
     def publish_diagnostics(self, periodic: bool = False) -> None:
         """``sail/controller``: WARN once an input was refused, OK otherwise."""
         level, message = self.supervisor.status(self.wall_ns())
@@ -383,6 +381,7 @@ class ControllerNode(GuardedNode):
             ("attitude_source", self.cfg["attitude_source"]),
             ("plant_run_id", self.supervisor.plant_session or ""),
             ("states_late", self.states_late), ("before_clock", self.before_clock),
+            ("before_description", self.before_description),
             ("estimates_late", self.supervisor.estimates_late),
             *self.supervisor.refusals.key_values()], periodic)
 
