@@ -62,9 +62,9 @@ class ControllerNode(GuardedNode):
         self.last_state = None
         self.state_before_description = None  # a state that came before the description
         self.states = 0
-        self.states_late = 0                 # stale states dropped between goals
-        self.before_clock = 0                # states and estimates before the first /clock
-        self.before_description = 0          # and before the plant's sail_description
+        # Stale states dropped between goals; states and estimates before the first
+        # /clock and before the plant's sail_description; goal requests heard.
+        self.states_late = self.before_clock = self.before_description = self.goal_requests = 0
         self._energy_timer = None
         self.diagnostics = Diagnostics(self, "controller", "sail_controller")
         self.create_timer(TICK_S, self._tick_and_report, clock=self.steady, not_early=True)
@@ -143,6 +143,7 @@ class ControllerNode(GuardedNode):
     def on_goal(self, request) -> GoalResponse:
         # Accept everything that parses; an unservable goal ends with INVALID_GOAL and
         # a message (a plain rejection could not say why).
+        self.goal_requests += 1
         return GoalResponse.ACCEPT
 
     def on_cancel(self, handle) -> CancelResponse:
@@ -381,7 +382,7 @@ class ControllerNode(GuardedNode):
             ("attitude_source", self.cfg["attitude_source"]),
             ("plant_run_id", self.supervisor.plant_session or ""),
             ("states_late", self.states_late), ("before_clock", self.before_clock),
-            ("before_description", self.before_description),
+            ("before_description", self.before_description), ("goal_requests", self.goal_requests),
             ("estimates_late", self.supervisor.estimates_late),
             *self.supervisor.refusals.key_values()], periodic)
 
