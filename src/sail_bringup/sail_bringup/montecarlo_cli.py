@@ -24,14 +24,18 @@ MAX_CASES = 100_000
 this is a day of a 2-core machine; more is a typing slip, not a campaign."""
 
 
-def campaign_of(scenario, seed: int) -> montecarlo.Campaign:
-    """The campaign that flies ``scenario``'s goal (its controller's tolerances)."""
+def campaign_of(scenario, seed: int, max_turn_s: "float | None" = None
+                ) -> montecarlo.Campaign:
+    """The campaign that flies ``scenario``'s goal (its controller's tolerances and
+    ``max_goal_duration_s``, unless ``max_turn_s``)."""
     defaults = SupervisorSettings()
+    setting = scenario.controller.get
     return montecarlo.Campaign(
         scenario.model, scenario.with_flywheel, scenario.goal_fields(),
         scenario.control_period_s, dict(scenario.parameters),
-        float(scenario.controller.get("arrive_tol_rad", defaults.arrive_tol_rad)),
-        float(scenario.controller.get("rate_tol_rad_s", defaults.rate_tol_rad_s)), seed)
+        float(setting("arrive_tol_rad", defaults.arrive_tol_rad)),
+        float(setting("rate_tol_rad_s", defaults.rate_tol_rad_s)), seed,
+        float(max_turn_s or setting("max_goal_duration_s", defaults.max_goal_duration_s)))
 
 
 def main(argv=None) -> int:
@@ -47,6 +51,9 @@ def main(argv=None) -> int:
     parser.add_argument("--replay", type=int, default=0,
                         help="cases flown again through the node graph (0; each takes a "
                         "graph's run: seconds to minutes)")
+    parser.add_argument("--max-turn-s", type=float, default=None,
+                        help="simulated seconds after which a case that has not arrived is "
+                        "stopped, a failure (the controller's max_goal_duration_s, 86400)")
     parser.add_argument("--output", default=None, help="directory (runs/montecarlo-NAME)")
     args = parser.parse_args(argv)
     if not 1 <= args.cases <= MAX_CASES:
@@ -55,6 +62,8 @@ def main(argv=None) -> int:
         parser.error(f"--replay = {args.replay}: must be in [0, --cases = {args.cases}]")
     if args.seed < 0:
         parser.error(f"--seed = {args.seed}: must be >= 0")
+    if args.max_turn_s is not None and not 0.0 < args.max_turn_s <= 1e9:
+        parser.error(f"--max-turn-s = {args.max_turn_s}: must be in (0, 1e9] s")
     if not 0 <= args.workers <= (os.cpu_count() or 1):
         # More local processes than cores only slow a campaign (and thousands of them
         # exhaust the machine); a Dask cluster is the way to more.
@@ -65,7 +74,7 @@ def main(argv=None) -> int:
         out = output_dir(args.output or f"runs/montecarlo-{scenario.name}")
     except (ScenarioError, CliError) as exc:
         parser.error(str(exc))
-    campaign = campaign_of(scenario, args.seed)
+    campaign = campaign_of(scenario, args.seed, args.max_turn_s)
     try:
         montecarlo.check_goal(campaign)
     except GoalError as exc:

@@ -19,6 +19,7 @@ from sail_controller.core.reorient_action import (
     message_name,
 )
 from sail_controller.nodes.controller_node import ControllerNode
+from sail_controller.nodes.reorient_request import feedback_msg, result_msg
 from sail_controller.supervision.goal_supervisor import Feedback, GoalResult
 from sail_core.params import SailParameters
 from sail_core.status import Level
@@ -49,11 +50,11 @@ def test_levels_are_those_of_diagnostic_status():
 
 
 def test_feedback_and_result_become_messages_unchanged():
-    fb = ControllerNode._feedback_msg(Feedback(0.25, 3_500_000_001, 12.5, 2.5, Phase.BRAKE))
+    fb = feedback_msg(Feedback(0.25, 3_500_000_001, 12.5, 2.5, Phase.BRAKE))
     assert (fb.remaining_error_rad, fb.time_elapsed.sec, fb.time_elapsed.nanosec, fb.energy_j,
             fb.power_w, fb.phase) == (0.25, 3, 500_000_001, 12.5, 2.5,
                                       Reorient.Feedback.PHASE_BRAKE)
-    res = ControllerNode._result_msg(GoalResult(ErrorCode.ABORTED, "stalled", 4.0,
+    res = result_msg(GoalResult(ErrorCode.ABORTED, "stalled", 4.0,
                                                 sector_angle_rad=math.pi))
     assert (res.error_code, res.error_msg, res.turn_time_s, res.sector_angle_rad) == \
         (Reorient.Result.ABORTED, "stalled", 4.0, math.pi)

@@ -15,7 +15,7 @@ from sail_core.pattern import ReflectivityPattern
 from sail_dynamics.core.film_actuator import two_state
 from sail_dynamics.core.models import make_plant
 
-from .closed_loop import Flown, fly_goal, starting_observation
+from .closed_loop import MAX_TURN_S, Flown, fly_goal, starting_observation
 
 INERTIA_SPREAD = 0.10
 REFLECTIVITY_SPREAD = 0.05
@@ -45,6 +45,11 @@ class Campaign:
     arrive_tol_rad: float = 1e-3
     rate_tol_rad_s: float = 1e-5
     seed: int = 0
+    max_turn_s: float = MAX_TURN_S
+    """A case not done after this long of simulated time is stopped there (done False,
+    not a success): the controller's ``max_goal_duration_s``, after which the graph
+    ends the goal TIMEOUT (a law that never arrives flew 1e6 s a case before: a
+    campaign of the paper's with-flywheel model did not end)."""
 
 
 def dispersed_case(campaign: Campaign, index: int) -> dict:
@@ -171,7 +176,7 @@ def run_case(campaign: Campaign, index: int, d: "dict | None" = None) -> dict:
         return dataclasses.replace(obs, omega_despun_rad_s=rate)
 
     flown = fly_goal(plant, Goal(**campaign.goal), campaign.control_period_s,
-                     campaign.arrive_tol_rad, campaign.rate_tol_rad_s,
+                     campaign.arrive_tol_rad, campaign.rate_tol_rad_s, campaign.max_turn_s,
                      controller_params=nominal, latency_periods=d["latency_periods"],
                      sense=sense)
     return case_row(campaign, index, d, flown)

@@ -96,9 +96,10 @@ def run_dask(campaign: Campaign, cases: int, scheduler) -> list:
 
 
 def summary(rows: list) -> dict:
-    """Success rate and percentiles (5, 50, 95, 99) of time, energy and final error."""
+    """Success rate, the cases the law did not finish (stopped at the campaign's
+    ``max_turn_s``), and percentiles (5, 50, 95, 99) of time, energy and final error."""
     out = {"cases": len(rows), "success_rate": float(np.mean([r["success"] for r in rows]))
-           if rows else math.nan}
+           if rows else math.nan, "not_done": sum(not r["done"] for r in rows)}
     for key in ("time_s", "energy_j", "final_error_rad", "final_rate_rad_s"):
         values = np.array([r[key] for r in rows], float)
         out[key] = {f"p{q}": float(np.percentile(values, q)) for q in (5, 50, 95, 99)} \

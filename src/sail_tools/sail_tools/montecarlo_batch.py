@@ -35,7 +35,7 @@ from .campaign import (
     dispersed_case,
     run_case,
 )
-from .closed_loop import MAX_TURN_S, Flown, starting_observation
+from .closed_loop import Flown, starting_observation
 
 NOISE_BLOCK_PERIODS = 256
 """Each case's gyro noise is drawn this many periods at a time: one generator call per
@@ -113,7 +113,7 @@ def run_batch(campaign: Campaign, indices) -> list:
             d = law.decide_batch(rotation[members], seen_w[members], h[members], sun, t)
             center[members], uniform[members] = d.center_azimuth_rad, d.uniform
             finished[members] = d.done
-        ending = ~done & (finished | (t >= MAX_TURN_S))
+        ending = ~done & (finished | (t >= campaign.max_turn_s))
         if ending.any():
             axis = rotation[:, :, 2]
             truth_rate = np.linalg.norm(np.einsum(

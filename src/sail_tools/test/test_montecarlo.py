@@ -134,3 +134,63 @@ def test_a_case_whose_film_levels_hide_the_switched_state_is_refused_by_name():
          "reflectivity_low": 0.6}
     with pytest.raises(ValueError, match=r"levels 0.7/0.6 put a nominal level \(0.6/0.1\)"):
         campaign.run_case(own_film, 0, d)
+
+
+def test_a_case_that_has_not_arrived_by_max_turn_s_stops_there_a_failure():
+    """``./sail montecarlo scenarios/closed_loop_paper_flywheel.yaml --cases 4`` did not end
+    in 150 s: case 0 of seed 0 (the sail's inertia 4.6 % under the controller's model)
+    passes its target by 0.021 rad and rests there (its law cannot turn back), and a
+    case flew until 1e6 s. A case now stops at the campaign's ``max_turn_s`` (the
+    controller's max_goal_duration_s, after which the graph ends a goal TIMEOUT), not
+    done, not a success, counted in the summary's ``not_done``; on the batch core too
+    (a 0.3 rad turn of the 3-D model takes ~480 s: stopped at 100 s)."""
+    from sail_tools.montecarlo_batch import run_batch
+
+    paper = montecarlo.Campaign(
+        "paper", True, {"target_type": int(Target.TURN_ANGLE),
+                        "strategy": int(Strategy.CLOSED_LOOP),
+                        "target_turn_angle_rad": 1.0, "sector_angle_rad": math.pi},
+        1.0, {}, 1e-3, 1e-5, seed=0, max_turn_s=1500.0)
+    stuck = montecarlo.run_case(paper, 0)
+    assert (stuck["done"], stuck["success"], stuck["time_s"]) == (False, False, 1500.0)
+    assert stuck["final_error_rad"] > 10 * paper.arrive_tol_rad       # really not there
+    multibody = montecarlo.Campaign(
+        "multibody", True, {"target_type": int(Target.TURN_ANGLE),
+                            "strategy": int(Strategy.MINIMUM_TIME),
+                            "target_turn_angle_rad": 0.3, "sector_angle_rad": math.pi},
+        1.0, {}, 1e-3, 1e-5, seed=3, max_turn_s=100.0)
+    rows = run_batch(multibody, range(2))
+    assert [(r["done"], r["success"], r["time_s"]) for r in rows] == [(False, False, 100.0)] * 2
+    assert montecarlo.summary(rows + [stuck])["not_done"] == 3
+
+
+def test_a_late_film_does_not_drive_the_hub_tilt_laws_gain_to_zero(monkeypatch):
+    """``./sail montecarlo scenarios/closed_loop_paper_flywheel.yaml --cases 100 --seed 1``
+    died of a ZeroDivisionError in case 9 (1 period of command latency): the film held
+    the first sector a period late, w stayed at rest, the law's least squares gave the
+    gain G = 0, and its flight of the stop divided by it (in the graph, the controller's
+    callback fault would have aborted the goal). The estimate is now kept within
+    GAIN_BAND of the rigid triangle's; case 9 arrives (reference: the campaign's own
+    success rule, twice the tolerances)."""
+    import sail_controller.core.tilt_law as tilt
+
+    paper = montecarlo.Campaign(
+        "paper", True, {"target_type": int(Target.TURN_ANGLE),
+                        "strategy": int(Strategy.CLOSED_LOOP),
+                        "target_turn_angle_rad": 1.0, "sector_angle_rad": math.pi},
+        1.0, {}, 1e-3, 1e-5, seed=1, max_turn_s=3000.0)
+    assert montecarlo.dispersed_case(paper, 9)["latency_periods"] == 1
+    gains = []
+    estimate = tilt.HubTiltTurn._estimate
+
+    def recorded(law, t_s, w):
+        v = estimate(law, t_s, w)
+        gains.append(law.gain_rad_s3)          # the first: the model's, nothing measured
+        return v
+
+    monkeypatch.setattr(tilt.HubTiltTurn, "_estimate", recorded)
+    row = montecarlo.run_case(paper, 9)
+    assert row["success"], row
+    ratios = [g / gains[0] for g in gains]
+    assert min(ratios) == pytest.approx(tilt.GAIN_BAND[0], rel=1e-12)       # the floor, hit
+    assert max(ratios) <= tilt.GAIN_BAND[1]

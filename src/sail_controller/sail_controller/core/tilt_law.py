@@ -66,6 +66,12 @@ SWITCH_ITERATIONS = 4
 """Regula falsi steps on the instant of the stop's switch to +OM inside its step."""
 LAND_STEPS = 24
 """Steps of the law's flight of a landing (+OM to rest), each at the gain of its midpoint."""
+GAIN_BAND = (0.1, 10.0)
+"""The estimate of G is kept within these multiples of the rigid triangle's: a command
+that the film holds only periods later (a plant's command latency) leaves w at rest
+after the first sector, and the least squares then gave G = 0, a division by zero in
+the law's flight of the stop (a campaign's case 9 of seed 1, 1 period late). The film's
+lag puts the estimate of the nominal sail near 0.4 of it."""
 LANDING_MARGIN = 0.98
 """The law plans its landings (+OM until w is at rest) as if the sector gave this
 fraction of the torque its model gives: w comes to rest before it passes 0 through the
@@ -103,10 +109,11 @@ class HubTiltTurn:
             0: ReflectivityPattern.uniform(params.reflectivity_high)}
         # d2w/dt2 per unit cos^3 before any is measured: the rigid triangle, L_sail =
         # I_z omega_s theta1 (no film lag), over I_sail, times eq (7)'s M / I_x.
-        self.gain_rad_s3 = (params.inertia_spin_kg_m2 * params.spin_rate_rad_s
-                            / params.sail_inertia_kg_m2
-                            * sector_torque_n_m(params, sector_angle_rad)
-                            / params.inertia_transverse_kg_m2)
+        self.model_gain = (params.inertia_spin_kg_m2 * params.spin_rate_rad_s
+                           / params.sail_inertia_kg_m2
+                           * sector_torque_n_m(params, sector_angle_rad)
+                           / params.inertia_transverse_kg_m2)
+        self.gain_rad_s3 = self.model_gain
         self._num = self._den = 0.0
         self._history: list = []        # (t s, w rad/s, s = u cos^3 commanded after it)
         self._last: "tuple[float, Decision] | None" = None
@@ -204,7 +211,8 @@ class HubTiltTurn:
         if basis != 0.0:
             self._num += delta * basis
             self._den += basis * basis
-            self.gain_rad_s3 = self._num / self._den
+            self.gain_rad_s3 = min(max(self._num / self._den, GAIN_BAND[0] * self.model_gain),
+                                   GAIN_BAND[1] * self.model_gain)
         return (w - w1) / dt + self.gain_rad_s3 * s1 * dt / 2.0
 
     # -- the decision ----------------------------------------------------------------
