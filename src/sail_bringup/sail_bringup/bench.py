@@ -4,12 +4,14 @@ Adds to :data:`sail_tools.core_bench.BENCHMARKS`:
 
 - ``graph_rtf``: simulated seconds per wall second of the Table 1 pi turn
   (scenarios/table1_pi.yaml: paper model, 10 Hz lockstep) through the three node
-  processes and the recorder, from sending the goal to its result; median of the
-  repeats. The controller commands schedules (its ``max_schedule_s``).
+  processes, the recorder and the markers node (the run's ``record``: the recording is
+  written to a temporary directory), from sending the goal to its result; median of
+  the repeats. The controller commands schedules (its ``max_schedule_s``).
 - ``graph_rtf_every_period``: the same turn with a rendezvous every period (the
   controller's ``max_schedule_s`` 0).
 - ``graph_rtf_demo``: the closed-loop flywheel demo (scenarios/closed_loop_flywheel.yaml:
-  the 3-D model, 1 s periods; its law decides every period).
+  the 3-D model, 1 s periods; its law decides every period), recorded too, as
+  ``./sail demo`` runs it.
 
 Each graph figure comes with its ``_min`` and ``_max`` over the repeats.
 - ``realtime_pacing_error``: the plant alone in realtime mode at speed 1 for
@@ -60,7 +62,8 @@ def graph_benchmark(repeats: int) -> dict:
             sc.controller = {**sc.controller, **controller}
             rtf = []
             for i in range(_graph_repeats(repeats)):
-                summary = run(sc, Path(tmp) / f"{name}{i}", Progress(enabled=False))
+                summary = run(sc, Path(tmp) / f"{name}{i}", Progress(enabled=False),
+                              record=True)
                 if summary["error"] != "NONE":
                     raise RuntimeError(f"{name} run failed: {summary['error_msg']}")
                 rtf.append(summary["real_time_factor"])
