@@ -53,3 +53,22 @@ def test_external_estimator_turn_arrives_on_the_noisy_imu(tmp_path):
     assert got["error"] == "NONE", got["error_msg"]
     assert got["final_error_rad"] < ARRIVE_TOL_RAD, got
     assert math.isfinite(got["energy_j"]) and got["energy_j"] > 0.0
+
+
+@pytest.mark.timeout(120)
+def test_a_goal_never_answered_ends_the_run_at_max_wall_time_s(tmp_path, monkeypatch):
+    """CI on work39 (a loaded machine): a replayed campaign case waited 600 s, until
+    pytest's timeout, for the answer to its goal; the runner's wait for acceptance had no
+    deadline. A goal whose answer never comes (the client's future never done, as a lost
+    goal request leaves it) now ends the run with GraphTimeout at max_wall_time_s."""
+    from rclpy.action import ActionClient
+    from rclpy.task import Future
+
+    from sail_bringup.launch import GraphTimeout
+    from sail_bringup.scenario import scenario_from_mapping
+
+    monkeypatch.setattr(ActionClient, "send_goal_async", lambda self, *a, **k: Future())
+    sc = scenario_from_mapping({"max_wall_time_s": 8, "goal": {
+        "target": "turn_angle", "turn_angle_rad": 0.1}})
+    with pytest.raises(GraphTimeout, match="goal unanswered after max_wall_time_s 8"):
+        run(sc, tmp_path, Progress(enabled=False))

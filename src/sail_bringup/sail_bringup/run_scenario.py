@@ -55,7 +55,6 @@ LEVEL_NAMES = {int.from_bytes(v, "little"): k for k, v in vars(DiagnosticStatus)
 ERROR_NAMES = {v: k for k, v in vars(Reorient.Result).items()
                if k.isupper() and isinstance(v, int)}
 
-
 LIVE_PORT = 8765
 """The Foxglove app's default port for a WebSocket connection."""
 
@@ -191,6 +190,8 @@ def run(sc: Scenario, run_dir: Path, progress: Progress, record: bool = False,
             for ns, sail in vehicles.items()}
         deadline = wall0 + sc.max_wall_time_s
         while not all(f.done() for f in sent.values()):
+            if time.monotonic() > deadline:
+                raise GraphTimeout(f"goal unanswered after max_wall_time_s {sc.max_wall_time_s} s")
             executor.spin_once(timeout_sec=0.1)
             graph.check()
         handles = {ns: future.result() for ns, future in sent.items()}
