@@ -139,20 +139,21 @@ def test_a_case_whose_film_levels_hide_the_switched_state_is_refused_by_name():
 def test_a_case_that_has_not_arrived_by_max_turn_s_stops_there_a_failure():
     """``./sail montecarlo scenarios/closed_loop_paper_flywheel.yaml --cases 4`` did not end
     in 150 s: case 0 of seed 0 (the sail's inertia 4.6 % under the controller's model)
-    passes its target by 0.021 rad and rests there (its law cannot turn back), and a
+    passed its target by 0.021 rad and rested there (its law could not turn back), and a
     case flew until 1e6 s. A case now stops at the campaign's ``max_turn_s`` (the
     controller's max_goal_duration_s, after which the graph ends a goal TIMEOUT), not
     done, not a success, counted in the summary's ``not_done``; on the batch core too
-    (a 0.3 rad turn of the 3-D model takes ~480 s: stopped at 100 s)."""
+    (a 0.3 rad turn of the 3-D model takes ~480 s: stopped at 100 s). Case 0 now
+    arrives in ~450 s (test_tilt_law_off_model.py): stopped at 300 s, mid-turn."""
     from sail_tools.montecarlo_batch import run_batch
 
     paper = montecarlo.Campaign(
         "paper", True, {"target_type": int(Target.TURN_ANGLE),
                         "strategy": int(Strategy.CLOSED_LOOP),
                         "target_turn_angle_rad": 1.0, "sector_angle_rad": math.pi},
-        1.0, {}, 1e-3, 1e-5, seed=0, max_turn_s=1500.0)
+        1.0, {}, 1e-3, 1e-5, seed=0, max_turn_s=300.0)
     stuck = montecarlo.run_case(paper, 0)
-    assert (stuck["done"], stuck["success"], stuck["time_s"]) == (False, False, 1500.0)
+    assert (stuck["done"], stuck["success"], stuck["time_s"]) == (False, False, 300.0)
     assert stuck["final_error_rad"] > 10 * paper.arrive_tol_rad       # really not there
     multibody = montecarlo.Campaign(
         "multibody", True, {"target_type": int(Target.TURN_ANGLE),

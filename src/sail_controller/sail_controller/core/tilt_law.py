@@ -17,7 +17,11 @@ flies it in terms of what the controller observes:
   (s_(k-2) + s_(k-1)) / 2``, s = the sector's sign times cos^3 of the observed sun
   angle), so the law needs no copy of the triangle;
 - the sail angle turned, from the spin axis projected on the plane normal to the turn
-  axis -y_N (:func:`.geometry.flywheel_paper_turn_axis`), and the angle still to go.
+  axis -y_N (:func:`.geometry.flywheel_paper_turn_axis`), and the angle still to go;
+- k, the scale of the sail's turn to w (the controller's I_sail over the sail's, eq
+  25), by least squares of the measured turn per period on the integral of w: the law
+  flies its stop at the rate k w and caps k w (a sail 4.6 % lighter than the model
+  braked late on w and passed its target by 0.021 rad).
 
 Each period it takes the largest sector u in [-1, 1] (+1: the whole sector along +OM,
 which raises w; 0: the uniform film, no power by eq 21; a fraction: a sector |u| lambda
@@ -72,6 +76,14 @@ that the film holds only periods later (a plant's command latency) leaves w at r
 after the first sector, and the least squares then gave G = 0, a division by zero in
 the law's flight of the stop (a campaign's case 9 of seed 1, 1 period late). The film's
 lag puts the estimate of the nominal sail near 0.4 of it."""
+RATE_SCALE_BAND = (0.5, 2.0)
+"""The sail turns at k w, k the ratio of the controller's I_sail to the sail's (eq 25):
+a period counts towards k only where its measured turn over the law's is within these
+(the spin axis of the paper's model reads a half-turn off now and then near
+|H_total| = 0, a 2 vartheta jump), and k is kept within them."""
+RATE_SCALE_FLOOR = 0.05
+"""A period counts towards k only where w is above this fraction of the cap at both
+ends (near rest the turn is all error: the half-turn readings, the tilt's own turn)."""
 LANDING_MARGIN = 0.98
 """The law plans its landings (+OM until w is at rest) as if the sector gave this
 fraction of the torque its model gives: w comes to rest before it passes 0 through the
@@ -115,6 +127,9 @@ class HubTiltTurn:
                            / params.inertia_transverse_kg_m2)
         self.gain_rad_s3 = self.model_gain
         self._num = self._den = 0.0
+        self.rate_scale = 1.0               # k: the sail turns at k w (1: the model's)
+        self._k_num = self._k_den = 0.0
+        self._turned: "tuple[float, float, float, float] | None" = None   # (t, w, v, phi)
         self._history: list = []        # (t s, w rad/s, s = u cos^3 commanded after it)
         self._last: "tuple[float, Decision] | None" = None
 
@@ -143,13 +158,13 @@ class HubTiltTurn:
         w there, rad/s: < 0 if it passed 0 on the way)."""
         if v >= 0.0:
             return phi, w
-        m, gain = LANDING_MARGIN, self.gain_rad_s3
+        m, gain, k = LANDING_MARGIN, self.gain_rad_s3, self.rate_scale
         h = -v / (m * gain * self.cos3(phi)) / LAND_STEPS
         for _ in range(8 * LAND_STEPS):
-            g = m * gain * self.cos3(phi + 0.5 * w * h)
+            g = m * gain * self.cos3(phi + 0.5 * k * w * h)
             if v + g * h >= 0.0:
                 h = -v / g
-            phi += w * h + 0.5 * v * h * h + g * h ** 3 / 6.0
+            phi += k * (w * h + 0.5 * v * h * h + g * h ** 3 / 6.0)
             w += v * h + 0.5 * g * h * h
             v += g * h
             if v >= 0.0:
@@ -169,14 +184,14 @@ class HubTiltTurn:
         end = self.land(w, v, phi)
         if end[1] <= 0.0:
             return end
-        gain = self.gain_rad_s3
+        gain, k = self.gain_rad_s3, self.rate_scale
         g0 = gain * self.cos3(phi)
         energy = w + v * v / (2.0 * g0)                   # keeps under -g
         h = (max(v, 0.0) + math.sqrt(g0 * energy)) / g0 / BRAKE_STEPS
         for _ in range(8 * BRAKE_STEPS):
-            g = gain * self.cos3(phi + 0.5 * w * h)
+            g = gain * self.cos3(phi + 0.5 * k * w * h)
             w1, v1 = w + v * h - 0.5 * g * h * h, v - g * h
-            phi1 = phi + w * h + 0.5 * v * h * h - g * h ** 3 / 6.0
+            phi1 = phi + k * (w * h + 0.5 * v * h * h - g * h ** 3 / 6.0)
             end1 = self.land(w1, v1, phi1)
             if end1[1] <= 0.0:
                 # The switch inside this step: regula falsi on w at rest (Illinois).
@@ -184,7 +199,7 @@ class HubTiltTurn:
                 for _ in range(SWITCH_ITERATIONS):
                     t = lo + (hi - lo) * r_lo / (r_lo - r_hi)
                     end1 = self.land(w + v * t - 0.5 * g * t * t, v - g * t,
-                                     phi + w * t + 0.5 * v * t * t - g * t ** 3 / 6.0)
+                                     phi + k * (w * t + 0.5 * v * t * t - g * t ** 3 / 6.0))
                     if end1[1] > 0.0:
                         lo, r_lo, r_hi = t, end1[1], 0.5 * r_hi
                     else:
@@ -215,19 +230,38 @@ class HubTiltTurn:
                                    GAIN_BAND[1] * self.model_gain)
         return (w - w1) / dt + self.gain_rad_s3 * s1 * dt / 2.0
 
+    def _rate_scale(self, t_s: float, w: float, v: float, phi: float) -> None:
+        """Update k with this period's w, v and phi: least squares of the measured turn
+        ``phi_k - phi_(k-1)`` on the law's, the integral of w over the period (the
+        trapezoid with its end correction ``(v_(k-1) - v_k) dt^2 / 12``, exact for a
+        cubic w), over the periods of :data:`RATE_SCALE_FLOOR` and
+        :data:`RATE_SCALE_BAND`."""
+        last, self._turned = self._turned, (t_s, w, v, phi)
+        if last is None or min(w, last[1]) < RATE_SCALE_FLOOR * self.cap_rad_s:
+            return
+        dt = t_s - last[0]
+        basis = (w + last[1]) * dt / 2.0 + (last[2] - v) * dt * dt / 12.0
+        turned = phi - last[3]
+        lo, hi = RATE_SCALE_BAND
+        if not lo * basis <= turned <= hi * basis:
+            return
+        self._k_num += turned * basis
+        self._k_den += basis * basis
+        self.rate_scale = min(max(self._k_num / self._k_den, lo), hi)
+
     # -- the decision ----------------------------------------------------------------
     def _outlook(self, u: float, w: float, v: float, phi: float) -> "tuple[bool, float]":
         """The sector at ``u`` (-1 to 1: its sign along OM, its width |u| lambda) for a
         period from (w, v, phi): (whether the sail can still come to rest after it
         without w passing 0 or passing the cap, the arc angle of the fastest stop from
         there, rad)."""
-        dt, g = self.period_s, self.gain_rad_s3 * self.cos3(phi + 0.5 * w * self.period_s)
-        j = u * g
+        dt, k = self.period_s, self.rate_scale
+        j = u * self.gain_rad_s3 * self.cos3(phi + 0.5 * k * w * dt)
         w1, v1 = w + v * dt + 0.5 * j * dt * dt, v + j * dt
-        phi1 = phi + w * dt + 0.5 * v * dt * dt + j * dt ** 3 / 6.0
+        phi1 = phi + k * (w * dt + 0.5 * v * dt * dt + j * dt ** 3 / 6.0)
         passes_zero = w1 < 0.0 or (v < 0.0 < j and -v / j < dt and w - v * v / (2.0 * j) < 0.0)
         g1 = self.gain_rad_s3 * self.cos3(phi1)
-        cap = self.cap_rad_s * (1.0 + CAP_BAND) if u <= 0.0 else self.cap_rad_s
+        cap = self.cap_rad_s / k * ((1.0 + CAP_BAND) if u <= 0.0 else 1.0)
         over_cap = v1 > 0.0 and w1 + v1 * v1 / (2.0 * g1) > cap
         safe = not (passes_zero or over_cap or self.below_landing_curve(w1, v1, phi1))
         return safe, self.stop_angle_rad(w1, v1, phi1)[0]
@@ -289,6 +323,7 @@ class HubTiltTurn:
         z = obs.spin_axis
         error_rad = attitude.angle_between(z, self.target_axis_inertial)
         phi = self.progress_rad(z)
+        self._rate_scale(obs.time_s, w, v, phi)
         cos3 = max(obs.cos_sun_angle, COS_FLOOR) ** 3
         if error_rad <= self.arrive_tol_rad \
                 and np.linalg.norm(obs.omega_inertial_rad_s) <= self.rate_tol_rad_s:
