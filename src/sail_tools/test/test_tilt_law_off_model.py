@@ -68,3 +68,44 @@ def test_the_lightest_sails_of_a_campaign_arrive(monkeypatch, index):
     assert row["time_s"] == pytest.approx(456.0, rel=TIME_REL)
     truth = SailParameters().sail_inertia_kg_m2 / d["sail_inertia_kg_m2"]
     assert law.rate_scale == pytest.approx(truth, rel=RATE_SCALE_REL)
+
+
+@pytest.mark.parametrize("index, late", [(3, 1), (29, 3)])
+def test_a_late_film_is_found_and_the_law_decides_ahead_of_it(monkeypatch, index, late):
+    """Seed 1's case 3 (1 period late, I_sail 7.3 % under the model) still failed with
+    the rate scale alone: the brake that its law commanded began a period late, the sail
+    rested 1.07e-3 rad past the target (the law's tolerance 1e-3) and was not done at
+    3000 s; case 29 (3 periods late) rested 0.091 rad past before either. The law now
+    finds the latency from w's second differences and decides from the state that its
+    command will start from: both arrive (measured 459 s and 454 s)."""
+    row, law, d = _flown(monkeypatch, _campaign(1, 1500.0), index)
+    assert d["latency_periods"] == late
+    assert row["success"], row
+    assert row["time_s"] == pytest.approx(456.0, rel=TIME_REL)
+    assert law.latency_periods == late
+
+
+def test_the_papers_model_has_no_way_back_past_the_target():
+    """Why the law has no second segment about the reversed axis: on the paper's
+    with-flywheel model a hub tilt theta1 < 0 does not turn the sail back. The sail
+    angle vartheta only grows (omega_sail = L_sail / I_sail >= 0, eq 25), and at
+    theta1 < 0 the attitude J (38) reads it mirrored (eq 31's ON flipped): the turn
+    about -y_N reads -vartheta, and more of it as vartheta grows (measured to 4e-7)."""
+    from sail_controller.core.tilt_law import HubTiltTurn
+    from sail_dynamics.core.models import make_plant
+    from sail_dynamics.core.paper_models import PaperFlywheelState
+    from sail_tools.closed_loop import starting_observation
+
+    params = SailParameters()
+    plant = make_plant("paper", params, True)
+    law = HubTiltTurn(params, starting_observation(plant), 1.0, math.pi, 1.0)
+
+    def turned(tilt_rad, sail_angle_rad):
+        state = PaperFlywheelState(0.0, tilt_rad, 0.0, sail_angle_rad,
+                                   params.spin_rate_rad_s, 0.0)
+        obs = plant.observe(state, 0.0, plant.film_shape(state, law.patterns[0])[1])
+        return law.progress_rad(obs.spin_axis)
+
+    assert turned(1e-3, 1.02) == pytest.approx(1.02, abs=1e-6)
+    assert turned(-1e-3, 1.02) == pytest.approx(-1.02, abs=1e-6)     # the mirror
+    assert turned(-1e-3, 1.05) == pytest.approx(-1.05, abs=1e-6)     # and on away

@@ -21,7 +21,10 @@ flies it in terms of what the controller observes:
 - k, the scale of the sail's turn to w (the controller's I_sail over the sail's, eq
   25), by least squares of the measured turn per period on the integral of w: the law
   flies its stop at the rate k w and caps k w (a sail 4.6 % lighter than the model
-  braked late on w and passed its target by 0.021 rad).
+  braked late on w and passed its target by 0.021 rad);
+- the film's latency, 0 to 3 periods, from the same second differences: the law
+  decides from the state its command will start from (one period late, the brake began
+  late and the sail passed by 1.1e-3 rad).
 
 Each period it takes the largest sector u in [-1, 1] (+1: the whole sector along +OM,
 which raises w; 0: the uniform film, no power by eq 21; a fraction: a sector |u| lambda
@@ -35,7 +38,9 @@ of :func:`sail_dynamics.core.optimal_flywheel.minimum_time_tilt_turn` (MINIMUM_T
 the fraction standing in for a switch inside a period: with whole sectors only, the
 landing could not follow its curve and the 1.2 rad turn passed its target by 1.4e-3 rad.
 Done when the spin axis is within ``arrive_tol_rad`` of the target and its rate within
-``rate_tol_rad_s``.
+``rate_tol_rad_s``. Past it, no command turns the sail back on this model
+(omega_sail >= 0, eq 25; a tilt theta1 < 0 reads the sail angle mirrored, -vartheta,
+eq 31's ON flipped, and vartheta grows on): the law keeps w near rest there.
 """
 
 from __future__ import annotations
@@ -60,8 +65,7 @@ CAP_BAND = 1e-3
 residual dw/dt once the tilt tops out onto the cap): without it the law pulsed the
 sector through the cruise to keep below it (+9 % energy on the 1 rad turn)."""
 BRAKE_STEPS = 16
-"""Steps of the -OM part of the law's flight of the fastest stop, each at the gain of its
-midpoint."""
+"""Steps of the -OM part of the law's flight of the fastest stop (gain at midpoints)."""
 FRACTION_STEPS = 8
 """Bisection steps of the sector's fraction (1/256 of it)."""
 MIN_FRACTION = 1.0 / 256.0
@@ -71,19 +75,18 @@ SWITCH_ITERATIONS = 4
 LAND_STEPS = 24
 """Steps of the law's flight of a landing (+OM to rest), each at the gain of its midpoint."""
 GAIN_BAND = (0.1, 10.0)
-"""The estimate of G is kept within these multiples of the rigid triangle's: a command
-that the film holds only periods later (a plant's command latency) leaves w at rest
-after the first sector, and the least squares then gave G = 0, a division by zero in
-the law's flight of the stop (a campaign's case 9 of seed 1, 1 period late). The film's
-lag puts the estimate of the nominal sail near 0.4 of it."""
-RATE_SCALE_BAND = (0.5, 2.0)
-"""The sail turns at k w, k the ratio of the controller's I_sail to the sail's (eq 25):
-a period counts towards k only where its measured turn over the law's is within these
-(the spin axis of the paper's model reads a half-turn off now and then near
-|H_total| = 0, a 2 vartheta jump), and k is kept within them."""
-RATE_SCALE_FLOOR = 0.05
-"""A period counts towards k only where w is above this fraction of the cap at both
-ends (near rest the turn is all error: the half-turn readings, the tilt's own turn)."""
+"""G is kept within these multiples of the rigid triangle's (the nominal's, film lag and
+all, is near 0.4-0.5 of it): a film a period late left w at rest after the first
+sector, G = 0 and a division by zero (a campaign's case 9 of seed 1)."""
+RATE_SCALE_BAND, RATE_SCALE_FLOOR = (0.5, 2.0), 0.05
+"""A period counts towards k (the sail turns at k w) where its measured turn over the
+law's is within the band (the spin axis reads a half-turn off now and then near
+|H_total| = 0) and w is above the floor's fraction of the cap at both ends; k is kept
+within the band."""
+MAX_LATENCY_PERIODS, LATENCY_EVIDENCE = 3, 0.25
+"""The law finds a film that holds its commands up to this many periods late, a latency
+taken where its residual is below the evidence's fraction of no latency's."""
+HISTORY = MAX_LATENCY_PERIODS + 2
 LANDING_MARGIN = 0.98
 """The law plans its landings (+OM until w is at rest) as if the sector gave this
 fraction of the torque its model gives: w comes to rest before it passes 0 through the
@@ -126,10 +129,12 @@ class HubTiltTurn:
                            * sector_torque_n_m(params, sector_angle_rad)
                            / params.inertia_transverse_kg_m2)
         self.gain_rad_s3 = self.model_gain
-        self._num = self._den = 0.0
+        lags = MAX_LATENCY_PERIODS + 1
+        self._num, self._den = [0.0] * lags, [0.0] * lags       # per latency, periods
+        self._sse, self.latency_periods = 0.0, 0
+        self._sent: list = []               # the last u commanded, oldest first
         self.rate_scale = 1.0               # k: the sail turns at k w (1: the model's)
-        self._k_num = self._k_den = 0.0
-        self._turned: "tuple[float, float, float, float] | None" = None   # (t, w, v, phi)
+        self._k_num, self._k_den, self._turned = 0.0, 0.0, None      # _turned: (t, w, v, phi)
         self._history: list = []        # (t s, w rad/s, s = u cos^3 commanded after it)
         self._last: "tuple[float, Decision] | None" = None
 
@@ -210,32 +215,45 @@ class HubTiltTurn:
 
     # -- the estimate --------------------------------------------------------------
     def _estimate(self, t_s: float, w: float) -> float:
-        """Update G with this period's w; return v = dw/dt now, rad/s^2."""
+        """Update G and the latency with this period's w; return v = dw/dt, rad/s^2. Each
+        latency has its least squares of w's second differences on the commands sent
+        that many periods earlier (none before the start: the film uniform)."""
         hist = self._history
         if not hist:
             return 0.0                     # the start: the hub at rest
-        t1, w1, s1 = hist[-1]
+        t1, w1 = hist[-1][:2]
         dt = t_s - t1
+
+        def sent(back: int) -> float:
+            return hist[-back][2] if back <= len(hist) else 0.0
+
         if len(hist) == 1:
-            basis, delta = s1 * dt * dt / 2.0, w - w1      # from rest: w = G s dt^2 / 2
+            regular, delta = True, w - w1                  # from rest: w = G s dt^2 / 2
         else:
-            t2, w2, s2 = hist[-2]
-            same = abs((t1 - t2) - dt) <= 1e-9 * dt
-            basis = dt * dt * (s1 + s2) / 2.0 if same else 0.0
+            t2, w2 = hist[-2][:2]
+            regular = abs((t1 - t2) - dt) <= 1e-9 * dt
             delta = w - 2.0 * w1 + w2
-        if basis != 0.0:
-            self._num += delta * basis
-            self._den += basis * basis
-            self.gain_rad_s3 = min(max(self._num / self._den, GAIN_BAND[0] * self.model_gain),
-                                   GAIN_BAND[1] * self.model_gain)
-        return (w - w1) / dt + self.gain_rad_s3 * s1 * dt / 2.0
+        if regular:
+            self._sse += delta * delta
+            for lag in range(MAX_LATENCY_PERIODS + 1):
+                s1, s2 = sent(1 + lag), sent(2 + lag)
+                basis = s1 * dt * dt / 2.0 if len(hist) == 1 else dt * dt * (s1 + s2) / 2.0
+                self._num[lag] += delta * basis
+                self._den[lag] += basis * basis
+            res = [self._sse - n * n / d if d > 0.0 else self._sse
+                   for n, d in zip(self._num, self._den)]
+            best = min(range(len(res)), key=res.__getitem__)
+            self.latency_periods = best if res[best] < LATENCY_EVIDENCE * res[0] else 0
+            num, den = self._num[self.latency_periods], self._den[self.latency_periods]
+            if den > 0.0:
+                self.gain_rad_s3 = min(max(num / den, GAIN_BAND[0] * self.model_gain),
+                                       GAIN_BAND[1] * self.model_gain)
+        return (w - w1) / dt + self.gain_rad_s3 * sent(1 + self.latency_periods) * dt / 2.0
 
     def _rate_scale(self, t_s: float, w: float, v: float, phi: float) -> None:
-        """Update k with this period's w, v and phi: least squares of the measured turn
-        ``phi_k - phi_(k-1)`` on the law's, the integral of w over the period (the
-        trapezoid with its end correction ``(v_(k-1) - v_k) dt^2 / 12``, exact for a
-        cubic w), over the periods of :data:`RATE_SCALE_FLOOR` and
-        :data:`RATE_SCALE_BAND`."""
+        """Update k: least squares of the turn ``phi_k - phi_(k-1)`` on the integral of w
+        over the period (the trapezoid and its end correction ``(v_(k-1) - v_k) dt^2 /
+        12``, exact for a cubic w), over the periods that RATE_SCALE_* count."""
         last, self._turned = self._turned, (t_s, w, v, phi)
         if last is None or min(w, last[1]) < RATE_SCALE_FLOOR * self.cap_rad_s:
             return
@@ -257,14 +275,23 @@ class HubTiltTurn:
         there, rad)."""
         dt, k = self.period_s, self.rate_scale
         j = u * self.gain_rad_s3 * self.cos3(phi + 0.5 * k * w * dt)
-        w1, v1 = w + v * dt + 0.5 * j * dt * dt, v + j * dt
-        phi1 = phi + k * (w * dt + 0.5 * v * dt * dt + j * dt ** 3 / 6.0)
+        w1, v1, phi1 = self.ahead(w, v, phi, [u])
         passes_zero = w1 < 0.0 or (v < 0.0 < j and -v / j < dt and w - v * v / (2.0 * j) < 0.0)
         g1 = self.gain_rad_s3 * self.cos3(phi1)
         cap = self.cap_rad_s / k * ((1.0 + CAP_BAND) if u <= 0.0 else 1.0)
         over_cap = v1 > 0.0 and w1 + v1 * v1 / (2.0 * g1) > cap
         safe = not (passes_zero or over_cap or self.below_landing_curve(w1, v1, phi1))
         return safe, self.stop_angle_rad(w1, v1, phi1)[0]
+
+    def ahead(self, w: float, v: float, phi: float, commands) -> "tuple[float, float, float]":
+        """(w, v, phi) after ``commands`` (u, a period each), flown on the law's model:
+        where the film is late, the state its next command will start from."""
+        dt, k = self.period_s, self.rate_scale
+        for u in commands:
+            j = u * self.gain_rad_s3 * self.cos3(phi + 0.5 * k * w * dt)
+            w, v, phi = (w + v * dt + 0.5 * j * dt * dt, v + j * dt,
+                         phi + k * (w * dt + 0.5 * v * dt * dt + j * dt ** 3 / 6.0))
+        return w, v, phi
 
     def choose(self, w: float, v: float, phi: float) -> float:
         """The sector for this period, u in [-1, 1] (sign along OM, width |u| lambda):
@@ -329,13 +356,15 @@ class HubTiltTurn:
                 and np.linalg.norm(obs.omega_inertial_rad_s) <= self.rate_tol_rad_s:
             u, decision = 0.0, Decision(self.patterns[0], Phase.HOLD, error_rad, True)
         else:
-            u = self.choose(w, v, phi)
+            lag = self.latency_periods
+            u = self.choose(*self.ahead(w, v, phi, self._sent[-lag:] if lag else []))
             if abs(u) < MIN_FRACTION:
                 u = 0.0
             phase = Phase.COAST if u == 0.0 else (
                 Phase.ACCELERATE if (u > 0) == (v >= 0.0) else Phase.BRAKE)
             decision = Decision(self.pattern(u), phase, error_rad)
-        self._history = (self._history + [(obs.time_s, w, u * cos3)])[-2:]
+        self._history = (self._history + [(obs.time_s, w, u * cos3)])[-HISTORY:]
+        self._sent = (self._sent + [u])[-MAX_LATENCY_PERIODS:]
         self._last = (obs.time_s, decision)
         return decision
 
@@ -343,12 +372,8 @@ class HubTiltTurn:
 def hub_tilt_turn(request) -> HubTiltTurn:
     """The law of a closed-loop goal (a :class:`.laws.LawRequest`) on the paper's
     with-flywheel model: :class:`HubTiltTurn` at the goal's sector, MINIMUM_TIME only.
-
-    Raises GoalError INVALID_GOAL for another aim (not built on this model: its least
-    energy within an allowance coasts both the tilt's rate and the tilt, and has no
-    reference yet), and for a flywheel that does not cancel the spin
-    (``flywheel_momentum_ratio`` != 1: then L_sail of eq 24 is not 0 at theta1 = 0 and
-    the sail never stops)."""
+    GoalError INVALID_GOAL for another aim (its least energy has no reference yet) and
+    for ``flywheel_momentum_ratio`` != 1 (L_sail of eq 24 is then not 0 at rest)."""
     if request.aim != Strategy.MINIMUM_TIME:
         raise GoalError(ErrorCode.INVALID_GOAL, (
             f"{request.aim.name} is not built on the paper's with-flywheel model (eqs "
