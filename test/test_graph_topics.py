@@ -139,11 +139,15 @@ def test_imu_and_tf_come_at_their_rates_and_a_viewer_has_each_arrays_frames(prob
            probe_node=probe)
     # Volatile readers hear only what comes after they matched: the turn starts once
     # this probe has every writer and the markers node reads the states (under two CPU
-    # burners the probe's /tf matched 33 s into a turn that lockstep ran in 1.6 s).
+    # burners the probe's /tf matched 33 s into a turn that lockstep ran in 1.6 s), and
+    # once it heard a state and a /tf: a reader that counts the writer may not yet be
+    # counted by it (fresh-clone CI on work41: the first /tf heard was 83 s into the
+    # turn). The plant publishes its t = 0 state again every lockstep_timeout_s while
+    # it waits for the first command, and the markers node sends its /tf again.
     assert spin_until(probe, lambda: all(sub.get_publisher_count() > 0 for sub in subs)
                       and "sail_markers" in {i.node_name for i in
-                                             probe.get_subscriptions_info_by_topic("/sail_state")},
-                      20.0)
+                                             probe.get_subscriptions_info_by_topic("/sail_state")}
+                      and heard["/tf"] and heard["/sail_state"], 20.0)
     end_ns = round(small_turn(probe).turn_time_s * 1e9)
     tf_ns, markers_ns = round(TF_PERIOD_S * 1e9), round(MARKERS_PERIOD_S * 1e9)
 
