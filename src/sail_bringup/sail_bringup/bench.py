@@ -11,7 +11,8 @@ Adds to :data:`sail_tools.core_bench.BENCHMARKS`:
   controller's ``max_schedule_s`` 0).
 - ``graph_rtf_demo``: the closed-loop flywheel demo (scenarios/closed_loop_flywheel.yaml:
   the 3-D model, 1 s periods; its law decides every period), recorded too, as
-  ``./sail demo`` runs it.
+  ``./sail demo`` runs it; ``graph_rtf_demo_unrecorded`` the same without the recorder
+  and the markers node (``./sail run closed_loop_flywheel --no-record``).
 
 Each graph figure comes with its ``_min`` and ``_max`` over the repeats.
 - ``realtime_pacing_error``: the plant alone in realtime mode at speed 1 for
@@ -47,23 +48,25 @@ def _graph_repeats(repeats: int) -> int:
     return max(1, math.ceil(repeats / 3))
 
 
-GRAPH_RUNS = (("graph_rtf", "table1_pi", {}),
-              ("graph_rtf_every_period", "table1_pi", {"max_schedule_s": 0.0}),
-              ("graph_rtf_demo", "closed_loop_flywheel", {}))
-"""Each graph figure: its name, scenario and controller parameters over the scenario's."""
+GRAPH_RUNS = (("graph_rtf", "table1_pi", {}, True),
+              ("graph_rtf_every_period", "table1_pi", {"max_schedule_s": 0.0}, True),
+              ("graph_rtf_demo", "closed_loop_flywheel", {}, True),
+              ("graph_rtf_demo_unrecorded", "closed_loop_flywheel", {}, False))
+"""Each graph figure: its name, scenario, controller parameters over the scenario's, and
+whether the run is recorded."""
 
 
 @core_bench.register("graph")
 def graph_benchmark(repeats: int) -> dict:
     figures = {}
     with tempfile.TemporaryDirectory() as tmp:
-        for name, scenario, controller in GRAPH_RUNS:
+        for name, scenario, controller, record in GRAPH_RUNS:
             sc = load_scenario(scenarios_dir() / f"{scenario}.yaml")
             sc.controller = {**sc.controller, **controller}
             rtf = []
             for i in range(_graph_repeats(repeats)):
                 summary = run(sc, Path(tmp) / f"{name}{i}", Progress(enabled=False),
-                              record=True)
+                              record=record)
                 if summary["error"] != "NONE":
                     raise RuntimeError(f"{name} run failed: {summary['error_msg']}")
                 rtf.append(summary["real_time_factor"])
