@@ -1,16 +1,17 @@
 """Graph tier: fixtures that start real node processes and a probe node over DDS.
 
-Each test process (the session, or each of its pytest-xdist workers: ``./sail test``
-runs two) takes a DDS domain no other test process on this machine holds, so that two
+Each graph test takes a DDS domain that no test process on this machine holds (the
+session, or each of its pytest-xdist workers: ``./sail test`` runs two), so that two
 suites running at once (two CI jobs on one runner, or two checkouts) cannot hear each
-other: a domain is held by an exclusive ``flock`` on its file in
-``$TMPDIR/sail-test-domains``, which the kernel releases when the process ends, however
-it ends. The domains were once a base from the session's process id (``pid % 50``):
-two suites of that machine met on one domain, and a graph of each heard the other's
-(a controller of 2 s periods beside a plant of 0.5 s: "the forgery did not land during
-the turn").
+other, and a test does not meet the nodes an earlier one killed (:data:`RECENT_KEPT`). A
+domain is held by an exclusive ``flock`` on its file in ``$TMPDIR/sail-test-domains``,
+which the kernel releases when the process ends, however it ends. The domains were once
+a base from the session's process id (``pid % 50``): two suites of that machine met on
+one domain, and a graph of each heard the other's (a controller of 2 s periods beside a
+plant of 0.5 s: "the forgery did not land during the turn").
 """
 
+import collections
 import fcntl
 import os
 import tempfile
@@ -19,31 +20,42 @@ import pytest
 
 DOMAINS = range(10, 230)
 """The domains tests take (Fast DDS's limit on Linux is 232; 0-9 left to users)."""
-_held = []                       # the lock file of this process's domain, kept open
+RECENT_KEPT = 4
+"""Domains a test process goes on holding after its tests have left them. A node a test
+killed (kill -9) stays in its domain's graph until its participant lease runs out (3 s
+with the project's Fast DDS profile), and a test after it on that domain met it: a goal
+request that reached the dead controller alone ("timed out waiting for the goal to be
+accepted", fresh-clone CIs on work37, work39, work42 and the project's CI on 294dc9a).
+So each graph test takes a domain of its own, none of this process's last RECENT_KEPT,
+and no other process can take one of those meanwhile."""
+_held = collections.deque()      # (domain, its lock file kept open), oldest first
 
 
-def _domain_id() -> int:
-    """The first domain of :data:`DOMAINS`, from one that depends on the process id (so
-    that processes started together seldom try the same ones first), that no other test
-    process holds."""
+def _take_domain(start: int) -> int:
+    """The first domain of :data:`DOMAINS` from index ``start`` on (circularly) that no
+    test process holds, this one included; held from now on, the oldest held beyond
+    :data:`RECENT_KEPT` + 1 let go."""
     lock_dir = os.path.join(tempfile.gettempdir(), "sail-test-domains")
     os.makedirs(lock_dir, exist_ok=True)
-    start = os.getpid() % len(DOMAINS)
     for k in range(len(DOMAINS)):
         domain = DOMAINS[(start + k) % len(DOMAINS)]
         f = open(os.path.join(lock_dir, f"{domain}.lock"), "w")
         try:
-            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)   # this process's own locks too
         except OSError:
             f.close()
             continue
-        _held.append(f)
+        _held.append((domain, f))
+        while len(_held) > RECENT_KEPT + 1:
+            _held.popleft()[1].close()
         return domain
-    raise pytest.UsageError(f"every DDS domain of {DOMAINS} is held by another test "
-                            f"process ({lock_dir})")
+    raise pytest.UsageError(f"every DDS domain of {DOMAINS} is held by a test process "
+                            f"({lock_dir})")
 
 
-os.environ["ROS_DOMAIN_ID"] = str(_domain_id())
+# From one that depends on the process id, so that processes started together seldom
+# try the same domains first.
+os.environ["ROS_DOMAIN_ID"] = str(_take_domain(os.getpid() % len(DOMAINS)))
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
 import rclpy  # noqa: E402  (after the domain is chosen)
@@ -60,6 +72,15 @@ def pytest_collection_modifyitems(items):
         path = str(item.fspath).replace(os.sep, "/")
         if "test/" in path.split("src/")[-1] and path.rsplit("/", 1)[-1] not in NOT_GRAPH:
             item.add_marker(pytest.mark.graph)
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_runtest_setup(item):
+    """A graph test's own domain (:data:`RECENT_KEPT`), taken before any of its fixtures
+    (a module's too) starts a node; the nodes and contexts started after inherit it."""
+    if item.get_closest_marker("graph") is not None:
+        now = DOMAINS.index(int(os.environ["ROS_DOMAIN_ID"]))
+        os.environ["ROS_DOMAIN_ID"] = str(_take_domain(now + 1))
 
 
 @pytest.fixture

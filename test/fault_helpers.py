@@ -14,7 +14,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from sail_bringup.launch import Graph
-from sail_bringup.reorient_client import wait_for_result
+from sail_bringup.reorient_client import send_goal, wait_for_result
 from sail_bringup.run_scenario import graph_specs, make_goal, write_parameter_files
 from sail_bringup.scenario import scenario_from_mapping
 from sail_msgs.action import Reorient
@@ -169,9 +169,8 @@ class FaultGraph:
     def send_goal(self, goal=None, timeout_s: float = 30.0):
         """Send the scenario's goal (or ``goal``); return the goal handle."""
         assert self.client.wait_for_server(timeout_sec=timeout_s), "no reorient server"
-        sent = self.client.send_goal_async(goal or make_goal(self.sc))
-        self.spin_until(sent.done, timeout_s, "the goal to be accepted")
-        handle = sent.result()
+        handle = send_goal(self.executor, self.client, goal or make_goal(self.sc),
+                           timeout_s=timeout_s)
         assert handle.accepted
         return handle
 

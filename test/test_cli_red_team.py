@@ -389,7 +389,7 @@ def test_integers_where_floats_are_meant_load(tmp_path):
 def sail(*argv, timeout_s=HANG_LIMIT_S):
     """``./sail ARGV`` in a subprocess; returns (exit status, stderr lines)."""
     done = subprocess.run([SAIL, *map(str, argv)], capture_output=True, text=True,
-                          timeout=timeout_s, env={**os.environ, "ROS_DOMAIN_ID": "61"})
+                          timeout=timeout_s)
     return done.returncode, done.stderr.strip().splitlines()
 
 

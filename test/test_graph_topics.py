@@ -13,6 +13,7 @@ from sensor_msgs.msg import Imu
 
 from graph_helpers import spin_until
 from sail_bringup.launch import NodeSpec
+from sail_bringup.reorient_client import send_goal
 from sail_msgs.action import Reorient
 from sail_msgs.msg import (
     AppliedReflectivity,
@@ -39,9 +40,7 @@ def small_turn(probe, also=lambda: True, why=lambda: None):
     goal = Reorient.Goal(target_type=Reorient.Goal.TARGET_TURN_ANGLE,
                          target_turn_angle_rad=0.02,
                          strategy=Reorient.Goal.STRATEGY_CLOSED_LOOP, sector_angle_rad=math.pi)
-    sent = client.send_goal_async(goal)
-    assert spin_until(probe, sent.done, 20.0)
-    done = sent.result().get_result_async()
+    done = send_goal(probe.executor_for_test, client, goal, timeout_s=20.0).get_result_async()
     assert spin_until(probe, lambda: done.done() and also(), 120.0), why()
     result = done.result().result
     assert result.error_code == Reorient.Result.NONE, result.error_msg

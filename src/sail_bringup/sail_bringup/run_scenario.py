@@ -39,7 +39,7 @@ from .launch import (
     wait_until_wired,
 )
 from .paths import find_scenario, scenarios_dir
-from .reorient_client import ResultTimeout, wait_for_result
+from .reorient_client import GoalUnanswered, ResultTimeout, send_goal, wait_for_result
 from .run_graph import (  # noqa: F401  (re-exported: the graph tests build runs with them)
     RECORDER,
     RECORDING_FILE,
@@ -185,16 +185,16 @@ def run(sc: Scenario, run_dir: Path, progress: Progress, record: bool = False,
 
         turn_wall0 = time.monotonic()
         cpu0_s = graph.cpu_seconds()
-        sent = {ns: clients[ns].send_goal_async(
-            make_goal(sail), feedback_callback=on_feedback if not sc.sails else None)
-            for ns, sail in vehicles.items()}
         deadline = wall0 + sc.max_wall_time_s
-        while not all(f.done() for f in sent.values()):
-            if time.monotonic() > deadline:
-                raise GraphTimeout(f"goal unanswered after max_wall_time_s {sc.max_wall_time_s} s")
-            executor.spin_once(timeout_sec=0.1)
-            graph.check()
-        handles = {ns: future.result() for ns, future in sent.items()}
+        try:
+            handles = {ns: send_goal(
+                executor, clients[ns], make_goal(sail), during=graph.check,
+                timeout_s=deadline - time.monotonic(),
+                feedback_callback=on_feedback if not sc.sails else None)
+                for ns, sail in vehicles.items()}
+        except GoalUnanswered as exc:
+            raise GraphTimeout(f"goal unanswered after max_wall_time_s {sc.max_wall_time_s} s"
+                               f" ({exc})") from None
         for ns, handle in handles.items():
             if not handle.accepted:
                 raise RuntimeError(f"the {ns + '/' if ns else ''}controller rejected the goal")

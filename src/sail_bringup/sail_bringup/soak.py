@@ -56,7 +56,7 @@ from sail_ros_common import qos
 from sail_tools.cli import ArgumentParser
 
 from .launch import Graph
-from .reorient_client import wait_for_result
+from .reorient_client import send_goal, wait_for_result
 from .run_graph import graph_specs, write_parameter_files
 from .run_scenario import make_goal
 from .scenario import scenario_from_mapping
@@ -223,10 +223,7 @@ def soak(periods: int, samples: int = 50, run_dir: "Path | None" = None,
         try:
             assert client.wait_for_server(timeout_sec=30.0), "no reorient server"
             while stamps[-1] // period_ns < periods:
-                sent = client.send_goal_async(make_goal(sc))
-                while not sent.done():
-                    executor.spin_once(timeout_sec=0.02)
-                handle = sent.result()
+                handle = send_goal(executor, client, make_goal(sc), timeout_s=30.0)
                 result = wait_for_result(executor, client, handle, timeout_s=GOAL_TIMEOUT_S,
                                          during=lambda: (graph.check(), sample()))
                 results.append({"error_code": result.error_code,
