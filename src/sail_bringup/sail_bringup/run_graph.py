@@ -68,11 +68,17 @@ def graph_specs(sc: Scenario, files: dict, recorder_args: "list | None" = None) 
         return load_launch_file(launch_file(), args)
 
     if not sc.sails:
-        return nodes("", "", sc, True)
-    first = next(iter(sc.sails))
-    specs = [s for s in nodes("", first, sc.sails[first], True) if s.name in (RECORDER, "plant")]
-    for ns, sail in sc.sails.items():
-        specs += [s for s in nodes(ns, ns, sail, False) if s.name not in (RECORDER, "plant")]
+        specs = nodes("", "", sc, True)
+    else:
+        first = next(iter(sc.sails))
+        specs = [s for s in nodes("", first, sc.sails[first], True)
+                 if s.name in (RECORDER, "plant")]
+        for ns, sail in sc.sails.items():
+            specs += [s for s in nodes(ns, ns, sail, False) if s.name not in (RECORDER, "plant")]
+    if extra:        # the recording has the run from its first step (plant: start_readers)
+        for spec in specs:
+            if spec.name == "plant":
+                spec.parameters["start_readers"] = [RECORDER]
     return specs
 
 

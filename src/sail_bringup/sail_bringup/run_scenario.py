@@ -25,8 +25,9 @@ from visualization_msgs.msg import MarkerArray
 from sail_core.units import seconds_to_ns
 from sail_msgs.action import Reorient
 from sail_ros_common import qos
-from sail_ros_common.conversions import PHASE_NAMES, stamp_ns
+from sail_ros_common.conversions import PHASE_NAMES
 from sail_ros_common.diagnostics import status_name
+from sail_tools.cdr import FIRST_ELEMENT, cdr_stamp_ns
 from sail_tools.cli import ArgumentParser, CliError, fail, output_dir
 
 from .launch import (
@@ -170,14 +171,13 @@ def run(sc: Scenario, run_dir: Path, progress: Progress, record: bool = False,
         graph.wait_until_up(30.0, probe_node=node)
         for ns, client in clients.items():
             if not client.wait_for_server(timeout_sec=30.0):
-                raise GraphTimeout(f"the {ns + '/' if ns else ''}reorient action server did "
-                                   "not appear")
+                raise GraphTimeout(f"the {ns + '/' if ns else ''}reorient server did not appear")
         wait_until_wired(node, graph, graph_edges(sc, recorded=bool(recorder_args)))
         if recorder_args:
             wait_for_subscriber(node, graph, RECORDER)
-            drawn_ns = []
-            node.create_subscription(MarkerArray, "sail_markers", lambda m: drawn_ns.append(
-                stamp_ns(m.markers[0].header.stamp)), qos.BOOKS_READER)
+            drawn_ns = []   # raw: deserialized, the film's mesh cost the plant's CPU (profile)
+            node.create_subscription(MarkerArray, "sail_markers", lambda data: drawn_ns.append(
+                cdr_stamp_ns(data, FIRST_ELEMENT)), qos.BOOKS_READER, raw=True)
 
         def on_feedback(msg):
             start_error.setdefault("rad", msg.feedback.remaining_error_rad)

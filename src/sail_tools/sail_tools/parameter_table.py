@@ -29,6 +29,7 @@ def table() -> str:
     from sail_controller.core.model import MODEL_PARAMETER_NAMES
     from sail_controller.nodes import controller_node, power_monitor_node
     from sail_dynamics.nodes import plant_node
+    from sail_dynamics.supervision.start_gate import START_READERS_WAIT_S
 
     from .nodes import markers_node
 
@@ -60,7 +61,11 @@ def table() -> str:
              "sails it hosts, each in its namespace under the node's (empty: one sail on the "
              "node's own topics); each hosted sail NAME may override "
              + ", ".join(f"`{n}`" for n in plant_node.PER_SAIL)
-             + " and every sail parameter as `NAME.<parameter>` (default: the node's)."),
+             + " and every sail parameter as `NAME.<parameter>` (default: the node's). "
+             "And `start_readers` (string array, read-only; lockstep mode): nodes that must "
+             "read every topic the plant writes, matched by its writers, before its first "
+             "step, so that they hear the run from its start (`./sail run` names its "
+             f"recorder); waited for {START_READERS_WAIT_S:g} s of wall time at most."),
             ("controller (`sail_controller controller`)", controller_node,
              "Also its model of the sail, the sail parameters of the same names: "
              + ", ".join(f"`{name}`" for name in MODEL_PARAMETER_NAMES) + "."),

@@ -20,8 +20,8 @@ Our replacement for ``ros2 bag record -a -s mcap``, which the PyPI wheels do not
   is written beside it from the file's own summary (:func:`.bag.write_metadata`).
 - **log_time and publish_time are simulated time, in ns**: a message that begins with a
   ``std_msgs/Header`` (``sail_state``, ``film_shape``, ``energy``, ``reflectivity_*``,
-  ``imu``, ``/diagnostics``, ``sail_markers``) is logged at its own ``header.stamp``;
-  ``/clock`` at its ``clock``; any other message (action feedback and status, ``/tf``,
+  ``imu``, ``/diagnostics``) is logged at its own ``header.stamp``; ``/clock`` at its
+  ``clock``; any other message (action feedback and status, ``/tf``, ``sail_markers``,
   ``/rosout``, ``/parameter_events``) at the newest simulated time seen so far on the
   stamped topics. A tool's time axis is then the simulation's, as in a ``use_sim_time``
   graph.

@@ -62,6 +62,20 @@ def test_sail_state_round_trips_through_the_embedded_definition():
     assert recorder.cdr_stamp_ns(serialize_message(msg)) == 677 * NS + 400_000_000
 
 
+def test_a_marker_arrays_stamp_is_read_from_its_first_marker_without_deserializing():
+    """What ``./sail run`` reads of each ``sail_markers`` array (the runner's wait for the
+    last one): the first marker's ``header.stamp``, as the message itself holds it."""
+    from visualization_msgs.msg import Marker, MarkerArray
+
+    from sail_tools.cdr import FIRST_ELEMENT, cdr_stamp_ns
+    first, second = Marker(), Marker()
+    first.header.stamp.sec, first.header.stamp.nanosec = 3268, 5
+    second.header.stamp.sec = 1
+    data = serialize_message(MarkerArray(markers=[first, second]))
+    assert cdr_stamp_ns(data, FIRST_ELEMENT) == 3268 * NS + 5
+    assert cdr_stamp_ns(serialize_message(MarkerArray()), FIRST_ELEMENT) is None
+
+
 def test_film_shape_and_energy_arrays_and_constants_decode():
     film = FilmShape(cause=FilmShape.CAUSE_TURN, radius_m=[5.0, 15.0, 25.0],
                      deflection_m=[0.0, 1e-3, 4e-3], deflection_angle_rad=[0.0, 1e-4, 2e-4])

@@ -61,6 +61,7 @@ from sail_ros_common.writers import publisher_names
 from ..core.film_actuator import LEVELS as FILM_LEVELS
 from ..core.models import MODELS
 from ..supervision.command_arbiter import HOLD_POLICIES, MODES
+from ..supervision.start_gate import START_READERS_WAIT_S, StartGate
 from .hosted_sail import HostedSail
 
 NODE_PARAMETERS = (
@@ -122,6 +123,9 @@ physical parameters; the others (time, mode, thresholds) are the node's."""
 SLICE_PERIODS = 2000
 """Periods of a schedule stepped in one callback (~40 ms of the paper model's)."""
 
+GATE_POLL_S = 0.005
+"""Wall seconds between looks at the start gate's readers (each look ~0.1 ms a topic)."""
+
 SAIL_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
 
 SETTABLE = ("command_timeout_s", "command_max_age_s", "diagnostics_every", "film_shape_every",
@@ -156,6 +160,14 @@ class PlantNode(GuardedNode):
             # A long schedule is stepped in slices, so that messages are taken between.
             self._more = self.create_timer(1e-6, self._resume, clock=steady)
             self._more.cancel()
+            self._gate = StartGate(tuple(self.declare_parameter(
+                "start_readers", Parameter.Type.STRING_ARRAY, ParameterDescriptor(
+                    description="lockstep mode: nodes (names) that must read every topic "
+                    "this plant writes, matched by its writers, before its first step, so "
+                    "that they hear the run from its start (./sail run names its recorder); "
+                    "waited for START_READERS_WAIT_S at most.", read_only=True)).value or ()))
+            self._gate_retry = self.create_timer(GATE_POLL_S, self._retry_start, clock=steady)
+            self._gate_retry.cancel()
         else:
             # One step per period of wall time, never ahead of it (early calls counted).
             self.timer = self.create_timer(cfg["control_period_s"] / cfg["speed_factor"],
@@ -211,7 +223,11 @@ class PlantNode(GuardedNode):
 
     def run(self):
         """Step the period that is due, and every period after it that schedules
-        cover, in slices of :data:`SLICE_PERIODS` (messages are taken between)."""
+        cover, in slices of :data:`SLICE_PERIODS` (messages are taken between); the first
+        once the start gate is open (tried again every :data:`GATE_POLL_S` till then)."""
+        if not self._gate.open and not self._start_gate_open():
+            self._gate_retry.reset()
+            return
         for _ in range(SLICE_PERIODS):
             more = self.step_all()
             if not more:
@@ -221,6 +237,21 @@ class PlantNode(GuardedNode):
         self._rearm()
         if more:
             self._more.reset()
+
+    def _retry_start(self):
+        self._gate_retry.cancel()
+        self.advance()
+
+    def _start_gate_open(self) -> bool:
+        writers = [(p.topic_name, p.get_subscription_count(),
+                    [i.node_name for i in self.get_subscriptions_info_by_topic(p.topic_name)])
+                   for p in self.publishers]
+        if not self._gate.check(self.wall_ns(), writers):
+            return False
+        if self._gate.missing:
+            self.get_logger().warn(f"first step after {START_READERS_WAIT_S} s without "
+                                   f"start_readers on: {'; '.join(self._gate.missing)}")
+        return True
 
     def _resume(self):
         self._more.cancel()
