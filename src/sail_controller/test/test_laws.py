@@ -339,3 +339,23 @@ def test_one_arcs_ends_are_the_batchs_to_the_bit():
         before = Arc(np.float64(batch.a[k]), np.float64(batch.b[k]), 2)
         assert braking_speed_rad_s(one, 1e-6, 0.4) == braking_speed_rad_s(before, 1e-6, 0.4)
     assert Arc.from_end(ends[0], towards[0], sun, 2).b == batch.b[0] == 0.0
+
+
+def test_the_peak_rate_of_a_turn_of_next_to_nothing_is_a_small_number_not_nan():
+    """A turn from an axis 1e-17 to 1e-6 rad off the target (a goal already met; CI ci80
+    warned "invalid value encountered in sqrt" in test_goal_trust): the peak rate is
+    finite, and at most sqrt(2 g angle), the bound of a torque that never exceeds its
+    gain (cos^n <= 1, so the capacity C(x) <= g x). Before: NaN in 1476 of 20 000."""
+    from sail_controller.core.profile import TurnModel
+    rng = np.random.default_rng(0)
+    gain_rad_s2 = 1e-6
+    for _ in range(2000):
+        a = rng.normal(size=3)
+        a /= np.linalg.norm(a)
+        b = a + 10 ** rng.uniform(-17, -6) * rng.normal(size=3)
+        b /= np.linalg.norm(b)
+        sun = rng.normal(size=3)
+        turn = TurnModel.between(a, b, sun / np.linalg.norm(sun), gain_rad_s2, 3)
+        with np.errstate(invalid="raise"):
+            peak = turn.peak_rate_rad_s()
+        assert 0.0 <= peak <= math.sqrt(2.0 * gain_rad_s2 * turn.angle_rad) * (1 + 1e-12)

@@ -218,7 +218,10 @@ class TurnModel:
             short = capacity(self.start, self.gain_rad_s2, mid) \
                 < capacity(self.end, self.gain_rad_s2, self.angle_rad - mid)
             lo, hi = np.where(short, mid, lo), np.where(short, hi, mid)
-        peak = np.sqrt(2.0 * capacity(self.start, self.gain_rad_s2, 0.5 * (lo + hi)))
+        # Clamped as the braking curve is: at a turn of 1e-8 rad the capacity's two
+        # antiderivatives cancel to -1e-24, and its square root was NaN.
+        peak = np.sqrt(2.0 * np.maximum(capacity(self.start, self.gain_rad_s2,
+                                                 0.5 * (lo + hi)), 0.0))
         return np.minimum(peak, self.max_rate_rad_s)
 
     def plan(self, cruise_rate_rad_s, peak_rate_rad_s=None) -> TurnPlan:
