@@ -442,11 +442,16 @@ def test_sigint_stops_a_node_after_its_readers_have_its_last_samples(probe, tmp_
         while proc.poll() is None and time.monotonic() < end + 10.0:
             executor.spin_once(timeout_sec=0.01)
         out, _ = proc.communicate(timeout=10.0)
-        for _ in range(50):                          # what is queued here already
+        last = int(out.split()[-1])
+        # What the node's writer had acknowledged before it exited is in this reader's
+        # history: take it all. A spin takes one sample; a count of 50 spins left 84 of
+        # them untaken beside two CPU burners (5020 heard of 5104), none lost. A sample
+        # lost never comes, and the deadline ends the wait.
+        deadline = time.monotonic() + 10.0
+        while heard[-1] < last and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.01)
     finally:
         if proc.poll() is None:
             proc.kill()
     assert proc.returncode == 0
-    last = int(out.split()[-1])
     assert heard[-1] == last and heard == list(range(heard[0], last + 1))
