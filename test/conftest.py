@@ -1,7 +1,7 @@
 """Graph tier: fixtures that start real node processes and a probe node over DDS.
 
 Each graph test takes a DDS domain that no test process on this machine holds (the
-session, or each of its pytest-xdist workers: ``./sail test`` runs two), so that two
+session, or each of its pytest-xdist workers: ``./sail test`` runs four), so that two
 suites running at once (two CI jobs on one runner, or two checkouts) cannot hear each
 other, and a test does not meet the nodes an earlier one killed (:data:`RECENT_KEPT`). A
 domain is held by an exclusive ``flock`` on its file in ``$TMPDIR/sail-test-domains``,
