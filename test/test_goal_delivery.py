@@ -38,6 +38,15 @@ def copies_of(client):
     return written
 
 
+def controller_and_client(probe, launch):
+    """A controller alone (no plant: a goal it accepts waits for a state) and a client of
+    its action that has seen it."""
+    graph = launch(CONTROLLER, probe_node=probe)
+    client = ActionClient(probe, Reorient, "reorient")
+    assert client.wait_for_server(timeout_sec=20.0)
+    return graph, client
+
+
 def goal_requests(probe, timeout_s=20.0):
     """The controller's ``goal_requests`` (goals its callback judged) from /diagnostics."""
     heard = {}
@@ -50,9 +59,7 @@ def goal_requests(probe, timeout_s=20.0):
 
 
 def test_a_goal_sent_to_a_hung_controller_reaches_the_one_restarted_after_it(probe, launch):
-    graph = launch(CONTROLLER, probe_node=probe)
-    client = ActionClient(probe, Reorient, "reorient")
-    assert client.wait_for_server(timeout_sec=20.0)
+    graph, client = controller_and_client(probe, launch)
     os.kill(graph.procs["controller"].pid, signal.SIGSTOP)     # hung: its endpoints stay
     written, hung = copies_of(client), graph.procs["controller"]
 
@@ -73,12 +80,11 @@ def test_a_goal_sent_to_a_hung_controller_reaches_the_one_restarted_after_it(pro
 
 
 def test_copies_of_a_goal_that_pile_up_run_one_goal(probe, launch):
-    """A controller slower to answer than the resend period (stopped 2 s, as load stops
-    one) takes every copy; it accepts the first and rejects the rest as duplicates
-    (rclpy's goal_exists), so none supersedes the goal (a new goal would: test_goal_burst)."""
-    graph = launch(CONTROLLER, probe_node=probe)
-    client = ActionClient(probe, Reorient, "reorient")
-    assert client.wait_for_server(timeout_sec=20.0)
+    """A controller slower to answer than the resend period (stopped while five copies
+    are written, as load stops one) takes every copy; it accepts the first and rejects the
+    rest as duplicates (rclpy's goal_exists), so none supersedes the goal (a new goal
+    would: test_goal_burst)."""
+    graph, client = controller_and_client(probe, launch)
     pid = graph.procs["controller"].pid
     os.kill(pid, signal.SIGSTOP)
     written = copies_of(client)
