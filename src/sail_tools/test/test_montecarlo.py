@@ -4,6 +4,7 @@ cluster of two workers, and the dispersions within their stated bounds."""
 import math
 
 import pytest
+from campaigns import paper_flywheel_campaign
 
 from sail_controller.core.reorient_action import Strategy, Target
 from sail_core.params import SailParameters
@@ -136,15 +137,6 @@ def test_a_case_whose_film_levels_hide_the_switched_state_is_refused_by_name():
         campaign.run_case(own_film, 0, d)
 
 
-def _paper_flywheel_campaign(seed: int, max_turn_s: float) -> montecarlo.Campaign:
-    """scenarios/closed_loop_paper_flywheel.yaml's campaign: 1 rad, the whole sector."""
-    return montecarlo.Campaign(
-        "paper", True, {"target_type": int(Target.TURN_ANGLE),
-                        "strategy": int(Strategy.CLOSED_LOOP),
-                        "target_turn_angle_rad": 1.0, "sector_angle_rad": math.pi},
-        1.0, {}, 1e-3, 1e-5, seed=seed, max_turn_s=max_turn_s)
-
-
 def test_a_case_that_has_not_arrived_by_max_turn_s_stops_there_a_failure():
     """``./sail montecarlo scenarios/closed_loop_paper_flywheel.yaml --cases 4`` did not end
     in 150 s: case 0 of seed 0 (the sail's inertia 4.6 % under the controller's model)
@@ -156,7 +148,7 @@ def test_a_case_that_has_not_arrived_by_max_turn_s_stops_there_a_failure():
     arrives in ~450 s (test_tilt_law_off_model.py): stopped at 300 s, mid-turn."""
     from sail_tools.montecarlo_batch import run_batch
 
-    paper = _paper_flywheel_campaign(seed=0, max_turn_s=300.0)
+    paper = paper_flywheel_campaign(seed=0, max_turn_s=300.0)
     stuck = montecarlo.run_case(paper, 0)
     assert (stuck["done"], stuck["success"], stuck["time_s"]) == (False, False, 300.0)
     assert stuck["final_error_rad"] > 10 * paper.arrive_tol_rad       # really not there
@@ -180,7 +172,7 @@ def test_a_late_film_does_not_drive_the_hub_tilt_laws_gain_to_zero(monkeypatch):
     success rule, twice the tolerances)."""
     import sail_controller.core.tilt_law as tilt
 
-    paper = _paper_flywheel_campaign(seed=1, max_turn_s=3000.0)
+    paper = paper_flywheel_campaign(seed=1, max_turn_s=3000.0)
     assert montecarlo.dispersed_case(paper, 9)["latency_periods"] == 1
     gains = []
     estimate = tilt.HubTiltTurn._estimate

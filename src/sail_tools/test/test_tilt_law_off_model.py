@@ -8,8 +8,8 @@ the tolerances), and the times measured on this branch (the nominal sail arrives
 import math
 
 import pytest
+from campaigns import paper_flywheel_campaign
 
-from sail_controller.core.reorient_action import Strategy, Target
 from sail_core.params import SailParameters
 from sail_tools import montecarlo
 
@@ -18,14 +18,6 @@ RATE_SCALE_REL = 1e-3
 TIME_REL = 0.05
 """A dispersed case's time against the nominal's 456 s: the dispersed sails of seed 1
 arrive in 442-536 s."""
-
-
-def _campaign(seed: int, max_turn_s: float) -> montecarlo.Campaign:
-    return montecarlo.Campaign(
-        "paper", True, {"target_type": int(Target.TURN_ANGLE),
-                        "strategy": int(Strategy.CLOSED_LOOP),
-                        "target_turn_angle_rad": 1.0, "sector_angle_rad": math.pi},
-        1.0, {}, 1e-3, 1e-5, seed=seed, max_turn_s=max_turn_s)
 
 
 def _flown(monkeypatch, campaign, index, **dispersions):
@@ -50,7 +42,7 @@ def test_a_lighter_sail_turns_at_its_own_rate_and_arrives(monkeypatch):
     the target by 0.0214 rad and rested there, not done at 1500 s. The law now measures
     the scale k of the sail's turn to its rate w and flies its stop with it: it arrives
     near the nominal's 456 s (measured 453 s), k within RATE_SCALE_REL of the truth."""
-    row, law, d = _flown(monkeypatch, _campaign(0, 1500.0), 0, latency_periods=0)
+    row, law, d = _flown(monkeypatch, paper_flywheel_campaign(0, 1500.0), 0, latency_periods=0)
     assert row["success"], row
     assert row["time_s"] == pytest.approx(456.0, rel=TIME_REL)
     truth = SailParameters().sail_inertia_kg_m2 / d["sail_inertia_kg_m2"]
@@ -63,7 +55,7 @@ def test_the_lightest_sails_of_a_campaign_arrive(monkeypatch, index):
     """Seed 1's cases 42 (I_sail 10.0 % under the model, 2 periods late) and 75 (9.4 %,
     1 period late) rested 0.046 and 2.06 rad from the target at 3000 s: they arrive now
     (measured 447 s and 442 s), k within RATE_SCALE_REL of the truth (1.111, 1.104)."""
-    row, law, d = _flown(monkeypatch, _campaign(1, 1500.0), index)
+    row, law, d = _flown(monkeypatch, paper_flywheel_campaign(1, 1500.0), index)
     assert row["success"], row
     assert row["time_s"] == pytest.approx(456.0, rel=TIME_REL)
     truth = SailParameters().sail_inertia_kg_m2 / d["sail_inertia_kg_m2"]
@@ -78,7 +70,7 @@ def test_a_late_film_is_found_and_the_law_decides_ahead_of_it(monkeypatch, index
     3000 s; case 29 (3 periods late) rested 0.091 rad past before either. The law now
     finds the latency from w's second differences and decides from the state that its
     command will start from: both arrive (measured 459 s and 454 s)."""
-    row, law, d = _flown(monkeypatch, _campaign(1, 1500.0), index)
+    row, law, d = _flown(monkeypatch, paper_flywheel_campaign(1, 1500.0), index)
     assert d["latency_periods"] == late
     assert row["success"], row
     assert row["time_s"] == pytest.approx(456.0, rel=TIME_REL)
